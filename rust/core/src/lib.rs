@@ -1,0 +1,21 @@
+//! rpms-core: the numerical core of rpms (road profile measuring systems).
+//!
+//! Pure Rust, no Python: vehicle models behind the [`VehicleModel`] trait,
+//! fixed-step integrators ([`DiscreteMap`], [`rk4_step`]) and whole runs
+//! ([`Simulator`]). All quantities are SI: m, s, kg, N, rad.
+
+pub mod error;
+pub mod halfcar;
+pub mod integrate;
+pub mod model;
+pub mod quartercar;
+pub mod simulate;
+
+pub use error::{Error, Result};
+/// Re-exported so the bindings use the same matrix types.
+pub use nalgebra;
+pub use halfcar::HalfCar;
+pub use integrate::{rk4_max_stable_step, rk4_step, DiscreteMap, Method};
+pub use model::{eigenvalues, modes, LinearSystem, Mode, SecondOrder, VehicleModel, GRAVITY};
+pub use quartercar::QuarterCar;
+pub use simulate::{simulate, Response, Simulator};

@@ -1,0 +1,110 @@
+//! A whole run: static equilibrium on the first road heights, integration,
+//! then the derived outputs (accelerations, tyre forces, deflections).
+
+use crate::error::{Error, Result};
+use crate::integrate::{DiscreteMap, Method};
+use crate::model::VehicleModel;
+
+/// Everything a run produces, one row per sample (`n` rows). Buffers are
+/// reused by [`Simulator::run_into`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Response<const S: usize, const U: usize> {
+    /// States (SI units), `states[0]` the static equilibrium.
+    pub states: Vec<[f64; S]>,
+    /// Road rate under each wheel at each sample, m/s (central difference of
+    /// the samples; one-sided at the ends).
+    pub road_rates: Vec<[f64; U]>,
+    /// Second derivatives of the position states, `S/2` per sample, row-major.
+    pub accelerations: Vec<f64>,
+    /// Tyre contact force per wheel, N, static load included.
+    pub tyre_forces: Vec<[f64; U]>,
+    /// Suspension extension per wheel relative to static, m.
+    pub suspension_deflections: Vec<[f64; U]>,
+}
+
+/// A model with its step map built once, ready for many runs at one `dt`.
+pub struct Simulator<'m, V: ?Sized, const S: usize, const U: usize> {
+    model: &'m V,
+    map: DiscreteMap<S, U>,
+}
+
+fn check_inputs<const U: usize>(inputs: &[[f64; U]]) -> Result<()> {
+    if inputs.len() < 2 {
+        return Err(Error::Shape {
+            name: "road".into(),
+            reason: format!("a run needs at least 2 samples, got {}", inputs.len()),
+        });
+    }
+    if let Some(k) = inputs.iter().position(|row| row.iter().any(|v| !v.is_finite())) {
+        return Err(crate::error::invalid(
+            "road",
+            format!("elevation under the wheels is not finite at sample {k}"),
+        ));
+    }
+    Ok(())
+}
+
+fn central_rates<const U: usize>(inputs: &[[f64; U]], dt: f64, out: &mut Vec<[f64; U]>) {
+    let n = inputs.len();
+    out.clear();
+    out.extend((0..n).map(|k| {
+        let (lo, hi) = (k.saturating_sub(1), (k + 1).min(n - 1));
+        let span = (hi - lo) as f64 * dt;
+        std::array::from_fn(|i| (inputs[hi][i] - inputs[lo][i]) / span)
+    }));
+}
+
+impl<'m, V: VehicleModel<S, U> + ?Sized, const S: usize, const U: usize> Simulator<'m, V, S, U> {
+    pub fn new(model: &'m V, dt: f64, method: Method) -> Result<Self> {
+        Ok(Simulator { model, map: DiscreteMap::new(model, dt, method)? })
+    }
+
+    pub fn map(&self) -> &DiscreteMap<S, U> {
+        &self.map
+    }
+
+    /// States only, starting from static equilibrium on `inputs[0]`.
+    pub fn states_into(&self, inputs: &[[f64; U]], states: &mut Vec<[f64; S]>) -> Result<()> {
+        check_inputs(inputs)?;
+        let x0 = self.model.static_state(&inputs[0])?;
+        states.resize(inputs.len(), [0.0; S]);
+        self.map.integrate(&x0, inputs, states)
+    }
+
+    /// The full response, reusing `out`'s buffers.
+    pub fn run_into(&self, inputs: &[[f64; U]], out: &mut Response<S, U>) -> Result<()> {
+        self.states_into(inputs, &mut out.states)?;
+        central_rates(inputs, self.map.dt(), &mut out.road_rates);
+        let dof = S / 2;
+        out.accelerations.clear();
+        out.tyre_forces.clear();
+        out.suspension_deflections.clear();
+        for ((x, y), ydot) in out.states.iter().zip(inputs).zip(&out.road_rates) {
+            let dx = self.model.derivative(x, y, ydot);
+            out.accelerations.extend_from_slice(&dx[dof..]);
+            out.tyre_forces.push(self.model.tyre_forces(x, y, ydot));
+            out.suspension_deflections.push(self.model.suspension_deflections(x));
+        }
+        Ok(())
+    }
+
+    pub fn run(&self, inputs: &[[f64; U]]) -> Result<Response<S, U>> {
+        let mut out = Response::default();
+        self.run_into(inputs, &mut out)?;
+        Ok(out)
+    }
+}
+
+/// One run of `model` over `inputs` (wheel heights per sample, m) at step
+/// `dt` (s).
+pub fn simulate<V, const S: usize, const U: usize>(
+    model: &V,
+    inputs: &[[f64; U]],
+    dt: f64,
+    method: Method,
+) -> Result<Response<S, U>>
+where
+    V: VehicleModel<S, U> + ?Sized,
+{
+    Simulator::new(model, dt, method)?.run(inputs)
+}
