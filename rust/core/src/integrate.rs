@@ -131,7 +131,30 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
     /// Builds the map of `method` for step `dt` (s). RK4 steps outside the
     /// stability region are refused with the largest stable step.
     pub fn new<V: VehicleModel<S, U> + ?Sized>(model: &V, dt: f64, method: Method) -> Result<Self> {
+        Self::with_substeps(model, dt, method, 1)
+    }
+
+    /// As [`DiscreteMap::new`], with each RK4 step of `dt` split into
+    /// `substeps` RK4 steps of `dt / substeps` (the road still linear over
+    /// `dt`). The composition is folded into one map, so a run costs the same
+    /// whatever `substeps` is; RK4's error falls as `substeps^-4`. The exact
+    /// method takes only `substeps = 1`.
+    pub fn with_substeps<V: VehicleModel<S, U> + ?Sized>(
+        model: &V,
+        dt: f64,
+        method: Method,
+        substeps: usize,
+    ) -> Result<Self> {
         check_positive("dt", dt)?;
+        if substeps == 0 || substeps > 10_000 {
+            return Err(crate::error::invalid("substeps", format!("must be 1 to 10000, got {substeps}")));
+        }
+        if method == Method::Exact && substeps != 1 {
+            return Err(crate::error::invalid(
+                "substeps",
+                "the exact method is exact at any step; substeps applies to rk4 only",
+            ));
+        }
         let sys = model.linear_system().ok_or_else(|| {
             Error::Unsupported(
                 "a precomputed step map needs a linear model; step nonlinear models with rk4_step"
@@ -141,15 +164,16 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
         match method {
             Method::Rk4 => {
                 let eigs = eigenvalues(&sys.a);
-                if !rk4_stable(&eigs, dt) {
+                let h = dt / substeps as f64;
+                if !rk4_stable(&eigs, h) {
                     let lmax = eigs.iter().map(|l| l.norm()).fold(0.0, f64::max);
                     return Err(Error::UnstableStep {
-                        dt,
-                        h_lambda_max: dt * lmax,
+                        dt: h,
+                        h_lambda_max: h * lmax,
                         max_stable_dt: rk4_max_stable_step(&eigs),
                     });
                 }
-                Ok(Self::rk4_map(model, dt))
+                Ok(Self::rk4_map(model, dt, substeps))
             }
             Method::Exact => Self::exact_map(&sys.a, &sys.b, &sys.e, dt),
         }
@@ -157,15 +181,23 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
 
     /// RK4 is linear in (x0, y0, y1) for a linear model, so stepping unit
     /// vectors yields the columns of its map exactly.
-    fn rk4_map<V: VehicleModel<S, U> + ?Sized>(model: &V, dt: f64) -> Self {
+    fn rk4_map<V: VehicleModel<S, U> + ?Sized>(model: &V, dt: f64, substeps: usize) -> Self {
+        let h = dt / substeps as f64;
+        let run = |x0: [f64; S], u0: [f64; U], u1: [f64; U]| {
+            let at = |j: usize| -> [f64; U] {
+                let w = j as f64 / substeps as f64;
+                std::array::from_fn(|i| (1.0 - w) * u0[i] + w * u1[i])
+            };
+            (0..substeps).fold(x0, |x, j| rk4_step(model, &x, &at(j), &at(j + 1), h))
+        };
         let zx = [0.0; S];
         let zu = [0.0; U];
         let unit_x = |j: usize| std::array::from_fn::<f64, S, _>(|i| (i == j) as u8 as f64);
         let unit_u = |j: usize| std::array::from_fn::<f64, U, _>(|i| (i == j) as u8 as f64);
         DiscreteMap {
-            phi: std::array::from_fn(|j| rk4_step(model, &unit_x(j), &zu, &zu, dt)),
-            g0: std::array::from_fn(|j| rk4_step(model, &zx, &unit_u(j), &zu, dt)),
-            g1: std::array::from_fn(|j| rk4_step(model, &zx, &zu, &unit_u(j), dt)),
+            phi: std::array::from_fn(|j| run(unit_x(j), zu, zu)),
+            g0: std::array::from_fn(|j| run(zx, unit_u(j), zu)),
+            g1: std::array::from_fn(|j| run(zx, zu, unit_u(j))),
             dt,
             method: Method::Rk4,
         }

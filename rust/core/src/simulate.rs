@@ -56,7 +56,12 @@ fn central_rates<const U: usize>(inputs: &[[f64; U]], dt: f64, out: &mut Vec<[f6
 
 impl<'m, V: VehicleModel<S, U> + ?Sized, const S: usize, const U: usize> Simulator<'m, V, S, U> {
     pub fn new(model: &'m V, dt: f64, method: Method) -> Result<Self> {
-        Ok(Simulator { model, map: DiscreteMap::new(model, dt, method)? })
+        Self::with_substeps(model, dt, method, 1)
+    }
+
+    /// See [`DiscreteMap::with_substeps`].
+    pub fn with_substeps(model: &'m V, dt: f64, method: Method, substeps: usize) -> Result<Self> {
+        Ok(Simulator { model, map: DiscreteMap::with_substeps(model, dt, method, substeps)? })
     }
 
     pub fn map(&self) -> &DiscreteMap<S, U> {

@@ -175,3 +175,30 @@ fn run_into_reuses_buffers_and_matches_run() {
     }
     let _ = DMatrix::<f64>::zeros(1, 1);
 }
+
+#[test]
+fn substeps_cut_rk4_error_by_the_fourth_power() {
+    // 10 km/h at 1 cm: dt = 3.6 ms, where one RK4 step is visibly inexact.
+    let car = HalfCar::paper();
+    let dt = 0.0036;
+    let inputs: Vec<[f64; 2]> = (0..3000)
+        .map(|k| {
+            let z = |s: f64| 0.01 * (s * 1.3).sin() + 0.003 * (s * 7.7).sin() + 0.0005 * (s * 41.0).sin();
+            let s = k as f64 * 0.01;
+            [z(s + 2.36), z(s)]
+        })
+        .collect();
+    let exact = Simulator::new(&car, dt, Method::Exact).unwrap().run(&inputs).unwrap();
+    let err = |n: usize| {
+        let r = Simulator::with_substeps(&car, dt, Method::Rk4, n).unwrap().run(&inputs).unwrap();
+        r.states.iter().zip(&exact.states).map(|(p, q)| (p[4] - q[4]).abs()).fold(0.0, f64::max)
+    };
+    let (e1, e2, e4) = (err(1), err(2), err(4));
+    assert!(((e1 / e2).log2() - 4.0).abs() < 0.25, "{e1} {e2}");
+    assert!(((e2 / e4).log2() - 4.0).abs() < 0.25, "{e2} {e4}");
+    assert!(DiscreteMap::with_substeps(&car, dt, Method::Exact, 2).is_err());
+    assert!(DiscreteMap::with_substeps(&car, dt, Method::Rk4, 0).is_err());
+    // An unstable step becomes stable when split.
+    assert!(DiscreteMap::new(&car, 0.08, Method::Rk4).is_err());
+    assert!(DiscreteMap::with_substeps(&car, 0.08, Method::Rk4, 2).is_ok());
+}

@@ -173,15 +173,19 @@ fn layout(vehicle: &Bound<'_, PyAny>) -> PyResult<(Vec<f64>, Vec<&'static str>)>
 
 /// `(Phi, G0, G1)` of one step: `x[k+1] = Phi x[k] + G0 y[k] + G1 y[k+1]`.
 #[pyfunction]
+#[pyo3(signature = (vehicle, dt, method, substeps = 1))]
 fn step_map<'py>(
     py: Python<'py>,
     vehicle: &Bound<'py, PyAny>,
     dt: f64,
     method: &str,
+    substeps: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
     let method = method_of(method)?;
     let (phi, g0, g1) = with_model!(vehicle, m => {
-        detached(py, || DiscreteMap::new(&m, dt, method).map(|map| map.matrices()))?
+        detached(py, || {
+            DiscreteMap::with_substeps(&m, dt, method, substeps).map(|map| map.matrices())
+        })?
     });
     (matrix(py, &phi), matrix(py, &g0), matrix(py, &g1)).into_pyobject(py).map(|t| t.into_any())
 }
@@ -205,17 +209,21 @@ fn response_dict<'py, const S: usize, const U: usize>(
 /// One run from static equilibrium on `inputs[0]`. `inputs`: (n, wheels)
 /// road heights under each wheel, m, one row per step of `dt` s.
 #[pyfunction]
+#[pyo3(signature = (vehicle, inputs, dt, method, substeps = 1))]
 fn simulate<'py>(
     py: Python<'py>,
     vehicle: &Bound<'py, PyAny>,
     inputs: PyReadonlyArray2<'py, f64>,
     dt: f64,
     method: &str,
+    substeps: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let method = method_of(method)?;
     with_model!(vehicle, m => {
         let rows_in = inputs_of(&inputs)?;
-        let r = detached(py, move || Simulator::new(&m, dt, method)?.run(&rows_in))?;
+        let r = detached(py, move || {
+            Simulator::with_substeps(&m, dt, method, substeps)?.run(&rows_in)
+        })?;
         response_dict(py, r)
     })
 }
