@@ -128,7 +128,8 @@ def wheel_inputs(vehicle, road: Road, speed_kmh: float, dt: float, distance: flo
         raise ValueError(f"distance: the run ({run:.4g} m) is shorter than one step ({step:.4g} m)")
     travelled = np.arange(n + 1) * step
     positions = road.start + lead - lags[None, :] + travelled[:, None]
-    inputs = np.interp(positions.ravel(), road.distance, road.elevation).reshape(positions.shape)
+    # Column by column: np.interp is fast on ascending queries.
+    inputs = np.column_stack([np.interp(p, road.distance, road.elevation) for p in positions.T])
     return np.arange(n + 1) * dt, travelled, inputs
 
 

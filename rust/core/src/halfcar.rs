@@ -156,15 +156,17 @@ impl VehicleModel<8, 2> for HalfCar {
         let [x1, x2, _, _, v1, v2, v3, w] = *x;
         let tyre_f = self.kf1 * (x1 - y[0]) + self.cf1 * (v1 - ydot[0]);
         let tyre_r = self.kr1 * (x2 - y[1]) + self.cr1 * (v2 - ydot[1]);
+        // Reciprocals rather than divisions: loop-invariant once inlined into
+        // a run, so the per-step cost is multiplications only.
         [
             v1,
             v2,
             v3,
             w,
-            (ff - tyre_f) / self.m1,
-            (fr - tyre_r) / self.m2,
-            -(ff + fr) / self.m3,
-            (-self.a * ff + self.b * fr) / self.i_pitch,
+            (ff - tyre_f) * (1.0 / self.m1),
+            (fr - tyre_r) * (1.0 / self.m2),
+            -(ff + fr) * (1.0 / self.m3),
+            (-self.a * ff + self.b * fr) * (1.0 / self.i_pitch),
         ]
     }
 

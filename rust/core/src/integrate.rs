@@ -250,6 +250,7 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
 
     /// One step.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops over fixed sizes vectorise best
     pub fn step(&self, x: &[f64; S], y0: &[f64; U], y1: &[f64; U]) -> [f64; S] {
         // The input terms do not depend on the state, so they start the sum
         // and stay off the step-to-step dependency chain.

@@ -1,6 +1,6 @@
 //! Integrators against exact solutions and each other.
 
-use rpms_core::nalgebra::{DMatrix, DVector};
+use rpms_core::nalgebra::DVector;
 use rpms_core::{
     rk4_step, simulate, DiscreteMap, Error, HalfCar, Method, QuarterCar, Simulator, VehicleModel,
 };
@@ -93,8 +93,8 @@ fn raised_flat_road_keeps_the_car_at_rest() {
     let car = HalfCar::paper();
     let r = simulate(&car, &vec![[0.1; 2]; 3000], 0.0006, Method::Rk4).unwrap();
     for x in &r.states {
-        for i in 0..3 {
-            assert!((x[i] - 0.1).abs() < 1e-14);
+        for p in &x[..3] {
+            assert!((p - 0.1).abs() < 1e-14);
         }
         // Round-off only: Phi - I and G0 + G1 cancel to about 1e-13 of 0.1 m.
         for v in &x[3..] {
@@ -147,7 +147,7 @@ fn bad_run_inputs_are_named() {
     assert!(err.to_string().starts_with("road:"), "{err}");
     assert!(simulate(&car, &inputs[..1], 0.001, Method::Rk4).unwrap_err().to_string().starts_with("road:"));
     for dt in [0.0, -1.0, f64::NAN, f64::INFINITY] {
-        let err = simulate(&car, &vec![[0.0; 2]; 10], dt, Method::Exact).unwrap_err();
+        let err = simulate(&car, &[[0.0; 2]; 10], dt, Method::Exact).unwrap_err();
         assert!(err.to_string().starts_with("dt:"), "{err}");
     }
     assert!("euler".parse::<Method>().unwrap_err().to_string().starts_with("method:"));
@@ -173,7 +173,6 @@ fn run_into_reuses_buffers_and_matches_run() {
     for i in 0..4 {
         assert!((out.accelerations[k * 4 + i] - want[4 + i]).abs() < 1e-12);
     }
-    let _ = DMatrix::<f64>::zeros(1, 1);
 }
 
 #[test]
