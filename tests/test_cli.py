@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import pandas as pd
+import pytest
 
 from rpms.cli import main
 
@@ -31,3 +32,63 @@ def test_bad_input_exits_with_message(tmp_path):
     )
     assert proc.returncode == 2
     assert "speed_kmh: must be positive" in proc.stderr
+
+
+def test_paper_study_end_to_end_on_a_reduced_setting(tmp_path, capsys):
+    out = tmp_path / "paper"
+    assert main(["paper", "--out", str(out), "--speeds", "20,60", "--draws", "12", "--no-progress"]) == 0
+    summary = pd.read_csv(out / "summary.csv")
+    for col in ("speed_kmh", "correlation_pct", "rms_error_mm", "max_error_mm", "cutoff_wavelength_m",
+                "rms_error_mm_p5", "rms_error_mm_p95", "correlation_pct_p5", "spectral_error_mm"):
+        assert col in summary.columns
+    assert list(summary.speed_kmh) == [20, 60]
+    assert (summary.cutoff_wavelength_m == 20.0).all()
+    # The paper's errors, measured far better than the paper's 97 % / 0.9 mm.
+    assert (summary.correlation_pct > 99.5).all() and (summary.rms_error_mm < 0.3).all()
+    runs = pd.read_csv(out / "runs.csv")
+    assert len(runs) == 24 and {"acc_scale_error", "laser_scale_error", "rms_error_mm"} <= set(runs.columns)
+    report = (out / "report.md").read_text()
+    assert "Table 4" in report and "0.9443" in report and "met" in report
+    for fig in ("profiles_distance.png", "error_distance.png", "psd.png", "transfer_function.png",
+                "speed_vs_error.png", "speed_vs_correlation.png"):
+        assert (out / fig).stat().st_size > 5000
+
+
+def test_paper_study_reads_toml_and_refuses_unknown_keys(tmp_path):
+    from rpms.paper import PaperStudy
+
+    study = PaperStudy.from_toml("examples/paper_study.toml")
+    assert study == PaperStudy().replace(sensors=study.sensors)  # the file spells out the defaults
+    cfg = tmp_path / "s.toml"
+    cfg.write_text('[study]\nspeeds_kmh = [30]\ndraws = 3\n[laser]\nscale_error = {normal = [0.0, 0.01], low = -0.05, high = 0.05}\n')
+    s = PaperStudy.from_toml(cfg)
+    assert s.speeds_kmh == (30,) and s.draws == 3
+    assert s.sensors.laser.scale_error.sd == 0.01
+    cfg.write_text("[study]\nspeed = 30\n")
+    with pytest.raises(ValueError, match=r"^study\.speed: unknown key"):
+        PaperStudy.from_toml(cfg)
+    cfg.write_text("[study]\ndraws = -4\n")
+    with pytest.raises(ValueError, match="^draws:"):
+        PaperStudy.from_toml(cfg)
+    cfg.write_text("[accelerometer]\nbias_m_s2 = {triangle = [0, 1]}\n")
+    with pytest.raises(ValueError, match=r"^accelerometer\.bias_m_s2:"):
+        PaperStudy.from_toml(cfg)
+    assert main(["paper", "--config", str(cfg), "--out", str(tmp_path / "x")]) == 2
+
+
+def test_interrupted_paper_study_keeps_finished_speeds(tmp_path, monkeypatch, capsys):
+    import rpms.paper as paper
+
+    real = paper.measure_draws
+
+    def interrupt_on_second_speed(sim, *args, **kwargs):
+        if sim.speed_kmh == 40:
+            raise KeyboardInterrupt
+        return real(sim, *args, **kwargs)
+
+    monkeypatch.setattr(paper, "measure_draws", interrupt_on_second_speed)
+    out = tmp_path / "cut"
+    assert main(["paper", "--out", str(out), "--speeds", "20,40,60", "--draws", "4", "--no-progress"]) == 130
+    summary = pd.read_csv(out / "summary.csv")
+    assert list(summary.speed_kmh) == [20]
+    assert "Interrupted" in (out / "report.md").read_text()

@@ -1,18 +1,46 @@
 """rpms: design and validation of road profile measuring systems.
 
 Vehicle models (:class:`HalfCar`, :class:`QuarterCar`) driven over roads
-(:class:`Road`) by :func:`simulate`, with a Rust numerical core. SI units
+(:class:`Road`) by :func:`simulate`; sensors (:class:`Sensors`) and the
+measuring algorithm (:func:`measure`, :class:`MeasuringAlgorithm`) turn the
+motion into a measured profile, judged by :func:`compare`. Rust numerical
+core. SI units
 throughout (m, s, kg, N, rad) unless a name says otherwise (``speed_kmh``).
 """
 
 from . import _core
+from .analysis import Comparison, compare, transfer_function
+from .checks import block_test, bounce_test
+from .measurement import Measurement, measure_draws, simulate_measurement
+from .measuring import MeasuringAlgorithm, Profile, measure
+from .paper import PaperStudy, run_paper_study
 from .road import ISO_8608_GD_N0, ISO_8608_N0, Road, iso8608_psd
+from .sensors import Accelerometer, DistanceEncoder, LaserSensor, Normal, Sensors, Uniform
 from .simulation import SimulationResult, simulate
 from .vehicles import HalfCar, Modes, QuarterCar, SecondOrderMatrices, StateSpace
 
 __version__ = _core.__version__
 
 __all__ = [
+    "Accelerometer",
+    "Comparison",
+    "DistanceEncoder",
+    "LaserSensor",
+    "Measurement",
+    "MeasuringAlgorithm",
+    "Normal",
+    "PaperStudy",
+    "Profile",
+    "Sensors",
+    "Uniform",
+    "block_test",
+    "bounce_test",
+    "compare",
+    "measure",
+    "measure_draws",
+    "run_paper_study",
+    "simulate_measurement",
+    "transfer_function",
     "HalfCar",
     "ISO_8608_GD_N0",
     "ISO_8608_N0",

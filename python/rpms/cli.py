@@ -80,6 +80,45 @@ def cmd_simulate(args) -> int:
     return 0
 
 
+def _paper_study(args):
+    from .measuring import MeasuringAlgorithm
+    from .paper import PaperStudy
+
+    study = PaperStudy.from_toml(args.config) if args.config else PaperStudy()
+    changes = {}
+    for opt, key in (("road_class", "road_class"), ("length", "length"), ("draws", "draws"),
+                     ("seed", "seed"), ("road_seed", "road_seed"), ("method", "method")):
+        if getattr(args, opt) is not None:
+            changes[key] = getattr(args, opt)
+    if args.speeds:
+        try:
+            changes["speeds_kmh"] = tuple(float(v) for v in args.speeds.split(","))
+        except ValueError:
+            raise ValueError(f"speeds: expected comma-separated numbers, got {args.speeds!r}") from None
+    if args.cutoff is not None:
+        a = study.algorithm
+        changes["algorithm"] = MeasuringAlgorithm(cutoff_wavelength=args.cutoff, order=a.order,
+                                                  lowpass_wavelength=a.lowpass_wavelength, dx=a.dx)
+    return study.replace(**changes) if changes else study
+
+
+def cmd_paper(args) -> int:
+    from .paper import run_paper_study, write_outputs
+
+    study = _paper_study(args)
+    result = run_paper_study(study, progress=not args.no_progress)
+    written = write_outputs(result, args.out)
+    cols = ["speed_kmh", "correlation_pct", "rms_error_mm", "max_error_mm", "spectral_error_mm"]
+    if not result.summary.empty:
+        print(result.summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    print(f"cut-off wavelength {study.algorithm.cutoff_wavelength:g} m, {study.draws} draws per speed")
+    print("wrote " + ", ".join(str(p) for p in written))
+    if not result.complete:
+        print("rpms: interrupted; the finished speeds are written", file=sys.stderr)
+        return 130
+    return 0
+
+
 def cmd_modes(args) -> int:
     print(_modes_table(_vehicle(args.vehicle)))
     return 0
@@ -101,6 +140,20 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", default="out", help="output folder (default ./out)")
     s.set_defaults(func=cmd_simulate)
+
+    pp = sub.add_parser("paper", help="the seed paper's study: speeds x sensor-error draws, report and figures")
+    pp.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
+    pp.add_argument("--config", help="TOML study file (see rpms.paper.PaperStudy.from_toml)")
+    pp.add_argument("--road-class", dest="road_class", choices=sorted(ISO_8608_GD_N0))
+    pp.add_argument("--length", type=float, help="patch length, m (default 25)")
+    pp.add_argument("--speeds", help="comma-separated speeds, km/h (default 10,20,...,100)")
+    pp.add_argument("--draws", type=int, help="sensor-error draws per speed (default 100)")
+    pp.add_argument("--seed", type=int, help="seed of the sensor draws (default 0)")
+    pp.add_argument("--road-seed", dest="road_seed", type=int, help="seed of the road (default 0)")
+    pp.add_argument("--cutoff", type=float, help="high-pass cut-off wavelength, m (default 20)")
+    pp.add_argument("--method", choices=METHODS)
+    pp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    pp.set_defaults(func=cmd_paper)
 
     m = sub.add_parser("modes", help="print natural frequencies and damping ratios")
     m.add_argument("--vehicle", choices=sorted(VEHICLES), default="half")

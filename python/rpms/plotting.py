@@ -78,3 +78,103 @@ def plot_response(result, fig=None):
     axes[2].legend(loc="best", fontsize="small")
     axes[2].grid(True, alpha=0.3)
     return fig
+
+
+# ------------------------------------------------------- measuring system
+def _mm(ax, xlabel):
+    ax.set_xlabel(xlabel)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+
+
+def plot_profiles(measurements, ax=None, *, x: str = "distance"):
+    """Reference and measured profiles (mm) of runs at several speeds, over
+    distance (m) or time (s): the seed's Figures 9 and 10."""
+    if x not in ("distance", "time"):
+        raise ValueError(f"x: expected 'distance' or 'time', got {x!r}")
+    fig, ax = _axes(ax)
+    first = measurements[0]
+    if x == "distance":
+        ax.plot(first.reference.distance, first.reference.elevation * 1e3, color="k", lw=1.6, label="reference (true, filtered)")
+    for m in measurements:
+        xs = m.measured.distance if x == "distance" else m.measured.distance / (m.speed_kmh / 3.6)
+        if x == "time":
+            ax.plot(m.reference.distance / (m.speed_kmh / 3.6), m.reference.elevation * 1e3, color="k", lw=1.4)
+        ax.plot(xs, m.measured.elevation * 1e3, lw=0.9, ls="--", label=f"measured, {m.speed_kmh:g} km/h")
+    ax.set_ylabel("profile (mm)")
+    _mm(ax, "distance (m)" if x == "distance" else "time (s)")
+    return fig
+
+
+def plot_error(measurements, ax=None):
+    """Measured minus reference (mm) over distance (m): the seed's Figure 10."""
+    from .analysis import common
+
+    fig, ax = _axes(ax)
+    for m in measurements:
+        s, a, b = common(m.measured, m.reference)
+        ax.plot(s, (a - b) * 1e3, lw=0.8, label=f"{m.speed_kmh:g} km/h")
+    ax.axhline(0.0, color="k", lw=0.6)
+    ax.set_ylabel("error (mm)")
+    _mm(ax, "distance (m)")
+    return fig
+
+
+def plot_psd(measurement, ax=None):
+    """Displacement PSD (m^3, Welch) of measured and reference against
+    wavelength (m): the frequency-domain view of the seed's Figure 11."""
+    from .analysis import profile_psd
+
+    fig, ax = _axes(ax)
+    for prof, label, style in ((measurement.reference, "reference", "-"), (measurement.measured, "measured", "--")):
+        n, g = profile_psd(prof)
+        keep = n > 0
+        ax.loglog(1.0 / n[keep], g[keep], ls=style, label=f"{label}, {measurement.speed_kmh:g} km/h")
+    ax.invert_xaxis()
+    ax.set_ylabel("PSD (m³/(cycle/m))")
+    _mm(ax, "wavelength (m)")
+    return fig
+
+
+def plot_transfer(measurement, fig=None):
+    """Gain, phase and coherence of measured over reference against
+    wavelength (m). Returns the figure."""
+    import matplotlib.pyplot as plt
+
+    from .analysis import transfer_function
+
+    if fig is None:
+        fig = plt.figure(figsize=(9, 7), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    tf = transfer_function(measurement.measured, measurement.reference)
+    # Where the road has (almost) no content the ratio is noise: not drawn.
+    keep = (tf.frequency > 0) & (tf.reference_psd > 1e-6 * tf.reference_psd.max())
+    lam = tf.wavelength[keep]
+    axes[0].semilogx(lam, tf.gain[keep])
+    axes[0].set_ylabel("gain (-)")
+    axes[1].semilogx(lam, tf.phase_deg[keep])
+    axes[1].set_ylabel("phase (deg)")
+    axes[2].semilogx(lam, tf.coherence[keep])
+    axes[2].set_ylabel("coherence (-)")
+    axes[2].set_xlabel("wavelength (m)")
+    axes[0].set_title(f"measured / reference at {measurement.speed_kmh:g} km/h")
+    for a in axes:
+        a.grid(True, which="both", alpha=0.3)
+    axes[2].invert_xaxis()
+    return fig
+
+
+def plot_speed_metric(summary, metric: str, ax=None, *, paper: dict | None = None, label: str | None = None):
+    """A metric's median and 5-95 % band over speed from a study summary
+    table (the seed's Figures 12 and 13), with the paper's values if given."""
+    fig, ax = _axes(ax)
+    v = summary["speed_kmh"]
+    ax.plot(v, summary[metric], "o-", label=f"rpms median ({label or metric})")
+    lo, hi = f"{metric}_p5", f"{metric}_p95"
+    if lo in summary and hi in summary:
+        ax.fill_between(v, summary[lo], summary[hi], alpha=0.25, label="rpms 5-95 %")
+    if paper:
+        ax.plot(list(paper), list(paper.values()), "s--", color="r", label="seed paper")
+    ax.set_ylabel(label or metric)
+    _mm(ax, "speed (km/h)")
+    return fig

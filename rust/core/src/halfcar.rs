@@ -107,6 +107,12 @@ impl HalfCar {
         ]
     }
 
+    /// State-space input column of a vertical force (per newton) on the body
+    /// `offset` m ahead of the CG: it pushes the body and pitches it.
+    pub fn body_force_column(&self, offset: f64) -> [f64; 8] {
+        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 / self.m3, offset / self.i_pitch]
+    }
+
     /// Matrices of DESIGN.md section 2 (with the lever arms the paper omits).
     pub fn second_order(&self) -> SecondOrder {
         let (a, b) = (self.a, self.b);
@@ -182,6 +188,10 @@ impl VehicleModel<8, 2> for HalfCar {
             sf + self.kf1 * (y[0] - x[0]) + self.cf1 * (ydot[0] - x[4]),
             sr + self.kr1 * (y[1] - x[1]) + self.cr1 * (ydot[1] - x[5]),
         ]
+    }
+
+    fn body_point(&self, x: &[f64; 8], acc: &[f64], offset: f64) -> [f64; 3] {
+        [x[2] + offset * x[3], acc[2] + offset * acc[3], x[3]]
     }
 
     fn suspension_deflections(&self, x: &[f64; 8]) -> [f64; 2] {

@@ -203,27 +203,12 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
         }
     }
 
-    /// First-order hold: with `u(t) = u0 + w t` over the step, the augmented
-    /// system `[x, u, w]' = [[A, B, E], [0, 0, I], [0, 0, 0]] [x, u, w]` is
-    /// autonomous, so `x(h) = Phi x0 + P u0 + Q w` from one matrix
-    /// exponential; `w = (u1 - u0)/h` gives `G0 = P - Q/h`, `G1 = Q/h`.
     fn exact_map(a: &DMatrix<f64>, b: &DMatrix<f64>, e: &DMatrix<f64>, dt: f64) -> Result<Self> {
-        let n = S + 2 * U;
-        let mut aug = DMatrix::zeros(n, n);
-        aug.view_mut((0, 0), (S, S)).copy_from(a);
-        aug.view_mut((0, S), (S, U)).copy_from(b);
-        aug.view_mut((0, S + U), (S, U)).copy_from(e);
-        aug.view_mut((S, S + U), (U, U)).fill_with_identity();
-        let ex = (aug * dt).exp();
-        if ex.iter().any(|v| !v.is_finite()) {
-            return Err(Error::Numerical("matrix exponential overflowed".into()));
-        }
+        let (phi, g0, g1) = foh_discretise(a, b, e, dt)?;
         Ok(DiscreteMap {
-            phi: std::array::from_fn(|j| std::array::from_fn(|i| ex[(i, j)])),
-            g0: std::array::from_fn(|j| {
-                std::array::from_fn(|i| ex[(i, S + j)] - ex[(i, S + U + j)] / dt)
-            }),
-            g1: std::array::from_fn(|j| std::array::from_fn(|i| ex[(i, S + U + j)] / dt)),
+            phi: std::array::from_fn(|j| std::array::from_fn(|i| phi[(i, j)])),
+            g0: std::array::from_fn(|j| std::array::from_fn(|i| g0[(i, j)])),
+            g1: std::array::from_fn(|j| std::array::from_fn(|i| g1[(i, j)])),
             dt,
             method: Method::Exact,
         })
@@ -291,4 +276,35 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
         }
         Ok(())
     }
+}
+
+/// Exact discretisation of `x' = A x + B u + E u'` for an input linear over
+/// each step of `dt` (first-order hold): returns `(Phi, G0, G1)` with
+/// `x[k+1] = Phi x[k] + G0 u[k] + G1 u[k+1]`.
+///
+/// With `u(t) = u0 + w t` over the step, the augmented system
+/// `[x, u, w]' = [[A, B, E], [0, 0, I], [0, 0, 0]] [x, u, w]` is autonomous,
+/// so `x(h) = Phi x0 + P u0 + Q w` from one matrix exponential; `w = (u1 -
+/// u0)/h` gives `G0 = P - Q/h`, `G1 = Q/h`.
+pub fn foh_discretise(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    e: &DMatrix<f64>,
+    dt: f64,
+) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>)> {
+    let (s, u) = (a.nrows(), b.ncols());
+    let n = s + 2 * u;
+    let mut aug = DMatrix::zeros(n, n);
+    aug.view_mut((0, 0), (s, s)).copy_from(a);
+    aug.view_mut((0, s), (s, u)).copy_from(b);
+    aug.view_mut((0, s + u), (s, u)).copy_from(e);
+    aug.view_mut((s, s + u), (u, u)).fill_with_identity();
+    let ex = (aug * dt).exp();
+    if ex.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Numerical("matrix exponential overflowed".into()));
+    }
+    let phi = ex.view((0, 0), (s, s)).into_owned();
+    let p = ex.view((0, s), (s, u)).into_owned();
+    let q = ex.view((0, s + u), (s, u)).into_owned() / dt;
+    Ok((phi, p - &q, q))
 }

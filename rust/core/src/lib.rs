@@ -5,17 +5,23 @@
 //! ([`Simulator`]). All quantities are SI: m, s, kg, N, rad.
 
 pub mod error;
+pub mod filter;
 pub mod halfcar;
 pub mod integrate;
+pub mod measure;
 pub mod model;
 pub mod quartercar;
+pub mod sensors;
 pub mod simulate;
 
 pub use error::{Error, Result};
 /// Re-exported so the bindings use the same matrix types.
 pub use nalgebra;
 pub use halfcar::HalfCar;
-pub use integrate::{rk4_max_stable_step, rk4_step, DiscreteMap, Method};
+pub use filter::Sos;
+pub use integrate::{foh_discretise, rk4_max_stable_step, rk4_step, DiscreteMap, Method};
+pub use measure::{sensor_truth, Chain, Profile};
 pub use model::{eigenvalues, modes, LinearSystem, Mode, SecondOrder, VehicleModel, GRAVITY};
 pub use quartercar::QuarterCar;
-pub use simulate::{simulate, Response, Simulator};
+pub use sensors::{run_rng, Draw, Readings, SensorSpec, SensorTruth, Sensors, DRAWN_TERMS};
+pub use simulate::{forced_response, simulate, Response, Simulator};

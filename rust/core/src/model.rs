@@ -81,6 +81,11 @@ pub trait VehicleModel<const S: usize, const U: usize>: Send + Sync {
     /// positive when the suspension is longer than at rest).
     fn suspension_deflections(&self, x: &[f64; S]) -> [f64; U];
 
+    /// Vertical displacement (m), vertical acceleration (m/s^2) and pitch
+    /// (rad) of the body point `offset` m ahead of the centre of gravity,
+    /// from state `x` and the accelerations `acc` of the position states.
+    fn body_point(&self, x: &[f64; S], acc: &[f64], offset: f64) -> [f64; 3];
+
     /// Static equilibrium on constant road heights `y0`: solves
     /// `A x = -B y0` (the `E` term vanishes as `y0' = 0`).
     fn static_state(&self, y0: &[f64; U]) -> Result<[f64; S]> {

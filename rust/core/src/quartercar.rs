@@ -46,6 +46,11 @@ impl QuarterCar {
         check_non_negative("ct", self.ct)
     }
 
+    /// State-space input column of a vertical force (per newton) on the body.
+    pub fn body_force_column(&self) -> [f64; 4] {
+        [0.0, 0.0, 0.0, 1.0 / self.ms]
+    }
+
     pub fn second_order(&self) -> SecondOrder {
         let pattern = |t: f64, s: f64| DMatrix::from_row_slice(2, 2, &[t + s, -s, -s, s]);
         SecondOrder {
@@ -81,6 +86,11 @@ impl VehicleModel<4, 1> for QuarterCar {
     fn tyre_forces(&self, x: &[f64; 4], y: &[f64; 1], ydot: &[f64; 1]) -> [f64; 1] {
         let static_load = (self.ms + self.mu) * GRAVITY;
         [static_load + self.kt * (y[0] - x[0]) + self.ct * (ydot[0] - x[2])]
+    }
+
+    /// A quarter car has one body point: `offset` is ignored.
+    fn body_point(&self, x: &[f64; 4], acc: &[f64], _offset: f64) -> [f64; 3] {
+        [x[1], acc[1], 0.0]
     }
 
     fn suspension_deflections(&self, x: &[f64; 4]) -> [f64; 1] {

@@ -5,15 +5,17 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use rpms_core::nalgebra::DMatrix;
+use rpms_core::sensors::{read, run_rng};
 use rpms_core::{
-    modes, rk4_max_stable_step, DiscreteMap, HalfCar, Method, QuarterCar, Response, Simulator,
-    VehicleModel,
+    forced_response, modes, rk4_max_stable_step, sensor_truth, Chain, DiscreteMap, Draw, HalfCar,
+    Method, Profile, QuarterCar, Readings, Response, SensorSpec, SensorTruth, Simulator, Sos,
+    VehicleModel, DRAWN_TERMS,
 };
 
 /// The core's one error type becomes `ValueError`; its message names the
@@ -249,6 +251,383 @@ fn simulate_states<'py>(
     })
 }
 
+// ------------------------------------------------------------ measuring
+
+fn vec1(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
+    a.as_array().to_vec()
+}
+
+fn arr1<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    v.into_pyarray(py)
+}
+
+fn sos_of(name: &str, a: &PyReadonlyArray2<'_, f64>) -> PyResult<Sos> {
+    let view = a.as_array();
+    if view.ncols() != 6 {
+        return Err(PyValueError::new_err(format!("{name}: expected shape (n_sections, 6), got {:?}", view.shape())));
+    }
+    let sections = view.rows().into_iter().map(|r| std::array::from_fn(|i| r[i])).collect();
+    Sos::new(name, sections).map_err(to_py)
+}
+
+/// `("fixed", v)`, `("uniform", low, high)` or `("normal", mean, sd, low, high)`.
+fn draw_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Draw> {
+    let bad = || PyTypeError::new_err(format!(
+        "{name}: expected ('fixed', v), ('uniform', low, high) or ('normal', mean, sd, low, high)"
+    ));
+    let (kind, rest): (String, Vec<f64>) = if let Ok((k, v)) = obj.extract::<(String, f64)>() {
+        (k, vec![v])
+    } else if let Ok((k, a, b)) = obj.extract::<(String, f64, f64)>() {
+        (k, vec![a, b])
+    } else if let Ok((k, a, b, c, d)) = obj.extract::<(String, f64, f64, f64, f64)>() {
+        (k, vec![a, b, c, d])
+    } else {
+        return Err(bad());
+    };
+    let d = match (kind.as_str(), rest.as_slice()) {
+        ("fixed", [v]) => Draw::Fixed(*v),
+        ("uniform", [low, high]) => Draw::Uniform { low: *low, high: *high },
+        ("normal", [mean, sd, low, high]) => Draw::Normal { mean: *mean, sd: *sd, low: *low, high: *high },
+        _ => return Err(bad()),
+    };
+    d.validate(name).map_err(to_py)?;
+    Ok(d)
+}
+
+/// Sensor specification with every error term drawn per run (SI units).
+#[pyclass(frozen, name = "SensorSpec", module = "rpms._core")]
+struct PySensorSpec(SensorSpec);
+
+#[pymethods]
+impl PySensorSpec {
+    #[new]
+    #[pyo3(signature = (*, acc_scale_error, acc_bias, acc_noise_sd, acc_full_scale, acc_resolution,
+        acc_bandwidth_hz, laser_standoff, laser_scale_error, laser_noise_sd, laser_resolution,
+        laser_range_min, laser_range_max, encoder_scale_error))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        acc_scale_error: &Bound<'_, PyAny>, acc_bias: &Bound<'_, PyAny>, acc_noise_sd: &Bound<'_, PyAny>,
+        acc_full_scale: f64, acc_resolution: f64, acc_bandwidth_hz: f64,
+        laser_standoff: f64, laser_scale_error: &Bound<'_, PyAny>, laser_noise_sd: &Bound<'_, PyAny>,
+        laser_resolution: f64, laser_range_min: f64, laser_range_max: f64,
+        encoder_scale_error: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let spec = SensorSpec {
+            acc_scale_error: draw_of("acc_scale_error", acc_scale_error)?,
+            acc_bias: draw_of("acc_bias", acc_bias)?,
+            acc_noise_sd: draw_of("acc_noise_sd", acc_noise_sd)?,
+            acc_full_scale,
+            acc_resolution,
+            acc_bandwidth_hz,
+            laser_standoff,
+            laser_scale_error: draw_of("laser_scale_error", laser_scale_error)?,
+            laser_noise_sd: draw_of("laser_noise_sd", laser_noise_sd)?,
+            laser_resolution,
+            laser_range_min,
+            laser_range_max,
+            encoder_scale_error: draw_of("encoder_scale_error", encoder_scale_error)?,
+        };
+        spec.validate().map_err(to_py)?;
+        Ok(PySensorSpec(spec))
+    }
+
+    /// Names of the drawn terms, in the column order of `draws` arrays.
+    #[staticmethod]
+    fn drawn_terms() -> Vec<&'static str> {
+        DRAWN_TERMS.to_vec()
+    }
+}
+
+/// Settings of the measuring algorithm (see `rpms.MeasuringAlgorithm`).
+#[pyclass(frozen, name = "Chain", module = "rpms._core")]
+struct PyChain(Chain);
+
+#[pymethods]
+impl PyChain {
+    #[new]
+    #[pyo3(signature = (*, gravity, dx, detrend_degree, highpass, lowpass, padlen))]
+    fn new(
+        gravity: f64,
+        dx: f64,
+        detrend_degree: usize,
+        highpass: PyReadonlyArray2<'_, f64>,
+        lowpass: Option<PyReadonlyArray2<'_, f64>>,
+        padlen: usize,
+    ) -> PyResult<Self> {
+        let chain = Chain {
+            gravity,
+            dx,
+            detrend_degree,
+            highpass: sos_of("highpass", &highpass)?,
+            lowpass: lowpass.map(|l| sos_of("lowpass", &l)).transpose()?,
+            padlen,
+        };
+        chain.validate().map_err(to_py)?;
+        Ok(PyChain(chain))
+    }
+}
+
+fn profile_tuple<'py>(py: Python<'py>, p: Profile) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+    (arr1(py, p.distance), arr1(py, p.elevation))
+}
+
+/// Sensor truth of a run: `(specific_force, laser_distance)`, from the
+/// run's states (n, S) and position accelerations (n, S/2).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn sensor_truth_of<'py>(
+    py: Python<'py>,
+    vehicle: &Bound<'py, PyAny>,
+    states: PyReadonlyArray2<'py, f64>,
+    accelerations: PyReadonlyArray2<'py, f64>,
+    offset: f64,
+    road_under_sensor: PyReadonlyArray1<'py, f64>,
+    standoff: f64,
+    gravity: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let road = vec1(&road_under_sensor);
+    let n = road.len();
+    let truth = with_model!(vehicle, m => {
+        let states = states.as_array();
+        let acc = accelerations.as_array();
+        let dof = states.ncols() / 2;
+        if states.nrows() != n || acc.nrows() != n || acc.ncols() != dof {
+            return Err(PyValueError::new_err("states: rows of states, accelerations and road_under_sensor differ"));
+        }
+        let mut resp: Response<_, _> = Response::default();
+        resp.states = inputs_rows(&states)?;
+        resp.accelerations = acc.iter().copied().collect();
+        let grid: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        detached(py, move || sensor_truth(&m, &resp, &grid, &grid, offset, &road, standoff, gravity))?
+    });
+    Ok((arr1(py, truth.specific_force), arr1(py, truth.laser_distance)))
+}
+
+fn inputs_rows<const N: usize>(a: &numpy::ndarray::ArrayView2<'_, f64>) -> PyResult<Vec<[f64; N]>> {
+    if a.ncols() != N {
+        return Err(PyValueError::new_err(format!("states: expected {N} columns, got {}", a.ncols())));
+    }
+    Ok(a.rows().into_iter().map(|r| std::array::from_fn(|i| r[i])).collect())
+}
+
+fn truth_of(
+    specific_force: &PyReadonlyArray1<'_, f64>,
+    laser_distance: &PyReadonlyArray1<'_, f64>,
+    time: &PyReadonlyArray1<'_, f64>,
+    distance: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<SensorTruth> {
+    let t = SensorTruth {
+        specific_force: vec1(specific_force),
+        laser_distance: vec1(laser_distance),
+        time: vec1(time),
+        distance: vec1(distance),
+    };
+    let n = t.specific_force.len();
+    if t.laser_distance.len() != n || t.time.len() != n || t.distance.len() != n {
+        return Err(PyValueError::new_err("laser_distance: truth arrays must all have the same length"));
+    }
+    Ok(t)
+}
+
+fn readings_dict<'py>(py: Python<'py>, r: Readings) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("acceleration", arr1(py, r.acceleration))?;
+    d.set_item("laser", arr1(py, r.laser))?;
+    d.set_item("time", arr1(py, r.time))?;
+    d.set_item("distance", arr1(py, r.distance))?;
+    d.set_item("acc_saturated", r.acc_saturated)?;
+    d.set_item("laser_out_of_range", r.laser_out_of_range)?;
+    Ok(d)
+}
+
+/// Sensor readings of run `run` of a study seeded `seed`, with the drawn
+/// terms: `(readings, draws)`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn read_sensors<'py>(
+    py: Python<'py>,
+    specific_force: PyReadonlyArray1<'py, f64>,
+    laser_distance: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+    spec: &Bound<'py, PySensorSpec>,
+    seed: u64,
+    run: u64,
+) -> PyResult<(Bound<'py, PyDict>, Vec<f64>)> {
+    let truth = truth_of(&specific_force, &laser_distance, &time, &distance)?;
+    let spec = spec.get().0.clone();
+    let (r, drawn) = detached(py, move || {
+        let mut rng = run_rng(seed, run);
+        let sensors = spec.draw(&mut rng);
+        Ok((read(&truth, &sensors, &mut rng), sensors.drawn().to_vec()))
+    })?;
+    Ok((readings_dict(py, r)?, drawn))
+}
+
+/// Runs `runs` (indices) of draw, read and measure on one sensor truth.
+/// Returns a dict: `distance`/`elevation` (lists of arrays, one per run),
+/// `draws` (runs, terms), `acc_saturated`, `laser_out_of_range`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn measure_runs<'py>(
+    py: Python<'py>,
+    specific_force: PyReadonlyArray1<'py, f64>,
+    laser_distance: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+    spec: &Bound<'py, PySensorSpec>,
+    chain: &Bound<'py, PyChain>,
+    seed: u64,
+    runs: Vec<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let truth = truth_of(&specific_force, &laser_distance, &time, &distance)?;
+    let spec = spec.get().0.clone();
+    let chain = chain.get().0.clone();
+    let results = detached(py, move || {
+        runs.iter()
+            .map(|&run| {
+                let mut rng = run_rng(seed, run);
+                let sensors = spec.draw(&mut rng);
+                let r = read(&truth, &sensors, &mut rng);
+                let counts = (r.acc_saturated, r.laser_out_of_range);
+                Ok((chain.measure(&r)?, sensors.drawn(), counts))
+            })
+            .collect::<rpms_core::Result<Vec<_>>>()
+    })?;
+    let d = PyDict::new(py);
+    let mut dist = Vec::new();
+    let mut elev = Vec::new();
+    let mut draws = Vec::new();
+    let mut sat = Vec::new();
+    let mut oor = Vec::new();
+    for (p, drawn, (s, o)) in results {
+        let (a, b) = profile_tuple(py, p);
+        dist.push(a);
+        elev.push(b);
+        draws.push(drawn);
+        sat.push(s);
+        oor.push(o);
+    }
+    d.set_item("distance", dist)?;
+    d.set_item("elevation", elev)?;
+    d.set_item("draws", rows(py, draws))?;
+    d.set_item("acc_saturated", sat)?;
+    d.set_item("laser_out_of_range", oor)?;
+    Ok(d)
+}
+
+/// The measuring algorithm on logged readings: `(distance, elevation)`.
+#[pyfunction]
+fn chain_measure<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    acceleration: PyReadonlyArray1<'py, f64>,
+    laser: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let r = Readings {
+        acceleration: vec1(&acceleration),
+        laser: vec1(&laser),
+        time: vec1(&time),
+        distance: vec1(&distance),
+        ..Readings::default()
+    };
+    let chain = chain.get().0.clone();
+    let p = detached(py, move || chain.measure(&r))?;
+    Ok(profile_tuple(py, p))
+}
+
+/// Detrend, resample and filter a raw profile (the reference chain).
+#[pyfunction]
+fn chain_finish<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    raw: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let (raw, t, s) = (vec1(&raw), vec1(&time), vec1(&distance));
+    let chain = chain.get().0.clone();
+    let p = detached(py, move || chain.finish(&raw, &t, &s))?;
+    Ok(profile_tuple(py, p))
+}
+
+/// scipy-compatible `sosfilt` (zero initial state) and `sosfiltfilt`
+/// (odd extension of `padlen`), for testing the core's filters.
+#[pyfunction]
+#[pyo3(signature = (sos, x, padlen = None))]
+fn sos_filter<'py>(
+    py: Python<'py>,
+    sos: PyReadonlyArray2<'py, f64>,
+    x: PyReadonlyArray1<'py, f64>,
+    padlen: Option<usize>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let sos = sos_of("sos", &sos)?;
+    let mut x = vec1(&x);
+    let y = detached(py, move || match padlen {
+        None => {
+            sos.filter_in_place(&mut x, None);
+            Ok(x)
+        }
+        Some(p) => sos.filtfilt(&x, p),
+    })?;
+    Ok(arr1(py, y))
+}
+
+/// The core's double integration and detrending, for testing.
+#[pyfunction]
+fn double_integrate<'py>(
+    py: Python<'py>,
+    acc: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (a, t) = (vec1(&acc), vec1(&time));
+    if a.len() != t.len() {
+        return Err(PyValueError::new_err("time: must have as many samples as acc"));
+    }
+    Ok(arr1(py, rpms_core::filter::double_integrate(&a, &t)))
+}
+
+#[pyfunction]
+fn detrend<'py>(
+    py: Python<'py>,
+    x: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    degree: usize,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (x, t) = (vec1(&x), vec1(&time));
+    if x.len() != t.len() {
+        return Err(PyValueError::new_err("time: must have as many samples as x"));
+    }
+    Ok(arr1(py, rpms_core::filter::detrend(&x, &t, degree).map_err(to_py)?))
+}
+
+/// Response on a flat road to a vertical force (N per sample) on the body
+/// `offset` m ahead of the CG (ignored for a quarter car).
+#[pyfunction]
+fn body_force_response<'py>(
+    py: Python<'py>,
+    vehicle: &Bound<'py, PyAny>,
+    force: PyReadonlyArray1<'py, f64>,
+    dt: f64,
+    offset: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let f = vec1(&force);
+    match vehicle_of(vehicle)? {
+        Vehicle::Half(m) => {
+            let col = m.body_force_column(offset);
+            let r = detached(py, move || forced_response(&m, &col, &f, dt))?;
+            response_dict(py, r)
+        }
+        Vehicle::Quarter(m) => {
+            let col = m.body_force_column();
+            let r = detached(py, move || forced_response(&m, &col, &f, dt))?;
+            response_dict(py, r)
+        }
+    }
+}
+
 /// Raises a Rust panic inside the core call path (tests the guard).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -268,6 +647,17 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(step_map, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_states, m)?)?;
+    m.add_class::<PySensorSpec>()?;
+    m.add_class::<PyChain>()?;
+    m.add_function(wrap_pyfunction!(sensor_truth_of, m)?)?;
+    m.add_function(wrap_pyfunction!(read_sensors, m)?)?;
+    m.add_function(wrap_pyfunction!(measure_runs, m)?)?;
+    m.add_function(wrap_pyfunction!(chain_measure, m)?)?;
+    m.add_function(wrap_pyfunction!(chain_finish, m)?)?;
+    m.add_function(wrap_pyfunction!(sos_filter, m)?)?;
+    m.add_function(wrap_pyfunction!(double_integrate, m)?)?;
+    m.add_function(wrap_pyfunction!(detrend, m)?)?;
+    m.add_function(wrap_pyfunction!(body_force_response, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
     Ok(())
 }

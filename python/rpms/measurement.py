@@ -1,0 +1,184 @@
+"""A measuring system driven over a known road: vehicle, sensors, algorithm,
+and the measured profile beside its reference."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from .analysis import Comparison, compare
+from .measuring import MeasuringAlgorithm, Profile
+from .road import Road
+from .sensors import Sensors
+from .simulation import SimulationResult, simulate
+from .vehicles import HalfCar, QuarterCar
+
+
+@dataclass(frozen=True)
+class Readings:
+    """What a logger records, one value per encoder sample."""
+
+    acceleration: np.ndarray  #: accelerometer output, m/s^2
+    laser: np.ndarray  #: laser output, m
+    time: np.ndarray  #: s
+    distance: np.ndarray  #: reported distance, m
+    acc_saturated: int  #: samples clipped at full scale
+    laser_out_of_range: int  #: samples outside the measuring range
+
+    def to_pandas(self):
+        import pandas as pd
+
+        return pd.DataFrame({"time_s": self.time, "distance_m": self.distance,
+                             "acceleration_m_s2": self.acceleration, "laser_m": self.laser})
+
+
+@dataclass(frozen=True)
+class SensorTruth:
+    """What the sensors see during a run (before their errors)."""
+
+    specific_force: np.ndarray  #: along the body's vertical axis, m/s^2
+    laser_distance: np.ndarray  #: mount to road, m
+    road_under_sensor: np.ndarray  #: road elevation below the sensors, m
+    time: np.ndarray  #: s
+    distance: np.ndarray  #: true distance travelled, m
+
+
+def sensor_offset(vehicle, sensors: Sensors) -> float:
+    """Sensor position ahead of the CG, m (default: above the front axle)."""
+    if isinstance(vehicle, QuarterCar):
+        return 0.0
+    return vehicle.a if sensors.position is None else float(sensors.position)
+
+
+def sensor_truth(sim: SimulationResult, sensors: Sensors) -> SensorTruth:
+    """The sensors' view of a simulated run."""
+    vehicle = sim.vehicle
+    offset = sensor_offset(vehicle, sensors)
+    # The sensor rides (a - offset) behind the front axle.
+    behind_front = vehicle.a - offset if isinstance(vehicle, HalfCar) else 0.0
+    road = sim.road
+    where = sim.front_position - behind_front
+    if where[0] < road.start - 1e-9 or where[-1] > road.end + 1e-9:
+        raise ValueError(f"position: the sensors at {offset} m ahead of the CG leave the road during the run")
+    road_under = np.interp(where, road.distance, road.elevation)
+    f, h = _core.sensor_truth_of(vehicle._core_model, sim.states, sim.accelerations, offset,
+                                 road_under, sensors.laser.standoff, 9.80665)
+    return SensorTruth(f, h, road_under, sim.t, sim.distance)
+
+
+@dataclass(frozen=True, eq=False)
+class Measurement:
+    """One measuring run: the simulation, the sensors' draws and readings,
+    the measured profile and its reference (true road through the same
+    detrend and filters)."""
+
+    simulation: SimulationResult
+    sensors: Sensors
+    algorithm: MeasuringAlgorithm
+    seed: int
+    run: int
+    draws: dict[str, float]
+    readings: Readings
+    measured: Profile
+    reference: Profile
+
+    @property
+    def speed_kmh(self) -> float:
+        return self.simulation.speed_kmh
+
+    def compare(self, **kwargs) -> Comparison:
+        """Metrics of measured against reference (see :func:`rpms.compare`)."""
+        return compare(self.measured, self.reference, **kwargs)
+
+
+def _reference(algorithm: MeasuringAlgorithm, truth: SensorTruth) -> Profile:
+    return algorithm.reference(truth.road_under_sensor, truth.time, truth.distance)
+
+
+def simulate_measurement(
+    vehicle: HalfCar | QuarterCar,
+    road: Road,
+    speed_kmh: float,
+    *,
+    sensors: Sensors | None = None,
+    algorithm: MeasuringAlgorithm | None = None,
+    seed: int = 0,
+    run: int = 0,
+    method: str = "rk4",
+    distance: float | None = None,
+    substeps: int = 1,
+) -> Measurement:
+    """Drive ``vehicle`` over ``road`` with ``sensors`` (default: the seed
+    paper's, drawn for ``run`` of ``seed``) and measure the profile."""
+    sensors = Sensors.paper() if sensors is None else sensors
+    algorithm = algorithm or MeasuringAlgorithm()
+    _check_seed(seed, run)
+    sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps)
+    truth = sensor_truth(sim, sensors)
+    raw, drawn = _core.read_sensors(truth.specific_force, truth.laser_distance, truth.time, truth.distance,
+                                    sensors._spec(), seed, run)
+    readings = Readings(**raw)
+    measured = Profile(*_core.chain_measure(algorithm._chain, readings.acceleration, readings.laser,
+                                            readings.time, readings.distance), name="measured")
+    return Measurement(
+        simulation=sim,
+        sensors=sensors,
+        algorithm=algorithm,
+        seed=seed,
+        run=run,
+        draws=dict(zip(Sensors.drawn_terms(), drawn)),
+        readings=readings,
+        measured=measured,
+        reference=_reference(algorithm, truth),
+    )
+
+
+def _check_seed(seed, run):
+    for name, v in (("seed", seed), ("run", run)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+            raise TypeError(f"{name}: expected a non-negative integer, got {v!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class DrawSet:
+    """Many sensor draws over one simulated run (the vehicle's motion does
+    not depend on the sensors, so it is simulated once)."""
+
+    simulation: SimulationResult
+    reference: Profile
+    runs: np.ndarray  #: run indices
+    draws: np.ndarray  #: (runs, terms), columns ``Sensors.drawn_terms()``
+    measured: list[Profile]
+    acc_saturated: np.ndarray
+    laser_out_of_range: np.ndarray
+
+    def comparisons(self, **kwargs) -> list[Comparison]:
+        return [compare(m, self.reference, **kwargs) for m in self.measured]
+
+
+def measure_draws(
+    sim: SimulationResult,
+    sensors: Sensors,
+    algorithm: MeasuringAlgorithm,
+    *,
+    seed: int,
+    runs,
+) -> DrawSet:
+    """Measured profiles of ``runs`` (indices) over the simulated run ``sim``."""
+    runs = np.asarray(list(runs), dtype=np.uint64)
+    _check_seed(seed, 0)
+    truth = sensor_truth(sim, sensors)
+    out = _core.measure_runs(truth.specific_force, truth.laser_distance, truth.time, truth.distance,
+                             sensors._spec(), algorithm._chain, seed, [int(r) for r in runs])
+    measured = [Profile(d, z, name=f"run {r}") for d, z, r in zip(out["distance"], out["elevation"], runs)]
+    return DrawSet(
+        simulation=sim,
+        reference=_reference(algorithm, truth),
+        runs=runs,
+        draws=out["draws"],
+        measured=measured,
+        acc_saturated=np.asarray(out["acc_saturated"]),
+        laser_out_of_range=np.asarray(out["laser_out_of_range"]),
+    )

@@ -1,0 +1,180 @@
+"""The profile-measuring algorithm and the profiles it produces.
+
+``rpms.measure`` turns accelerometer and laser readings into a road profile
+on a 1 cm grid; the steps (run in the Rust core) are
+
+1. gravity removal, ``a = reading - g``;
+2. double integration of ``a`` in time (first-order hold, from rest);
+3. subtraction of the laser height, ``raw = z - h``;
+4. removal of the least-squares quadratic in time, which takes out exactly
+   the unknown initial position and velocity and a constant accelerometer
+   bias (``b t^2 / 2``) at constant speed;
+5. resampling onto a uniform grid of reported distance;
+6. a zero-phase Butterworth high-pass in the distance domain (cut-off given
+   as a wavelength, designed here with scipy, run in Rust as second-order
+   sections forwards and backwards with odd extension), optionally a
+   low-pass.
+
+The result does not depend on speed: every filter acts on distance. Steps 4
+to 6 applied to the true road give the reference a measurement is compared
+with (:meth:`MeasuringAlgorithm.reference`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.signal import butter
+
+from . import _checks, _core
+from .sensors import G
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A profile on a uniform distance grid: ``distance`` (m) and
+    ``elevation`` (m)."""
+
+    distance: np.ndarray
+    elevation: np.ndarray
+    name: str = "profile"
+
+    @property
+    def dx(self) -> float:
+        return float(self.distance[1] - self.distance[0])
+
+    @property
+    def length(self) -> float:
+        return float(self.distance[-1] - self.distance[0])
+
+    def to_road(self):
+        """As an :class:`rpms.Road` (e.g. to drive another model over it)."""
+        from .road import Road
+
+        return Road(self.distance, self.elevation, name=self.name)
+
+    def to_pandas(self):
+        import pandas as pd
+
+        return pd.DataFrame({"distance_m": self.distance, "elevation_m": self.elevation})
+
+
+@dataclass(frozen=True)
+class MeasuringAlgorithm:
+    """Settings of the measuring algorithm (see the module docstring).
+
+    ``cutoff_wavelength`` (m): high-pass cut-off, applied identically to
+    the true profile for comparisons. ``order``: Butterworth order of each
+    pass (the zero-phase result has twice the roll-off). ``padlen``: odd
+    extension at each end, samples (None: one cut-off wavelength).
+    """
+
+    cutoff_wavelength: float = 20.0
+    order: int = 4
+    lowpass_wavelength: float | None = None
+    dx: float = 0.01
+    detrend_degree: int = 2
+    padlen: int | None = None
+    gravity: float = G
+    _chain: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        dx = _checks.positive("dx", self.dx)
+        cut = _checks.positive("cutoff_wavelength", self.cutoff_wavelength)
+        if cut <= 2 * dx:
+            raise ValueError(
+                f"cutoff_wavelength: {cut} m is at or beyond the Nyquist limit (2 dx = {2 * dx} m)"
+            )
+        if isinstance(self.order, bool) or not isinstance(self.order, (int, np.integer)) or not 1 <= self.order <= 10:
+            raise ValueError(f"order: must be an integer from 1 to 10, got {self.order!r}")
+        if not isinstance(self.detrend_degree, (int, np.integer)) or not 0 <= self.detrend_degree <= 3:
+            raise ValueError(f"detrend_degree: must be 0 to 3, got {self.detrend_degree!r}")
+        fs = 1.0 / dx
+        hp = butter(self.order, 1.0 / cut, btype="highpass", fs=fs, output="sos")
+        lp = None
+        if self.lowpass_wavelength is not None:
+            lw = _checks.positive("lowpass_wavelength", self.lowpass_wavelength)
+            if lw <= 2 * dx:
+                raise ValueError(f"lowpass_wavelength: {lw} m is at or beyond the Nyquist limit (2 dx = {2 * dx} m)")
+            if lw >= cut:
+                raise ValueError(f"lowpass_wavelength: {lw} m must be shorter than cutoff_wavelength {cut} m")
+            lp = butter(self.order, 1.0 / lw, btype="lowpass", fs=fs, output="sos")
+        pad = int(round(cut / dx)) if self.padlen is None else self.padlen
+        if isinstance(pad, bool) or pad < 0:
+            raise ValueError(f"padlen: must be a non-negative integer, got {self.padlen!r}")
+        chain = _core.Chain(
+            gravity=_checks.positive("gravity", self.gravity),
+            dx=dx,
+            detrend_degree=int(self.detrend_degree),
+            highpass=np.ascontiguousarray(hp),
+            lowpass=None if lp is None else np.ascontiguousarray(lp),
+            padlen=int(pad),
+        )
+        object.__setattr__(self, "_chain", chain)
+
+    @property
+    def highpass_sos(self) -> np.ndarray:
+        return butter(self.order, 1.0 / self.cutoff_wavelength, btype="highpass", fs=1.0 / self.dx, output="sos")
+
+    def reference(self, elevation, time, distance, *, name: str = "reference") -> Profile:
+        """Steps 4 to 6 applied to the true road ``elevation`` (m) under the
+        sensor at each sample's ``time`` (s) and true ``distance`` (m)."""
+        d, z = _core.chain_finish(self._chain, _arr("elevation", elevation), _arr("time", time),
+                                  _arr("distance", distance))
+        return Profile(d, z, name=name)
+
+
+def _arr(name: str, v) -> np.ndarray:
+    return _checks.vector(name, v, min_len=2)
+
+
+def _cumulative(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    from scipy.integrate import cumulative_trapezoid
+
+    return cumulative_trapezoid(y, x, initial=0.0)
+
+
+def measure(
+    acceleration,
+    laser_height,
+    *,
+    distance=None,
+    time=None,
+    speed_mps=None,
+    algorithm: MeasuringAlgorithm | None = None,
+    name: str = "measured",
+) -> Profile:
+    """The measured profile on a uniform grid (``algorithm.dx``, 1 cm) from
+    logged readings.
+
+    ``acceleration``: accelerometer output, m/s^2 (specific force, gravity
+    included). ``laser_height``: laser output, m. Sampling: give any two of
+    ``distance`` (m), ``time`` (s) and ``speed_mps`` (m/s, a number or one
+    value per sample); the third follows.
+    """
+    alg = algorithm or MeasuringAlgorithm()
+    acc = _arr("acceleration", acceleration)
+    h = _arr("laser_height", laser_height)
+    n = acc.size
+    if h.size != n:
+        raise ValueError(f"laser_height: has {h.size} samples, acceleration has {n}")
+    given = [v is not None for v in (distance, time, speed_mps)]
+    if sum(given) < 2:
+        raise ValueError("distance: give two of distance (m), time (s) and speed_mps (m/s)")
+    speed = None
+    if speed_mps is not None:
+        speed = np.broadcast_to(np.asarray(speed_mps, dtype=float), (n,)).copy()
+        if not np.all(np.isfinite(speed)) or np.any(speed <= 0):
+            raise ValueError("speed_mps: must be finite and positive")
+    t = None if time is None else _arr("time", time)
+    s = None if distance is None else _arr("distance", distance)
+    for nm, v in (("time", t), ("distance", s)):
+        if v is not None and v.size != n:
+            raise ValueError(f"{nm}: has {v.size} samples, acceleration has {n}")
+    if t is None:
+        t = _cumulative(1.0 / speed, s)
+    if s is None:
+        s = _cumulative(speed, t)
+    d, z = _core.chain_measure(alg._chain, acc, h, t, s)
+    return Profile(d, z, name=name)

@@ -1,0 +1,385 @@
+"""The seed paper's study, reproduced and extended: ``rpms paper``.
+
+The paper's car with the paper's sensor errors over a 25 m ISO 8608 patch
+(the same road at every speed), at every 10 km/h from 10 to 100, with a
+Monte Carlo sample of sensor-error draws at each speed. Draw ``i`` uses run
+index ``i`` at every speed (the same sensor unit driven at each speed).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from . import _checks
+from .measurement import Measurement, measure_draws, simulate_measurement
+from .measuring import MeasuringAlgorithm
+from .road import ISO_8608_GD_N0, Road
+from .sensors import Accelerometer, DistanceEncoder, LaserSensor, Normal, Sensors, Uniform
+from .simulation import METHODS, simulate
+from .vehicles import HalfCar
+
+#: The seed's Table 4 (distance domain) and Table 5 (frequency domain).
+PAPER_TABLE_4 = {30: (0.9012, 97.175), 60: (0.9443, 97.039), 100: (0.9484, 97.027)}
+PAPER_TABLE_5 = {30: (0.3684, 97.18), 60: (0.3891, 97.05), 100: (0.3923, 97.03)}
+#: The seed's agreement at 10 km/h (its Figure 13).
+PAPER_AGREEMENT_10KMH = 97.8
+METRICS = ("correlation_pct", "rms_error_mm", "max_error_mm", "spectral_error_mm",
+           "spectral_correlation_pct", "waveband_correlation_pct")
+
+
+@dataclass(frozen=True)
+class PaperStudy:
+    """Settings of the study; every field has the paper's default."""
+
+    road_class: str = "C"
+    length: float = 25.0  #: measured patch, m
+    speeds_kmh: tuple[float, ...] = tuple(range(10, 101, 10))
+    draws: int = 100  #: sensor-error draws per speed
+    seed: int = 0  #: seeds the sensor draws
+    road_seed: int = 0  #: seeds the random road
+    vehicle: HalfCar = field(default_factory=HalfCar.paper)
+    sensors: Sensors = field(default_factory=Sensors.paper)
+    algorithm: MeasuringAlgorithm = field(default_factory=lambda: MeasuringAlgorithm(cutoff_wavelength=20.0))
+    method: str = "rk4"
+    cutoff_sweep: tuple[float, ...] = (10.0, 20.0, 40.0)  #: extra cut-offs reported, m
+
+    def __post_init__(self):
+        if self.road_class not in ISO_8608_GD_N0:
+            raise ValueError(f"road_class: expected one of {''.join(ISO_8608_GD_N0)}, got {self.road_class!r}")
+        _checks.positive("length", self.length)
+        if not self.speeds_kmh:
+            raise ValueError("speeds_kmh: needs at least one speed")
+        for v in self.speeds_kmh:
+            _checks.positive("speeds_kmh", v)
+        for nm in ("draws", "seed", "road_seed"):
+            v = getattr(self, nm)
+            if isinstance(v, bool) or not isinstance(v, int) or v < (1 if nm == "draws" else 0):
+                raise ValueError(f"{nm}: must be a {'positive' if nm == 'draws' else 'non-negative'} integer, got {v!r}")
+        if self.method not in METHODS:
+            raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")
+        for c in self.cutoff_sweep:
+            _checks.positive("cutoff_sweep", c)
+
+    def road(self) -> Road:
+        lead = self.vehicle.wheelbase
+        return Road.iso8608(self.road_class, length=self.length + lead + 0.05, seed=self.road_seed)
+
+    def replace(self, **changes) -> PaperStudy:
+        return dataclasses.replace(self, **changes)
+
+    # ------------------------------------------------------------ TOML
+    @classmethod
+    def from_toml(cls, path) -> PaperStudy:
+        """Reads a study file; unknown keys are refused by name. Layout::
+
+            [study]       road_class, length_m, speeds_kmh, draws, seed, road_seed, method
+            [vehicle]     any HalfCar parameter (SI)
+            [algorithm]   cutoff_wavelength_m, order, lowpass_wavelength_m, dx_m
+            [accelerometer] scale_error, bias_m_s2, noise_sd_m_s2, full_scale_m_s2,
+                            resolution_m_s2, bandwidth_hz
+            [laser]       standoff_m, scale_error, noise_sd_m, resolution_m, range_m
+            [encoder]     scale_error
+            [sensors]     position_m
+
+        An error term is a number or a table ``{uniform = [low, high]}`` or
+        ``{normal = [mean, sd]}`` (optionally ``low``/``high`` limits).
+        """
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+        return cls.from_dict(data)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> PaperStudy:
+        known = {"study", "vehicle", "algorithm", "accelerometer", "laser", "encoder", "sensors"}
+        _refuse_unknown("", data, known)
+        study = data.get("study", {})
+        keys = {"road_class": "road_class", "length_m": "length", "speeds_kmh": "speeds_kmh", "draws": "draws",
+                "seed": "seed", "road_seed": "road_seed", "method": "method", "cutoff_sweep_m": "cutoff_sweep"}
+        _refuse_unknown("study.", study, set(keys))
+        kw = {keys[k]: (tuple(v) if isinstance(v, list) else v) for k, v in study.items()}
+        if "vehicle" in data:
+            _refuse_unknown("vehicle.", data["vehicle"], set(HalfCar().parameters()))
+            kw["vehicle"] = HalfCar(**data["vehicle"])
+        alg = data.get("algorithm", {})
+        akeys = {"cutoff_wavelength_m": "cutoff_wavelength", "order": "order",
+                 "lowpass_wavelength_m": "lowpass_wavelength", "dx_m": "dx"}
+        _refuse_unknown("algorithm.", alg, set(akeys))
+        if alg:
+            base = {"cutoff_wavelength": 20.0}
+            base.update({akeys[k]: v for k, v in alg.items()})
+            kw["algorithm"] = MeasuringAlgorithm(**base)
+        if any(k in data for k in ("accelerometer", "laser", "encoder", "sensors")):
+            kw["sensors"] = _sensors_from(data)
+        return cls(**kw)
+
+
+def _refuse_unknown(prefix: str, table, known: set) -> None:
+    if not isinstance(table, dict):
+        raise TypeError(f"{prefix.rstrip('.') or 'study file'}: expected a table")
+    for k in table:
+        if k not in known:
+            raise ValueError(f"{prefix}{k}: unknown key (known: {', '.join(sorted(known))})")
+
+
+def _term_from(name: str, v):
+    if isinstance(v, dict):
+        if "uniform" in v:
+            _refuse_unknown(name + ".", v, {"uniform"})
+            lo, hi = v["uniform"]
+            return Uniform(lo, hi)
+        if "normal" in v:
+            _refuse_unknown(name + ".", v, {"normal", "low", "high"})
+            mean, sd = v["normal"]
+            return Normal(mean, sd, v.get("low", -math.inf), v.get("high", math.inf))
+        raise ValueError(f"{name}: expected a number, {{uniform = [low, high]}} or {{normal = [mean, sd]}}")
+    return v
+
+
+def _sensors_from(data: dict) -> Sensors:
+    base = Sensors.paper()
+    acc_keys = {"scale_error": "scale_error", "bias_m_s2": "bias", "noise_sd_m_s2": "noise_sd",
+                "full_scale_m_s2": "full_scale", "resolution_m_s2": "resolution", "bandwidth_hz": "bandwidth_hz"}
+    las_keys = {"standoff_m": "standoff", "scale_error": "scale_error", "noise_sd_m": "noise_sd",
+                "resolution_m": "resolution", "range_m": "range"}
+    acc = data.get("accelerometer", {})
+    las = data.get("laser", {})
+    enc = data.get("encoder", {})
+    sen = data.get("sensors", {})
+    _refuse_unknown("accelerometer.", acc, set(acc_keys))
+    _refuse_unknown("laser.", las, set(las_keys))
+    _refuse_unknown("encoder.", enc, {"scale_error"})
+    _refuse_unknown("sensors.", sen, {"position_m"})
+    a = dataclasses.replace(base.accelerometer, **{acc_keys[k]: _term_from(f"accelerometer.{k}", v) for k, v in acc.items()})
+    lw = {las_keys[k]: (tuple(v) if k == "range_m" else _term_from(f"laser.{k}", v)) for k, v in las.items()}
+    la = dataclasses.replace(base.laser, **lw)
+    e = DistanceEncoder(**{k: _term_from(f"encoder.{k}", v) for k, v in enc.items()})
+    return Sensors(accelerometer=a, laser=la, encoder=e, position=sen.get("position_m"))
+
+
+# ------------------------------------------------------------------ run
+@dataclass(frozen=True, eq=False)
+class PaperResult:
+    study: PaperStudy
+    summary: pd.DataFrame  #: one row per speed
+    runs: pd.DataFrame  #: one row per (speed, draw): drawn terms and metrics
+    budget: pd.DataFrame  #: RMS error (mm) per speed with one error term alone at its limit
+    sweep: pd.DataFrame  #: medians at other cut-off wavelengths
+    examples: dict  #: speed -> Measurement (draw 0), for figures
+    complete: bool = True  #: False when interrupted
+
+
+def _percentiles(values: np.ndarray, name: str) -> dict[str, float]:
+    return {name: float(np.median(values)), f"{name}_p5": float(np.percentile(values, 5)),
+            f"{name}_p95": float(np.percentile(values, 95))}
+
+
+def _budget_sensors() -> dict[str, Sensors]:
+    """Each of the paper's error terms alone at its (positive) limit."""
+    lim = Sensors.paper_limits()
+    a = lim.accelerometer
+    zero = Accelerometer()
+    return {
+        "acc scale 2 %": Sensors(accelerometer=dataclasses.replace(zero, scale_error=a.scale_error)),
+        "acc bias 0.785 m/s2": Sensors(accelerometer=dataclasses.replace(zero, bias=a.bias)),
+        "acc noise 0.0196 m/s2": Sensors(accelerometer=dataclasses.replace(zero, noise_sd=a.noise_sd)),
+        "laser scale 3 %": Sensors(laser=LaserSensor(scale_error=0.03)),
+        "all at limits": lim,
+        "perfect sensors": Sensors.perfect(),
+    }
+
+
+def run_paper_study(study: PaperStudy | None = None, *, progress: bool = True) -> PaperResult:
+    """Runs the study. On Ctrl-C the speeds already finished are returned
+    (``complete=False``) so nothing computed is lost."""
+    from tqdm.auto import tqdm
+
+    study = study or PaperStudy()
+    road = study.road()
+    rows, run_rows, budget_rows, sweep_rows, examples = [], [], [], [], {}
+    terms = Sensors.drawn_terms()
+    bar = tqdm(total=len(study.speeds_kmh) * study.draws, unit="run", disable=not progress,
+               desc="rpms paper")
+    complete = True
+    try:
+        for v in study.speeds_kmh:
+            sim = simulate(study.vehicle, road, v, method=study.method, distance=study.length)
+            ds = measure_draws(sim, study.sensors, study.algorithm, seed=study.seed, runs=range(study.draws))
+            comps = []
+            for i, c in enumerate(ds.comparisons()):
+                comps.append(c)
+                run_rows.append({"speed_kmh": v, "run": int(ds.runs[i]), **dict(zip(terms, ds.draws[i])),
+                                 **c.as_dict(), "acc_saturated": int(ds.acc_saturated[i]),
+                                 "laser_out_of_range": int(ds.laser_out_of_range[i])})
+                bar.update(1)
+            row = {"speed_kmh": v, "draws": study.draws, "cutoff_wavelength_m": study.algorithm.cutoff_wavelength}
+            for metric in METRICS:
+                row.update(_percentiles(np.array([getattr(c, metric) for c in comps]), metric))
+            row["reference_rms_mm"] = comps[0].reference_rms_mm
+            row["acc_saturated_runs"] = int(np.count_nonzero(ds.acc_saturated))
+            row["laser_out_of_range_runs"] = int(np.count_nonzero(ds.laser_out_of_range))
+            budget = {"speed_kmh": v}
+            for label, sensors in _budget_sensors().items():
+                one = measure_draws(sim, sensors, study.algorithm, seed=study.seed, runs=[0])
+                budget[label] = one.comparisons()[0].rms_error_mm
+            row["limits_rms_error_mm"] = budget["all at limits"]
+            budget_rows.append(budget)
+            for cut in study.cutoff_sweep:
+                alg = dataclasses.replace(study.algorithm, cutoff_wavelength=cut)
+                sw = measure_draws(sim, study.sensors, alg, seed=study.seed, runs=range(min(study.draws, 50)))
+                cs = sw.comparisons()
+                sweep_rows.append({"speed_kmh": v, "cutoff_wavelength_m": cut,
+                                   "rms_error_mm": float(np.median([c.rms_error_mm for c in cs])),
+                                   "correlation_pct": float(np.median([c.correlation_pct for c in cs]))})
+            examples[v] = simulate_measurement(study.vehicle, road, v, sensors=study.sensors,
+                                               algorithm=study.algorithm, seed=study.seed, run=0,
+                                               method=study.method, distance=study.length)
+            rows.append(row)
+    except KeyboardInterrupt:
+        complete = False
+    finally:
+        bar.close()
+    return PaperResult(study, pd.DataFrame(rows), pd.DataFrame(run_rows), pd.DataFrame(budget_rows),
+                       pd.DataFrame(sweep_rows), examples, complete)
+
+
+# --------------------------------------------------------------- output
+def write_outputs(result: PaperResult, out_dir) -> list[Path]:
+    """Writes summary.csv, runs.csv, budget.csv, the figures and report.md."""
+    import matplotlib.pyplot as plt
+
+    from . import plotting
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def save_csv(df, name):
+        df.to_csv(out / name, index=False)
+        written.append(out / name)
+
+    save_csv(result.summary, "summary.csv")
+    save_csv(result.runs, "runs.csv")
+    save_csv(result.budget, "budget.csv")
+    save_csv(result.sweep, "cutoff_sweep.csv")
+    if result.summary.empty:
+        return written
+    picks = [result.examples[v] for v in result.examples if v in (30, 60, 100)] or list(result.examples.values())[:3]
+    figures = {
+        "profiles_distance.png": lambda: plotting.plot_profiles(picks),
+        "profiles_time.png": lambda: plotting.plot_profiles(picks, x="time"),
+        "error_distance.png": lambda: plotting.plot_error(picks),
+        "psd.png": lambda: plotting.plot_psd(picks[len(picks) // 2]),
+        "transfer_function.png": lambda: plotting.plot_transfer(picks[len(picks) // 2]),
+        "speed_vs_error.png": lambda: plotting.plot_speed_metric(
+            result.summary, "rms_error_mm", label="RMS error (mm)", paper={k: v[0] for k, v in PAPER_TABLE_4.items()}),
+        "speed_vs_correlation.png": lambda: plotting.plot_speed_metric(
+            result.summary, "correlation_pct", label="correlation (%)",
+            paper={10: PAPER_AGREEMENT_10KMH, **{k: v[1] for k, v in PAPER_TABLE_4.items()}}),
+    }
+    for name, make in figures.items():
+        fig = make()
+        fig.savefig(out / name, dpi=110)
+        plt.close(fig)
+        written.append(out / name)
+    (out / "report.md").write_text(report_markdown(result))
+    written.append(out / "report.md")
+    return written
+
+
+def _targets(summary: pd.DataFrame) -> list[str]:
+    lines = []
+    for _, r in summary.iterrows():
+        v = r.speed_kmh
+        if v < 20:
+            ok = r.correlation_pct >= 98.0
+            need = "correlation >= 98 %"
+        elif v <= 100:
+            ok = r.correlation_pct >= 99.5 and r.rms_error_mm <= 0.3
+            need = "correlation >= 99.5 % and RMS <= 0.3 mm"
+        else:
+            continue
+        lines.append(f"| {v:g} | {need} | {r.correlation_pct:.3f} % | {r.rms_error_mm:.3f} mm | {'met' if ok else 'NOT met'} |")
+    return lines
+
+
+def report_markdown(result: PaperResult) -> str:
+    s, st = result.summary, result.study
+    alg, sen = st.algorithm, st.sensors
+    lines = [
+        "# rpms: the seed paper's study, reproduced",
+        "",
+        "" if result.complete else "**Interrupted: only the speeds below were finished.**\n",
+        f"Vehicle: the paper's half car. Road: ISO 8608 class {st.road_class}, {st.length:g} m patch "
+        f"(road seed {st.road_seed}), the same road at every speed. Sensors: {st.draws} draws per speed "
+        f"(seed {st.seed}), accelerometer {sen.accelerometer}, laser {sen.laser}, encoder {sen.encoder}. "
+        f"Algorithm: zero-phase Butterworth high-pass, order {alg.order} per pass, cut-off wavelength "
+        f"{alg.cutoff_wavelength:g} m, applied identically to the true profile; quadratic detrend in time; "
+        f"1 cm grid. Integration: {st.method}.",
+        "",
+        "Metric definitions: `rpms.analysis` (RMS and maximum of measured minus reference; Pearson "
+        "correlation; spectral error = RMS difference of the amplitude spectra). Medians over the draws, "
+        "5th and 95th percentiles in brackets.",
+        "",
+        "## Distance domain, beside the paper's Table 4",
+        "",
+        "| speed km/h | paper error mm | paper correlation | rpms RMS error mm | rpms max error mm | rpms correlation % | all errors at limits: RMS mm |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for _, r in s.iterrows():
+        p = PAPER_TABLE_4.get(int(r.speed_kmh))
+        pe, pc = (f"{p[0]:.4f}", f"{p[1]:.3f} %") if p else ("", f"{PAPER_AGREEMENT_10KMH} %" if r.speed_kmh == 10 else "")
+        lines.append(
+            f"| {r.speed_kmh:g} | {pe} | {pc} | {r.rms_error_mm:.3f} [{r.rms_error_mm_p5:.3f}, {r.rms_error_mm_p95:.3f}] "
+            f"| {r.max_error_mm:.3f} [{r.max_error_mm_p5:.3f}, {r.max_error_mm_p95:.3f}] "
+            f"| {r.correlation_pct:.3f} [{r.correlation_pct_p5:.3f}, {r.correlation_pct_p95:.3f}] | {r.limits_rms_error_mm:.3f} |")
+    lines += ["", "## Frequency domain, beside the paper's Table 5", "",
+              "| speed km/h | paper error mm | paper correlation | rpms spectral error mm | rpms spectral correlation % | rpms waveband (1-10 m) cross-correlation % |",
+              "|---|---|---|---|---|---|"]
+    for _, r in s.iterrows():
+        p = PAPER_TABLE_5.get(int(r.speed_kmh))
+        pe, pc = (f"{p[0]:.4f}", f"{p[1]:.2f} %") if p else ("", "")
+        lines.append(f"| {r.speed_kmh:g} | {pe} | {pc} | {r.spectral_error_mm:.3f} | {r.spectral_correlation_pct:.3f} "
+                     f"| {r.waveband_correlation_pct:.3f} |")
+    lines += ["", "## Accuracy targets", "", "| speed km/h | target | median correlation | median RMS | verdict |",
+              "|---|---|---|---|---|", *_targets(s)]
+    b = result.budget
+    lines += ["", "## Error budget: RMS error (mm) with one term alone at its limit (draw 0)", "",
+              "| speed km/h | " + " | ".join(c for c in b.columns if c != "speed_kmh") + " |",
+              "|---|" + "---|" * (len(b.columns) - 1)]
+    for _, r in b.iterrows():
+        lines.append(f"| {r.speed_kmh:g} | " + " | ".join(f"{r[c]:.4f}" for c in b.columns if c != "speed_kmh") + " |")
+    lines += ["",
+              "How to read it. The accelerometer's white noise (sigma per sample, one sample per dx = 1 cm, "
+              "so dt = dx / v) double-integrates to a profile error whose PSD in the distance domain is "
+              "2 sigma^2 dx / ((2 pi n)^4 v^4): its RMS falls as 1/v^2 (the noise column drops about 100-fold "
+              "from 10 to 100 km/h), which is why 10 km/h is the hardest speed. The bias is removed exactly by "
+              "the quadratic detrend at constant speed (its column equals the perfect-sensor one, the chain's "
+              "own numerical floor). The scale errors act on different motions: the accelerometer's on the "
+              "body's motion, the laser's on the body-to-road motion. At low speed the body follows the long "
+              "waves, so the accelerometer's 2 % acts on most of the profile; at high speed the body is isolated "
+              "and the laser's 3 % does. With both errors of one sign they partly cancel (raw = road + e_a z - "
+              "e_l (z - road)), which is why 'all at limits' can be below a single term.",
+              "", "## Cut-off wavelength", "",
+              "Median RMS error (mm) and correlation (%) at other cut-offs (first 50 draws). A longer cut-off "
+              "keeps longer waves, where the scale errors act on larger amplitudes.", "",
+              "| speed km/h | " + " | ".join(f"{c:g} m" for c in st.cutoff_sweep) + " |",
+              "|---|" + "---|" * len(st.cutoff_sweep)]
+    sw = result.sweep
+    for v in s.speed_kmh:
+        cells = []
+        for c in st.cutoff_sweep:
+            r = sw[(sw.speed_kmh == v) & (sw.cutoff_wavelength_m == c)]
+            cells.append(f"{r.rms_error_mm.iloc[0]:.3f} mm / {r.correlation_pct.iloc[0]:.3f} %" if len(r) else "")
+        lines.append(f"| {v:g} | " + " | ".join(cells) + " |")
+    lines += ["", "## Figures", "",
+              "profiles_distance.png, profiles_time.png (seed Fig. 9), error_distance.png (Fig. 10), psd.png "
+              "and transfer_function.png (Fig. 11), speed_vs_error.png (Fig. 12), speed_vs_correlation.png "
+              "(Fig. 13).", ""]
+    return "\n".join(lines)

@@ -1,0 +1,180 @@
+"""Sensor models of the measuring system, with every error term explicit.
+
+Each error term is a number (fixed) or a distribution drawn once per run:
+``Uniform(low, high)`` or ``Normal(mean, sd, low=-inf, high=inf)``
+(truncated). Draws come from the run's own generator (study seed, run
+index), so a run's sensors never depend on the others.
+
+Default interpretation of the seed paper's Table 2 (DESIGN.md section 3),
+used by :meth:`Sensors.paper`: the percentages are limits within which a
+given unit's error lies, drawn uniformly per run;
+
+- accelerometer (Silicon Designs 2220 class, +/-2 g): scale-factor error
+  2 % of the reading; bias 4 % of full scale = 0.785 m/s^2; random error
+  0.1 % of full scale = 0.0196 m/s^2, white noise per 1 cm sample;
+- laser height sensor: scale-factor error 3 % of the reading.
+
+:meth:`Sensors.paper_limits` holds every error at its limit instead.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+from . import _checks, _core
+
+G = 9.80665  #: standard gravity, m/s^2
+
+
+@dataclass(frozen=True)
+class Uniform:
+    """Uniform on ``[low, high]``."""
+
+    low: float
+    high: float
+
+    def __post_init__(self):
+        lo, hi = _checks.finite("low", self.low), _checks.finite("high", self.high)
+        if lo > hi:
+            raise ValueError(f"high: must not be below low ({hi} < {lo})")
+
+    def _core(self):
+        return ("uniform", float(self.low), float(self.high))
+
+
+@dataclass(frozen=True)
+class Normal:
+    """Normal with ``mean`` and standard deviation ``sd``, truncated to
+    ``[low, high]``."""
+
+    mean: float
+    sd: float
+    low: float = -math.inf
+    high: float = math.inf
+
+    def __post_init__(self):
+        _checks.finite("mean", self.mean)
+        _checks.non_negative("sd", self.sd)
+        if not self.low <= self.mean <= self.high:
+            raise ValueError(f"low: limits [{self.low}, {self.high}] must bracket the mean {self.mean}")
+
+    def _core(self):
+        return ("normal", float(self.mean), float(self.sd), float(self.low), float(self.high))
+
+
+Term = float | Uniform | Normal
+
+
+def _term(name: str, value) -> tuple:
+    if isinstance(value, (Uniform, Normal)):
+        return value._core()
+    return ("fixed", _checks.finite(name, value))
+
+
+@dataclass(frozen=True)
+class Accelerometer:
+    """Vertical accelerometer on the body; reads specific force along the
+    body's vertical axis (gravity, and its projection when the body pitches,
+    included). Units: m/s^2 unless a name says otherwise."""
+
+    scale_error: Term = 0.0  #: fraction of the reading
+    bias: Term = 0.0  #: constant offset, m/s^2
+    noise_sd: Term = 0.0  #: white noise per sample, m/s^2
+    full_scale: float = 2 * G  #: saturation, +/- m/s^2 (a +/-2 g part)
+    resolution: float = 0.0  #: quantisation step, m/s^2 (0: none)
+    bandwidth_hz: float | None = None  #: first-order low-pass corner, Hz (None: unlimited)
+
+    @classmethod
+    def paper(cls, *, full_scale_g: float = 2.0) -> Accelerometer:
+        """Table 2 of the seed as limits drawn uniformly: scale 2 % of the
+        reading, bias 4 % and noise 0.1 % of the full-scale range."""
+        fs = full_scale_g * G
+        return cls(scale_error=Uniform(-0.02, 0.02), bias=Uniform(-0.04 * fs, 0.04 * fs),
+                   noise_sd=0.001 * fs, full_scale=fs)
+
+
+@dataclass(frozen=True)
+class LaserSensor:
+    """Laser height sensor: distance (m) from its mount on the body to the
+    road under it."""
+
+    standoff: float = 0.30  #: distance to the road at static equilibrium, m
+    scale_error: Term = 0.0  #: fraction of the reading
+    noise_sd: Term = 0.0  #: white noise per sample, m
+    resolution: float = 0.0  #: quantisation step, m (0: none)
+    range: tuple[float, float] = (0.10, 0.50)  #: measuring range, m
+
+    @classmethod
+    def paper(cls) -> LaserSensor:
+        """Table 2 of the seed: scale-factor error 3 % (drawn uniformly)."""
+        return cls(scale_error=Uniform(-0.03, 0.03))
+
+
+@dataclass(frozen=True)
+class DistanceEncoder:
+    """Triggers a sample every ``dx`` of reported distance; reported distance
+    is the true one times ``1 + scale_error``."""
+
+    scale_error: Term = 0.0
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """The sensor set of a measuring system. ``position`` is the sensors'
+    distance ahead of the body's CG, m (None: above the front axle)."""
+
+    accelerometer: Accelerometer = Accelerometer()
+    laser: LaserSensor = LaserSensor()
+    encoder: DistanceEncoder = DistanceEncoder()
+    position: float | None = None
+
+    def __post_init__(self):
+        self._spec()  # validates, naming the term
+
+    @classmethod
+    def perfect(cls) -> Sensors:
+        return cls()
+
+    @classmethod
+    def paper(cls) -> Sensors:
+        """The seed paper's sensor errors (Table 2), drawn per run."""
+        return cls(accelerometer=Accelerometer.paper(), laser=LaserSensor.paper())
+
+    @classmethod
+    def paper_limits(cls) -> Sensors:
+        """The seed's errors all held at their (positive) limits."""
+        fs = 2 * G
+        return cls(accelerometer=Accelerometer(scale_error=0.02, bias=0.04 * fs, noise_sd=0.001 * fs),
+                   laser=LaserSensor(scale_error=0.03))
+
+    def replace(self, **changes) -> Sensors:
+        return dataclasses.replace(self, **changes)
+
+    def _spec(self):
+        a, la, e = self.accelerometer, self.laser, self.encoder
+        bw = a.bandwidth_hz
+        if self.position is not None:
+            _checks.finite("position", self.position)
+        lo, hi = la.range
+        return _core.SensorSpec(
+            acc_scale_error=_term("acc_scale_error", a.scale_error),
+            acc_bias=_term("acc_bias", a.bias),
+            acc_noise_sd=_term("acc_noise_sd", a.noise_sd),
+            acc_full_scale=_checks.finite("acc_full_scale", a.full_scale),
+            acc_resolution=_checks.finite("acc_resolution", a.resolution),
+            acc_bandwidth_hz=0.0 if bw is None else _checks.positive("acc_bandwidth_hz", bw),
+            laser_standoff=_checks.finite("laser_standoff", la.standoff),
+            laser_scale_error=_term("laser_scale_error", la.scale_error),
+            laser_noise_sd=_term("laser_noise_sd", la.noise_sd),
+            laser_resolution=_checks.finite("laser_resolution", la.resolution),
+            laser_range_min=_checks.finite("laser_range_min", lo),
+            laser_range_max=_checks.finite("laser_range_max", hi),
+            encoder_scale_error=_term("encoder_scale_error", e.scale_error),
+        )
+
+    @staticmethod
+    def drawn_terms() -> tuple[str, ...]:
+        """Names of the terms drawn per run (columns of ``draws`` tables)."""
+        return tuple(_core.SensorSpec.drawn_terms())

@@ -1,0 +1,158 @@
+//! Signal operations of the measuring chain: second-order-section IIR
+//! filtering (the same arithmetic as scipy's `sosfilt` / `sosfiltfilt`),
+//! double integration, polynomial detrending and resampling.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{invalid, Error, Result};
+
+/// Cascaded biquads, each `[b0, b1, b2, a0, a1, a2]` (scipy's layout),
+/// normalised so `a0 = 1`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sos {
+    sections: Vec<[f64; 6]>,
+}
+
+impl Sos {
+    /// Checks and normalises the sections; `name` is used in errors.
+    pub fn new(name: &str, sections: Vec<[f64; 6]>) -> Result<Self> {
+        if sections.is_empty() {
+            return Err(invalid(name, "needs at least one second-order section"));
+        }
+        let mut out = Vec::with_capacity(sections.len());
+        for (k, s) in sections.iter().enumerate() {
+            if s.iter().any(|v| !v.is_finite()) {
+                return Err(invalid(name, format!("section {k} has a non-finite coefficient")));
+            }
+            if s[3] == 0.0 {
+                return Err(invalid(name, format!("section {k} has a0 = 0")));
+            }
+            let a0 = s[3];
+            out.push([s[0] / a0, s[1] / a0, s[2] / a0, 1.0, s[4] / a0, s[5] / a0]);
+        }
+        Ok(Sos { sections: out })
+    }
+
+    pub fn sections(&self) -> &[[f64; 6]] {
+        &self.sections
+    }
+
+    /// Steady-state initial conditions for a unit step input (scipy's
+    /// `sosfilt_zi`): per section, the transposed direct-form-II state that
+    /// makes a constant input pass without a transient.
+    pub fn zi(&self) -> Vec<[f64; 2]> {
+        let mut scale = 1.0;
+        self.sections
+            .iter()
+            .map(|&[b0, b1, b2, _, a1, a2]| {
+                // Solves (I - companion(a)^T) zi = b[1:] - a[1:] b0 in closed form.
+                let (c1, c2) = (b1 - a1 * b0, b2 - a2 * b0);
+                let z0 = (c1 + c2) / (1.0 + a1 + a2);
+                let zi = [scale * z0, scale * (c2 - a2 * z0)];
+                scale *= (b0 + b1 + b2) / (1.0 + a1 + a2);
+                zi
+            })
+            .collect()
+    }
+
+    /// Filters `x` in place, starting from states `zi` (zero if `None`).
+    pub fn filter_in_place(&self, x: &mut [f64], zi: Option<&[[f64; 2]]>) {
+        for (k, &[b0, b1, b2, _, a1, a2]) in self.sections.iter().enumerate() {
+            let [mut z0, mut z1] = zi.map_or([0.0; 2], |z| z[k]);
+            for v in x.iter_mut() {
+                let xin = *v;
+                let y = b0 * xin + z0;
+                z0 = b1 * xin - a1 * y + z1;
+                z1 = b2 * xin - a2 * y;
+                *v = y;
+            }
+        }
+    }
+
+    /// Zero-phase forward-backward filtering with odd extension of `padlen`
+    /// samples at each end, as scipy's `sosfiltfilt(sos, x, padtype="odd",
+    /// padlen=padlen)`.
+    pub fn filtfilt(&self, x: &[f64], padlen: usize) -> Result<Vec<f64>> {
+        let n = x.len();
+        if n < 2 {
+            return Err(Error::Shape { name: "signal".into(), reason: format!("needs at least 2 samples, got {n}") });
+        }
+        if padlen >= n {
+            return Err(invalid("padlen", format!("must be below the signal length {n}, got {padlen}")));
+        }
+        let mut ext = Vec::with_capacity(n + 2 * padlen);
+        ext.extend((1..=padlen).rev().map(|i| 2.0 * x[0] - x[i]));
+        ext.extend_from_slice(x);
+        ext.extend((1..=padlen).map(|i| 2.0 * x[n - 1] - x[n - 1 - i]));
+        let zi = self.zi();
+        let scaled = |v: f64| zi.iter().map(|z| [z[0] * v, z[1] * v]).collect::<Vec<_>>();
+        let start = scaled(ext[0]);
+        self.filter_in_place(&mut ext, Some(&start));
+        ext.reverse();
+        let start = scaled(ext[0]);
+        self.filter_in_place(&mut ext, Some(&start));
+        ext.reverse();
+        Ok(ext[padlen..padlen + n].to_vec())
+    }
+}
+
+/// Position from acceleration samples at times `t`, starting at rest at 0.
+/// The acceleration is taken as linear between samples (first-order hold),
+/// so the result is exact for any acceleration that is a polynomial of
+/// degree <= 1 in time, and second-order accurate otherwise.
+pub fn double_integrate(acc: &[f64], t: &[f64]) -> Vec<f64> {
+    let mut z = Vec::with_capacity(acc.len());
+    let (mut pos, mut vel) = (0.0, 0.0);
+    z.push(pos);
+    for k in 1..acc.len() {
+        let h = t[k] - t[k - 1];
+        pos += h * vel + h * h * (2.0 * acc[k - 1] + acc[k]) / 6.0;
+        vel += 0.5 * h * (acc[k - 1] + acc[k]);
+        z.push(pos);
+    }
+    z
+}
+
+/// Removes the least-squares polynomial of `degree` in `t` from `x`. Time is
+/// centred and scaled to [-1, 1] so the fit is well conditioned.
+pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
+    let n = x.len();
+    if n <= degree {
+        return Err(Error::Shape {
+            name: "signal".into(),
+            reason: format!("detrending to degree {degree} needs more than {degree} samples, got {n}"),
+        });
+    }
+    let (t0, t1) = (t[0], t[n - 1]);
+    let (mid, half) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+    if half <= 0.0 {
+        return Err(invalid("time", "must span a positive interval"));
+    }
+    let basis = DMatrix::from_fn(n, degree + 1, |i, j| ((t[i] - mid) / half).powi(j as i32));
+    let qr = basis.clone().qr();
+    let coef = qr
+        .r()
+        .solve_upper_triangular(&(qr.q().transpose() * DVector::from_column_slice(x)))
+        .ok_or_else(|| Error::Numerical("detrending basis is singular".into()))?;
+    let fit = basis * coef;
+    Ok(x.iter().zip(fit.iter()).map(|(a, b)| a - b).collect())
+}
+
+/// `x` sampled at strictly increasing `s`, linearly interpolated onto the
+/// grid `s[0] + j dx` up to `s[last]`.
+pub fn resample(s: &[f64], x: &[f64], dx: f64) -> (Vec<f64>, Vec<f64>) {
+    let n = ((s[s.len() - 1] - s[0]) / dx + 1e-9).floor() as usize + 1;
+    let mut grid = Vec::with_capacity(n);
+    let mut out = Vec::with_capacity(n);
+    let mut k = 0;
+    for j in 0..n {
+        let p = s[0] + j as f64 * dx;
+        while k + 2 < s.len() && s[k + 1] < p {
+            k += 1;
+        }
+        let w = ((p - s[k]) / (s[k + 1] - s[k])).clamp(0.0, 1.0);
+        grid.push(p);
+        out.push((1.0 - w) * x[k] + w * x[k + 1]);
+    }
+    (grid, out)
+}

@@ -1,0 +1,155 @@
+//! The profile-measuring algorithm (inertial profiler principle):
+//!
+//! 1. gravity removal: `a = reading - g`;
+//! 2. double integration of `a` in time to the body's vertical position
+//!    (first-order hold, from rest at 0: the unknown initial position and
+//!    velocity become a constant and a linear term);
+//! 3. subtraction of the laser height: `raw = z - h`;
+//! 4. removal of the least-squares polynomial of degree 2 in time, which
+//!    takes out exactly what the unknowns add at constant speed (initial
+//!    position, initial velocity, accelerometer bias `b t^2 / 2`) before any
+//!    filter sees them, so no filter edge rings on a metre-sized drift;
+//! 5. resampling onto a uniform grid of reported distance (1 cm);
+//! 6. zero-phase high-pass (and optional low-pass) filtering in the
+//!    distance domain, second-order sections run forwards and backwards
+//!    with odd extension at the ends.
+//!
+//! Steps 4 to 6 are linear, so the same [`Chain::finish`] applied to the true
+//! road under the sensor gives the reference a measurement is judged by.
+
+use crate::error::{check_positive, invalid, Error, Result};
+use crate::filter::{detrend, double_integrate, resample, Sos};
+use crate::model::VehicleModel;
+use crate::sensors::{Readings, SensorTruth};
+use crate::simulate::Response;
+
+/// A profile on a uniform distance grid, m.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Profile {
+    pub distance: Vec<f64>,
+    pub elevation: Vec<f64>,
+}
+
+/// Settings of the measuring algorithm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Chain {
+    /// Gravity removed from the accelerometer reading, m/s^2.
+    pub gravity: f64,
+    /// Output grid step, m.
+    pub dx: f64,
+    /// Degree of the polynomial in time removed before filtering (2 removes
+    /// bias and the unknown initial state exactly at constant speed).
+    pub detrend_degree: usize,
+    /// High-pass filter in the distance domain (designed for `1/dx` samples/m).
+    pub highpass: Sos,
+    pub lowpass: Option<Sos>,
+    /// Odd-extension length at each end for the zero-phase filter, samples
+    /// (capped at the profile length minus 1).
+    pub padlen: usize,
+}
+
+fn check_series(name: &str, v: &[f64], n: usize) -> Result<()> {
+    if v.len() != n {
+        return Err(Error::Shape { name: name.into(), reason: format!("has {} samples, expected {n}", v.len()) });
+    }
+    if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+        return Err(invalid(name, format!("not finite at sample {k}")));
+    }
+    Ok(())
+}
+
+fn check_increasing(name: &str, v: &[f64]) -> Result<()> {
+    if let Some(k) = v.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(invalid(name, format!("must be strictly increasing; sample {} does not follow sample {k}", k + 1)));
+    }
+    Ok(())
+}
+
+impl Chain {
+    pub fn validate(&self) -> Result<()> {
+        check_positive("gravity", self.gravity)?;
+        check_positive("dx", self.dx)?;
+        if self.detrend_degree > 3 {
+            return Err(invalid("detrend_degree", format!("must be 0 to 3, got {}", self.detrend_degree)));
+        }
+        Ok(())
+    }
+
+    /// Steps 4 to 6 on a raw profile sampled at `time` (s) and `distance` (m).
+    pub fn finish(&self, raw: &[f64], time: &[f64], distance: &[f64]) -> Result<Profile> {
+        let n = raw.len();
+        if n < self.detrend_degree + 2 {
+            return Err(Error::Shape { name: "profile".into(), reason: format!("needs at least {} samples, got {n}", self.detrend_degree + 2) });
+        }
+        check_series("profile", raw, n)?;
+        check_series("time", time, n)?;
+        check_series("distance", distance, n)?;
+        check_increasing("time", time)?;
+        check_increasing("distance", distance)?;
+        let flat = detrend(raw, time, self.detrend_degree)?;
+        let (grid, mut z) = resample(distance, &flat, self.dx);
+        if z.len() < 2 {
+            return Err(invalid("distance", format!("covers less than one grid step of {} m", self.dx)));
+        }
+        let pad = self.padlen.min(z.len() - 1);
+        z = self.highpass.filtfilt(&z, pad)?;
+        if let Some(lp) = &self.lowpass {
+            z = lp.filtfilt(&z, pad)?;
+        }
+        Ok(Profile { distance: grid, elevation: z })
+    }
+
+    /// Steps 1 to 3: `z - h` from accelerometer (m/s^2) and laser (m) readings.
+    pub fn raw_profile(&self, acceleration: &[f64], laser: &[f64], time: &[f64]) -> Result<Vec<f64>> {
+        let n = acceleration.len();
+        check_series("acceleration", acceleration, n)?;
+        check_series("laser", laser, n)?;
+        check_series("time", time, n)?;
+        let a: Vec<f64> = acceleration.iter().map(|v| v - self.gravity).collect();
+        let z = double_integrate(&a, time);
+        Ok(z.iter().zip(laser).map(|(z, h)| z - h).collect())
+    }
+
+    /// The whole algorithm on logged readings.
+    pub fn measure(&self, r: &Readings) -> Result<Profile> {
+        let raw = self.raw_profile(&r.acceleration, &r.laser, &r.time)?;
+        self.finish(&raw, &r.time, &r.distance)
+    }
+}
+
+/// What a body-mounted sensor pair `offset` m ahead of the CG sees during a
+/// run: the specific force along the body's vertical axis, `(z'' + g)
+/// cos(theta)` (constant speed, so no longitudinal term), and the distance
+/// to the road `standoff + z - road` (m), with `road_under_sensor` the road
+/// elevation below the sensor at each sample.
+pub fn sensor_truth<V, const S: usize, const U: usize>(
+    model: &V,
+    response: &Response<S, U>,
+    time: &[f64],
+    distance: &[f64],
+    offset: f64,
+    road_under_sensor: &[f64],
+    standoff: f64,
+    gravity: f64,
+) -> Result<SensorTruth>
+where
+    V: VehicleModel<S, U> + ?Sized,
+{
+    let n = response.states.len();
+    check_series("road_under_sensor", road_under_sensor, n)?;
+    check_series("time", time, n)?;
+    check_series("distance", distance, n)?;
+    let dof = S / 2;
+    let mut truth = SensorTruth {
+        specific_force: Vec::with_capacity(n),
+        laser_distance: Vec::with_capacity(n),
+        time: time.to_vec(),
+        distance: distance.to_vec(),
+    };
+    for (k, x) in response.states.iter().enumerate() {
+        let [z, zdd, pitch] = model.body_point(x, &response.accelerations[k * dof..(k + 1) * dof], offset);
+        truth.specific_force.push((zdd + gravity) * pitch.cos());
+        truth.laser_distance.push(standoff + z - road_under_sensor[k]);
+    }
+    Ok(truth)
+}
