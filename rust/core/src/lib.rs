@@ -20,7 +20,7 @@ pub use nalgebra;
 pub use halfcar::HalfCar;
 pub use filter::Sos;
 pub use integrate::{foh_discretise, rk4_max_stable_step, rk4_step, DiscreteMap, Method};
-pub use measure::{sensor_truth, Chain, Profile};
+pub use measure::{sensor_truth, Chain, Mount, Profile};
 pub use model::{eigenvalues, modes, LinearSystem, Mode, SecondOrder, VehicleModel, GRAVITY};
 pub use quartercar::QuarterCar;
 pub use sensors::{run_rng, Draw, Readings, SensorSpec, SensorTruth, Sensors, DRAWN_TERMS};

@@ -117,20 +117,29 @@ impl Chain {
     }
 }
 
-/// What a body-mounted sensor pair `offset` m ahead of the CG sees during a
-/// run: the specific force along the body's vertical axis, `(z'' + g)
-/// cos(theta)` (constant speed, so no longitudinal term), and the distance
-/// to the road `standoff + z - road` (m), with `road_under_sensor` the road
-/// elevation below the sensor at each sample.
+/// Where the sensors sit and what gravity they feel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mount {
+    /// Distance of the sensors ahead of the body's CG, m.
+    pub offset: f64,
+    /// Laser distance to the road at static equilibrium, m.
+    pub standoff: f64,
+    /// Gravity, m/s^2.
+    pub gravity: f64,
+}
+
+/// What a body-mounted sensor pair sees during a run: the specific force
+/// along the body's vertical axis, `(z'' + g) cos(theta)` (constant speed, so
+/// no longitudinal term), and the distance to the road `standoff + z -
+/// road` (m), with `road_under_sensor` the road elevation below the sensors
+/// at each sample of `time` (s) and true `distance` (m).
 pub fn sensor_truth<V, const S: usize, const U: usize>(
     model: &V,
     response: &Response<S, U>,
+    road_under_sensor: &[f64],
+    mount: Mount,
     time: &[f64],
     distance: &[f64],
-    offset: f64,
-    road_under_sensor: &[f64],
-    standoff: f64,
-    gravity: f64,
 ) -> Result<SensorTruth>
 where
     V: VehicleModel<S, U> + ?Sized,
@@ -147,9 +156,9 @@ where
         distance: distance.to_vec(),
     };
     for (k, x) in response.states.iter().enumerate() {
-        let [z, zdd, pitch] = model.body_point(x, &response.accelerations[k * dof..(k + 1) * dof], offset);
-        truth.specific_force.push((zdd + gravity) * pitch.cos());
-        truth.laser_distance.push(standoff + z - road_under_sensor[k]);
+        let [z, zdd, pitch] = model.body_point(x, &response.accelerations[k * dof..(k + 1) * dof], mount.offset);
+        truth.specific_force.push((zdd + mount.gravity) * pitch.cos());
+        truth.laser_distance.push(mount.standoff + z - road_under_sensor[k]);
     }
     Ok(truth)
 }

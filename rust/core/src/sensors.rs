@@ -186,7 +186,7 @@ impl SensorSpec {
         check_non_negative("acc_bandwidth_hz", self.acc_bandwidth_hz)?;
         check_positive("laser_standoff", self.laser_standoff)?;
         check_non_negative("laser_resolution", self.laser_resolution)?;
-        if !(self.laser_range_min < self.laser_range_max) || self.laser_range_min.is_nan() {
+        if self.laser_range_min.partial_cmp(&self.laser_range_max) != Some(std::cmp::Ordering::Less) {
             return Err(invalid(
                 "laser_range_min",
                 format!("must be below laser_range_max ({} vs {})", self.laser_range_min, self.laser_range_max),

@@ -14,7 +14,7 @@ use rpms_core::nalgebra::DMatrix;
 use rpms_core::sensors::{read, run_rng};
 use rpms_core::{
     forced_response, modes, rk4_max_stable_step, sensor_truth, Chain, DiscreteMap, Draw, HalfCar,
-    Method, Profile, QuarterCar, Readings, Response, SensorSpec, SensorTruth, Simulator, Sos,
+    Method, Mount, Profile, QuarterCar, Readings, Response, SensorSpec, SensorTruth, Simulator, Sos,
     VehicleModel, DRAWN_TERMS,
 };
 
@@ -367,7 +367,10 @@ impl PyChain {
     }
 }
 
-fn profile_tuple<'py>(py: Python<'py>, p: Profile) -> (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>) {
+/// Two 1-D arrays, e.g. `(distance, elevation)`.
+type ArrayPair<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>);
+
+fn profile_tuple<'py>(py: Python<'py>, p: Profile) -> ArrayPair<'py> {
     (arr1(py, p.distance), arr1(py, p.elevation))
 }
 
@@ -384,7 +387,7 @@ fn sensor_truth_of<'py>(
     road_under_sensor: PyReadonlyArray1<'py, f64>,
     standoff: f64,
     gravity: f64,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<ArrayPair<'py>> {
     let road = vec1(&road_under_sensor);
     let n = road.len();
     let truth = with_model!(vehicle, m => {
@@ -394,11 +397,15 @@ fn sensor_truth_of<'py>(
         if states.nrows() != n || acc.nrows() != n || acc.ncols() != dof {
             return Err(PyValueError::new_err("states: rows of states, accelerations and road_under_sensor differ"));
         }
-        let mut resp: Response<_, _> = Response::default();
-        resp.states = inputs_rows(&states)?;
-        resp.accelerations = acc.iter().copied().collect();
-        let grid: Vec<f64> = (0..n).map(|k| k as f64).collect();
-        detached(py, move || sensor_truth(&m, &resp, &grid, &grid, offset, &road, standoff, gravity))?
+        let resp = Response {
+            states: inputs_rows(&states)?,
+            accelerations: acc.iter().copied().collect(),
+            ..Response::default()
+        };
+        // Time and distance only pass through the truth; the caller has them.
+        let index: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let mount = Mount { offset, standoff, gravity };
+        detached(py, move || sensor_truth(&m, &resp, &road, mount, &index, &index))?
     });
     Ok((arr1(py, truth.specific_force), arr1(py, truth.laser_distance)))
 }
@@ -525,7 +532,7 @@ fn chain_measure<'py>(
     laser: PyReadonlyArray1<'py, f64>,
     time: PyReadonlyArray1<'py, f64>,
     distance: PyReadonlyArray1<'py, f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<ArrayPair<'py>> {
     let r = Readings {
         acceleration: vec1(&acceleration),
         laser: vec1(&laser),
@@ -546,7 +553,7 @@ fn chain_finish<'py>(
     raw: PyReadonlyArray1<'py, f64>,
     time: PyReadonlyArray1<'py, f64>,
     distance: PyReadonlyArray1<'py, f64>,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<ArrayPair<'py>> {
     let (raw, t, s) = (vec1(&raw), vec1(&time), vec1(&distance));
     let chain = chain.get().0.clone();
     let p = detached(py, move || chain.finish(&raw, &t, &s))?;
