@@ -5,7 +5,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
-use rpms_core::{HalfCar, Method, Response, Simulator};
+use rpms_core::sensors::{read, run_rng};
+use rpms_core::{sensor_truth, Chain, Draw, HalfCar, Method, Mount, Response, SensorSpec, Simulator, Sos, GRAVITY};
 
 const STEPS: usize = 2500;
 
@@ -41,5 +42,52 @@ fn bench_runs(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_runs);
+/// One measurement over a simulated run: draw the sensors, read them, and
+/// run the measuring chain (double integration, detrend, 20 m zero-phase
+/// high-pass of order 4, as scipy's butter designs it).
+fn bench_measurement(c: &mut Criterion) {
+    let car = HalfCar::paper();
+    let dt = 0.01 / (60.0 / 3.6);
+    let inputs = road();
+    let response = Simulator::new(&car, dt, Method::Rk4).unwrap().run(&inputs).unwrap();
+    let n = inputs.len();
+    let time: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+    let distance: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+    let under: Vec<f64> = inputs.iter().map(|y| y[0]).collect();
+    let mount = Mount { offset: car.a, standoff: 0.3, gravity: GRAVITY };
+    let truth = sensor_truth(&car, &response, &under, mount, &time, &distance).unwrap();
+    let fs = 2.0 * GRAVITY;
+    let spec = SensorSpec {
+        acc_scale_error: Draw::Uniform { low: -0.02, high: 0.02 },
+        acc_bias: Draw::Uniform { low: -0.04 * fs, high: 0.04 * fs },
+        acc_noise_sd: Draw::Fixed(0.001 * fs),
+        acc_full_scale: fs,
+        acc_resolution: 0.0,
+        acc_bandwidth_hz: 0.0,
+        laser_standoff: 0.3,
+        laser_scale_error: Draw::Uniform { low: -0.03, high: 0.03 },
+        laser_noise_sd: Draw::Fixed(0.0),
+        laser_resolution: 0.0,
+        laser_range_min: 0.1,
+        laser_range_max: 0.5,
+        encoder_scale_error: Draw::Fixed(0.0),
+    };
+    // scipy.signal.butter(4, 1/20, 'highpass', fs=100, output='sos')
+    let highpass = Sos::new("highpass", vec![
+        [0.9959037221384247, -1.9918074442768494, 0.9959037221384247, 1.0, -1.9942020618642575, 0.9942119028974503],
+        [1.0, -2.0, 1.0, 1.0, -1.997588562550215, 0.9975984202951876],
+    ]).unwrap();
+    let chain = Chain { gravity: GRAVITY, dx: 0.01, detrend_degree: 2, highpass, lowpass: None, padlen: 2000 };
+    let mut run = 0u64;
+    c.bench_function("measurement_25m_60kmh/draw_read_measure", |b| {
+        b.iter(|| {
+            run += 1;
+            let mut rng = run_rng(0, run);
+            let sensors = spec.draw(&mut rng);
+            chain.measure(&read(black_box(&truth), &sensors, &mut rng)).unwrap()
+        })
+    });
+}
+
+criterion_group!(benches, bench_runs, bench_measurement);
 criterion_main!(benches);

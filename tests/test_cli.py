@@ -92,3 +92,9 @@ def test_interrupted_paper_study_keeps_finished_speeds(tmp_path, monkeypatch, ca
     summary = pd.read_csv(out / "summary.csv")
     assert list(summary.speed_kmh) == [20]
     assert "Interrupted" in (out / "report.md").read_text()
+
+
+def test_checks_command(capsys):
+    assert main(["checks", "--sensors", "perfect"]) == 0
+    out = capsys.readouterr().out
+    assert "bounce test" in out and "-> pass" in out and "block_mm" in out

@@ -119,6 +119,24 @@ def cmd_paper(args) -> int:
     return 0
 
 
+SENSOR_PRESETS = {"perfect": "perfect", "paper": "paper", "limits": "paper_limits"}
+
+
+def cmd_checks(args) -> int:
+    from .checks import block_test, bounce_test
+    from .sensors import Sensors
+
+    sensors = getattr(Sensors, SENSOR_PRESETS[args.sensors])()
+    b = bounce_test(_vehicle(args.vehicle), sensors, force_n=args.force, speed_kmh=args.speed,
+                    seed=args.seed, run=args.run)
+    print(f"bounce test ({args.sensors} sensors, {args.force:g} N at 1 Hz, encoder at {args.speed:g} km/h): "
+          f"body moved {b.body_motion_mm:.1f} mm peak to peak; profile max |z| {b.max_abs_mm:.4f} mm, "
+          f"rms {b.rms_mm:.4f} mm -> {'pass' if b.passed(args.tolerance) else 'FAIL'} at {args.tolerance:g} mm")
+    print("block test (laser raised by blocks):")
+    print(block_test(sensors, seed=args.seed, run=args.run).to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    return 0
+
+
 def cmd_modes(args) -> int:
     print(_modes_table(_vehicle(args.vehicle)))
     return 0
@@ -154,6 +172,16 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--method", choices=METHODS)
     pp.add_argument("--no-progress", action="store_true", help="no progress bar")
     pp.set_defaults(func=cmd_paper)
+
+    c = sub.add_parser("checks", help="bounce and block tests of a sensor set")
+    c.add_argument("--sensors", choices=sorted(SENSOR_PRESETS), default="paper")
+    c.add_argument("--vehicle", choices=sorted(VEHICLES), default="half")
+    c.add_argument("--force", type=float, default=300.0, help="bounce force amplitude, N (default 300)")
+    c.add_argument("--speed", type=float, default=10.0, help="encoder speed, km/h (default 10)")
+    c.add_argument("--tolerance", type=float, default=0.1, help="bounce pass limit, mm (default 0.1)")
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--run", type=int, default=0)
+    c.set_defaults(func=cmd_checks)
 
     m = sub.add_parser("modes", help="print natural frequencies and damping ratios")
     m.add_argument("--vehicle", choices=sorted(VEHICLES), default="half")

@@ -56,16 +56,22 @@ impl Sos {
     }
 
     /// Filters `x` in place, starting from states `zi` (zero if `None`).
+    /// Samples run in the outer loop so the sections' recurrences overlap in
+    /// the pipeline instead of running one after another.
     pub fn filter_in_place(&self, x: &mut [f64], zi: Option<&[[f64; 2]]>) {
-        for (k, &[b0, b1, b2, _, a1, a2]) in self.sections.iter().enumerate() {
-            let [mut z0, mut z1] = zi.map_or([0.0; 2], |z| z[k]);
-            for v in x.iter_mut() {
-                let xin = *v;
-                let y = b0 * xin + z0;
-                z0 = b1 * xin - a1 * y + z1;
-                z1 = b2 * xin - a2 * y;
-                *v = y;
+        let mut state: Vec<[f64; 2]> = match zi {
+            Some(z) => z.to_vec(),
+            None => vec![[0.0; 2]; self.sections.len()],
+        };
+        for v in x.iter_mut() {
+            let mut u = *v;
+            for (&[b0, b1, b2, _, a1, a2], z) in self.sections.iter().zip(state.iter_mut()) {
+                let y = b0 * u + z[0];
+                z[0] = b1 * u - a1 * y + z[1];
+                z[1] = b2 * u - a2 * y;
+                u = y;
             }
+            *v = u;
         }
     }
 
@@ -113,10 +119,21 @@ pub fn double_integrate(acc: &[f64], t: &[f64]) -> Vec<f64> {
     z
 }
 
-/// Removes the least-squares polynomial of `degree` in `t` from `x`. Time is
-/// centred and scaled to [-1, 1] so the fit is well conditioned.
+/// Legendre polynomials `P0..=P3` at `tau` in [-1, 1].
+fn legendre(tau: f64) -> [f64; 4] {
+    let t2 = tau * tau;
+    [1.0, tau, 0.5 * (3.0 * t2 - 1.0), 0.5 * tau * (5.0 * t2 - 3.0)]
+}
+
+/// Removes the least-squares polynomial of `degree` (at most 3) in `t` from
+/// `x`. Time is mapped to [-1, 1] and the fit uses Legendre polynomials,
+/// whose normal equations are nearly diagonal, so one pass over the data
+/// and a small solve are enough.
 pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
     let n = x.len();
+    if degree > 3 {
+        return Err(invalid("detrend_degree", format!("must be 0 to 3, got {degree}")));
+    }
     if n <= degree {
         return Err(Error::Shape {
             name: "signal".into(),
@@ -128,14 +145,34 @@ pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
     if half <= 0.0 {
         return Err(invalid("time", "must span a positive interval"));
     }
-    let basis = DMatrix::from_fn(n, degree + 1, |i, j| ((t[i] - mid) / half).powi(j as i32));
-    let qr = basis.clone().qr();
-    let coef = qr
-        .r()
-        .solve_upper_triangular(&(qr.q().transpose() * DVector::from_column_slice(x)))
-        .ok_or_else(|| Error::Numerical("detrending basis is singular".into()))?;
-    let fit = basis * coef;
-    Ok(x.iter().zip(fit.iter()).map(|(a, b)| a - b).collect())
+    let m = degree + 1;
+    let mut gram = DMatrix::<f64>::zeros(m, m);
+    let mut rhs = DVector::<f64>::zeros(m);
+    for (xi, ti) in x.iter().zip(t) {
+        let p = legendre((ti - mid) / half);
+        for a in 0..m {
+            rhs[a] += p[a] * xi;
+            for b in 0..=a {
+                gram[(a, b)] += p[a] * p[b];
+            }
+        }
+    }
+    for a in 0..m {
+        for b in 0..a {
+            gram[(b, a)] = gram[(a, b)];
+        }
+    }
+    let coef = gram
+        .cholesky()
+        .ok_or_else(|| Error::Numerical("detrending basis is singular (too few distinct times)".into()))?
+        .solve(&rhs);
+    Ok(x.iter()
+        .zip(t)
+        .map(|(xi, ti)| {
+            let p = legendre((ti - mid) / half);
+            xi - (0..m).map(|a| coef[a] * p[a]).sum::<f64>()
+        })
+        .collect())
 }
 
 /// `x` sampled at strictly increasing `s`, linearly interpolated onto the
