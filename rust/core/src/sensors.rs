@@ -277,6 +277,16 @@ pub struct Readings {
     pub laser_out_of_range: usize,
 }
 
+/// One white-noise sample of standard deviation `sd` (none drawn when 0, so
+/// a noiseless sensor leaves the stream of the other untouched).
+fn noise(sd: f64, rng: &mut ChaCha8Rng) -> f64 {
+    if sd > 0.0 {
+        sd * rng.sample::<f64, _>(StandardNormal)
+    } else {
+        0.0
+    }
+}
+
 fn quantise(v: f64, step: f64) -> f64 {
     if step > 0.0 {
         (v / step).round() * step
@@ -308,16 +318,14 @@ pub fn read(truth: &SensorTruth, sensors: &Sensors, rng: &mut ChaCha8Rng) -> Rea
         } else {
             lagged = f;
         }
-        let noise: f64 = if acc.noise_sd > 0.0 { acc.noise_sd * rng.sample::<f64, _>(StandardNormal) } else { 0.0 };
-        let a = (1.0 + acc.scale_error) * lagged + acc.bias + noise;
+        let a = (1.0 + acc.scale_error) * lagged + acc.bias + noise(acc.noise_sd, rng);
         if a.abs() > acc.full_scale {
             out.acc_saturated += 1;
         }
         out.acceleration.push(quantise(a.clamp(-acc.full_scale, acc.full_scale), acc.resolution));
     }
     for &h in &truth.laser_distance {
-        let noise: f64 = if las.noise_sd > 0.0 { las.noise_sd * rng.sample::<f64, _>(StandardNormal) } else { 0.0 };
-        let r = (1.0 + las.scale_error) * h + noise;
+        let r = (1.0 + las.scale_error) * h + noise(las.noise_sd, rng);
         if !(las.range_min..=las.range_max).contains(&r) {
             out.laser_out_of_range += 1;
         }
