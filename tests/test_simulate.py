@@ -7,7 +7,6 @@ from scipy.integrate import solve_ivp
 from scipy.signal import lsim
 
 import rpms
-from rpms.simulation import wheel_inputs
 
 from test_vehicles import design_matrices, state_space_of
 

@@ -119,6 +119,25 @@ def cmd_paper(args) -> int:
     return 0
 
 
+def cmd_study(args) -> int:
+    from .study import Study, run_study
+
+    study = Study.from_toml(args.study)
+    result = run_study(study, args.out, threads=args.threads, chunk_size=args.chunk_size,
+                       progress=not args.no_progress, new=args.new)
+    summary = result.summary()
+    out = Path(args.out)
+    summary.to_csv(out / "summary.csv", index=False)
+    cols = ["vehicle", "road", "speed_kmh", "runs", "rms_error_mm_p50", "rms_error_mm_p95",
+            "correlation_pct_p50", "share_max_error_within_2mm"]
+    print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    print(f"{len(result.runs)} of {study.n_runs} runs in {out} (manifest.json, chunk-*.parquet, summary.csv)")
+    if not result.complete:
+        print("rpms: stopped before the end; run the same command again to resume", file=sys.stderr)
+        return 130
+    return 0
+
+
 SENSOR_PRESETS = {"perfect": "perfect", "paper": "paper", "limits": "paper_limits"}
 
 
@@ -172,6 +191,15 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--method", choices=METHODS)
     pp.add_argument("--no-progress", action="store_true", help="no progress bar")
     pp.set_defaults(func=cmd_paper)
+
+    st = sub.add_parser("study", help="a Monte Carlo study from a TOML file, resumable")
+    st.add_argument("study", help="study file (see examples/study_*.toml)")
+    st.add_argument("--out", required=True, help="study folder: chunks, manifest, summary")
+    st.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
+    st.add_argument("--chunk-size", dest="chunk_size", type=int, default=4096, help="runs per chunk file")
+    st.add_argument("--new", action="store_true", help="discard a different study already in --out")
+    st.add_argument("--no-progress", action="store_true")
+    st.set_defaults(func=cmd_study)
 
     c = sub.add_parser("checks", help="bounce and block tests of a sensor set")
     c.add_argument("--sensors", choices=sorted(SENSOR_PRESETS), default="paper")

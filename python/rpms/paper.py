@@ -9,7 +9,6 @@ index ``i`` at every speed (the same sensor unit driven at each speed).
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,10 +17,11 @@ import numpy as np
 import pandas as pd
 
 from . import _checks
-from .measurement import Measurement, measure_draws, simulate_measurement
+from .config import algorithm_from, refuse_unknown, sensors_from
+from .measurement import measure_draws, simulate_measurement
 from .measuring import MeasuringAlgorithm
 from .road import ISO_8608_GD_N0, Road
-from .sensors import Accelerometer, DistanceEncoder, LaserSensor, Normal, Sensors, Uniform
+from .sensors import Accelerometer, LaserSensor, Sensors
 from .simulation import METHODS, simulate
 from .vehicles import HalfCar
 
@@ -98,69 +98,20 @@ class PaperStudy:
     @classmethod
     def from_dict(cls, data: dict) -> PaperStudy:
         known = {"study", "vehicle", "algorithm", "accelerometer", "laser", "encoder", "sensors"}
-        _refuse_unknown("", data, known)
+        refuse_unknown("", data, known)
         study = data.get("study", {})
         keys = {"road_class": "road_class", "length_m": "length", "speeds_kmh": "speeds_kmh", "draws": "draws",
                 "seed": "seed", "road_seed": "road_seed", "method": "method", "cutoff_sweep_m": "cutoff_sweep"}
-        _refuse_unknown("study.", study, set(keys))
+        refuse_unknown("study.", study, set(keys))
         kw = {keys[k]: (tuple(v) if isinstance(v, list) else v) for k, v in study.items()}
         if "vehicle" in data:
-            _refuse_unknown("vehicle.", data["vehicle"], set(HalfCar().parameters()))
+            refuse_unknown("vehicle.", data["vehicle"], set(HalfCar().parameters()))
             kw["vehicle"] = HalfCar(**data["vehicle"])
-        alg = data.get("algorithm", {})
-        akeys = {"cutoff_wavelength_m": "cutoff_wavelength", "order": "order",
-                 "lowpass_wavelength_m": "lowpass_wavelength", "dx_m": "dx"}
-        _refuse_unknown("algorithm.", alg, set(akeys))
-        if alg:
-            base = {"cutoff_wavelength": 20.0}
-            base.update({akeys[k]: v for k, v in alg.items()})
-            kw["algorithm"] = MeasuringAlgorithm(**base)
+        if "algorithm" in data:
+            kw["algorithm"] = algorithm_from(data["algorithm"])
         if any(k in data for k in ("accelerometer", "laser", "encoder", "sensors")):
-            kw["sensors"] = _sensors_from(data)
+            kw["sensors"] = sensors_from(data)
         return cls(**kw)
-
-
-def _refuse_unknown(prefix: str, table, known: set) -> None:
-    if not isinstance(table, dict):
-        raise TypeError(f"{prefix.rstrip('.') or 'study file'}: expected a table")
-    for k in table:
-        if k not in known:
-            raise ValueError(f"{prefix}{k}: unknown key (known: {', '.join(sorted(known))})")
-
-
-def _term_from(name: str, v):
-    if isinstance(v, dict):
-        if "uniform" in v:
-            _refuse_unknown(name + ".", v, {"uniform"})
-            lo, hi = v["uniform"]
-            return Uniform(lo, hi)
-        if "normal" in v:
-            _refuse_unknown(name + ".", v, {"normal", "low", "high"})
-            mean, sd = v["normal"]
-            return Normal(mean, sd, v.get("low", -math.inf), v.get("high", math.inf))
-        raise ValueError(f"{name}: expected a number, {{uniform = [low, high]}} or {{normal = [mean, sd]}}")
-    return v
-
-
-def _sensors_from(data: dict) -> Sensors:
-    base = Sensors.paper()
-    acc_keys = {"scale_error": "scale_error", "bias_m_s2": "bias", "noise_sd_m_s2": "noise_sd",
-                "full_scale_m_s2": "full_scale", "resolution_m_s2": "resolution", "bandwidth_hz": "bandwidth_hz"}
-    las_keys = {"standoff_m": "standoff", "scale_error": "scale_error", "noise_sd_m": "noise_sd",
-                "resolution_m": "resolution", "range_m": "range"}
-    acc = data.get("accelerometer", {})
-    las = data.get("laser", {})
-    enc = data.get("encoder", {})
-    sen = data.get("sensors", {})
-    _refuse_unknown("accelerometer.", acc, set(acc_keys))
-    _refuse_unknown("laser.", las, set(las_keys))
-    _refuse_unknown("encoder.", enc, {"scale_error"})
-    _refuse_unknown("sensors.", sen, {"position_m"})
-    a = dataclasses.replace(base.accelerometer, **{acc_keys[k]: _term_from(f"accelerometer.{k}", v) for k, v in acc.items()})
-    lw = {las_keys[k]: (tuple(v) if k == "range_m" else _term_from(f"laser.{k}", v)) for k, v in las.items()}
-    la = dataclasses.replace(base.laser, **lw)
-    e = DistanceEncoder(**{k: _term_from(f"encoder.{k}", v) for k, v in enc.items()})
-    return Sensors(accelerometer=a, laser=la, encoder=e, position=sen.get("position_m"))
 
 
 # ------------------------------------------------------------------ run

@@ -4,6 +4,7 @@
 //! fixed-step integrators ([`DiscreteMap`], [`rk4_step`]) and whole runs
 //! ([`Simulator`]). All quantities are SI: m, s, kg, N, rad.
 
+pub mod batch;
 pub mod error;
 pub mod filter;
 pub mod halfcar;
@@ -14,6 +15,7 @@ pub mod quartercar;
 pub mod sensors;
 pub mod simulate;
 
+pub use batch::{Batch, Case, Metrics, RunResult};
 pub use error::{Error, Result};
 /// Re-exported so the bindings use the same matrix types.
 pub use nalgebra;

@@ -13,6 +13,7 @@ use pyo3::types::PyDict;
 use rpms_core::nalgebra::DMatrix;
 use rpms_core::sensors::{read, run_rng};
 use rpms_core::{
+    Batch, Case,
     forced_response, modes, rk4_max_stable_step, sensor_truth, Chain, DiscreteMap, Draw, HalfCar,
     Method, Mount, Profile, QuarterCar, Readings, Response, SensorSpec, SensorTruth, Simulator, Sos,
     VehicleModel, DRAWN_TERMS,
@@ -635,6 +636,72 @@ fn body_force_response<'py>(
     }
 }
 
+// ------------------------------------------------------------ batches
+
+type CaseArrays<'py> = (
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+);
+
+/// Cases times sensor draws, measured in parallel (see `rpms.study`).
+#[pyclass(frozen, name = "Batch", module = "rpms._core")]
+struct PyBatch(Batch);
+
+#[pymethods]
+impl PyBatch {
+    /// `cases`: one tuple per case, `(specific_force, laser_distance, time,
+    /// distance, reference_distance, reference_elevation)`.
+    #[new]
+    fn new(
+        cases: Vec<CaseArrays<'_>>,
+        spec: &Bound<'_, PySensorSpec>,
+        chain: &Bound<'_, PyChain>,
+        draws: u64,
+        seed: u64,
+    ) -> PyResult<Self> {
+        let cases = cases
+            .iter()
+            .map(|(f, h, t, s, rd, re)| {
+                Ok(Case {
+                    truth: truth_of(f, h, t, s)?,
+                    reference: Profile { distance: vec1(rd), elevation: vec1(re) },
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let batch = Batch::new(cases, spec.get().0.clone(), chain.get().0.clone(), draws, seed).map_err(to_py)?;
+        Ok(PyBatch(batch))
+    }
+
+    #[getter]
+    fn n_runs(&self) -> u64 {
+        self.0.n_runs()
+    }
+
+    /// Runs `start..end` on `threads` threads (0: all cores); a dict of
+    /// per-run columns in run order (errors in mm, correlation in %).
+    #[pyo3(signature = (start, end, threads = 0))]
+    fn run_range<'py>(&self, py: Python<'py>, start: u64, end: u64, threads: usize) -> PyResult<Bound<'py, PyDict>> {
+        let batch = &self.0;
+        let results = detached(py, move || batch.run_range(start, end, threads))?;
+        let d = PyDict::new(py);
+        let col = |f: &dyn Fn(&rpms_core::RunResult) -> f64| results.iter().map(f).collect::<Vec<f64>>();
+        d.set_item("run", results.iter().map(|r| r.run).collect::<Vec<u64>>().into_pyarray(py))?;
+        d.set_item("case", results.iter().map(|r| r.case).collect::<Vec<u32>>().into_pyarray(py))?;
+        d.set_item("drawn", rows(py, results.iter().map(|r| r.drawn).collect()))?;
+        d.set_item("rms_error_mm", arr1(py, col(&|r| 1e3 * r.metrics.rms_error)))?;
+        d.set_item("max_error_mm", arr1(py, col(&|r| 1e3 * r.metrics.max_error)))?;
+        d.set_item("correlation_pct", arr1(py, col(&|r| 100.0 * r.metrics.correlation)))?;
+        d.set_item("reference_rms_mm", arr1(py, col(&|r| 1e3 * r.metrics.reference_rms)))?;
+        d.set_item("acc_saturated", results.iter().map(|r| r.acc_saturated).collect::<Vec<u32>>().into_pyarray(py))?;
+        d.set_item("laser_out_of_range", results.iter().map(|r| r.laser_out_of_range).collect::<Vec<u32>>().into_pyarray(py))?;
+        Ok(d)
+    }
+}
+
 /// Raises a Rust panic inside the core call path (tests the guard).
 #[pyfunction]
 fn _panic_for_test(py: Python<'_>) -> PyResult<()> {
@@ -656,6 +723,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_states, m)?)?;
     m.add_class::<PySensorSpec>()?;
     m.add_class::<PyChain>()?;
+    m.add_class::<PyBatch>()?;
     m.add_function(wrap_pyfunction!(sensor_truth_of, m)?)?;
     m.add_function(wrap_pyfunction!(read_sensors, m)?)?;
     m.add_function(wrap_pyfunction!(measure_runs, m)?)?;

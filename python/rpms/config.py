@@ -1,0 +1,65 @@
+"""Reading study settings from TOML tables: every unknown key is refused by
+name, units are in the key names, error terms are a number or a
+distribution table."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from .measuring import MeasuringAlgorithm
+from .sensors import DistanceEncoder, Normal, Sensors, Uniform
+
+ALGORITHM_KEYS = {"cutoff_wavelength_m": "cutoff_wavelength", "order": "order",
+                  "lowpass_wavelength_m": "lowpass_wavelength", "dx_m": "dx"}
+
+
+def algorithm_from(table: dict) -> MeasuringAlgorithm:
+    """``[algorithm]``: cutoff_wavelength_m (default 20), order, lowpass_wavelength_m, dx_m."""
+    refuse_unknown("algorithm.", table, set(ALGORITHM_KEYS))
+    kw = {"cutoff_wavelength": 20.0}
+    kw.update({ALGORITHM_KEYS[k]: v for k, v in table.items()})
+    return MeasuringAlgorithm(**kw)
+
+
+def refuse_unknown(prefix: str, table, known: set) -> None:
+    if not isinstance(table, dict):
+        raise TypeError(f"{prefix.rstrip('.') or 'study file'}: expected a table")
+    for k in table:
+        if k not in known:
+            raise ValueError(f"{prefix}{k}: unknown key (known: {', '.join(sorted(known))})")
+
+
+def term_from(name: str, v):
+    if isinstance(v, dict):
+        if "uniform" in v:
+            refuse_unknown(name + ".", v, {"uniform"})
+            lo, hi = v["uniform"]
+            return Uniform(lo, hi)
+        if "normal" in v:
+            refuse_unknown(name + ".", v, {"normal", "low", "high"})
+            mean, sd = v["normal"]
+            return Normal(mean, sd, v.get("low", -math.inf), v.get("high", math.inf))
+        raise ValueError(f"{name}: expected a number, {{uniform = [low, high]}} or {{normal = [mean, sd]}}")
+    return v
+
+
+def sensors_from(data: dict) -> Sensors:
+    base = Sensors.paper()
+    acc_keys = {"scale_error": "scale_error", "bias_m_s2": "bias", "noise_sd_m_s2": "noise_sd",
+                "full_scale_m_s2": "full_scale", "resolution_m_s2": "resolution", "bandwidth_hz": "bandwidth_hz"}
+    las_keys = {"standoff_m": "standoff", "scale_error": "scale_error", "noise_sd_m": "noise_sd",
+                "resolution_m": "resolution", "range_m": "range"}
+    acc = data.get("accelerometer", {})
+    las = data.get("laser", {})
+    enc = data.get("encoder", {})
+    sen = data.get("sensors", {})
+    refuse_unknown("accelerometer.", acc, set(acc_keys))
+    refuse_unknown("laser.", las, set(las_keys))
+    refuse_unknown("encoder.", enc, {"scale_error"})
+    refuse_unknown("sensors.", sen, {"position_m"})
+    a = dataclasses.replace(base.accelerometer, **{acc_keys[k]: term_from(f"accelerometer.{k}", v) for k, v in acc.items()})
+    lw = {las_keys[k]: (tuple(v) if k == "range_m" else term_from(f"laser.{k}", v)) for k, v in las.items()}
+    la = dataclasses.replace(base.laser, **lw)
+    e = DistanceEncoder(**{k: term_from(f"encoder.{k}", v) for k, v in enc.items()})
+    return Sensors(accelerometer=a, laser=la, encoder=e, position=sen.get("position_m"))

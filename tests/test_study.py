@@ -1,0 +1,169 @@
+"""Monte Carlo studies: invariance to threads and chunking, resuming after
+kill -9, refusal of changed or malformed studies, bounded memory."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import rpms
+from rpms.study import RoadSpec, Study, load_study, run_study, summarize
+
+SMALL = Study(draws=12, speeds_kmh=(20.0, 80.0), length=10.0)
+
+
+def test_runs_are_identical_for_any_threads_and_chunking():
+    base = run_study(SMALL, threads=1, chunk_size=1000, progress=False).runs
+    assert len(base) == 24 and base.run.tolist() == list(range(24))
+    for threads, chunk in ((2, 7), (4, 1), (2, 1000), (1, 5)):
+        other = run_study(SMALL, threads=threads, chunk_size=chunk, progress=False).runs
+        pd.testing.assert_frame_equal(base, other)
+
+
+def test_engine_rows_equal_the_single_run_path():
+    runs = run_study(SMALL, progress=False).runs
+    row = runs[runs.run == 17].iloc[0]  # case 1 (80 km/h), draw 5
+    road = RoadSpec().build(SMALL.length + rpms.HalfCar().wheelbase + 0.05)
+    m = rpms.simulate_measurement(rpms.HalfCar(), road, 80.0, sensors=SMALL.sensors, algorithm=SMALL.algorithm,
+                                  seed=SMALL.seed, run=17, distance=SMALL.length)
+    c = m.compare()
+    assert row.speed_kmh == 80.0 and row.draw == 5
+    assert row.rms_error_mm == pytest.approx(c.rms_error_mm, rel=1e-12)
+    assert row.correlation_pct == pytest.approx(c.correlation_pct, rel=1e-12)
+    assert row.acc_bias == m.draws["acc_bias"]
+
+
+def test_study_folder_round_trip_and_truncated_chunk(tmp_path):
+    out = tmp_path / "s"
+    full = run_study(SMALL, out, chunk_size=5, progress=False)
+    assert full.complete and sorted(p.name for p in out.glob("chunk-*.parquet")) == [f"chunk-{k:06d}.parquet" for k in range(5)]
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["seed"] == 0 and manifest["n_runs"] == 24 and len(manifest["chunks"]) == 5
+    assert manifest["rpms_version"] == rpms.__version__
+    # Truncate a published chunk: it is detected and computed again.
+    victim = out / "chunk-000002.parquet"
+    victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
+    assert load_study(out).complete is False
+    again = run_study(SMALL, out, chunk_size=5, progress=False)
+    assert again.complete
+    pd.testing.assert_frame_equal(again.runs, full.runs)
+    pd.testing.assert_frame_equal(load_study(out).runs, full.runs)
+
+
+def test_changed_study_is_refused_unless_new(tmp_path):
+    out = tmp_path / "s"
+    run_study(SMALL, out, progress=False)
+    with pytest.raises(ValueError, match="^out: .*holds a different study"):
+        run_study(SMALL.replace(seed=1), out, progress=False)
+    fresh = run_study(SMALL.replace(seed=1), out, progress=False, new=True)
+    assert fresh.complete
+    assert not fresh.runs.acc_bias.equals(run_study(SMALL, progress=False).runs.acc_bias)
+
+
+KILLED_STUDY = textwrap.dedent("""
+    import sys
+    from rpms.study import Study, run_study
+    study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0)
+    run_study(study, sys.argv[1], chunk_size=97, threads=2, progress=False)
+""")
+
+
+def test_kill_9_at_random_points_then_resume_gives_the_same_table(tmp_path):
+    out = tmp_path / "killed"
+    script = tmp_path / "run.py"
+    script.write_text(KILLED_STUDY)
+    # The script needs about 1.3 s to import and 2.3 s to run the 16,000
+    # runs, so kills land mid-study; each resumed run gets a little further.
+    rng = np.random.default_rng(0)
+    kills = 0
+    for delay in rng.uniform(1.4, 2.2, size=4):
+        proc = subprocess.Popen([sys.executable, str(script), str(out)])
+        time.sleep(delay)
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+            kills += 1
+        proc.wait()
+    assert kills >= 3
+    partial = json.loads((out / "manifest.json").read_text())
+    assert 0 < len(partial["chunks"]) < -(-16000 // 97)  # killed part-way
+    done = subprocess.run([sys.executable, str(script), str(out)], check=True)
+    assert done.returncode == 0
+    assert not list(out.glob("*.tmp-*"))
+    resumed = load_study(out)
+    study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0)
+    clean = run_study(study, progress=False, threads=2)
+    assert resumed.complete
+    pd.testing.assert_frame_equal(resumed.runs, clean.runs)
+
+
+def test_summary_percentiles_and_tolerance_shares():
+    runs = run_study(SMALL, progress=False).runs
+    s = summarize(runs, tolerances_mm=(0.2, 2.0))
+    assert list(s.speed_kmh) == [20.0, 80.0] and (s.runs == 12).all()
+    g = runs[runs.speed_kmh == 20.0]
+    assert s.rms_error_mm_p50[0] == pytest.approx(np.median(g.rms_error_mm))
+    assert s["share_max_error_within_0.2mm"][0] == pytest.approx(np.mean(g.max_error_mm <= 0.2))
+    assert (s["share_max_error_within_2mm"] == 1.0).all()
+
+
+def test_study_files(tmp_path):
+    study = Study.from_toml("examples/study_sensor_trade.toml")
+    assert [r.name for r in study.roads] == ["B", "D"] and study.draws == 2000
+    paper = Study.from_toml("examples/study_paper.toml")
+    assert paper.speeds_kmh[0] == 10 and paper.vehicles[0][0] == "paper"
+
+    def bad(text, match, exc=ValueError):
+        f = tmp_path / "bad.toml"
+        f.write_text(text)
+        with pytest.raises(exc, match=match):
+            Study.from_toml(f)
+
+    bad("[study]\ndraw = 10\n", r"^study\.draw: unknown key")
+    bad("[study]\ndraws = -3\n", "^draws:")
+    bad('[study]\ndraws = "many"\n', r"^study\.draws: expected an integer", TypeError)
+    bad("[[roads]]\nname = 'x'\nclass = 'Q'\n", r"^roads\.x\.class:")
+    bad("[[roads]]\nname = 'x'\nsurface = 'C'\n", r"^roads\[0\]\.surface: unknown key")
+    bad("[vehicles.v]\nmodel = 'quarter'\nm3 = 5\n", r"^vehicles\.v\.m3: unknown key")
+    bad("[vehicles.v]\nms = -5\nmodel = 'quarter'\n", "^ms:")
+    bad("[accelerometer]\nscale_error = {uniform = [0.02, -0.02]}\n", "^high:")
+    bad("[laser]\nscale_error = {normal = [0.1, 0.01], low = 0.2, high = 0.3}\n", "^low:")
+    bad("[turbo]\nx = 1\n", "^turbo: unknown key")
+
+
+def test_cli_study_runs_and_resumes(tmp_path, capsys):
+    from rpms.cli import main
+
+    f = tmp_path / "s.toml"
+    f.write_text("[study]\ndraws = 8\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    out = tmp_path / "o"
+    assert main(["study", str(f), "--out", str(out), "--threads", "2", "--chunk-size", "3", "--no-progress"]) == 0
+    assert "8 of 8 runs" in capsys.readouterr().out
+    assert (out / "summary.csv").exists()
+    f.write_text("[study]\ndraws = 9\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 2
+    assert main(["study", str(f), "--out", str(out), "--no-progress", "--new"]) == 0
+
+
+MEMORY_STUDY = textwrap.dedent("""
+    import resource, sys
+    from rpms.study import Study, run_study
+    study = Study(draws=250_000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=1.0)
+    res = run_study(study, sys.argv[1], chunk_size=50_000, threads=2, progress=False)
+    assert res.complete and len(res.runs) == 1_000_000
+    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+""")
+
+
+def test_a_million_run_study_stays_under_1_gb(tmp_path):
+    script = tmp_path / "mem.py"
+    script.write_text(MEMORY_STUDY)
+    out = subprocess.run([sys.executable, str(script), str(tmp_path / "m")], check=True, capture_output=True, text=True)
+    peak_kib = int(out.stdout.strip().splitlines()[-1])
+    assert peak_kib < 1024 * 1024, f"peak RSS {peak_kib / 1024:.0f} MiB"
