@@ -11,8 +11,13 @@
 use rayon::prelude::*;
 
 use crate::error::{invalid, Error, Result};
+use crate::filter::Lanes;
 use crate::measure::{Chain, Profile};
-use crate::sensors::{read, run_rng, SensorSpec, SensorTruth};
+use crate::sensors::{read, run_rng, Readings, SensorSpec, SensorTruth, Sensors};
+
+/// Runs measured side by side: enough independent recurrences to keep the
+/// floating-point pipelines busy.
+pub const LANES: usize = 8;
 
 /// One simulated run the sensors are drawn over: what the sensors see, and
 /// the reference profile (the true road through the same chain).
@@ -46,27 +51,47 @@ pub struct RunResult {
 
 /// Metrics over the samples two profiles on one grid share.
 pub fn compare(measured: &Profile, reference: &Profile) -> Metrics {
-    let n = measured.elevation.len().min(reference.elevation.len());
-    let (m, r) = (&measured.elevation[..n], &reference.elevation[..n]);
+    compare_lanes(measured.elevation.as_chunks::<1>().0, &reference.elevation)[0]
+}
+
+/// [`compare`] for each lane of `m` against one reference `r`: two passes
+/// (means, then centred sums), the same arithmetic for every lane.
+#[allow(clippy::needless_range_loop)]
+fn compare_lanes<const K: usize>(m: &[Lanes<K>], r: &[f64]) -> [Metrics; K] {
+    let n = m.len().min(r.len());
+    let (m, r) = (&m[..n], &r[..n]);
     let nf = n as f64;
-    let (mean_m, mean_r) = (m.iter().sum::<f64>() / nf, r.iter().sum::<f64>() / nf);
-    let (mut se, mut max, mut smm, mut srr, mut smr, mut sr2) = (0.0, 0.0f64, 0.0, 0.0, 0.0, 0.0);
+    let mut sum_m = [0.0; K];
+    let mut sum_r = 0.0;
     for (a, b) in m.iter().zip(r) {
-        let e = a - b;
-        se += e * e;
-        max = max.max(e.abs());
-        let (da, db) = (a - mean_m, b - mean_r);
-        smm += da * da;
+        for l in 0..K {
+            sum_m[l] += a[l];
+        }
+        sum_r += b;
+    }
+    let mean_r = sum_r / nf;
+    let mean_m: Lanes<K> = std::array::from_fn(|l| sum_m[l] / nf);
+    let (mut se, mut max, mut smm, mut smr) = ([0.0; K], [0.0f64; K], [0.0; K], [0.0; K]);
+    let (mut srr, mut sr2) = (0.0, 0.0);
+    for (a, b) in m.iter().zip(r) {
+        let db = b - mean_r;
         srr += db * db;
-        smr += da * db;
         sr2 += b * b;
+        for l in 0..K {
+            let e = a[l] - b;
+            se[l] += e * e;
+            max[l] = max[l].max(e.abs());
+            let da = a[l] - mean_m[l];
+            smm[l] += da * da;
+            smr[l] += da * db;
+        }
     }
-    Metrics {
-        rms_error: (se / nf).sqrt(),
-        max_error: max,
-        correlation: smr / (smm * srr).sqrt(),
+    std::array::from_fn(|l| Metrics {
+        rms_error: (se[l] / nf).sqrt(),
+        max_error: max[l],
+        correlation: smr[l] / (smm[l] * srr).sqrt(),
         reference_rms: (sr2 / nf).sqrt(),
-    }
+    })
 }
 
 /// A study's runs: cases times draws, one sensor specification and chain.
@@ -102,22 +127,67 @@ impl Batch {
         self.cases.len() as u64 * self.draws
     }
 
-    /// Run `run` from scratch.
-    pub fn run_one(&self, run: u64) -> Result<RunResult> {
+    /// The sensors and readings of run `run`, and its case.
+    fn read_run(&self, run: u64) -> Result<(usize, Sensors, Readings)> {
         let case = (run / self.draws) as usize;
         let c = self.cases.get(case).ok_or_else(|| invalid("run", format!("{run} is beyond the batch's {} runs", self.n_runs())))?;
         let mut rng = run_rng(self.seed, run);
         let sensors = self.spec.draw(&mut rng);
-        let r = read(&c.truth, &sensors, &mut rng);
-        let measured = self.chain.measure(&r)?;
-        Ok(RunResult {
+        let readings = read(&c.truth, &sensors, &mut rng);
+        Ok((case, sensors, readings))
+    }
+
+    fn result(run: u64, case: usize, sensors: &Sensors, r: &Readings, metrics: Metrics) -> RunResult {
+        RunResult {
             run,
             case: case as u32,
             drawn: sensors.drawn(),
-            metrics: compare(&measured, &c.reference),
+            metrics,
             acc_saturated: r.acc_saturated as u32,
             laser_out_of_range: r.laser_out_of_range as u32,
-        })
+        }
+    }
+
+    /// Run `run` on its own.
+    pub fn run_one(&self, run: u64) -> Result<RunResult> {
+        let (case, sensors, r) = self.read_run(run)?;
+        let measured = self.chain.measure(&r)?;
+        Ok(Self::result(run, case, &sensors, &r, compare(&measured, &self.cases[case].reference)))
+    }
+
+    /// Runs `first..first + count` (count <= LANES). When they share a case
+    /// and an encoder (hence one sample grid) they go through the chain
+    /// side by side, which gives bitwise the results of [`Batch::run_one`];
+    /// otherwise one by one.
+    pub fn run_block(&self, first: u64, count: usize) -> Result<Vec<RunResult>> {
+        let reads = (first..first + count as u64).map(|r| self.read_run(r)).collect::<Result<Vec<_>>>()?;
+        let (case, _, r0) = &reads[0];
+        let shared = reads.iter().all(|(c, _, r)| c == case && r.distance == r0.distance);
+        if !shared {
+            return (first..first + count as u64).map(|r| self.run_one(r)).collect();
+        }
+        // Unused lanes repeat the last run; their results are dropped.
+        let lanes: [&Readings; LANES] = std::array::from_fn(|k| &reads[k.min(count - 1)].2);
+        let n = r0.acceleration.len();
+        let mut acc = vec![[0.0; LANES]; n];
+        let mut laser = vec![[0.0; LANES]; n];
+        for (k, r) in lanes.iter().enumerate() {
+            for (dst, src) in acc.iter_mut().zip(&r.acceleration) {
+                dst[k] = *src;
+            }
+            for (dst, src) in laser.iter_mut().zip(&r.laser) {
+                dst[k] = *src;
+            }
+        }
+        let raw = self.chain.raw_lanes(&acc, &laser, &r0.time);
+        let (_, z) = self.chain.finish_lanes(&raw, &r0.time, &r0.distance)?;
+        let metrics = compare_lanes(&z, &self.cases[*case].reference.elevation);
+        Ok(reads
+            .iter()
+            .zip(metrics)
+            .enumerate()
+            .map(|(k, ((c, sensors, r), m))| Self::result(first + k as u64, *c, sensors, r, m))
+            .collect())
     }
 
     /// Runs `start..end` on `threads` threads (0: rayon's default), results
@@ -130,7 +200,14 @@ impl Batch {
             .num_threads(threads)
             .build()
             .map_err(|e| Error::Numerical(format!("thread pool: {e}")))?;
+        let blocks: Vec<u64> = (start..end).step_by(LANES).collect();
         // An indexed parallel map collects in index order, whatever the split.
-        pool.install(|| (start..end).into_par_iter().map(|r| self.run_one(r)).collect())
+        let results: Vec<Vec<RunResult>> = pool.install(|| {
+            blocks
+                .into_par_iter()
+                .map(|b| self.run_block(b, LANES.min((end - b) as usize)))
+                .collect::<Result<_>>()
+        })?;
+        Ok(results.into_iter().flatten().collect())
     }
 }

@@ -1,10 +1,20 @@
 //! Signal operations of the measuring chain: second-order-section IIR
 //! filtering (the same arithmetic as scipy's `sosfilt` / `sosfiltfilt`),
 //! double integration, polynomial detrending and resampling.
+//!
+//! Every operation is written once for `K` signals in lock-step (`[f64; K]`
+//! per sample, one lane per signal) on a shared time or distance axis. Each
+//! lane sees exactly the operations a single signal would, in the same
+//! order, so a lane's result is bitwise the result of `K = 1`; running
+//! several runs side by side only fills the processor's pipelines (the
+//! recurrences here are latency-bound one signal at a time).
 
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{invalid, Error, Result};
+
+/// One value per lane.
+pub type Lanes<const K: usize> = [f64; K];
 
 /// Cascaded biquads, each `[b0, b1, b2, a0, a1, a2]` (scipy's layout),
 /// normalised so `a0 = 1`.
@@ -56,20 +66,28 @@ impl Sos {
     }
 
     /// Filters `x` in place, starting from states `zi` (zero if `None`).
-    /// Samples run in the outer loop so the sections' recurrences overlap in
-    /// the pipeline instead of running one after another.
     pub fn filter_in_place(&self, x: &mut [f64], zi: Option<&[[f64; 2]]>) {
-        let mut state: Vec<[f64; 2]> = match zi {
+        let start: Option<Vec<[Lanes<1>; 2]>> = zi.map(|z| z.iter().map(|s| [[s[0]], [s[1]]]).collect());
+        self.filter_lanes(x.as_chunks_mut::<1>().0, start.as_deref());
+    }
+
+    /// Filters each lane of `x` in place from per-section, per-lane states.
+    /// Samples run in the outer loop so the sections' recurrences overlap.
+    #[allow(clippy::needless_range_loop)] // lane loops over fixed K vectorise best
+    pub fn filter_lanes<const K: usize>(&self, x: &mut [Lanes<K>], zi: Option<&[[Lanes<K>; 2]]>) {
+        let mut state: Vec<[Lanes<K>; 2]> = match zi {
             Some(z) => z.to_vec(),
-            None => vec![[0.0; 2]; self.sections.len()],
+            None => vec![[[0.0; K]; 2]; self.sections.len()],
         };
         for v in x.iter_mut() {
             let mut u = *v;
             for (&[b0, b1, b2, _, a1, a2], z) in self.sections.iter().zip(state.iter_mut()) {
-                let y = b0 * u + z[0];
-                z[0] = b1 * u - a1 * y + z[1];
-                z[1] = b2 * u - a2 * y;
-                u = y;
+                for l in 0..K {
+                    let y = b0 * u[l] + z[0][l];
+                    z[0][l] = b1 * u[l] - a1 * y + z[1][l];
+                    z[1][l] = b2 * u[l] - a2 * y;
+                    u[l] = y;
+                }
             }
             *v = u;
         }
@@ -79,6 +97,11 @@ impl Sos {
     /// samples at each end, as scipy's `sosfiltfilt(sos, x, padtype="odd",
     /// padlen=padlen)`.
     pub fn filtfilt(&self, x: &[f64], padlen: usize) -> Result<Vec<f64>> {
+        Ok(self.filtfilt_lanes(x.as_chunks::<1>().0, padlen)?.into_flattened())
+    }
+
+    /// [`Sos::filtfilt`] on every lane.
+    pub fn filtfilt_lanes<const K: usize>(&self, x: &[Lanes<K>], padlen: usize) -> Result<Vec<Lanes<K>>> {
         let n = x.len();
         if n < 2 {
             return Err(Error::Shape { name: "signal".into(), reason: format!("needs at least 2 samples, got {n}") });
@@ -86,17 +109,20 @@ impl Sos {
         if padlen >= n {
             return Err(invalid("padlen", format!("must be below the signal length {n}, got {padlen}")));
         }
+        let odd = |edge: &Lanes<K>, v: &Lanes<K>| -> Lanes<K> { std::array::from_fn(|l| 2.0 * edge[l] - v[l]) };
         let mut ext = Vec::with_capacity(n + 2 * padlen);
-        ext.extend((1..=padlen).rev().map(|i| 2.0 * x[0] - x[i]));
+        ext.extend((1..=padlen).rev().map(|i| odd(&x[0], &x[i])));
         ext.extend_from_slice(x);
-        ext.extend((1..=padlen).map(|i| 2.0 * x[n - 1] - x[n - 1 - i]));
+        ext.extend((1..=padlen).map(|i| odd(&x[n - 1], &x[n - 1 - i])));
         let zi = self.zi();
-        let scaled = |v: f64| zi.iter().map(|z| [z[0] * v, z[1] * v]).collect::<Vec<_>>();
-        let start = scaled(ext[0]);
-        self.filter_in_place(&mut ext, Some(&start));
+        let scaled = |v: &Lanes<K>| -> Vec<[Lanes<K>; 2]> {
+            zi.iter().map(|z| [std::array::from_fn(|l| z[0] * v[l]), std::array::from_fn(|l| z[1] * v[l])]).collect()
+        };
+        let start = scaled(&ext[0]);
+        self.filter_lanes(&mut ext, Some(&start));
         ext.reverse();
-        let start = scaled(ext[0]);
-        self.filter_in_place(&mut ext, Some(&start));
+        let start = scaled(&ext[0]);
+        self.filter_lanes(&mut ext, Some(&start));
         ext.reverse();
         Ok(ext[padlen..padlen + n].to_vec())
     }
@@ -107,13 +133,22 @@ impl Sos {
 /// so the result is exact for any acceleration that is a polynomial of
 /// degree <= 1 in time, and second-order accurate otherwise.
 pub fn double_integrate(acc: &[f64], t: &[f64]) -> Vec<f64> {
+    double_integrate_lanes(acc.as_chunks::<1>().0, t).into_flattened()
+}
+
+/// [`double_integrate`] on every lane.
+#[allow(clippy::needless_range_loop)]
+pub fn double_integrate_lanes<const K: usize>(acc: &[Lanes<K>], t: &[f64]) -> Vec<Lanes<K>> {
     let mut z = Vec::with_capacity(acc.len());
-    let (mut pos, mut vel) = (0.0, 0.0);
+    let (mut pos, mut vel) = ([0.0; K], [0.0; K]);
     z.push(pos);
     for k in 1..acc.len() {
         let h = t[k] - t[k - 1];
-        pos += h * vel + h * h * (2.0 * acc[k - 1] + acc[k]) / 6.0;
-        vel += 0.5 * h * (acc[k - 1] + acc[k]);
+        let (h2_6, h_2) = (h * h / 6.0, 0.5 * h);
+        for l in 0..K {
+            pos[l] += h * vel[l] + h2_6 * (2.0 * acc[k - 1][l] + acc[k][l]);
+            vel[l] += h_2 * (acc[k - 1][l] + acc[k][l]);
+        }
         z.push(pos);
     }
     z
@@ -130,6 +165,12 @@ fn legendre(tau: f64) -> [f64; 4] {
 /// whose normal equations are nearly diagonal, so one pass over the data
 /// and a small solve are enough.
 pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
+    Ok(detrend_lanes(x.as_chunks::<1>().0, t, degree)?.into_flattened())
+}
+
+/// [`detrend`] on every lane (one fit per lane, one shared basis).
+#[allow(clippy::needless_range_loop)]
+pub fn detrend_lanes<const K: usize>(x: &[Lanes<K>], t: &[f64], degree: usize) -> Result<Vec<Lanes<K>>> {
     let n = x.len();
     if degree > 3 {
         return Err(invalid("detrend_degree", format!("must be 0 to 3, got {degree}")));
@@ -147,11 +188,13 @@ pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
     }
     let m = degree + 1;
     let mut gram = DMatrix::<f64>::zeros(m, m);
-    let mut rhs = DVector::<f64>::zeros(m);
+    let mut rhs = [[0.0; K]; 4];
     for (xi, ti) in x.iter().zip(t) {
         let p = legendre((ti - mid) / half);
         for a in 0..m {
-            rhs[a] += p[a] * xi;
+            for l in 0..K {
+                rhs[a][l] += p[a] * xi[l];
+            }
             for b in 0..=a {
                 gram[(a, b)] += p[a] * p[b];
             }
@@ -162,15 +205,21 @@ pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
             gram[(b, a)] = gram[(a, b)];
         }
     }
-    let coef = gram
+    let chol = gram
         .cholesky()
-        .ok_or_else(|| Error::Numerical("detrending basis is singular (too few distinct times)".into()))?
-        .solve(&rhs);
+        .ok_or_else(|| Error::Numerical("detrending basis is singular (too few distinct times)".into()))?;
+    let mut coef = [[0.0; K]; 4];
+    for l in 0..K {
+        let c = chol.solve(&DVector::from_fn(m, |a, _| rhs[a][l]));
+        for a in 0..m {
+            coef[a][l] = c[a];
+        }
+    }
     Ok(x.iter()
         .zip(t)
         .map(|(xi, ti)| {
             let p = legendre((ti - mid) / half);
-            xi - (0..m).map(|a| coef[a] * p[a]).sum::<f64>()
+            std::array::from_fn(|l| xi[l] - (0..m).map(|a| coef[a][l] * p[a]).sum::<f64>())
         })
         .collect())
 }
@@ -178,6 +227,12 @@ pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
 /// `x` sampled at strictly increasing `s`, linearly interpolated onto the
 /// grid `s[0] + j dx` up to `s[last]`.
 pub fn resample(s: &[f64], x: &[f64], dx: f64) -> (Vec<f64>, Vec<f64>) {
+    let (grid, out) = resample_lanes(s, x.as_chunks::<1>().0, dx);
+    (grid, out.into_flattened())
+}
+
+/// [`resample`] on every lane.
+pub fn resample_lanes<const K: usize>(s: &[f64], x: &[Lanes<K>], dx: f64) -> (Vec<f64>, Vec<Lanes<K>>) {
     let n = ((s[s.len() - 1] - s[0]) / dx + 1e-9).floor() as usize + 1;
     let mut grid = Vec::with_capacity(n);
     let mut out = Vec::with_capacity(n);
@@ -189,7 +244,7 @@ pub fn resample(s: &[f64], x: &[f64], dx: f64) -> (Vec<f64>, Vec<f64>) {
         }
         let w = ((p - s[k]) / (s[k + 1] - s[k])).clamp(0.0, 1.0);
         grid.push(p);
-        out.push((1.0 - w) * x[k] + w * x[k + 1]);
+        out.push(std::array::from_fn(|l| (1.0 - w) * x[k][l] + w * x[k + 1][l]));
     }
     (grid, out)
 }

@@ -18,7 +18,7 @@
 //! road under the sensor gives the reference a measurement is judged by.
 
 use crate::error::{check_positive, invalid, Error, Result};
-use crate::filter::{detrend, double_integrate, resample, Sos};
+use crate::filter::{detrend_lanes, double_integrate_lanes, resample_lanes, Lanes, Sos};
 use crate::model::VehicleModel;
 use crate::sensors::{Readings, SensorTruth};
 use crate::simulate::Response;
@@ -77,26 +77,38 @@ impl Chain {
 
     /// Steps 4 to 6 on a raw profile sampled at `time` (s) and `distance` (m).
     pub fn finish(&self, raw: &[f64], time: &[f64], distance: &[f64]) -> Result<Profile> {
+        let (distance, z) = self.finish_lanes(raw.as_chunks::<1>().0, time, distance)?;
+        Ok(Profile { distance, elevation: z.into_flattened() })
+    }
+
+    /// [`Chain::finish`] on `K` raw profiles sharing `time` and `distance`;
+    /// each lane's result is bitwise the single-profile one.
+    pub fn finish_lanes<const K: usize>(
+        &self,
+        raw: &[Lanes<K>],
+        time: &[f64],
+        distance: &[f64],
+    ) -> Result<(Vec<f64>, Vec<Lanes<K>>)> {
         let n = raw.len();
         if n < self.detrend_degree + 2 {
             return Err(Error::Shape { name: "profile".into(), reason: format!("needs at least {} samples, got {n}", self.detrend_degree + 2) });
         }
-        check_series("profile", raw, n)?;
+        check_series("profile", raw.as_flattened(), n * K)?;
         check_series("time", time, n)?;
         check_series("distance", distance, n)?;
         check_increasing("time", time)?;
         check_increasing("distance", distance)?;
-        let flat = detrend(raw, time, self.detrend_degree)?;
-        let (grid, mut z) = resample(distance, &flat, self.dx);
+        let flat = detrend_lanes(raw, time, self.detrend_degree)?;
+        let (grid, mut z) = resample_lanes(distance, &flat, self.dx);
         if z.len() < 2 {
             return Err(invalid("distance", format!("covers less than one grid step of {} m", self.dx)));
         }
         let pad = self.padlen.min(z.len() - 1);
-        z = self.highpass.filtfilt(&z, pad)?;
+        z = self.highpass.filtfilt_lanes(&z, pad)?;
         if let Some(lp) = &self.lowpass {
-            z = lp.filtfilt(&z, pad)?;
+            z = lp.filtfilt_lanes(&z, pad)?;
         }
-        Ok(Profile { distance: grid, elevation: z })
+        Ok((grid, z))
     }
 
     /// Steps 1 to 3: `z - h` from accelerometer (m/s^2) and laser (m) readings.
@@ -105,9 +117,14 @@ impl Chain {
         check_series("acceleration", acceleration, n)?;
         check_series("laser", laser, n)?;
         check_series("time", time, n)?;
-        let a: Vec<f64> = acceleration.iter().map(|v| v - self.gravity).collect();
-        let z = double_integrate(&a, time);
-        Ok(z.iter().zip(laser).map(|(z, h)| z - h).collect())
+        Ok(self.raw_lanes(acceleration.as_chunks::<1>().0, laser.as_chunks::<1>().0, time).into_flattened())
+    }
+
+    /// Steps 1 to 3 on every lane (inputs already checked).
+    pub fn raw_lanes<const K: usize>(&self, acc: &[Lanes<K>], laser: &[Lanes<K>], time: &[f64]) -> Vec<Lanes<K>> {
+        let a: Vec<Lanes<K>> = acc.iter().map(|v| std::array::from_fn(|l| v[l] - self.gravity)).collect();
+        let z = double_integrate_lanes(&a, time);
+        z.iter().zip(laser).map(|(z, h)| std::array::from_fn(|l| z[l] - h[l])).collect()
     }
 
     /// The whole algorithm on logged readings.

@@ -153,3 +153,33 @@ fn chain_recovers_the_road_whatever_the_bias_and_initial_velocity() {
     let signal = reference.elevation.iter().map(|v| v.abs()).fold(0.0, f64::max);
     assert!(signal > 1e-3);
 }
+
+/// Runs measured side by side in lanes equal, bit for bit, runs measured
+/// one at a time; so results cannot depend on how runs are grouped.
+#[test]
+fn lane_blocks_equal_single_runs_bitwise() {
+    use rpms_core::{Batch, Case};
+    let n = 1500;
+    let dt = 0.01 / 15.0;
+    let time: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+    let distance: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+    let road: Vec<f64> = distance.iter().map(|s| 0.01 * (1.3 * s).sin() + 0.003 * (7.1 * s).cos()).collect();
+    let z: Vec<f64> = time.iter().map(|t| 0.004 * (6.0 * t).sin()).collect();
+    let truth = SensorTruth {
+        specific_force: time.iter().map(|t| -0.144 * (6.0 * t).sin() + GRAVITY).collect(),
+        laser_distance: z.iter().zip(&road).map(|(z, r)| 0.3 + z - r).collect(),
+        time: time.clone(),
+        distance: distance.clone(),
+    };
+    let chain = Chain { gravity: GRAVITY, dx: 0.01, detrend_degree: 2, highpass: highpass(0.001), lowpass: None, padlen: 400 };
+    let reference = chain.finish(&road, &time, &distance).unwrap();
+    let mut s = spec(Draw::Uniform { low: -0.5, high: 0.5 }, Draw::Uniform { low: -0.02, high: 0.02 }, Draw::Uniform { low: -0.03, high: 0.03 });
+    s.acc_noise_sd = Draw::Fixed(0.02);
+    let batch = Batch::new(vec![Case { truth: truth.clone(), reference: reference.clone() }; 2], s, chain, 13, 5).unwrap();
+    let blocks = batch.run_range(0, 26, 2).unwrap();
+    for r in 0..26 {
+        assert_eq!(blocks[r as usize], batch.run_one(r).unwrap(), "run {r}");
+    }
+    assert_eq!(batch.run_range(3, 17, 1).unwrap(), blocks[3..17].to_vec());
+    assert!(blocks.iter().all(|r| r.metrics.correlation > 0.99));
+}
