@@ -79,20 +79,30 @@ def test_kill_9_at_random_points_then_resume_gives_the_same_table(tmp_path):
     out = tmp_path / "killed"
     script = tmp_path / "run.py"
     script.write_text(KILLED_STUDY)
-    # The script needs about 1.3 s to import and 2.3 s to run the 16,000
-    # runs, so kills land mid-study; each resumed run gets a little further.
+    # Each attempt is killed once the manifest shows a (random, growing)
+    # number of finished chunks, a random few milliseconds into the next.
+    total = -(-16000 // 97)
     rng = np.random.default_rng(0)
+    targets = np.sort(rng.integers(5, total - 20, size=4))
     kills = 0
-    for delay in rng.uniform(1.4, 2.2, size=4):
+    for target in targets:
         proc = subprocess.Popen([sys.executable, str(script), str(out)])
-        time.sleep(delay)
+        deadline = time.time() + 60
+        while proc.poll() is None and time.time() < deadline:
+            try:
+                if len(json.loads((out / "manifest.json").read_text())["chunks"]) >= target:
+                    break
+            except (OSError, ValueError, KeyError):
+                pass
+            time.sleep(0.002)
+        time.sleep(rng.uniform(0.0, 0.02))
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
             kills += 1
         proc.wait()
     assert kills >= 3
     partial = json.loads((out / "manifest.json").read_text())
-    assert 0 < len(partial["chunks"]) < -(-16000 // 97)  # killed part-way
+    assert 0 < len(partial["chunks"]) < total  # killed part-way
     done = subprocess.run([sys.executable, str(script), str(out)], check=True)
     assert done.returncode == 0
     assert not list(out.glob("*.tmp-*"))
