@@ -47,6 +47,14 @@ def test_paper_study_end_to_end_on_a_reduced_setting(tmp_path, capsys):
     assert (summary.correlation_pct > 99.5).all() and (summary.rms_error_mm < 0.3).all()
     runs = pd.read_csv(out / "runs.csv")
     assert len(runs) == 24 and {"acc_scale_error", "laser_scale_error", "rms_error_mm"} <= set(runs.columns)
+    # The engine's rows are the single-run path's: draw 3 at 60 km/h.
+    import rpms
+
+    study = rpms.PaperStudy()
+    one = rpms.simulate_measurement(study.vehicle, study.road(), 60.0, sensors=study.sensors,
+                                    algorithm=study.algorithm, seed=0, run=3, distance=25.0).compare()
+    row = runs[(runs.speed_kmh == 60) & (runs.run == 3)].iloc[0]
+    assert row.rms_error_mm == pytest.approx(one.rms_error_mm, rel=1e-12)
     report = (out / "report.md").read_text()
     assert "Table 4" in report and "0.9443" in report and "met" in report
     for fig in ("profiles_distance.png", "error_distance.png", "psd.png", "transfer_function.png",
@@ -79,14 +87,14 @@ def test_paper_study_reads_toml_and_refuses_unknown_keys(tmp_path):
 def test_interrupted_paper_study_keeps_finished_speeds(tmp_path, monkeypatch, capsys):
     import rpms.paper as paper
 
-    real = paper.measure_draws
+    real = paper.run_study
 
-    def interrupt_on_second_speed(sim, *args, **kwargs):
-        if sim.speed_kmh == 40:
+    def interrupt_on_second_speed(study, *args, **kwargs):
+        if study.speeds_kmh == (40.0,):
             raise KeyboardInterrupt
-        return real(sim, *args, **kwargs)
+        return real(study, *args, **kwargs)
 
-    monkeypatch.setattr(paper, "measure_draws", interrupt_on_second_speed)
+    monkeypatch.setattr(paper, "run_study", interrupt_on_second_speed)
     out = tmp_path / "cut"
     assert main(["paper", "--out", str(out), "--speeds", "20,40,60", "--draws", "4", "--no-progress"]) == 130
     summary = pd.read_csv(out / "summary.csv")

@@ -177,3 +177,36 @@ def test_a_million_run_study_stays_under_1_gb(tmp_path):
     out = subprocess.run([sys.executable, str(script), str(tmp_path / "m")], check=True, capture_output=True, text=True)
     peak_kib = int(out.stdout.strip().splitlines()[-1])
     assert peak_kib < 1024 * 1024, f"peak RSS {peak_kib / 1024:.0f} MiB"
+
+
+def test_sensitivity_names_the_dominant_term():
+    from rpms.sensors import Accelerometer, LaserSensor, Sensors, Uniform
+    from rpms.study import sensitivity
+
+    # Laser scale error dominates by construction: +/-3 % against a
+    # +/-0.1 % accelerometer scale error and a bias the detrend removes.
+    sensors = Sensors(accelerometer=Accelerometer(scale_error=Uniform(-0.001, 0.001), bias=Uniform(-0.5, 0.5)),
+                      laser=LaserSensor(scale_error=Uniform(-0.03, 0.03)))
+    study = Study(draws=400, speeds_kmh=(60.0,), sensors=sensors, length=15.0)
+    runs = run_study(study, progress=False).runs
+    s = sensitivity(runs, "rms_error_mm").set_index("term")
+    assert s.loc["laser_scale_error", "S1"] > 0.8
+    assert s.loc["acc_scale_error", "S1"] < 0.1 and s.loc["acc_bias", "S1"] < 0.1
+    assert set(s.index) == {"acc_scale_error", "acc_bias", "laser_scale_error"}  # fixed terms left out
+    with pytest.raises(ValueError, match="^metric:"):
+        sensitivity(runs, "nonsense")
+
+
+def test_study_plots():
+    import matplotlib.pyplot as plt
+
+    from rpms.plotting import plot_sensitivity, plot_study_bands
+
+    runs = run_study(SMALL.replace(draws=60), progress=False).runs
+    fig = plot_study_bands(summarize(runs), "rms_error_mm")
+    assert fig.axes[0].get_xlabel() == "speed (km/h)"
+    from rpms.study import sensitivity
+
+    fig = plot_sensitivity(sensitivity(runs))
+    assert len(fig.axes[0].patches) >= 3
+    plt.close("all")

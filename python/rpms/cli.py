@@ -106,7 +106,7 @@ def cmd_paper(args) -> int:
     from .paper import run_paper_study, write_outputs
 
     study = _paper_study(args)
-    result = run_paper_study(study, progress=not args.no_progress)
+    result = run_paper_study(study, progress=not args.no_progress, threads=args.threads)
     written = write_outputs(result, args.out)
     cols = ["speed_kmh", "correlation_pct", "rms_error_mm", "max_error_mm", "spectral_error_mm"]
     if not result.summary.empty:
@@ -120,7 +120,10 @@ def cmd_paper(args) -> int:
 
 
 def cmd_study(args) -> int:
-    from .study import Study, run_study
+    import matplotlib.pyplot as plt
+
+    from . import plotting
+    from .study import Study, run_study, sensitivity
 
     study = Study.from_toml(args.study)
     result = run_study(study, args.out, threads=args.threads, chunk_size=args.chunk_size,
@@ -128,6 +131,20 @@ def cmd_study(args) -> int:
     summary = result.summary()
     out = Path(args.out)
     summary.to_csv(out / "summary.csv", index=False)
+    for metric, label in (("rms_error_mm", "RMS error (mm)"), ("max_error_mm", "max error (mm)")):
+        fig = plotting.plot_study_bands(summary, metric, label=label)
+        fig.savefig(out / f"bands_{metric}.png", dpi=110)
+        plt.close(fig)
+    if result.complete and len(result.runs) >= 50 * len(study.cases()):
+        try:
+            indices = sensitivity(result.runs, "rms_error_mm")
+        except ValueError as exc:  # e.g. every term fixed
+            print(f"sensitivity: {exc}")
+        else:
+            indices.to_csv(out / "sensitivity.csv", index=False)
+            fig = plotting.plot_sensitivity(indices)
+            fig.savefig(out / "sensitivity.png", dpi=110)
+            plt.close(fig)
     cols = ["vehicle", "road", "speed_kmh", "runs", "rms_error_mm_p50", "rms_error_mm_p95",
             "correlation_pct_p50", "share_max_error_within_2mm"]
     print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
@@ -189,6 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--road-seed", dest="road_seed", type=int, help="seed of the road (default 0)")
     pp.add_argument("--cutoff", type=float, help="high-pass cut-off wavelength, m (default 20)")
     pp.add_argument("--method", choices=METHODS)
+    pp.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
     pp.add_argument("--no-progress", action="store_true", help="no progress bar")
     pp.set_defaults(func=cmd_paper)
 

@@ -23,6 +23,7 @@ from .measuring import MeasuringAlgorithm
 from .road import ISO_8608_GD_N0, Road
 from .sensors import Accelerometer, LaserSensor, Sensors
 from .simulation import METHODS, simulate
+from .study import run_study
 from .vehicles import HalfCar
 
 #: The seed's Table 4 (distance domain) and Table 5 (frequency domain).
@@ -146,35 +147,59 @@ def _budget_sensors() -> dict[str, Sensors]:
     }
 
 
-def run_paper_study(study: PaperStudy | None = None, *, progress: bool = True) -> PaperResult:
-    """Runs the study. On Ctrl-C the speeds already finished are returned
-    (``complete=False``) so nothing computed is lost."""
+SPECTRAL_DRAWS = 50  #: draws per speed whose spectral metrics are computed (in Python)
+ENGINE_METRICS = ("correlation_pct", "rms_error_mm", "max_error_mm")
+
+
+def _speed_study(study: PaperStudy, v: float, algorithm: MeasuringAlgorithm | None = None, draws: int | None = None):
+    from .study import RoadSpec, Study
+
+    return Study(
+        roads=(RoadSpec(name=study.road_class, road_class=study.road_class, seed=study.road_seed),),
+        vehicles=(("paper", study.vehicle),),
+        speeds_kmh=(float(v),),
+        sensors=study.sensors,
+        algorithm=algorithm or study.algorithm,
+        draws=draws or study.draws,
+        seed=study.seed,
+        length=study.length,
+        method=study.method,
+    )
+
+
+def run_paper_study(study: PaperStudy | None = None, *, progress: bool = True, threads: int = 0) -> PaperResult:
+    """Runs the study on the batch engine (``threads`` workers, 0: all
+    cores), one speed at a time, so draw ``i`` is run ``i`` at every speed.
+    The engine gives RMS, maximum and correlation for every draw; the
+    spectral and waveband metrics are computed for the first
+    ``SPECTRAL_DRAWS`` draws. On Ctrl-C the speeds already finished are
+    returned (``complete=False``) so nothing computed is lost."""
     from tqdm.auto import tqdm
 
     study = study or PaperStudy()
     road = study.road()
-    rows, run_rows, budget_rows, sweep_rows, examples = [], [], [], [], {}
-    terms = Sensors.drawn_terms()
+    rows, run_tables, budget_rows, sweep_rows, examples = [], [], [], [], {}
     bar = tqdm(total=len(study.speeds_kmh) * study.draws, unit="run", disable=not progress,
                desc="rpms paper")
     complete = True
     try:
         for v in study.speeds_kmh:
+            res = run_study(_speed_study(study, v), threads=threads, progress=False)
+            if not res.complete:
+                raise KeyboardInterrupt
+            runs = res.runs
+            bar.update(study.draws)
             sim = simulate(study.vehicle, road, v, method=study.method, distance=study.length)
-            ds = measure_draws(sim, study.sensors, study.algorithm, seed=study.seed, runs=range(study.draws))
-            comps = []
-            for i, c in enumerate(ds.comparisons()):
-                comps.append(c)
-                run_rows.append({"speed_kmh": v, "run": int(ds.runs[i]), **dict(zip(terms, ds.draws[i])),
-                                 **c.as_dict(), "acc_saturated": int(ds.acc_saturated[i]),
-                                 "laser_out_of_range": int(ds.laser_out_of_range[i])})
-                bar.update(1)
+            sub = measure_draws(sim, study.sensors, study.algorithm, seed=study.seed,
+                                runs=range(min(study.draws, SPECTRAL_DRAWS))).comparisons()
             row = {"speed_kmh": v, "draws": study.draws, "cutoff_wavelength_m": study.algorithm.cutoff_wavelength}
             for metric in METRICS:
-                row.update(_percentiles(np.array([getattr(c, metric) for c in comps]), metric))
-            row["reference_rms_mm"] = comps[0].reference_rms_mm
-            row["acc_saturated_runs"] = int(np.count_nonzero(ds.acc_saturated))
-            row["laser_out_of_range_runs"] = int(np.count_nonzero(ds.laser_out_of_range))
+                values = runs[metric].to_numpy() if metric in ENGINE_METRICS else np.array([getattr(c, metric) for c in sub])
+                row.update(_percentiles(values, metric))
+            row["spectral_draws"] = len(sub)
+            row["reference_rms_mm"] = float(runs.reference_rms_mm.iloc[0])
+            row["acc_saturated_runs"] = int(np.count_nonzero(runs.acc_saturated))
+            row["laser_out_of_range_runs"] = int(np.count_nonzero(runs.laser_out_of_range))
             budget = {"speed_kmh": v}
             for label, sensors in _budget_sensors().items():
                 one = measure_draws(sim, sensors, study.algorithm, seed=study.seed, runs=[0])
@@ -183,20 +208,21 @@ def run_paper_study(study: PaperStudy | None = None, *, progress: bool = True) -
             budget_rows.append(budget)
             for cut in study.cutoff_sweep:
                 alg = dataclasses.replace(study.algorithm, cutoff_wavelength=cut)
-                sw = measure_draws(sim, study.sensors, alg, seed=study.seed, runs=range(min(study.draws, 50)))
-                cs = sw.comparisons()
+                sw = run_study(_speed_study(study, v, alg, min(study.draws, 50)), threads=threads, progress=False).runs
                 sweep_rows.append({"speed_kmh": v, "cutoff_wavelength_m": cut,
-                                   "rms_error_mm": float(np.median([c.rms_error_mm for c in cs])),
-                                   "correlation_pct": float(np.median([c.correlation_pct for c in cs]))})
+                                   "rms_error_mm": float(np.median(sw.rms_error_mm)),
+                                   "correlation_pct": float(np.median(sw.correlation_pct))})
             examples[v] = simulate_measurement(study.vehicle, road, v, sensors=study.sensors,
                                                algorithm=study.algorithm, seed=study.seed, run=0,
                                                method=study.method, distance=study.length)
+            run_tables.append(runs.drop(columns=["case", "vehicle", "road"]))
             rows.append(row)
     except KeyboardInterrupt:
         complete = False
     finally:
         bar.close()
-    return PaperResult(study, pd.DataFrame(rows), pd.DataFrame(run_rows), pd.DataFrame(budget_rows),
+    runs_all = pd.concat(run_tables, ignore_index=True) if run_tables else pd.DataFrame()
+    return PaperResult(study, pd.DataFrame(rows), runs_all, pd.DataFrame(budget_rows),
                        pd.DataFrame(sweep_rows), examples, complete)
 
 
@@ -276,7 +302,9 @@ def report_markdown(result: PaperResult) -> str:
         "",
         "Metric definitions: `rpms.analysis` (RMS and maximum of measured minus reference; Pearson "
         "correlation; spectral error = RMS difference of the amplitude spectra). Medians over the draws, "
-        "5th and 95th percentiles in brackets.",
+        "5th and 95th percentiles in brackets. RMS, maximum and correlation come from the batch engine "
+        f"for all {st.draws} draws per speed; the frequency-domain metrics from the first "
+        f"{min(st.draws, SPECTRAL_DRAWS)}.",
         "",
         "## Distance domain, beside the paper's Table 4",
         "",

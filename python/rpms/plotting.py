@@ -178,3 +178,38 @@ def plot_speed_metric(summary, metric: str, ax=None, *, paper: dict | None = Non
     ax.set_ylabel(label or metric)
     _mm(ax, "speed (km/h)")
     return fig
+
+
+# ------------------------------------------------------------- studies
+def plot_study_bands(summary, metric: str = "rms_error_mm", ax=None, *, label: str | None = None):
+    """Median and 5-95 % band of a metric against speed, one line per
+    vehicle and road, from :func:`rpms.study.summarize`."""
+    fig, ax = _axes(ax)
+    for (veh, road), g in summary.groupby(["vehicle", "road"], sort=False):
+        g = g.sort_values("speed_kmh")
+        line, = ax.plot(g.speed_kmh, g[f"{metric}_p50"], "o-", label=f"{veh}, road {road}: median")
+        ax.fill_between(g.speed_kmh, g[f"{metric}_p5"], g[f"{metric}_p95"], color=line.get_color(), alpha=0.2)
+    ax.set_ylabel(label or metric)
+    ax.set_title("median and 5-95 % of the runs")
+    _mm(ax, "speed (km/h)")
+    return fig
+
+
+def plot_sensitivity(indices, ax=None, *, index: str = "S1"):
+    """Sensitivity index of each sensor-error term per case (bars, with the
+    bootstrap half-width), from :func:`rpms.study.sensitivity`."""
+    fig, ax = _axes(ax)
+    cases = indices[["vehicle", "road", "speed_kmh"]].drop_duplicates()
+    terms = list(dict.fromkeys(indices.term))
+    width = 0.8 / max(len(cases), 1)
+    x = np.arange(len(terms))
+    for i, (_, c) in enumerate(cases.iterrows()):
+        g = indices[(indices.vehicle == c.vehicle) & (indices.road == c.road) & (indices.speed_kmh == c.speed_kmh)]
+        g = g.set_index("term").reindex(terms)
+        ax.bar(x + i * width, g[index], width, yerr=g[f"{index}_conf"], capsize=2,
+               label=f"{c.vehicle}, {c.road}, {c.speed_kmh:g} km/h")
+    ax.set_xticks(x + 0.4 - width / 2, terms, rotation=20, ha="right")
+    ax.set_ylabel(f"{index} of {indices.metric.iloc[0]}")
+    ax.grid(True, axis="y", alpha=0.3)
+    ax.legend(loc="best", fontsize="small")
+    return fig

@@ -20,6 +20,7 @@ import hashlib
 import json
 import os
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -496,4 +497,41 @@ def summarize(runs: pd.DataFrame, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
         for tol in tolerances_mm:
             row[f"share_max_error_within_{tol:g}mm"] = float(np.mean(g["max_error_mm"] <= tol))
         rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples: int = 2000,
+                seed: int = 0) -> pd.DataFrame:
+    """Variance-based sensitivity of ``metric`` to each drawn sensor-error
+    term, per vehicle, road and speed, from the study's own random sample
+    (SALib's given-data estimators: first-order Sobol index ``S1`` and
+    Borgonovo's moment-independent ``delta``, with 95 % bootstrap
+    half-widths). Terms held fixed in the study are left out. At most
+    ``max_samples`` runs per case are used (the estimators cost grows
+    quickly)."""
+    from SALib.analyze import delta as salib_delta
+
+    if metric not in runs.columns:
+        raise ValueError(f"metric: no column {metric!r} in the runs table")
+    terms = [t for t in Sensors.drawn_terms() if runs[t].nunique() > 1]
+    if not terms:
+        raise ValueError("runs: no sensor-error term varies between runs; nothing to attribute")
+    rows = []
+    for (veh, road, speed), g in runs.groupby(["vehicle", "road", "speed_kmh"], sort=False):
+        if len(g) < 50:
+            raise ValueError(f"runs: case {veh}/{road}/{speed:g} km/h has {len(g)} runs; sensitivity needs 50 or more")
+        g = g.sample(n=min(len(g), max_samples), random_state=seed) if len(g) > max_samples else g
+        x = g[terms].to_numpy(dtype=float)
+        problem = {"num_vars": len(terms), "names": terms,
+                   "bounds": [[float(c.min()), float(c.max())] for c in x.T]}
+        with warnings.catch_warnings():
+            # SALib notes when it merges bins on small samples; the
+            # bootstrap half-widths already carry that uncertainty.
+            warnings.simplefilter("ignore", UserWarning)
+            res = salib_delta.analyze(problem, x, g[metric].to_numpy(dtype=float), num_resamples=20,
+                                      seed=seed, print_to_console=False)
+        for i, t in enumerate(terms):
+            rows.append({"vehicle": veh, "road": road, "speed_kmh": speed, "metric": metric, "term": t,
+                         "S1": float(res["S1"][i]), "S1_conf": float(res["S1_conf"][i]),
+                         "delta": float(res["delta_raw"][i]), "delta_conf": float(res["delta_raw_conf"][i])})
     return pd.DataFrame(rows)

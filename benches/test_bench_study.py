@@ -1,0 +1,234 @@
+"""Benchmarks of the Monte Carlo engine against a numpy twin of its pipeline.
+
+The case: the paper's study for one speed,
+``rpms.study.Study(draws=N, speeds_kmh=(60.0,))`` -- the paper's half car
+driven 25 m at 60 km/h over an ISO 8608 class C road (seed 0), 1 cm samples
+(2501 of them), the paper's sensors (accelerometer scale U(-2 %, 2 %), bias
+U(-0.7845, 0.7845) m/s^2, white noise 0.0196133 m/s^2 per sample; laser scale
+U(-3 %, 3 %)), and the default measuring algorithm (20 m Butterworth
+high-pass of order 4, padlen 2000, quadratic detrend).
+
+Timed are the Rust engine (``_core.Batch.run_range``: sensor draw, readings,
+chain and metrics for every run) on 1 and 2 threads, and a plain numpy /
+scipy version of the same measuring pipeline vectorised across runs as
+(runs, samples) arrays. Each records ``runs_per_second`` in ``extra_info``.
+
+The numpy pipeline takes the engine's drawn error terms, so both see the
+same sensors. numpy cannot reproduce the engine's ChaCha noise stream, so
+the agreement test switches the accelerometer noise off for both, and the
+numpy timing draws its own normal noise of the same sd.
+
+Run from the repository root (``benches/`` is not in the default
+``testpaths``, so name it)::
+
+    pytest benches/test_bench_study.py --benchmark-only      # timing table
+    pytest benches/test_bench_study.py --benchmark-disable   # each once, as a correctness check
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from scipy.signal import sosfiltfilt
+
+import rpms
+import rpms.measurement
+import rpms.study
+
+SPEED_KMH = 60.0
+ENGINE_RUNS = 4096  # runs per timed engine call
+NUMPY_RUNS = 512  # runs per timed numpy call
+AGREE_RUNS = 64  # runs of the noiseless agreement check
+RTOL = 1e-6  # rms and max error, relative
+CORR_ATOL = 1e-9  # correlation, percentage points
+
+bench = pytest.mark.benchmark(group="study-paper-25m-60kmh")
+
+
+def paper_study(draws: int, *, noise: bool = True) -> rpms.study.Study:
+    study = rpms.study.Study(draws=draws, speeds_kmh=(SPEED_KMH,))
+    if not noise:
+        acc = dataclasses.replace(study.sensors.accelerometer, noise_sd=0.0)
+        study = study.replace(sensors=study.sensors.replace(accelerometer=acc))
+    return study
+
+
+# --- the numpy pipeline ----------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Case:
+    """The one case's truth, shared by every run."""
+
+    specific_force: np.ndarray  # (n,) m/s^2
+    laser_distance: np.ndarray  # (n,) m
+    time: np.ndarray  # (n,) s
+    reference: np.ndarray  # (n,) m, true road through detrend + filter
+    sensors: rpms.Sensors
+    algorithm: rpms.MeasuringAlgorithm
+
+
+def case_of(study: rpms.study.Study) -> Case:
+    """Simulates the study's single case once, as ``build_batch`` does."""
+    vehicle = study.vehicles[0][1]
+    road = study.roads[0].build(study.length + vehicle.wheelbase + 0.05)
+    sim = rpms.simulate(vehicle, road, study.speeds_kmh[0], method=study.method, distance=study.length)
+    truth = rpms.measurement.sensor_truth(sim, study.sensors)
+    # The encoder has no error and the samples sit exactly on the 1 cm grid
+    # (distance == k * 0.01 bitwise), so the chain's resampling is the
+    # identity and the numpy pipeline leaves it out.
+    assert study.sensors.encoder.scale_error == 0.0
+    np.testing.assert_array_equal(truth.distance, np.arange(truth.distance.size) * study.algorithm.dx)
+    ref = study.algorithm.reference(truth.road_under_sensor, truth.time, truth.distance)
+    assert ref.elevation.shape == truth.time.shape
+    return Case(truth.specific_force, truth.laser_distance, truth.time, ref.elevation, study.sensors,
+                study.algorithm)
+
+
+def numpy_pipeline(case: Case, drawn: np.ndarray, noise: np.ndarray | None) -> dict[str, np.ndarray]:
+    """Per-run metrics of ``R`` runs with the drawn terms ``drawn`` (R, 6;
+    columns ``rpms.Sensors.drawn_terms()``) and standard-normal ``noise``
+    (R, n; None: noiseless), in the engine's units (mm, %)."""
+    alg, sens = case.algorithm, case.sensors
+    e_a, bias, sd_a, e_l = (drawn[:, i, None] for i in range(4))
+    # Readings (sensors.rs `read`; no bandwidth, no quantisation here).
+    acc = (1.0 + e_a) * case.specific_force + bias
+    if noise is not None:
+        acc = acc + sd_a * noise
+    fs = sens.accelerometer.full_scale
+    acc = np.clip(acc, -fs, fs)
+    laser = np.clip((1.0 + e_l) * case.laser_distance, *sens.laser.range)
+    # Gravity removal and double integration with the first-order hold
+    # (filter.rs `double_integrate_lanes`, the same operations in the same
+    # order: cumsum accumulates sequentially like the Rust loop).
+    a = acc - alg.gravity
+    h = np.diff(case.time)
+    h_2, h2_6 = 0.5 * h, h * h / 6.0
+    vel = np.zeros_like(a)
+    np.cumsum(h_2 * (a[:, :-1] + a[:, 1:]), axis=1, out=vel[:, 1:])
+    pos = np.zeros_like(a)
+    np.cumsum(h * vel[:, :-1] + h2_6 * (2.0 * a[:, :-1] + a[:, 1:]), axis=1, out=pos[:, 1:])
+    raw = pos - laser
+    # Least-squares quadratic in time on the Legendre basis over [-1, 1].
+    t = case.time
+    tau = (t - 0.5 * (t[0] + t[-1])) / (0.5 * (t[-1] - t[0]))
+    basis = np.polynomial.legendre.legvander(tau, alg.detrend_degree)  # (n, 3)
+    coef, *_ = np.linalg.lstsq(basis, raw.T, rcond=None)
+    flat = raw - (basis @ coef).T
+    # Uniform 1 cm grid already: zero-phase high-pass with odd extension.
+    pad = int(round(alg.cutoff_wavelength / alg.dx)) if alg.padlen is None else alg.padlen
+    z = sosfiltfilt(alg.highpass_sos, flat, axis=1, padtype="odd", padlen=pad)
+    # Metrics (batch.rs `compare_lanes`).
+    ref = case.reference
+    err = z - ref
+    dm = z - z.mean(axis=1, keepdims=True)
+    dr = ref - ref.mean()
+    return {
+        "rms_error_mm": 1e3 * np.sqrt(np.mean(err * err, axis=1)),
+        "max_error_mm": 1e3 * np.abs(err).max(axis=1),
+        "correlation_pct": 100.0 * (dm @ dr) / np.sqrt(np.sum(dm * dm, axis=1) * (dr @ dr)),
+        "reference_rms_mm": np.full(len(z), 1e3 * np.sqrt(np.mean(ref * ref))),
+    }
+
+
+def timed(fn, times: list[float]):
+    """``fn`` that appends its wall time to ``times`` (works with the
+    benchmark enabled or disabled)."""
+
+    def run(*args):
+        t0 = time.perf_counter()
+        out = fn(*args)
+        times.append(time.perf_counter() - t0)
+        return out
+
+    return run
+
+
+# --- fixtures --------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def batch():
+    return rpms.study.build_batch(paper_study(ENGINE_RUNS))
+
+
+@pytest.fixture(scope="module")
+def case() -> Case:
+    return case_of(paper_study(ENGINE_RUNS))
+
+
+@pytest.fixture(scope="module")
+def engine_numpy_runs(batch) -> dict[str, np.ndarray]:
+    """The engine's output for the runs the numpy benchmark measures."""
+    return batch.run_range(0, NUMPY_RUNS, 0)
+
+
+# --- benchmarks ------------------------------------------------------------
+
+
+def _bench_engine(benchmark, batch, threads: int) -> None:
+    times: list[float] = []
+    out = benchmark.pedantic(timed(batch.run_range, times), args=(0, batch.n_runs, threads), rounds=3,
+                             iterations=1)
+    assert batch.n_runs == ENGINE_RUNS
+    np.testing.assert_array_equal(out["run"], np.arange(ENGINE_RUNS))
+    assert np.all(np.isfinite(out["rms_error_mm"])) and np.all(out["rms_error_mm"] > 0)
+    benchmark.extra_info["runs"] = ENGINE_RUNS
+    benchmark.extra_info["threads"] = threads
+    benchmark.extra_info["runs_per_second"] = ENGINE_RUNS / min(times)
+
+
+@bench
+def test_rust_engine_runs_per_second_1_thread(benchmark, batch):
+    _bench_engine(benchmark, batch, 1)
+
+
+@bench
+def test_rust_engine_runs_per_second_2_threads(benchmark, batch):
+    _bench_engine(benchmark, batch, 2)
+
+
+@bench
+def test_numpy_pipeline_runs_per_second(benchmark, case, engine_numpy_runs):
+    drawn = engine_numpy_runs["drawn"]
+    n = case.time.size
+
+    def pipeline():
+        # The noise is drawn inside the timed call, as the engine draws its own.
+        noise = np.random.default_rng(0).standard_normal((NUMPY_RUNS, n))
+        return numpy_pipeline(case, drawn, noise)
+
+    times: list[float] = []
+    out = benchmark.pedantic(timed(pipeline, times), rounds=3, iterations=1)
+    benchmark.extra_info["runs"] = NUMPY_RUNS
+    benchmark.extra_info["runs_per_second"] = NUMPY_RUNS / min(times)
+    # Different noise samples, same sensors: equal per-run metrics are not
+    # expected, but the reference is the same and the noise-driven error
+    # statistics must be alike.
+    np.testing.assert_allclose(out["reference_rms_mm"], engine_numpy_runs["reference_rms_mm"], rtol=1e-12)
+    for name in ("rms_error_mm", "max_error_mm"):
+        ratio = np.median(out[name]) / np.median(engine_numpy_runs[name])
+        assert 0.8 < ratio < 1.25, f"{name}: numpy/engine median ratio {ratio}"
+
+
+def test_numpy_pipeline_agrees_with_engine():
+    # Measured (64 runs): rms and max error agree to <= 1e-9 relative,
+    # correlation to ~3e-12 percentage points. The integration is bitwise
+    # the engine's; the detrend (lstsq here, Cholesky of the Legendre Gram
+    # matrix in Rust) differs by ~1e-15 m and scipy's sosfiltfilt by
+    # ~1e-14 m (its sosfilt_zi and summation order differ from the Rust
+    # closed form), against rms errors down to ~8e-6 m: ~1e-9 relative.
+    study = paper_study(AGREE_RUNS, noise=False)
+    engine = rpms.study.build_batch(study).run_range(0, AGREE_RUNS, 0)
+    drawn = engine["drawn"]
+    assert np.all(drawn[:, 2] == 0.0)  # acc_noise_sd: off
+    assert np.all(engine["acc_saturated"] == 0) and np.all(engine["laser_out_of_range"] == 0)
+    ours = numpy_pipeline(case_of(study), drawn, None)
+    for name in ("rms_error_mm", "max_error_mm", "reference_rms_mm"):
+        np.testing.assert_allclose(ours[name], engine[name], rtol=RTOL, atol=0, err_msg=name)
+    np.testing.assert_allclose(ours["correlation_pct"], engine["correlation_pct"], rtol=0, atol=CORR_ATOL,
+                               err_msg="correlation_pct")
