@@ -210,3 +210,34 @@ def test_study_plots():
     fig = plot_sensitivity(sensitivity(runs))
     assert len(fig.axes[0].patches) >= 3
     plt.close("all")
+
+
+def test_study_description_round_trips_exactly():
+    from rpms.sensors import Accelerometer, LaserSensor, Normal, Sensors, Uniform
+    from rpms.study import _study_dict
+
+    s = Study(
+        roads=(RoadSpec("A1", "A", seed=4), RoadSpec("g", None, gd_n0=3e-4, waviness=2.2, seed=1)),
+        vehicles=(("half", rpms.HalfCar(m3=1400.0)), ("q", rpms.QuarterCar(ms=300.0))),
+        speeds_kmh=(15.0, 70.0),
+        sensors=Sensors(accelerometer=Accelerometer(scale_error=Normal(0.0, 0.01, -0.03, 0.03), bandwidth_hz=150.0),
+                        laser=LaserSensor(scale_error=Uniform(-0.01, 0.02), noise_sd=1e-4), position=0.5),
+        algorithm=rpms.MeasuringAlgorithm(cutoff_wavelength=12.0, order=3, lowpass_wavelength=0.2, padlen=300),
+        draws=7, seed=9, length=12.0, method="exact",
+    )
+    back = Study.from_dict(_study_dict(s))
+    assert back.config_hash() == s.config_hash()
+    assert back.algorithm.padlen == 300 and back.vehicles[1][1] == rpms.QuarterCar(ms=300.0)
+
+
+def test_dask_cluster_on_loopback_gives_the_same_table(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    local = run_study(SMALL, progress=False).runs
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        remote = run_study(SMALL, tmp_path / "d", chunk_size=5, progress=False, client=client)
+        assert remote.complete
+        pd.testing.assert_frame_equal(remote.runs, local)
+        by_address = run_study(SMALL, chunk_size=7, progress=False, client=cluster.scheduler_address)
+        pd.testing.assert_frame_equal(by_address.runs, local)

@@ -11,11 +11,13 @@ from .measuring import MeasuringAlgorithm
 from .sensors import DistanceEncoder, Normal, Sensors, Uniform
 
 ALGORITHM_KEYS = {"cutoff_wavelength_m": "cutoff_wavelength", "order": "order",
-                  "lowpass_wavelength_m": "lowpass_wavelength", "dx_m": "dx"}
+                  "lowpass_wavelength_m": "lowpass_wavelength", "dx_m": "dx", "detrend_degree": "detrend_degree",
+                  "padlen": "padlen", "gravity_m_s2": "gravity"}
 
 
 def algorithm_from(table: dict) -> MeasuringAlgorithm:
-    """``[algorithm]``: cutoff_wavelength_m (default 20), order, lowpass_wavelength_m, dx_m."""
+    """``[algorithm]``: cutoff_wavelength_m (default 20), order, lowpass_wavelength_m, dx_m,
+    detrend_degree, padlen (samples), gravity_m_s2."""
     refuse_unknown("algorithm.", table, set(ALGORITHM_KEYS))
     kw = {"cutoff_wavelength": 20.0}
     kw.update({ALGORITHM_KEYS[k]: v for k, v in table.items()})

@@ -53,6 +53,12 @@ class RoadSpec:
     seed: int = 0
     file: str | None = None
 
+    def __post_init__(self):
+        # A class means nothing once Gd(n0) or a file is given; clearing it
+        # keeps one description (and one config hash) per road.
+        if self.gd_n0 is not None or self.file is not None:
+            object.__setattr__(self, "road_class", None)
+
     def build(self, length: float) -> Road:
         if self.file is not None:
             return Road.from_csv(self.file)
@@ -170,7 +176,7 @@ class Study:
             for i, r in enumerate(data["roads"]):
                 refuse_unknown(f"roads[{i}].", r, {"name", "class", "gd_n0", "waviness", "seed", "file"})
                 roads.append(RoadSpec(name=str(r.get("name", r.get("class", f"road{i}"))),
-                                      road_class=r.get("class", "C"), gd_n0=r.get("gd_n0"),
+                                      road_class=r.get("class", None if "gd_n0" in r or "file" in r else "C"), gd_n0=r.get("gd_n0"),
                                       waviness=r.get("waviness", 2.0), seed=r.get("seed", 0), file=r.get("file")))
             kw["roads"] = tuple(roads)
         if "vehicles" in data:
@@ -235,6 +241,34 @@ def _with_cases(study: Study, runs: pd.DataFrame) -> pd.DataFrame:
     return merged[front + [c for c in merged.columns if c not in front]]
 
 
+_BATCHES: dict[str, object] = {}
+
+
+def _chunk_task(study_dict: dict, digest: str, start: int, end: int, threads: int) -> pd.DataFrame:
+    """One chunk on a Dask worker. Deterministic, so a retried task gives the
+    same table; the simulated cases are kept per worker process."""
+    if digest not in _BATCHES:
+        study = Study.from_dict(study_dict)
+        if study.config_hash() != digest:
+            raise RuntimeError("study changed in transit to the worker (config hash mismatch)")
+        _BATCHES.clear()
+        _BATCHES[digest] = (study, build_batch(study))
+    study, batch = _BATCHES[digest]
+    return _chunk_table(study, batch.run_range(start, end, threads))
+
+
+def _dask_client(client):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ImportError("client: Dask is not installed; pip install 'rpms[dask]'") from None
+    if isinstance(client, str):
+        return Client(client), True
+    if not isinstance(client, Client):
+        raise TypeError(f"client: expected a dask.distributed.Client or a scheduler address, got {type(client).__name__}")
+    return client, False
+
+
 def run_study(
     study: Study,
     out=None,
@@ -244,6 +278,7 @@ def run_study(
     progress: bool = True,
     new: bool = False,
     max_chunks: int | None = None,
+    client=None,
 ) -> StudyResult:
     """Runs ``study`` on ``threads`` threads (0: all cores).
 
@@ -253,6 +288,11 @@ def run_study(
     refused unless ``new=True``. Ctrl-C stops after the chunk in flight (keep
     chunks small enough to take well under a second). ``max_chunks`` stops
     after that many new chunks (for tests and partial runs).
+
+    ``client`` (a ``dask.distributed.Client`` or a scheduler address) runs
+    the chunks as tasks on a Dask cluster, ``threads`` threads each; results
+    are identical to a local run. Without it nothing leaves the process and
+    no network listener is opened.
     """
     from tqdm.auto import tqdm
 
@@ -265,22 +305,29 @@ def run_study(
     n = study.n_runs
     chunks = [(k, k * chunk_size, min(n, (k + 1) * chunk_size)) for k in range(-(-n // chunk_size))]
     todo = [c for c in chunks if store is None or not store.has(c[0])]
-    batch = build_batch(study) if todo else None
+    if max_chunks is not None:
+        complete = len(todo) <= max_chunks
+        todo = todo[:max_chunks]
+    else:
+        complete = True
     tables: dict[int, pd.DataFrame] = {}
+
+    def keep(k: int, table: pd.DataFrame) -> None:
+        if store is None:
+            tables[k] = table
+        else:
+            store.publish(k, table)
+
     bar = tqdm(total=n, initial=n - sum(e - s for _, s, e in todo), unit="run", disable=not progress,
                desc="rpms study")
-    complete = True
     try:
-        for i, (k, start, end) in enumerate(todo):
-            if max_chunks is not None and i >= max_chunks:
-                complete = False
-                break
-            table = _chunk_table(study, batch.run_range(start, end, int(threads)))
-            if store is None:
-                tables[k] = table
-            else:
-                store.publish(k, table)
-            bar.update(end - start)
+        if client is not None and todo:
+            _run_on_dask(study, todo, int(threads), client, keep, bar)
+        elif todo:
+            batch = build_batch(study)
+            for k, start, end in todo:
+                keep(k, _chunk_table(study, batch.run_range(start, end, int(threads))))
+                bar.update(end - start)
     except KeyboardInterrupt:
         complete = False
     finally:
@@ -292,6 +339,30 @@ def run_study(
         runs = pd.concat([tables[k] for k in sorted(tables)], ignore_index=True) if tables else _chunk_table(
             study, _empty_out())
     return StudyResult(study, _with_cases(study, runs), complete, None if store is None else store.root)
+
+
+def _run_on_dask(study: Study, todo, threads: int, client, keep, bar) -> None:
+    from distributed import as_completed
+
+    client, owned = _dask_client(client)
+    digest = study.config_hash()
+    spec = _study_dict(study)
+    futures = {}
+    try:
+        for k, start, end in todo:
+            f = client.submit(_chunk_task, spec, digest, start, end, threads, key=f"rpms-{digest[:16]}-{k}",
+                              pure=False, retries=2)
+            futures[f] = (k, start, end)
+        for f in as_completed(list(futures)):
+            k, start, end = futures[f]
+            keep(k, f.result())
+            bar.update(end - start)
+    except BaseException:
+        client.cancel(list(futures))
+        raise
+    finally:
+        if owned:
+            client.close()
 
 
 def _empty_out() -> dict:
@@ -452,9 +523,12 @@ def _study_dict(study: Study) -> dict:
            "resolution_m_s2": s.accelerometer.resolution}
     if s.accelerometer.bandwidth_hz is not None:
         acc["bandwidth_hz"] = s.accelerometer.bandwidth_hz
-    alg = {"cutoff_wavelength_m": a.cutoff_wavelength, "order": a.order, "dx_m": a.dx}
+    alg = {"cutoff_wavelength_m": a.cutoff_wavelength, "order": a.order, "dx_m": a.dx,
+           "detrend_degree": a.detrend_degree, "gravity_m_s2": a.gravity}
     if a.lowpass_wavelength is not None:
         alg["lowpass_wavelength_m"] = a.lowpass_wavelength
+    if a.padlen is not None:
+        alg["padlen"] = a.padlen
     roads = []
     for r in study.roads:
         d = {"name": r.name, "seed": r.seed, "waviness": r.waviness}
@@ -527,7 +601,7 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
         with warnings.catch_warnings():
             # SALib notes when it merges bins on small samples; the
             # bootstrap half-widths already carry that uncertainty.
-            warnings.simplefilter("ignore", UserWarning)
+            warnings.simplefilter("ignore")
             res = salib_delta.analyze(problem, x, g[metric].to_numpy(dtype=float), num_resamples=20,
                                       seed=seed, print_to_console=False)
         for i, t in enumerate(terms):
