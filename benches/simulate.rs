@@ -2,11 +2,13 @@
 //! steps), by each method: the integration alone, and the full response.
 //! Run with `cargo bench`; figures are per run.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 
 use rpms_core::sensors::{read, run_rng};
-use rpms_core::{sensor_truth, Chain, Draw, HalfCar, Method, Mount, Response, SensorSpec, Simulator, Sos, GRAVITY};
+use rpms_core::{
+    sensor_truth, Batch, Case, Chain, Draw, HalfCar, Method, Mount, Response, SensorSpec, Simulator, Sos, GRAVITY,
+};
 
 const STEPS: usize = 2500;
 
@@ -42,10 +44,9 @@ fn bench_runs(c: &mut Criterion) {
     group.finish();
 }
 
-/// One measurement over a simulated run: draw the sensors, read them, and
-/// run the measuring chain (double integration, detrend, 20 m zero-phase
+/// The paper's case: truth, sensor spec and chain (20 m zero-phase
 /// high-pass of order 4, as scipy's butter designs it).
-fn bench_measurement(c: &mut Criterion) {
+fn paper_case() -> (Case, SensorSpec, Chain) {
     let car = HalfCar::paper();
     let dt = 0.01 / (60.0 / 3.6);
     let inputs = road();
@@ -78,16 +79,38 @@ fn bench_measurement(c: &mut Criterion) {
         [1.0, -2.0, 1.0, 1.0, -1.997588562550215, 0.9975984202951876],
     ]).unwrap();
     let chain = Chain { gravity: GRAVITY, dx: 0.01, detrend_degree: 2, highpass, lowpass: None, padlen: 2000 };
+    let reference = chain.finish(&under, &time, &distance).unwrap();
+    (Case { truth, reference }, spec, chain)
+}
+
+/// One measurement on its own: draw the sensors, read them, measure.
+fn bench_measurement(c: &mut Criterion) {
+    let (case, spec, chain) = paper_case();
     let mut run = 0u64;
     c.bench_function("measurement_25m_60kmh/draw_read_measure", |b| {
         b.iter(|| {
             run += 1;
             let mut rng = run_rng(0, run);
             let sensors = spec.draw(&mut rng);
-            chain.measure(&read(black_box(&truth), &sensors, &mut rng)).unwrap()
+            chain.measure(&read(black_box(&case.truth), &sensors, &mut rng)).unwrap()
         })
     });
 }
 
-criterion_group!(benches, bench_runs, bench_measurement);
+/// The batch engine: 1024 complete runs (draw, read, measure, metrics) per
+/// iteration, on 1 and 2 threads; criterion reports runs per second.
+fn bench_batch(c: &mut Criterion) {
+    let (case, spec, chain) = paper_case();
+    let runs = 1024;
+    let batch = Batch::new(vec![case], spec, chain, runs, 0).unwrap();
+    let mut group = c.benchmark_group("batch_paper_25m_60kmh");
+    group.throughput(Throughput::Elements(runs));
+    group.sample_size(20);
+    for threads in [1, 2] {
+        group.bench_function(format!("{threads}_threads"), |b| b.iter(|| batch.run_range(0, runs, threads).unwrap()));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_runs, bench_measurement, bench_batch);
 criterion_main!(benches);

@@ -241,3 +241,26 @@ def test_dask_cluster_on_loopback_gives_the_same_table(tmp_path):
         pd.testing.assert_frame_equal(remote.runs, local)
         by_address = run_study(SMALL, chunk_size=7, progress=False, client=cluster.scheduler_address)
         pd.testing.assert_frame_equal(by_address.runs, local)
+
+
+def test_ctrl_c_stops_within_a_second_and_keeps_the_chunks(tmp_path):
+    f = tmp_path / "s.toml"
+    f.write_text("[study]\ndraws = 20000\nspeeds_kmh = [40, 80]\nlength_m = 25.0\n")
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "rpms.cli", "study", str(f), "--out", str(out), "--no-progress",
+                             "--chunk-size", "2048"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline:  # wait until the study is under way
+        try:
+            if json.loads((out / "manifest.json").read_text())["chunks"]:
+                break
+        except (OSError, ValueError, KeyError):
+            pass
+        time.sleep(0.01)
+    sent = time.time()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert time.time() - sent < 1.0, "did not stop within a second"
+    assert proc.returncode == 130 and "resume" in err
+    done = load_study(out)
+    assert 0 < len(done.runs) < 40000 and done.runs.run.tolist() == list(range(len(done.runs)))
