@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::error::{invalid, Error, Result};
 use crate::filter::Lanes;
 use crate::measure::{Chain, Profile};
-use crate::sensors::{read, run_rng, Readings, SensorSpec, SensorTruth, Sensors};
+use crate::sensors::{read, read_signals, reported_distance, run_rng, SensorSpec, SensorTruth, Sensors};
 
 /// Runs measured side by side: enough independent recurrences to keep the
 /// floating-point pipelines busy.
@@ -127,66 +127,71 @@ impl Batch {
         self.cases.len() as u64 * self.draws
     }
 
-    /// The sensors and readings of run `run`, and its case.
-    fn read_run(&self, run: u64) -> Result<(usize, Sensors, Readings)> {
+    fn case_of(&self, run: u64) -> Result<(usize, &Case)> {
         let case = (run / self.draws) as usize;
         let c = self.cases.get(case).ok_or_else(|| invalid("run", format!("{run} is beyond the batch's {} runs", self.n_runs())))?;
-        let mut rng = run_rng(self.seed, run);
-        let sensors = self.spec.draw(&mut rng);
-        let readings = read(&c.truth, &sensors, &mut rng);
-        Ok((case, sensors, readings))
+        Ok((case, c))
     }
 
-    fn result(run: u64, case: usize, sensors: &Sensors, r: &Readings, metrics: Metrics) -> RunResult {
+    fn result(run: u64, case: usize, sensors: &Sensors, counts: (usize, usize), metrics: Metrics) -> RunResult {
         RunResult {
             run,
             case: case as u32,
             drawn: sensors.drawn(),
             metrics,
-            acc_saturated: r.acc_saturated as u32,
-            laser_out_of_range: r.laser_out_of_range as u32,
+            acc_saturated: counts.0 as u32,
+            laser_out_of_range: counts.1 as u32,
         }
     }
 
     /// Run `run` on its own.
     pub fn run_one(&self, run: u64) -> Result<RunResult> {
-        let (case, sensors, r) = self.read_run(run)?;
+        let (case, c) = self.case_of(run)?;
+        let mut rng = run_rng(self.seed, run);
+        let sensors = self.spec.draw(&mut rng);
+        let r = read(&c.truth, &sensors, &mut rng);
         let measured = self.chain.measure(&r)?;
-        Ok(Self::result(run, case, &sensors, &r, compare(&measured, &self.cases[case].reference)))
+        let counts = (r.acc_saturated, r.laser_out_of_range);
+        Ok(Self::result(run, case, &sensors, counts, compare(&measured, &c.reference)))
     }
 
     /// Runs `first..first + count` (count <= LANES). When they share a case
     /// and an encoder (hence one sample grid) they go through the chain
-    /// side by side, which gives bitwise the results of [`Batch::run_one`];
-    /// otherwise one by one.
+    /// side by side, which gives bitwise the results of [`Batch::run_one`]
+    /// (the same operations per lane); otherwise one by one.
     pub fn run_block(&self, first: u64, count: usize) -> Result<Vec<RunResult>> {
-        let reads = (first..first + count as u64).map(|r| self.read_run(r)).collect::<Result<Vec<_>>>()?;
-        let (case, _, r0) = &reads[0];
-        let shared = reads.iter().all(|(c, _, r)| c == case && r.distance == r0.distance);
-        if !shared {
+        let (case, c) = self.case_of(first)?;
+        let (last_case, _) = self.case_of(first + count as u64 - 1)?;
+        let mut rngs: Vec<_> = (first..first + count as u64).map(|r| run_rng(self.seed, r)).collect();
+        let sensors: Vec<Sensors> = rngs.iter_mut().map(|rng| self.spec.draw(rng)).collect();
+        let encoder = sensors[0].encoder.scale_error;
+        if last_case != case || sensors.iter().any(|s| s.encoder.scale_error != encoder) {
             return (first..first + count as u64).map(|r| self.run_one(r)).collect();
         }
-        // Unused lanes repeat the last run; their results are dropped.
-        let lanes: [&Readings; LANES] = std::array::from_fn(|k| &reads[k.min(count - 1)].2);
-        let n = r0.acceleration.len();
+        let n = c.truth.specific_force.len();
         let mut acc = vec![[0.0; LANES]; n];
         let mut laser = vec![[0.0; LANES]; n];
-        for (k, r) in lanes.iter().enumerate() {
-            for (dst, src) in acc.iter_mut().zip(&r.acceleration) {
+        let (mut a1, mut l1) = (vec![0.0; n], vec![0.0; n]);
+        let mut counts = Vec::with_capacity(count);
+        // Unused lanes repeat the last run; their results are dropped.
+        for k in 0..LANES {
+            let j = k.min(count - 1);
+            if k < count {
+                counts.push(read_signals(&c.truth, &sensors[j], &mut rngs[j], &mut a1, &mut l1));
+            }
+            for (dst, src) in acc.iter_mut().zip(&a1) {
                 dst[k] = *src;
             }
-            for (dst, src) in laser.iter_mut().zip(&r.laser) {
+            for (dst, src) in laser.iter_mut().zip(&l1) {
                 dst[k] = *src;
             }
         }
-        let raw = self.chain.raw_lanes(&acc, &laser, &r0.time);
-        let (_, z) = self.chain.finish_lanes(&raw, &r0.time, &r0.distance)?;
-        let metrics = compare_lanes(&z, &self.cases[*case].reference.elevation);
-        Ok(reads
-            .iter()
-            .zip(metrics)
-            .enumerate()
-            .map(|(k, ((c, sensors, r), m))| Self::result(first + k as u64, *c, sensors, r, m))
+        let distance = reported_distance(&c.truth, &sensors[0]);
+        let raw = self.chain.raw_lanes(&acc, &laser, &c.truth.time);
+        let (_, z) = self.chain.finish_lanes(&raw, &c.truth.time, &distance)?;
+        let metrics = compare_lanes(&z, &c.reference.elevation);
+        Ok((0..count)
+            .map(|k| Self::result(first + k as u64, case, &sensors[k], counts[k], metrics[k]))
             .collect())
     }
 

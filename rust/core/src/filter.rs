@@ -121,10 +121,14 @@ impl Sos {
         let start = scaled(&ext[0]);
         self.filter_lanes(&mut ext, Some(&start));
         ext.reverse();
+        // Backwards, only up to the last sample kept: the left padding's
+        // outputs would be thrown away.
         let start = scaled(&ext[0]);
+        ext.truncate(padlen + n);
         self.filter_lanes(&mut ext, Some(&start));
         ext.reverse();
-        Ok(ext[padlen..padlen + n].to_vec())
+        ext.truncate(n);
+        Ok(ext)
     }
 }
 

@@ -297,19 +297,37 @@ fn quantise(v: f64, step: f64) -> f64 {
 
 /// Sensor outputs for the truth `truth`, drawing noise from `rng`.
 pub fn read(truth: &SensorTruth, sensors: &Sensors, rng: &mut ChaCha8Rng) -> Readings {
-    let acc = &sensors.accelerometer;
-    let las = &sensors.laser;
     let n = truth.specific_force.len();
     let mut out = Readings {
-        acceleration: Vec::with_capacity(n),
-        laser: Vec::with_capacity(n),
+        acceleration: vec![0.0; n],
+        laser: vec![0.0; n],
         time: truth.time.clone(),
-        distance: truth.distance.iter().map(|s| s * (1.0 + sensors.encoder.scale_error)).collect(),
+        distance: reported_distance(truth, sensors),
         ..Readings::default()
     };
+    (out.acc_saturated, out.laser_out_of_range) = read_signals(truth, sensors, rng, &mut out.acceleration, &mut out.laser);
+    out
+}
+
+/// Distance the encoder reports at each sample, m.
+pub fn reported_distance(truth: &SensorTruth, sensors: &Sensors) -> Vec<f64> {
+    truth.distance.iter().map(|s| s * (1.0 + sensors.encoder.scale_error)).collect()
+}
+
+/// The accelerometer and laser outputs into `acc` and `laser` (one slot per
+/// sample); returns the counts of saturated and out-of-range samples.
+pub fn read_signals(
+    truth: &SensorTruth,
+    sensors: &Sensors,
+    rng: &mut ChaCha8Rng,
+    acc_out: &mut [f64],
+    laser_out: &mut [f64],
+) -> (usize, usize) {
+    let acc = &sensors.accelerometer;
+    let las = &sensors.laser;
+    let (mut saturated, mut out_of_range) = (0, 0);
     let mut lagged = truth.specific_force.first().copied().unwrap_or(0.0);
-    for k in 0..n {
-        let f = truth.specific_force[k];
+    for (k, (&f, slot)) in truth.specific_force.iter().zip(acc_out.iter_mut()).enumerate() {
         // First-order sensor bandwidth, exact for an input held over the step.
         if acc.bandwidth_hz > 0.0 && k > 0 {
             let h = truth.time[k] - truth.time[k - 1];
@@ -320,16 +338,16 @@ pub fn read(truth: &SensorTruth, sensors: &Sensors, rng: &mut ChaCha8Rng) -> Rea
         }
         let a = (1.0 + acc.scale_error) * lagged + acc.bias + noise(acc.noise_sd, rng);
         if a.abs() > acc.full_scale {
-            out.acc_saturated += 1;
+            saturated += 1;
         }
-        out.acceleration.push(quantise(a.clamp(-acc.full_scale, acc.full_scale), acc.resolution));
+        *slot = quantise(a.clamp(-acc.full_scale, acc.full_scale), acc.resolution);
     }
-    for &h in &truth.laser_distance {
+    for (&h, slot) in truth.laser_distance.iter().zip(laser_out.iter_mut()) {
         let r = (1.0 + las.scale_error) * h + noise(las.noise_sd, rng);
         if !(las.range_min..=las.range_max).contains(&r) {
-            out.laser_out_of_range += 1;
+            out_of_range += 1;
         }
-        out.laser.push(quantise(r.clamp(las.range_min, las.range_max), las.resolution));
+        *slot = quantise(r.clamp(las.range_min, las.range_max), las.resolution);
     }
-    out
+    (saturated, out_of_range)
 }
