@@ -264,3 +264,31 @@ def test_ctrl_c_stops_within_a_second_and_keeps_the_chunks(tmp_path):
     assert proc.returncode == 130 and "resume" in err
     done = load_study(out)
     assert 0 < len(done.runs) < 40000 and done.runs.run.tolist() == list(range(len(done.runs)))
+
+
+def test_sobol_plan_attributes_variance_and_is_reproducible(tmp_path):
+    from rpms.sensors import Accelerometer, LaserSensor, Sensors, Uniform
+    from rpms.study import sobol_indices
+
+    sensors = Sensors(accelerometer=Accelerometer(scale_error=Uniform(-0.001, 0.001), bias=Uniform(-0.5, 0.5),
+                                                  noise_sd=0.0196),
+                      laser=LaserSensor(scale_error=Uniform(-0.03, 0.03)))
+    study = Study(draws=128, speeds_kmh=(60.0,), sensors=sensors, length=15.0, plan="sobol")
+    assert study.draws_per_case == 128 * 5
+    res = run_study(study, tmp_path / "sobol", chunk_size=100, progress=False)
+    idx = sobol_indices(res).set_index("term")
+    assert idx.loc["laser_scale_error", "ST"] > 0.9 and idx.loc["laser_scale_error", "S1"] > 0.8
+    assert idx.loc["acc_bias", "ST"] < 1e-9  # the detrend removes a bias exactly
+    assert idx.loc["acc_scale_error", "ST"] < 0.05
+    # The plan's rows are what the runs used, whatever the chunking.
+    plan = study.plan_matrix()
+    np.testing.assert_array_equal(res.runs.laser_scale_error.to_numpy(), plan[:, 3])
+    other = run_study(study, chunk_size=7, threads=1, progress=False).runs
+    pd.testing.assert_frame_equal(other, res.runs)
+    assert Study.from_dict(rpms.study._study_dict(study)).config_hash() == study.config_hash()
+    with pytest.raises(ValueError, match="^result:"):
+        sobol_indices(run_study(SMALL, progress=False))
+    with pytest.raises(ValueError, match="^plan:"):
+        Study(plan="latin")
+    with pytest.raises(ValueError, match="^plan: a Sobol design needs"):
+        Study(plan="sobol", sensors=Sensors.perfect())

@@ -123,7 +123,7 @@ def cmd_study(args) -> int:
     import matplotlib.pyplot as plt
 
     from . import plotting
-    from .study import Study, run_study, sensitivity
+    from .study import Study, run_study, sensitivity, sobol_indices
 
     study = Study.from_toml(args.study)
     result = run_study(study, args.out, threads=args.threads, chunk_size=args.chunk_size,
@@ -135,7 +135,13 @@ def cmd_study(args) -> int:
         fig = plotting.plot_study_bands(summary, metric, label=label)
         fig.savefig(out / f"bands_{metric}.png", dpi=110)
         plt.close(fig)
-    if result.complete and len(result.runs) >= 50 * len(study.cases()):
+    if result.complete and study.plan == "sobol":
+        indices = sobol_indices(result, "rms_error_mm")
+        indices.to_csv(out / "sobol.csv", index=False)
+        fig = plotting.plot_sensitivity(indices, index="ST")
+        fig.savefig(out / "sobol.png", dpi=110)
+        plt.close(fig)
+    elif result.complete and len(result.runs) >= 50 * len(study.cases()):
         try:
             indices = sensitivity(result.runs, "rms_error_mm")
         except ValueError as exc:  # e.g. every term fixed

@@ -91,6 +91,13 @@ class Study:
     seed: int = 0
     length: float = 25.0  #: measured length per case, m
     method: str = "rk4"
+    #: "random": each run draws its terms; "sobol": a Saltelli/Sobol design of
+    #: the varying terms (SALib), ``draws`` being its base size N, so each case
+    #: has N (D + 2) runs for D varying terms (a power of two N is best). Under
+    #: a plan every run of a case shares one noise realisation, from stream
+    #: (seed, case): common random numbers make the metric a deterministic
+    #: function of the planned terms (plan ``acc_noise_sd`` to study noise).
+    plan: str = "random"
 
     def __post_init__(self):
         if not self.roads or not self.vehicles or not self.speeds_kmh:
@@ -104,6 +111,10 @@ class Study:
         _checks.positive("length", self.length)
         if self.method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")
+        if self.plan not in ("random", "sobol"):
+            raise ValueError(f"plan: expected 'random' or 'sobol', got {self.plan!r}")
+        if self.plan == "sobol" and not sobol_problem(self.sensors)["names"]:
+            raise ValueError("plan: a Sobol design needs at least one sensor-error term given as a distribution")
         for r in self.roads:
             if r.file is None and r.gd_n0 is None and r.road_class not in ISO_8608_GD_N0:
                 raise ValueError(f"roads.{r.name}.class: expected one of {''.join(ISO_8608_GD_N0)}, got {r.road_class!r}")
@@ -121,8 +132,30 @@ class Study:
         return pd.DataFrame(rows, columns=["vehicle", "road", "speed_kmh"]).rename_axis("case").reset_index()
 
     @property
+    def draws_per_case(self) -> int:
+        """Runs per case: ``draws``, or N (D + 2) for a Sobol plan."""
+        if self.plan == "sobol":
+            return self.draws * (len(sobol_problem(self.sensors)["names"]) + 2)
+        return self.draws
+
+    @property
     def n_runs(self) -> int:
-        return len(self.vehicles) * len(self.roads) * len(self.speeds_kmh) * self.draws
+        return len(self.vehicles) * len(self.roads) * len(self.speeds_kmh) * self.draws_per_case
+
+    def plan_matrix(self) -> np.ndarray | None:
+        """The Sobol design, one row of all six drawn terms per draw (fixed
+        terms at their value), or None for random draws."""
+        if self.plan != "sobol":
+            return None
+        from SALib.sample import sobol as sobol_sample
+
+        problem = sobol_problem(self.sensors)
+        x = sobol_sample.sample(problem, self.draws, calc_second_order=False, seed=self.seed)
+        full = np.tile(_fixed_terms(self.sensors), (x.shape[0], 1))
+        names = Sensors.drawn_terms()
+        for j, name in enumerate(problem["names"]):
+            full[:, names.index(name)] = x[:, j]
+        return full
 
     def config(self) -> dict:
         """Everything that decides the results, as plain data."""
@@ -140,6 +173,7 @@ class Study:
             "seed": int(self.seed),
             "length": float(self.length),
             "method": self.method,
+            "plan": self.plan,
         }
 
     def config_hash(self) -> str:
@@ -163,7 +197,8 @@ class Study:
         refuse_unknown("", data, {"study", "roads", "vehicles", "algorithm", "accelerometer", "laser",
                                   "encoder", "sensors"})
         study = data.get("study", {})
-        keys = {"draws": "draws", "seed": "seed", "speeds_kmh": "speeds_kmh", "length_m": "length", "method": "method"}
+        keys = {"draws": "draws", "seed": "seed", "speeds_kmh": "speeds_kmh", "length_m": "length", "method": "method",
+                "plan": "plan"}
         refuse_unknown("study.", study, set(keys))
         kw = {keys[k]: (tuple(v) if isinstance(v, list) else v) for k, v in study.items()}
         for k, v in kw.items():
@@ -190,6 +225,45 @@ class Study:
         return cls(**kw)
 
 
+def _term_of(sensors: Sensors, name: str):
+    a, la, e = sensors.accelerometer, sensors.laser, sensors.encoder
+    return {"acc_scale_error": a.scale_error, "acc_bias": a.bias, "acc_noise_sd": a.noise_sd,
+            "laser_scale_error": la.scale_error, "laser_noise_sd": la.noise_sd,
+            "encoder_scale_error": e.scale_error}[name]
+
+
+def _fixed_terms(sensors: Sensors) -> np.ndarray:
+    from .sensors import Normal, Uniform
+
+    return np.array([0.0 if isinstance(t, (Uniform, Normal)) else float(t)
+                     for t in (_term_of(sensors, n) for n in Sensors.drawn_terms())])
+
+
+def sobol_problem(sensors: Sensors) -> dict:
+    """The SALib problem of the terms given as distributions: uniform, or
+    truncated normal (SALib's ``truncnorm``: low, high, mean, sd)."""
+    from .sensors import Normal, Uniform
+
+    names, bounds, dists = [], [], []
+    for name in Sensors.drawn_terms():
+        t = _term_of(sensors, name)
+        if isinstance(t, Uniform) and t.low < t.high:
+            names.append(name)
+            bounds.append([t.low, t.high])
+            dists.append("unif")
+        elif isinstance(t, Normal) and t.sd > 0:
+            names.append(name)
+            if np.isfinite(t.low) and np.isfinite(t.high):
+                bounds.append([t.low, t.high, t.mean, t.sd])
+                dists.append("truncnorm")
+            elif not np.isfinite(t.low) and not np.isfinite(t.high):
+                bounds.append([t.mean, t.sd])
+                dists.append("norm")
+            else:
+                raise ValueError(f"{name}: a Sobol plan needs a normal with both limits or neither")
+    return {"num_vars": len(names), "names": names, "bounds": bounds, "dists": dists}
+
+
 # ------------------------------------------------------------ the engine
 def build_batch(study: Study):
     """Simulates every case once and hands the cases to the Rust engine."""
@@ -205,12 +279,14 @@ def build_batch(study: Study):
                 ref = study.algorithm.reference(truth.road_under_sensor, truth.time, truth.distance)
                 cases.append((truth.specific_force, truth.laser_distance, truth.time, truth.distance,
                               ref.distance, ref.elevation))
-    return _core.Batch(cases, spec, study.algorithm._chain, int(study.draws), int(study.seed))
+    plan = study.plan_matrix()
+    return _core.Batch(cases, spec, study.algorithm._chain, int(study.draws_per_case), int(study.seed),
+                       None if plan is None else np.ascontiguousarray(plan))
 
 
 def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
     cols = {"run": out["run"].astype(np.int64), "case": out["case"].astype(np.int32)}
-    cols["draw"] = (cols["run"] % study.draws).astype(np.int32)
+    cols["draw"] = (cols["run"] % study.draws_per_case).astype(np.int32)
     for i, name in enumerate(Sensors.drawn_terms()):
         cols[name] = out["drawn"][:, i]
     for name in METRIC_COLUMNS:
@@ -541,7 +617,7 @@ def _study_dict(study: Study) -> dict:
         roads.append(d)
     out = {
         "study": {"draws": int(study.draws), "seed": int(study.seed), "speeds_kmh": [float(v) for v in study.speeds_kmh],
-                  "length_m": float(study.length), "method": study.method},
+                  "length_m": float(study.length), "method": study.method, "plan": study.plan},
         "roads": roads,
         "vehicles": {n: {"model": "half" if isinstance(v, HalfCar) else "quarter", **v.parameters()}
                      for n, v in study.vehicles},
@@ -571,6 +647,31 @@ def summarize(runs: pd.DataFrame, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
         for tol in tolerances_mm:
             row[f"share_max_error_within_{tol:g}mm"] = float(np.mean(g["max_error_mm"] <= tol))
         rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def sobol_indices(result: StudyResult, metric: str = "rms_error_mm") -> pd.DataFrame:
+    """First-order and total Sobol indices (``S1``, ``ST`` with 95 %
+    half-widths) of ``metric`` per case, from a study run with
+    ``plan="sobol"`` (SALib's Saltelli estimator)."""
+    from SALib.analyze import sobol as sobol_analyze
+
+    study, runs = result.study, result.runs
+    if study.plan != "sobol":
+        raise ValueError("result: Sobol indices need a study run with plan='sobol'")
+    if not result.complete:
+        raise ValueError("result: the study is not complete; resume it first")
+    if metric not in runs.columns:
+        raise ValueError(f"metric: no column {metric!r} in the runs table")
+    problem = sobol_problem(study.sensors)
+    rows = []
+    for (veh, road, speed), g in runs.groupby(["vehicle", "road", "speed_kmh"], sort=False):
+        y = g.sort_values("draw")[metric].to_numpy(dtype=float)
+        res = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=study.seed, print_to_console=False)
+        for i, t in enumerate(problem["names"]):
+            rows.append({"vehicle": veh, "road": road, "speed_kmh": speed, "metric": metric, "term": t,
+                         "S1": float(res["S1"][i]), "S1_conf": float(res["S1_conf"][i]),
+                         "ST": float(res["ST"][i]), "ST_conf": float(res["ST_conf"][i])})
     return pd.DataFrame(rows)
 
 

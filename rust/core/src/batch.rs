@@ -102,6 +102,12 @@ pub struct Batch {
     chain: Chain,
     draws: u64,
     seed: u64,
+    /// Prescribed term values per draw (a sampling plan), instead of draws
+    /// from the spec's distributions. With a plan every run of a case reads
+    /// its noise from one stream, `(seed, case)` (common random numbers), so
+    /// the output is a deterministic function of the planned terms, as
+    /// Sobol estimators need.
+    plan: Option<Vec<[f64; 6]>>,
 }
 
 impl Batch {
@@ -120,7 +126,40 @@ impl Batch {
                 return Err(Error::Shape { name: format!("cases[{i}]"), reason: "truth arrays differ in length".into() });
             }
         }
-        Ok(Batch { cases, spec, chain, draws, seed })
+        Ok(Batch { cases, spec, chain, draws, seed, plan: None })
+    }
+
+    /// Uses `plan` (one row of term values per draw, [`crate::sensors::DRAWN_TERMS`]
+    /// order) in place of random draws of the terms.
+    pub fn with_plan(mut self, plan: Vec<[f64; 6]>) -> Result<Self> {
+        if plan.len() as u64 != self.draws {
+            return Err(invalid("plan", format!("has {} rows, the batch has {} draws per case", plan.len(), self.draws)));
+        }
+        if let Some(k) = plan.iter().position(|row| row.iter().any(|v| !v.is_finite())) {
+            return Err(invalid("plan", format!("row {k} is not finite")));
+        }
+        if let Some(k) = plan.iter().position(|r| r[0] <= -1.0 || r[3] <= -1.0 || r[5] <= -1.0 || r[2] < 0.0 || r[4] < 0.0) {
+            return Err(invalid("plan", format!("row {k}: scale errors must exceed -1 and noise levels be non-negative")));
+        }
+        self.plan = Some(plan);
+        Ok(self)
+    }
+
+    /// The random stream of run `run`: its own, or its case's under a plan.
+    fn rng_of(&self, run: u64) -> rand_chacha::ChaCha8Rng {
+        match self.plan {
+            Some(_) => run_rng(self.seed, run / self.draws),
+            None => run_rng(self.seed, run),
+        }
+    }
+
+    /// The sensors of run `run`: drawn from its stream, or the plan's row.
+    fn sensors_of(&self, run: u64, rng: &mut rand_chacha::ChaCha8Rng) -> Sensors {
+        let drawn = self.spec.draw(rng);
+        match &self.plan {
+            Some(plan) => drawn.with_drawn(&plan[(run % self.draws) as usize]),
+            None => drawn,
+        }
     }
 
     pub fn n_runs(&self) -> u64 {
@@ -147,8 +186,8 @@ impl Batch {
     /// Run `run` on its own.
     pub fn run_one(&self, run: u64) -> Result<RunResult> {
         let (case, c) = self.case_of(run)?;
-        let mut rng = run_rng(self.seed, run);
-        let sensors = self.spec.draw(&mut rng);
+        let mut rng = self.rng_of(run);
+        let sensors = self.sensors_of(run, &mut rng);
         let r = read(&c.truth, &sensors, &mut rng);
         let measured = self.chain.measure(&r)?;
         let counts = (r.acc_saturated, r.laser_out_of_range);
@@ -162,8 +201,9 @@ impl Batch {
     pub fn run_block(&self, first: u64, count: usize) -> Result<Vec<RunResult>> {
         let (case, c) = self.case_of(first)?;
         let (last_case, _) = self.case_of(first + count as u64 - 1)?;
-        let mut rngs: Vec<_> = (first..first + count as u64).map(|r| run_rng(self.seed, r)).collect();
-        let sensors: Vec<Sensors> = rngs.iter_mut().map(|rng| self.spec.draw(rng)).collect();
+        let mut rngs: Vec<_> = (first..first + count as u64).map(|r| self.rng_of(r)).collect();
+        let sensors: Vec<Sensors> =
+            rngs.iter_mut().zip(first..).map(|(rng, run)| self.sensors_of(run, rng)).collect();
         let encoder = sensors[0].encoder.scale_error;
         if last_case != case || sensors.iter().any(|s| s.encoder.scale_error != encoder) {
             return (first..first + count as u64).map(|r| self.run_one(r)).collect();

@@ -236,6 +236,19 @@ impl SensorSpec {
 }
 
 impl Sensors {
+    /// These sensors with the drawn terms replaced by `values` (in
+    /// [`DRAWN_TERMS`] order), for prescribed designs such as Sobol plans.
+    pub fn with_drawn(mut self, values: &[f64; 6]) -> Sensors {
+        let [a, b, c, d, e, f] = *values;
+        self.accelerometer.scale_error = a;
+        self.accelerometer.bias = b;
+        self.accelerometer.noise_sd = c;
+        self.laser.scale_error = d;
+        self.laser.noise_sd = e;
+        self.encoder.scale_error = f;
+        self
+    }
+
     /// The drawn terms' values, in [`DRAWN_TERMS`] order.
     pub fn drawn(&self) -> [f64; 6] {
         [

@@ -656,12 +656,14 @@ impl PyBatch {
     /// `cases`: one tuple per case, `(specific_force, laser_distance, time,
     /// distance, reference_distance, reference_elevation)`.
     #[new]
+    #[pyo3(signature = (cases, spec, chain, draws, seed, plan = None))]
     fn new(
         cases: Vec<CaseArrays<'_>>,
         spec: &Bound<'_, PySensorSpec>,
         chain: &Bound<'_, PyChain>,
         draws: u64,
         seed: u64,
+        plan: Option<PyReadonlyArray2<'_, f64>>,
     ) -> PyResult<Self> {
         let cases = cases
             .iter()
@@ -672,7 +674,12 @@ impl PyBatch {
                 })
             })
             .collect::<PyResult<Vec<_>>>()?;
-        let batch = Batch::new(cases, spec.get().0.clone(), chain.get().0.clone(), draws, seed).map_err(to_py)?;
+        let mut batch = Batch::new(cases, spec.get().0.clone(), chain.get().0.clone(), draws, seed).map_err(to_py)?;
+        if let Some(plan) = plan {
+            let rows: Vec<[f64; 6]> = inputs_rows(&plan.as_array())
+                .map_err(|_| PyValueError::new_err("plan: expected shape (draws, 6)"))?;
+            batch = batch.with_plan(rows).map_err(to_py)?;
+        }
         Ok(PyBatch(batch))
     }
 
