@@ -181,7 +181,7 @@ def test_noise_error_falls_as_the_square_of_speed():
 def _draw_many(sensors, runs=4000, n=4):
     truth = (np.full(n, 9.80665), np.full(n, 0.3), np.arange(n) * 1e-3, np.arange(n) * 0.01)
     spec = sensors._spec()
-    return np.array([_core.read_sensors(*truth, spec, 11, r)[1] for r in range(runs)])
+    return np.array([_core.read_sensors(truth, spec, 11, r)[1] for r in range(runs)])
 
 
 def test_drawn_terms_have_the_statistics_they_were_given():
@@ -218,7 +218,7 @@ def test_reading_errors_have_the_given_size():
     s = Sensors(accelerometer=Accelerometer(scale_error=0.01, bias=0.2, noise_sd=0.05),
                 laser=LaserSensor(scale_error=-0.02, noise_sd=1e-4),
                 encoder=rpms.sensors.DistanceEncoder(scale_error=0.002))
-    raw, _ = _core.read_sensors(truth_f, truth_h, t, t * 10, s._spec(), 0, 0)
+    raw, _ = _core.read_sensors((truth_f, truth_h, t, t * 10), s._spec(), 0, 0)
     acc_noise = raw["acceleration"] - (1.01 * truth_f + 0.2)
     assert acc_noise.std() == pytest.approx(0.05, rel=0.03) and abs(acc_noise.mean()) < 0.002
     las_noise = raw["laser"] - 0.98 * truth_h
@@ -233,7 +233,7 @@ def test_saturation_resolution_and_range():
     t = np.arange(n) * 1e-3
     s = Sensors(accelerometer=Accelerometer(full_scale=19.6133, resolution=0.01),
                 laser=LaserSensor(resolution=1e-4, range=(0.1, 0.5)))
-    raw, _ = _core.read_sensors(f, h, t, t, s._spec(), 0, 0)
+    raw, _ = _core.read_sensors((f, h, t, t), s._spec(), 0, 0)
     a = raw["acceleration"]
     assert a.max() == pytest.approx(19.61) and a.min() == pytest.approx(-19.61)
     assert raw["acc_saturated"] == np.count_nonzero(np.abs(f) > 19.6133)
@@ -247,7 +247,7 @@ def test_bandwidth_lags_the_reading():
     t = np.arange(n) * 1e-3
     f = 9.80665 + np.sin(2 * np.pi * 20 * t)
     s = Sensors(accelerometer=Accelerometer(bandwidth_hz=20.0))
-    raw, _ = _core.read_sensors(f, np.full(n, 0.3), t, t, s._spec(), 0, 0)
+    raw, _ = _core.read_sensors((f, np.full(n, 0.3), t, t), s._spec(), 0, 0)
     tail = slice(1000, None)
     amp = np.std(raw["acceleration"][tail]) * np.sqrt(2)
     assert amp == pytest.approx(1 / np.sqrt(2), rel=0.03)  # first order at its corner: -3 dB

@@ -75,7 +75,7 @@ def bounce_test(
     flat = np.zeros(n)
     f, h = _core.sensor_truth_of(vehicle._core_model, out["states"], out["accelerations"], offset, flat,
                                  sensors.laser.standoff, G)
-    raw, drawn = _core.read_sensors(f, h, t, t * v, sensors._spec(), seed, run)
+    raw, drawn = _core.read_sensors((f, h, t, t * v), sensors._spec(), seed, run)
     r = Readings(**raw)
     d, z = _core.chain_measure(algorithm._chain, r.acceleration, r.laser, r.time, r.distance)
     body = h - sensors.laser.standoff
@@ -109,7 +109,7 @@ def block_test(
     truth_h = np.repeat(base + levels, samples)
     k = truth_h.size
     t = np.arange(k) * 1e-3
-    raw, drawn = _core.read_sensors(np.full(k, G), truth_h, t, t, sensors._spec(), seed, run)
+    raw, drawn = _core.read_sensors((np.full(k, G), truth_h, t, t), sensors._spec(), seed, run)
     reading = raw["laser"].reshape(levels.size, samples)
     mean = reading.mean(axis=1)
     change = mean[1:] - mean[0]

@@ -44,6 +44,10 @@ class SensorTruth:
     time: np.ndarray  #: s
     distance: np.ndarray  #: true distance travelled, m
 
+    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(specific_force, laser_distance, time, distance)`` for the core."""
+        return self.specific_force, self.laser_distance, self.time, self.distance
+
 
 def sensor_offset(vehicle, sensors: Sensors) -> float:
     """Sensor position ahead of the CG, m (default: above the front axle)."""
@@ -117,8 +121,7 @@ def simulate_measurement(
     _check_seed(seed, run)
     sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps)
     truth = sensor_truth(sim, sensors)
-    raw, drawn = _core.read_sensors(truth.specific_force, truth.laser_distance, truth.time, truth.distance,
-                                    sensors._spec(), seed, run)
+    raw, drawn = _core.read_sensors(truth.arrays(), sensors._spec(), seed, run)
     readings = Readings(**raw)
     measured = Profile(*_core.chain_measure(algorithm._chain, readings.acceleration, readings.laser,
                                             readings.time, readings.distance), name="measured")
@@ -170,8 +173,7 @@ def measure_draws(
     runs = np.asarray(list(runs), dtype=np.uint64)
     _check_seed(seed, 0)
     truth = sensor_truth(sim, sensors)
-    out = _core.measure_runs(truth.specific_force, truth.laser_distance, truth.time, truth.distance,
-                             sensors._spec(), algorithm._chain, seed, [int(r) for r in runs])
+    out = _core.measure_runs(truth.arrays(), sensors._spec(), algorithm._chain, seed, [int(r) for r in runs])
     measured = [Profile(d, z, name=f"run {r}") for d, z, r in zip(out["distance"], out["elevation"], runs)]
     return DrawSet(
         simulation=sim,

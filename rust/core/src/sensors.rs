@@ -308,6 +308,14 @@ fn quantise(v: f64, step: f64) -> f64 {
     }
 }
 
+/// Run `run` of a study seeded `seed`: its drawn sensors and their readings.
+pub fn draw_and_read(spec: &SensorSpec, truth: &SensorTruth, seed: u64, run: u64) -> (Sensors, Readings) {
+    let mut rng = run_rng(seed, run);
+    let sensors = spec.draw(&mut rng);
+    let readings = read(truth, &sensors, &mut rng);
+    (sensors, readings)
+}
+
 /// Sensor outputs for the truth `truth`, drawing noise from `rng`.
 pub fn read(truth: &SensorTruth, sensors: &Sensors, rng: &mut ChaCha8Rng) -> Readings {
     let n = truth.specific_force.len();

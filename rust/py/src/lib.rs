@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use rpms_core::nalgebra::DMatrix;
-use rpms_core::sensors::{read, run_rng};
+use rpms_core::sensors::draw_and_read;
 use rpms_core::{
     Batch, Case,
     forced_response, modes, rk4_max_stable_step, sensor_truth, Chain, DiscreteMap, Draw, HalfCar,
@@ -418,6 +418,14 @@ fn inputs_rows<const N: usize>(a: &numpy::ndarray::ArrayView2<'_, f64>) -> PyRes
     Ok(a.rows().into_iter().map(|r| std::array::from_fn(|i| r[i])).collect())
 }
 
+/// `(specific_force, laser_distance, time, distance)` of a sensor truth.
+type TruthArrays<'py> = (
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+);
+
 fn truth_of(
     specific_force: &PyReadonlyArray1<'_, f64>,
     laser_distance: &PyReadonlyArray1<'_, f64>,
@@ -451,23 +459,18 @@ fn readings_dict<'py>(py: Python<'py>, r: Readings) -> PyResult<Bound<'py, PyDic
 /// Sensor readings of run `run` of a study seeded `seed`, with the drawn
 /// terms: `(readings, draws)`.
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
 fn read_sensors<'py>(
     py: Python<'py>,
-    specific_force: PyReadonlyArray1<'py, f64>,
-    laser_distance: PyReadonlyArray1<'py, f64>,
-    time: PyReadonlyArray1<'py, f64>,
-    distance: PyReadonlyArray1<'py, f64>,
+    truth: TruthArrays<'py>,
     spec: &Bound<'py, PySensorSpec>,
     seed: u64,
     run: u64,
 ) -> PyResult<(Bound<'py, PyDict>, Vec<f64>)> {
-    let truth = truth_of(&specific_force, &laser_distance, &time, &distance)?;
+    let truth = truth_of(&truth.0, &truth.1, &truth.2, &truth.3)?;
     let spec = spec.get().0.clone();
     let (r, drawn) = detached(py, move || {
-        let mut rng = run_rng(seed, run);
-        let sensors = spec.draw(&mut rng);
-        Ok((read(&truth, &sensors, &mut rng), sensors.drawn().to_vec()))
+        let (sensors, readings) = draw_and_read(&spec, &truth, seed, run);
+        Ok((readings, sensors.drawn().to_vec()))
     })?;
     Ok((readings_dict(py, r)?, drawn))
 }
@@ -476,27 +479,21 @@ fn read_sensors<'py>(
 /// Returns a dict: `distance`/`elevation` (lists of arrays, one per run),
 /// `draws` (runs, terms), `acc_saturated`, `laser_out_of_range`.
 #[pyfunction]
-#[allow(clippy::too_many_arguments)]
 fn measure_runs<'py>(
     py: Python<'py>,
-    specific_force: PyReadonlyArray1<'py, f64>,
-    laser_distance: PyReadonlyArray1<'py, f64>,
-    time: PyReadonlyArray1<'py, f64>,
-    distance: PyReadonlyArray1<'py, f64>,
+    truth: TruthArrays<'py>,
     spec: &Bound<'py, PySensorSpec>,
     chain: &Bound<'py, PyChain>,
     seed: u64,
     runs: Vec<u64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let truth = truth_of(&specific_force, &laser_distance, &time, &distance)?;
+    let truth = truth_of(&truth.0, &truth.1, &truth.2, &truth.3)?;
     let spec = spec.get().0.clone();
     let chain = chain.get().0.clone();
     let results = detached(py, move || {
         runs.iter()
             .map(|&run| {
-                let mut rng = run_rng(seed, run);
-                let sensors = spec.draw(&mut rng);
-                let r = read(&truth, &sensors, &mut rng);
+                let (sensors, r) = draw_and_read(&spec, &truth, seed, run);
                 let counts = (r.acc_saturated, r.laser_out_of_range);
                 Ok((chain.measure(&r)?, sensors.drawn(), counts))
             })
@@ -720,26 +717,16 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_class::<PyHalfCar>()?;
     m.add_class::<PyQuarterCar>()?;
-    m.add_function(wrap_pyfunction!(linear_system, m)?)?;
-    m.add_function(wrap_pyfunction!(second_order, m)?)?;
-    m.add_function(wrap_pyfunction!(core_modes, m)?)?;
-    m.add_function(wrap_pyfunction!(max_stable_step, m)?)?;
-    m.add_function(wrap_pyfunction!(layout, m)?)?;
-    m.add_function(wrap_pyfunction!(step_map, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate, m)?)?;
-    m.add_function(wrap_pyfunction!(simulate_states, m)?)?;
     m.add_class::<PySensorSpec>()?;
     m.add_class::<PyChain>()?;
     m.add_class::<PyBatch>()?;
-    m.add_function(wrap_pyfunction!(sensor_truth_of, m)?)?;
-    m.add_function(wrap_pyfunction!(read_sensors, m)?)?;
-    m.add_function(wrap_pyfunction!(measure_runs, m)?)?;
-    m.add_function(wrap_pyfunction!(chain_measure, m)?)?;
-    m.add_function(wrap_pyfunction!(chain_finish, m)?)?;
-    m.add_function(wrap_pyfunction!(sos_filter, m)?)?;
-    m.add_function(wrap_pyfunction!(double_integrate, m)?)?;
-    m.add_function(wrap_pyfunction!(detrend, m)?)?;
-    m.add_function(wrap_pyfunction!(body_force_response, m)?)?;
-    m.add_function(wrap_pyfunction!(_panic_for_test, m)?)?;
+    macro_rules! add_functions {
+        ($($f:ident),* $(,)?) => { $( m.add_function(wrap_pyfunction!($f, m)?)?; )* };
+    }
+    add_functions!(
+        linear_system, second_order, core_modes, max_stable_step, layout, step_map, simulate,
+        simulate_states, sensor_truth_of, read_sensors, measure_runs, chain_measure, chain_finish,
+        sos_filter, double_integrate, detrend, body_force_response, _panic_for_test,
+    );
     Ok(())
 }
