@@ -17,7 +17,7 @@ use crate::sensors::{read, read_signals, reported_distance, run_rng, SensorSpec,
 
 /// Runs measured side by side: enough independent recurrences to keep the
 /// floating-point pipelines busy.
-pub const LANES: usize = 8;
+pub const LANES: usize = 4;
 
 /// One simulated run the sensors are drawn over: what the sensors see, and
 /// the reference profile (the true road through the same chain).

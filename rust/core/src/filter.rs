@@ -71,10 +71,11 @@ impl Sos {
         self.filter_lanes(x.as_chunks_mut::<1>().0, start.as_deref());
     }
 
-    /// Filters each lane of `x` in place from per-section, per-lane states.
-    /// Samples run in the outer loop so the sections' recurrences overlap.
+    /// Filters each lane of `x` in place from per-section, per-lane states,
+    /// and returns the final states. Samples run in the outer loop so the
+    /// sections' recurrences overlap.
     #[allow(clippy::needless_range_loop)] // lane loops over fixed K vectorise best
-    pub fn filter_lanes<const K: usize>(&self, x: &mut [Lanes<K>], zi: Option<&[[Lanes<K>; 2]]>) {
+    pub fn filter_lanes<const K: usize>(&self, x: &mut [Lanes<K>], zi: Option<&[[Lanes<K>; 2]]>) -> Vec<[Lanes<K>; 2]> {
         let mut state: Vec<[Lanes<K>; 2]> = match zi {
             Some(z) => z.to_vec(),
             None => vec![[[0.0; K]; 2]; self.sections.len()],
@@ -91,6 +92,7 @@ impl Sos {
             }
             *v = u;
         }
+        state
     }
 
     /// Zero-phase forward-backward filtering with odd extension of `padlen`
@@ -101,6 +103,16 @@ impl Sos {
     }
 
     /// [`Sos::filtfilt`] on every lane.
+    ///
+    /// The filter is linear and time-invariant, so what the padded ends do is
+    /// a fixed linear map of the edge samples: the state after the forward
+    /// pass over the left padding is a linear function of `x[0..=padlen]`,
+    /// and the state with which the backward pass enters the data is a
+    /// linear function of the forward state at the data's end and of
+    /// `x[n-1-padlen..n]`. Both maps are computed once per (filter, padlen)
+    /// and kept, so a call filters the `n` data samples twice and applies
+    /// two small matrices instead of filtering `n + 2 padlen` samples twice.
+    /// The result equals the padded computation up to round-off.
     pub fn filtfilt_lanes<const K: usize>(&self, x: &[Lanes<K>], padlen: usize) -> Result<Vec<Lanes<K>>> {
         let n = x.len();
         if n < 2 {
@@ -109,27 +121,168 @@ impl Sos {
         if padlen >= n {
             return Err(invalid("padlen", format!("must be below the signal length {n}, got {padlen}")));
         }
-        let odd = |edge: &Lanes<K>, v: &Lanes<K>| -> Lanes<K> { std::array::from_fn(|l| 2.0 * edge[l] - v[l]) };
-        let mut ext = Vec::with_capacity(n + 2 * padlen);
-        ext.extend((1..=padlen).rev().map(|i| odd(&x[0], &x[i])));
-        ext.extend_from_slice(x);
-        ext.extend((1..=padlen).map(|i| odd(&x[n - 1], &x[n - 1 - i])));
-        let zi = self.zi();
-        let scaled = |v: &Lanes<K>| -> Vec<[Lanes<K>; 2]> {
-            zi.iter().map(|z| [std::array::from_fn(|l| z[0] * v[l]), std::array::from_fn(|l| z[1] * v[l])]).collect()
-        };
-        let start = scaled(&ext[0]);
-        self.filter_lanes(&mut ext, Some(&start));
-        ext.reverse();
-        // Backwards, only up to the last sample kept: the left padding's
-        // outputs would be thrown away.
-        let start = scaled(&ext[0]);
-        ext.truncate(padlen + n);
-        self.filter_lanes(&mut ext, Some(&start));
-        ext.reverse();
-        ext.truncate(n);
-        Ok(ext)
+        if padlen == 0 {
+            // Without padding the backward start depends on the last forward
+            // output itself; run the passes directly.
+            let zi = self.zi();
+            let scaled = |v: &Lanes<K>| -> Vec<[Lanes<K>; 2]> {
+                zi.iter().map(|z| [std::array::from_fn(|l| z[0] * v[l]), std::array::from_fn(|l| z[1] * v[l])]).collect()
+            };
+            let mut y = x.to_vec();
+            self.filter_lanes(&mut y, Some(&scaled(&x[0])));
+            y.reverse();
+            let start = scaled(&y[0]);
+            self.filter_lanes(&mut y, Some(&start));
+            y.reverse();
+            return Ok(y);
+        }
+        let maps = edge_maps(self, padlen);
+        let d = 2 * self.sections.len();
+        // Forward pass: the left padding as its linear map.
+        let mut start = vec![[[0.0; K]; 2]; self.sections.len()];
+        for r in 0..d {
+            let row = &maps.left[r * (padlen + 1)..(r + 1) * (padlen + 1)];
+            start[r / 2][r % 2] = dot_lanes(row, &x[..=padlen]);
+        }
+        let mut y = x.to_vec();
+        let end = self.filter_lanes(&mut y, Some(&start));
+        // Backward pass: entering state from the forward end state and the
+        // right edge samples (x[n-1], x[n-2], ...).
+        let cols = d + padlen + 1;
+        let edge: Vec<Lanes<K>> = x[n - 1 - padlen..].iter().rev().copied().collect();
+        let mut back = vec![[[0.0; K]; 2]; self.sections.len()];
+        for r in 0..d {
+            let row = &maps.right[r * cols..(r + 1) * cols];
+            let mut acc = dot_lanes(&row[d..], &edge);
+            for q in 0..d {
+                for l in 0..K {
+                    acc[l] += row[q] * end[q / 2][q % 2][l];
+                }
+            }
+            back[r / 2][r % 2] = acc;
+        }
+        y.reverse();
+        self.filter_lanes(&mut y, Some(&back));
+        y.reverse();
+        Ok(y)
     }
+
+    /// The padded computation of [`Sos::filtfilt`], written out: odd
+    /// extension, steady-state starts, forward and backward passes. Used to
+    /// build the edge maps and by the tests.
+    pub fn filtfilt_padded(&self, x: &[f64], padlen: usize) -> Vec<f64> {
+        let n = x.len();
+        let mut ext = Vec::with_capacity(n + 2 * padlen);
+        ext.extend((1..=padlen).rev().map(|i| 2.0 * x[0] - x[i]));
+        ext.extend_from_slice(x);
+        ext.extend((1..=padlen).map(|i| 2.0 * x[n - 1] - x[n - 1 - i]));
+        let zi = self.zi();
+        let scaled = |v: f64| zi.iter().map(|z| [z[0] * v, z[1] * v]).collect::<Vec<_>>();
+        let start = scaled(ext[0]);
+        self.filter_in_place(&mut ext, Some(&start));
+        ext.reverse();
+        let start = scaled(ext[0]);
+        self.filter_in_place(&mut ext, Some(&start));
+        ext.reverse();
+        ext[padlen..padlen + n].to_vec()
+    }
+}
+
+/// `sum_j w[j] v[j]` per lane, samples in the outer loop so lanes vectorise.
+#[allow(clippy::needless_range_loop)]
+fn dot_lanes<const K: usize>(w: &[f64], v: &[Lanes<K>]) -> Lanes<K> {
+    let mut acc = [0.0; K];
+    for (a, x) in w.iter().zip(v) {
+        for l in 0..K {
+            acc[l] += a * x[l];
+        }
+    }
+    acc
+}
+
+/// The linear maps of a filter's padded ends (see [`Sos::filtfilt_lanes`]),
+/// row-major: `left` is (2 sections) x (padlen + 1); `right` is
+/// (2 sections) x (2 sections + padlen + 1).
+struct EdgeMaps {
+    left: Vec<f64>,
+    right: Vec<f64>,
+}
+
+type EdgeKey = (Vec<u64>, usize);
+
+/// Edge maps are built once per (filter coefficients, padlen) and shared.
+fn edge_maps(sos: &Sos, padlen: usize) -> std::sync::Arc<EdgeMaps> {
+    use std::collections::HashMap;
+    use std::sync::{Arc, Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<EdgeKey, Arc<EdgeMaps>>>> = OnceLock::new();
+    let key = (sos.sections.iter().flatten().map(|v| v.to_bits()).collect(), padlen);
+    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(m) = cache.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
+        return m.clone();
+    }
+    let built = Arc::new(build_edge_maps(sos, padlen));
+    let mut guard = cache.lock().unwrap_or_else(|e| e.into_inner());
+    // A study uses a handful of filters; keep the cache from growing without bound.
+    if guard.len() > 64 {
+        guard.clear();
+    }
+    guard.entry(key).or_insert(built).clone()
+}
+
+fn flat_state(state: &[[f64; 2]]) -> Vec<f64> {
+    state.iter().flatten().copied().collect()
+}
+
+/// Columns of the maps from unit inputs through the padded passes
+/// (`p >= 1`).
+fn build_edge_maps(sos: &Sos, p: usize) -> EdgeMaps {
+    let ns = sos.sections.len();
+    let d = 2 * ns;
+    let zi = sos.zi();
+    let scaled = |v: f64| zi.iter().map(|z| [z[0] * v, z[1] * v]).collect::<Vec<_>>();
+    // Left: x[0..=p] -> forward state after the left padding.
+    let mut left = vec![0.0; d * (p + 1)];
+    for j in 0..=p {
+        let xj = |i: usize| if i == j { 1.0 } else { 0.0 };
+        let mut pad: Vec<f64> = (1..=p).rev().map(|i| 2.0 * xj(0) - xj(i)).collect();
+        let start = scaled(pad[0]);
+        let state: Vec<[f64; 2]> = sos
+            .filter_lanes(pad.as_chunks_mut::<1>().0, Some(&to_lanes(&start)))
+            .iter()
+            .map(|s| [s[0][0], s[1][0]])
+            .collect();
+        for (r, v) in flat_state(&state).iter().enumerate() {
+            left[r * (p + 1) + j] = *v;
+        }
+    }
+    // Right: (forward end state, x[n-1-j] for j in 0..=p) -> backward entry state.
+    let cols = d + p + 1;
+    let mut right = vec![0.0; d * cols];
+    for q in 0..cols {
+        let mut state = vec![[0.0; 2]; ns];
+        if q < d {
+            state[q / 2][q % 2] = 1.0;
+        }
+        // e(j) = x[n-1-j]
+        let e = |j: usize| if q >= d && q - d == j { 1.0 } else { 0.0 };
+        let mut pad: Vec<f64> = (1..=p).map(|i| 2.0 * e(0) - e(i)).collect();
+        sos.filter_lanes(pad.as_chunks_mut::<1>().0, Some(&to_lanes(&state)));
+        pad.reverse();
+        let start = scaled(pad[0]);
+        let entry: Vec<[f64; 2]> = sos
+            .filter_lanes(pad.as_chunks_mut::<1>().0, Some(&to_lanes(&start)))
+            .iter()
+            .map(|s| [s[0][0], s[1][0]])
+            .collect();
+        for (r, v) in flat_state(&entry).iter().enumerate() {
+            right[r * cols + q] = *v;
+        }
+    }
+    EdgeMaps { left, right }
+}
+
+fn to_lanes(state: &[[f64; 2]]) -> Vec<[Lanes<1>; 2]> {
+    state.iter().map(|s| [[s[0]], [s[1]]]).collect()
 }
 
 /// Position from acceleration samples at times `t`, starting at rest at 0.

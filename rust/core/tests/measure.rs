@@ -183,3 +183,17 @@ fn lane_blocks_equal_single_runs_bitwise() {
     assert_eq!(batch.run_range(3, 17, 1).unwrap(), blocks[3..17].to_vec());
     assert!(blocks.iter().all(|r| r.metrics.correlation > 0.99));
 }
+
+/// The edge maps reproduce the padded forward-backward computation.
+#[test]
+fn filtfilt_edge_maps_equal_the_padded_passes() {
+    let sos = Sos::new("hp", vec![highpass(0.002).sections()[0], highpass(0.01).sections()[0]]).unwrap();
+    let x: Vec<f64> = (0..3000).map(|k| (k as f64 * 0.013).sin() + 0.3 * (k as f64 * 0.21).cos() + 1e-4 * k as f64).collect();
+    for padlen in [0, 1, 17, 500, 2999] {
+        let fast = sos.filtfilt(&x, padlen).unwrap();
+        let direct = sos.filtfilt_padded(&x, padlen);
+        let scale = direct.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        let err = fast.iter().zip(&direct).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(err <= 1e-12 * scale, "padlen {padlen}: {err} vs {scale}");
+    }
+}
