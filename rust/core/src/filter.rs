@@ -168,8 +168,8 @@ impl Sos {
     }
 
     /// The padded computation of [`Sos::filtfilt`], written out: odd
-    /// extension, steady-state starts, forward and backward passes. Used to
-    /// build the edge maps and by the tests.
+    /// extension, steady-state starts, forward and backward passes over
+    /// every sample. The reference the edge maps are tested against.
     pub fn filtfilt_padded(&self, x: &[f64], padlen: usize) -> Vec<f64> {
         let n = x.len();
         let mut ext = Vec::with_capacity(n + 2 * padlen);
