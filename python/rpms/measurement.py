@@ -11,7 +11,7 @@ from . import _core
 from .analysis import Comparison, compare
 from .measuring import MeasuringAlgorithm, Profile
 from .road import Road
-from .sensors import Sensors
+from .sensors import G, Sensors
 from .simulation import SimulationResult, simulate
 from .vehicles import HalfCar, QuarterCar
 
@@ -68,7 +68,7 @@ def sensor_truth(sim: SimulationResult, sensors: Sensors) -> SensorTruth:
         raise ValueError(f"position: the sensors at {offset} m ahead of the CG leave the road during the run")
     road_under = np.interp(where, road.distance, road.elevation)
     f, h = _core.sensor_truth_of(vehicle._core_model, sim.states, sim.accelerations, offset,
-                                 road_under, sensors.laser.standoff, 9.80665)
+                                 road_under, sensors.laser.standoff, G)
     return SensorTruth(f, h, road_under, sim.t, sim.distance)
 
 

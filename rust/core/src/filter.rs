@@ -65,6 +65,15 @@ impl Sos {
             .collect()
     }
 
+    /// The steady-state start of each lane for a constant input equal to
+    /// that lane's `v`: [`Sos::zi`] scaled per lane.
+    pub fn zi_lanes<const K: usize>(&self, v: &Lanes<K>) -> Vec<[Lanes<K>; 2]> {
+        self.zi()
+            .iter()
+            .map(|z| [std::array::from_fn(|l| z[0] * v[l]), std::array::from_fn(|l| z[1] * v[l])])
+            .collect()
+    }
+
     /// Filters `x` in place, starting from states `zi` (zero if `None`).
     pub fn filter_in_place(&self, x: &mut [f64], zi: Option<&[[f64; 2]]>) {
         let start: Option<Vec<[Lanes<1>; 2]>> = zi.map(|z| z.iter().map(|s| [[s[0]], [s[1]]]).collect());
@@ -124,14 +133,10 @@ impl Sos {
         if padlen == 0 {
             // Without padding the backward start depends on the last forward
             // output itself; run the passes directly.
-            let zi = self.zi();
-            let scaled = |v: &Lanes<K>| -> Vec<[Lanes<K>; 2]> {
-                zi.iter().map(|z| [std::array::from_fn(|l| z[0] * v[l]), std::array::from_fn(|l| z[1] * v[l])]).collect()
-            };
             let mut y = x.to_vec();
-            self.filter_lanes(&mut y, Some(&scaled(&x[0])));
+            self.filter_lanes(&mut y, Some(&self.zi_lanes(&x[0])));
             y.reverse();
-            let start = scaled(&y[0]);
+            let start = self.zi_lanes(&y[0]);
             self.filter_lanes(&mut y, Some(&start));
             y.reverse();
             return Ok(y);
@@ -176,14 +181,11 @@ impl Sos {
         ext.extend((1..=padlen).rev().map(|i| 2.0 * x[0] - x[i]));
         ext.extend_from_slice(x);
         ext.extend((1..=padlen).map(|i| 2.0 * x[n - 1] - x[n - 1 - i]));
-        let zi = self.zi();
-        let scaled = |v: f64| zi.iter().map(|z| [z[0] * v, z[1] * v]).collect::<Vec<_>>();
-        let start = scaled(ext[0]);
-        self.filter_in_place(&mut ext, Some(&start));
-        ext.reverse();
-        let start = scaled(ext[0]);
-        self.filter_in_place(&mut ext, Some(&start));
-        ext.reverse();
+        for _ in 0..2 {
+            let start = self.zi_lanes(&[ext[0]]);
+            self.filter_lanes(ext.as_chunks_mut::<1>().0, Some(&start));
+            ext.reverse();
+        }
         ext[padlen..padlen + n].to_vec()
     }
 }
@@ -229,8 +231,9 @@ fn edge_maps(sos: &Sos, padlen: usize) -> std::sync::Arc<EdgeMaps> {
     guard.entry(key).or_insert(built).clone()
 }
 
-fn flat_state(state: &[[f64; 2]]) -> Vec<f64> {
-    state.iter().flatten().copied().collect()
+/// Filters `x` in place (one signal) from `start`; the final state, flat.
+fn pass(sos: &Sos, x: &mut [f64], start: &[[Lanes<1>; 2]]) -> Vec<f64> {
+    sos.filter_lanes(x.as_chunks_mut::<1>().0, Some(start)).iter().flat_map(|s| [s[0][0], s[1][0]]).collect()
 }
 
 /// Columns of the maps from unit inputs through the padded passes
@@ -238,20 +241,13 @@ fn flat_state(state: &[[f64; 2]]) -> Vec<f64> {
 fn build_edge_maps(sos: &Sos, p: usize) -> EdgeMaps {
     let ns = sos.sections.len();
     let d = 2 * ns;
-    let zi = sos.zi();
-    let scaled = |v: f64| zi.iter().map(|z| [z[0] * v, z[1] * v]).collect::<Vec<_>>();
     // Left: x[0..=p] -> forward state after the left padding.
     let mut left = vec![0.0; d * (p + 1)];
     for j in 0..=p {
         let xj = |i: usize| if i == j { 1.0 } else { 0.0 };
         let mut pad: Vec<f64> = (1..=p).rev().map(|i| 2.0 * xj(0) - xj(i)).collect();
-        let start = scaled(pad[0]);
-        let state: Vec<[f64; 2]> = sos
-            .filter_lanes(pad.as_chunks_mut::<1>().0, Some(&to_lanes(&start)))
-            .iter()
-            .map(|s| [s[0][0], s[1][0]])
-            .collect();
-        for (r, v) in flat_state(&state).iter().enumerate() {
+        let start = sos.zi_lanes(&[pad[0]]);
+        for (r, v) in pass(sos, &mut pad, &start).iter().enumerate() {
             left[r * (p + 1) + j] = *v;
         }
     }
@@ -259,30 +255,21 @@ fn build_edge_maps(sos: &Sos, p: usize) -> EdgeMaps {
     let cols = d + p + 1;
     let mut right = vec![0.0; d * cols];
     for q in 0..cols {
-        let mut state = vec![[0.0; 2]; ns];
+        let mut state = vec![[[0.0]; 2]; ns];
         if q < d {
-            state[q / 2][q % 2] = 1.0;
+            state[q / 2][q % 2] = [1.0];
         }
         // e(j) = x[n-1-j]
         let e = |j: usize| if q >= d && q - d == j { 1.0 } else { 0.0 };
         let mut pad: Vec<f64> = (1..=p).map(|i| 2.0 * e(0) - e(i)).collect();
-        sos.filter_lanes(pad.as_chunks_mut::<1>().0, Some(&to_lanes(&state)));
+        pass(sos, &mut pad, &state);
         pad.reverse();
-        let start = scaled(pad[0]);
-        let entry: Vec<[f64; 2]> = sos
-            .filter_lanes(pad.as_chunks_mut::<1>().0, Some(&to_lanes(&start)))
-            .iter()
-            .map(|s| [s[0][0], s[1][0]])
-            .collect();
-        for (r, v) in flat_state(&entry).iter().enumerate() {
+        let start = sos.zi_lanes(&[pad[0]]);
+        for (r, v) in pass(sos, &mut pad, &start).iter().enumerate() {
             right[r * cols + q] = *v;
         }
     }
     EdgeMaps { left, right }
-}
-
-fn to_lanes(state: &[[f64; 2]]) -> Vec<[Lanes<1>; 2]> {
-    state.iter().map(|s| [[s[0]], [s[1]]]).collect()
 }
 
 /// Position from acceleration samples at times `t`, starting at rest at 0.
