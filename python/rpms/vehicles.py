@@ -66,6 +66,10 @@ class _LinearVehicle:
     _python_only: ClassVar[frozenset[str]] = frozenset({"cg_height"})
     #: Switches passed to the core as booleans.
     _flags: ClassVar[frozenset[str]] = frozenset()
+    #: The model's name in study files and on the command line.
+    model_kind: ClassVar[str]
+    #: The tracks it measures: ``(None,)`` for one, ``("left", "right")`` for two.
+    tracks: ClassVar[tuple[str | None, ...]] = (None,)
 
     def __post_init__(self) -> None:
         params = {}
@@ -193,6 +197,7 @@ class HalfCar(_LinearVehicle):
     cg_height: float = 0.55
 
     _core_class: ClassVar[type] = _core.HalfCar
+    model_kind: ClassVar[str] = "half"
     _non_negative: ClassVar[frozenset[str]] = frozenset({"cf1", "cr1", "cf2", "cr2", "cg_height"})
 
     @classmethod
@@ -222,6 +227,7 @@ class QuarterCar(_LinearVehicle):
     ct: float = 700.0  #: tyre damping, N s/m
 
     _core_class: ClassVar[type] = _core.QuarterCar
+    model_kind: ClassVar[str] = "quarter"
     _non_negative: ClassVar[frozenset[str]] = frozenset({"cs", "ct"})
 
     @classmethod
@@ -286,6 +292,8 @@ class FullCar(_LinearVehicle):
     damper_quadratic: float = 0.0  #: progressive damper term, s/m (0: linear)
 
     _core_class: ClassVar[type] = _core.FullCar
+    model_kind: ClassVar[str] = "full"
+    tracks: ClassVar[tuple[str | None, ...]] = ("left", "right")
     _non_negative: ClassVar[frozenset[str]] = frozenset(
         {"ct_front", "ct_rear", "cs_front", "cs_rear", "arb_front", "arb_rear", "cg_height", "bump_gap",
          "bump_stiffness", "rebound_gap", "rebound_stiffness", "damper_quadratic"}
@@ -340,3 +348,7 @@ class FullCar(_LinearVehicle):
 
 
 Vehicle = HalfCar | QuarterCar | FullCar
+
+
+#: The vehicle models by :attr:`model_kind` (study files, command line).
+MODELS: dict[str, type] = {cls.model_kind: cls for cls in (HalfCar, QuarterCar, FullCar)}

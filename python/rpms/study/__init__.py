@@ -1,0 +1,46 @@
+"""Monte Carlo studies of sensor errors at scale, reproducible and resumable.
+
+A study is a grid of cases (vehicles x roads x speeds), each simulated once,
+times ``draws`` sensor-error draws. Run ``r`` measures case ``r // draws``
+with the sensors and noise of generator ``(seed, r)``, so every per-run row
+is bitwise identical for any thread count and any chunking.
+
+With an output folder, runs are computed in chunks; each chunk is written
+as a Parquet file under a temporary name, flushed to disk and renamed, and
+then recorded in ``manifest.json`` (written the same way). An interrupted
+study (Ctrl-C, kill -9, full disk) resumes from its manifest: chunks whose
+files are missing, truncated or wrong are computed again, and the final
+table equals the one an uninterrupted run gives.
+
+The package is split by concern:
+
+- :mod:`.description`: what a study is (:class:`Study`, :class:`RoadSpec`,
+  :class:`SpeedProfile`) and its sampling plans;
+- :mod:`.toml`: the study file, read and written;
+- :mod:`.engine`: simulating the cases and running them on the Rust engine;
+- :mod:`.storage`: the study folder (chunks and manifest);
+- :mod:`.answers`: percentiles, tolerance shares and sensitivity indices.
+"""
+
+from .answers import sensitivity, sobol_indices, summarize
+from .description import METRIC_COLUMNS, RoadSpec, SpeedProfile, Study, sobol_problem
+from .engine import StudyResult, build_batch, load_study, run_study
+from .storage import FORMAT, MANIFEST
+from .toml import _study_dict
+
+__all__ = [
+    "FORMAT",
+    "MANIFEST",
+    "METRIC_COLUMNS",
+    "RoadSpec",
+    "SpeedProfile",
+    "Study",
+    "StudyResult",
+    "build_batch",
+    "load_study",
+    "run_study",
+    "sensitivity",
+    "sobol_indices",
+    "sobol_problem",
+    "summarize",
+]
