@@ -6,6 +6,7 @@ import re
 
 import numpy as np
 import pytest
+import rpms._io
 
 from rpms import profile_io
 from rpms.measuring import Profile
@@ -606,7 +607,7 @@ def test_failed_sync_leaves_no_file_and_no_temporary(tmp_path, monkeypatch, name
     def broken_fsync(fd):
         raise OSError("disk full")
 
-    monkeypatch.setattr(profile_io.os, "fsync", broken_fsync)
+    monkeypatch.setattr(rpms._io.os, "fsync", broken_fsync)
     with pytest.raises(OSError, match="disk full"):
         writer(tmp_path / name, two_tracks(n=20))
     assert leftover(tmp_path) == []

@@ -105,7 +105,7 @@ def test_kill_9_at_random_points_then_resume_gives_the_same_table(tmp_path):
     assert 0 < len(partial["chunks"]) < total  # killed part-way
     done = subprocess.run([sys.executable, str(script), str(out)], check=True)
     assert done.returncode == 0
-    assert not list(out.glob("*.tmp-*"))
+    assert not list(out.glob(".*.tmp"))
     resumed = load_study(out)
     study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0)
     clean = run_study(study, progress=False, threads=2)

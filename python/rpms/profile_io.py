@@ -33,18 +33,15 @@ import csv
 import io
 import json
 import math
-import os
 import re
-import secrets
-from collections.abc import Iterator, Mapping, Sequence
-from contextlib import contextmanager
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TextIO
 
 import numpy as np
 
 from . import _checks
+from ._io import atomic_text
 from .measuring import Profile
 
 __all__ = [
@@ -312,42 +309,6 @@ def _unique_names(raw: Sequence[str]) -> list[str]:
     return out
 
 
-# ============================================================ atomic writes
-@contextmanager
-def _atomic_write(path) -> Iterator[TextIO]:
-    """A text handle on a temporary file next to ``path`` that replaces
-    ``path`` only once completely written and synced; on any error the
-    temporary file is removed and ``path`` is untouched."""
-    path = Path(path)
-    # Same folder, so os.replace is a rename within one file system; opened
-    # with "x" so an unlikely name clash fails instead of clobbering.
-    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
-    created = False
-    try:
-        with open(tmp, "x", encoding="utf-8", newline="\n") as fh:
-            created = True
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if created:
-            tmp.unlink(missing_ok=True)
-        raise
-    _fsync_folder(path.parent)
-
-
-def _fsync_folder(folder: Path) -> None:
-    # The rename itself survives a crash only once the folder is synced.
-    if os.name != "posix":
-        return
-    fd = os.open(folder, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass  # some file systems cannot sync a folder; the file is complete anyway
-    finally:
-        os.close(fd)
 
 
 # ====================================================================== ERD
@@ -593,7 +554,7 @@ def write_erd(path, profiles: ProfileSet, *, units: str = "mm", title: str | Non
         "END",
     ]
     data = np.column_stack(list(profiles.channels.values())) / LENGTH_UNITS[unit]
-    with _atomic_write(path) as fh:
+    with atomic_text(path) as fh:
         fh.write("\n".join(lines) + "\n")
         np.savetxt(fh, data, fmt=" %.10g", delimiter="")
 
@@ -644,7 +605,7 @@ def write_csv(path, profiles: ProfileSet) -> None:
     columns = ["distance_m", *_csv_column_names(profiles.names)]
     data = np.column_stack([profiles.distance, *profiles.channels.values()])
     fmt = ["%.12g"] + ["%.10g"] * len(profiles.channels)
-    with _atomic_write(path) as fh:
+    with atomic_text(path) as fh:
         fh.write(",".join(columns) + "\n")
         np.savetxt(fh, data, fmt=fmt, delimiter=",")
 
@@ -938,7 +899,7 @@ def write_crg(
     lo, hi, t = _crg_weights(positions, v)
     z = np.column_stack(list(profiles.channels.values()))
     fast_format = _crg_record_format(v.size)
-    with _atomic_write(path) as fh:
+    with atomic_text(path) as fh:
         fh.write(header)
         for start in range(0, profiles.n, 4096):
             block = z[start : start + 4096]

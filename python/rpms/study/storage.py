@@ -4,39 +4,16 @@ them, each published atomically (temporary name, fsync, rename)."""
 from __future__ import annotations
 
 import json
-import os
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from ..sensors import Sensors
+from .._io import publish as _publish
 from .description import FORMAT, METRIC_COLUMNS, Study
 
 MANIFEST = "manifest.json"
-
-
-def _fsync_dir(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-def _publish(path: Path, write) -> None:
-    """Writes through ``write(tmp)``, flushes, renames into place: a final
-    name never holds a partial file."""
-    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        _fsync_dir(path.parent)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _read_json(path: Path) -> dict:
@@ -55,7 +32,7 @@ class _Store:
         self.root = root
         self.study = study
         root.mkdir(parents=True, exist_ok=True)
-        for stale in root.glob("*.tmp-*"):
+        for stale in root.glob(".*.tmp"):
             stale.unlink()
         path = root / MANIFEST
         digest = study.config_hash()
