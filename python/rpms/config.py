@@ -65,3 +65,37 @@ def sensors_from(data: dict) -> Sensors:
     la = dataclasses.replace(base.laser, **lw)
     e = DistanceEncoder(**{k: term_from(f"encoder.{k}", v) for k, v in enc.items()})
     return Sensors(accelerometer=a, laser=la, encoder=e, position=sen.get("position_m"))
+
+
+def term_to_toml(v):
+    """An error term as the study file spells it (the inverse of term_from)."""
+    if isinstance(v, Uniform):
+        return {"uniform": [v.low, v.high]}
+    if isinstance(v, Normal):
+        out = {"normal": [v.mean, v.sd]}
+        if math.isfinite(v.low):
+            out["low"] = v.low
+        if math.isfinite(v.high):
+            out["high"] = v.high
+        return out
+    return v
+
+
+def sensors_to_dict(s: Sensors) -> dict:
+    """The sensor sections of a study file (the inverse of sensors_from)."""
+    term = term_to_toml
+    acc = {"scale_error": term(s.accelerometer.scale_error), "bias_m_s2": term(s.accelerometer.bias),
+           "noise_sd_m_s2": term(s.accelerometer.noise_sd), "full_scale_m_s2": s.accelerometer.full_scale,
+           "resolution_m_s2": s.accelerometer.resolution}
+    if s.accelerometer.bandwidth_hz is not None:
+        acc["bandwidth_hz"] = s.accelerometer.bandwidth_hz
+    out = {
+        "accelerometer": acc,
+        "laser": {"standoff_m": s.laser.standoff, "scale_error": term(s.laser.scale_error),
+                  "noise_sd_m": term(s.laser.noise_sd), "resolution_m": s.laser.resolution,
+                  "range_m": list(s.laser.range)},
+        "encoder": {"scale_error": term(s.encoder.scale_error)},
+    }
+    if s.position is not None:
+        out["sensors"] = {"position_m": s.position}
+    return out

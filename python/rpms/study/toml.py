@@ -7,7 +7,7 @@ import tomllib
 
 import numpy as np
 
-from ..config import algorithm_from, refuse_unknown, sensors_from
+from ..config import algorithm_from, refuse_unknown, sensors_from, sensors_to_dict
 from ..vehicles import MODELS
 from .description import RoadSpec, SpeedProfile, Study
 
@@ -27,25 +27,6 @@ def _study_dict(study: Study) -> dict:
     """The study as a TOML-shaped dict (round-trips through from_dict)."""
     s, a = study.sensors, study.algorithm
 
-    def term(v):
-        from ..sensors import Normal, Uniform
-
-        if isinstance(v, Uniform):
-            return {"uniform": [v.low, v.high]}
-        if isinstance(v, Normal):
-            out = {"normal": [v.mean, v.sd]}
-            if np.isfinite(v.low):
-                out["low"] = v.low
-            if np.isfinite(v.high):
-                out["high"] = v.high
-            return out
-        return v
-
-    acc = {"scale_error": term(s.accelerometer.scale_error), "bias_m_s2": term(s.accelerometer.bias),
-           "noise_sd_m_s2": term(s.accelerometer.noise_sd), "full_scale_m_s2": s.accelerometer.full_scale,
-           "resolution_m_s2": s.accelerometer.resolution}
-    if s.accelerometer.bandwidth_hz is not None:
-        acc["bandwidth_hz"] = s.accelerometer.bandwidth_hz
     alg = {"cutoff_wavelength_m": a.cutoff_wavelength, "order": a.order, "dx_m": a.dx,
            "detrend_degree": a.detrend_degree, "gravity_m_s2": a.gravity}
     if a.lowpass_wavelength is not None:
@@ -69,14 +50,8 @@ def _study_dict(study: Study) -> dict:
         "vehicles": {n: {"model": v.model_kind, **v.parameters()} for n, v in study.vehicles},
 
         "algorithm": alg,
-        "accelerometer": acc,
-        "laser": {"standoff_m": s.laser.standoff, "scale_error": term(s.laser.scale_error),
-                  "noise_sd_m": term(s.laser.noise_sd), "resolution_m": s.laser.resolution,
-                  "range_m": list(s.laser.range)},
-        "encoder": {"scale_error": term(s.encoder.scale_error)},
+        **sensors_to_dict(s),
     }
-    if s.position is not None:
-        out["sensors"] = {"position_m": s.position}
     if study.speed_profiles:  # only when used, so older studies keep their hash
         out["speed_profiles"] = [{"name": p.name, "distance_m": list(p.distance_m), "speed_kmh": list(p.speed_kmh)}
                                  for p in study.speed_profiles]
