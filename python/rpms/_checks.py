@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import numbers
+import os
+import re
 
 import numpy as np
 
@@ -54,3 +56,58 @@ def vector(name: str, value: object, *, min_len: int = 1) -> np.ndarray:
 def frozen(arr: np.ndarray) -> np.ndarray:
     arr.flags.writeable = False
     return arr
+
+
+# ------------------------------------------------------------ memory
+#: Environment variable that sets the default memory limit (e.g. "8GB").
+MEMORY_LIMIT_ENV = "RPMS_MEMORY_LIMIT"
+_SIZE_UNITS = {"b": 1, "kb": 1e3, "mb": 1e6, "gb": 1e9, "tb": 1e12,
+               "kib": 2**10, "mib": 2**20, "gib": 2**30, "tib": 2**40}
+
+
+def physical_memory_bytes() -> int | None:
+    """This machine's physical memory, bytes (None where it cannot be read)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def memory_limit_bytes(value: object = None, name: str = "memory_limit") -> float:
+    """A memory limit in bytes from a number of bytes or a size such as
+    ``"4GB"`` / ``"512 MiB"``; None takes ``$RPMS_MEMORY_LIMIT`` or, failing
+    that, half the physical memory (so a run that passes the check leaves
+    room for the rest of the machine), or 8 GiB where that is unknown."""
+    if value is None:
+        value = os.environ.get(MEMORY_LIMIT_ENV)
+        name = MEMORY_LIMIT_ENV if value is not None else name
+    if value is None:
+        phys = physical_memory_bytes()
+        return float(phys // 2 if phys else 8 * 2**30)
+    if isinstance(value, str):
+        m = re.fullmatch(r"\s*([0-9.]+(?:e[0-9]+)?)\s*([kmgt]?i?b)?\s*", value.lower())
+        if not m:
+            raise ValueError(f"{name}: expected a size such as 4GB or 512MiB, got {value!r}")
+        number, unit = float(m.group(1)), m.group(2) or "b"
+        if unit not in _SIZE_UNITS:
+            raise ValueError(f"{name}: unknown unit in {value!r} (use B, kB, MB, GB, TB, KiB, MiB, GiB, TiB)")
+        return positive(name, number * _SIZE_UNITS[unit])
+    return positive(name, value)
+
+
+def format_bytes(n: float) -> str:
+    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def check_memory(name: str, estimate_bytes: float, limit_bytes: float) -> None:
+    """Refuses work whose memory estimate exceeds the limit, before any of
+    it is allocated: ``ValueError`` naming the parameter that sets the size,
+    with the estimate and the limit."""
+    if estimate_bytes > limit_bytes:
+        raise ValueError(
+            f"{name}: needs about {format_bytes(estimate_bytes)} of memory, over the limit of "
+            f"{format_bytes(limit_bytes)}; reduce it, or raise the limit (memory_limit=, --memory-limit, "
+            f"or ${MEMORY_LIMIT_ENV})")
