@@ -10,18 +10,53 @@ import math
 from .measuring import MeasuringAlgorithm
 from .sensors import DistanceEncoder, Normal, Sensors, Uniform
 
-ALGORITHM_KEYS = {"cutoff_wavelength_m": "cutoff_wavelength", "order": "order",
-                  "lowpass_wavelength_m": "lowpass_wavelength", "dx_m": "dx", "detrend_degree": "detrend_degree",
-                  "padlen": "padlen", "gravity_m_s2": "gravity"}
+#: TOML key of each MeasuringAlgorithm field whose key differs from the field
+#: name (units in the key names); the other fields keep their names.
+ALGORITHM_KEYS = {"cutoff_wavelength": "cutoff_wavelength_m", "lowpass_wavelength": "lowpass_wavelength_m",
+                  "dx": "dx_m", "gravity": "gravity_m_s2"}
+
+
+def table_of(obj, keys: dict[str, str] | None = None, skip: tuple[str, ...] = ()) -> dict:
+    """The dataclass ``obj`` as a TOML table: one key per init field (named
+    by ``keys``, field -> key, where it differs), tuples as lists. None is
+    left out, since TOML has no null: every field that may be None reads
+    back as None when absent (its default, or a value derived from the
+    others)."""
+    keys = keys or {}
+    out = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if f.init and f.name not in skip and value is not None:
+            out[keys.get(f.name, f.name)] = _plain(value)
+    return out
+
+
+def fields_from(prefix: str, table, cls, keys: dict[str, str] | None = None,
+                skip: tuple[str, ...] = ()) -> dict:
+    """Keyword arguments of ``cls`` from a TOML table written by
+    :func:`table_of` (the same ``keys``): unknown keys refused by name,
+    lists as tuples."""
+    keys = keys or {}
+    field_of = {keys.get(f.name, f.name): f.name for f in dataclasses.fields(cls) if f.init and f.name not in skip}
+    refuse_unknown(prefix, table, set(field_of))
+    return {field_of[k]: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
+
+
+def _plain(value):
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
 
 
 def algorithm_from(table: dict) -> MeasuringAlgorithm:
     """``[algorithm]``: cutoff_wavelength_m (default 20), order, lowpass_wavelength_m, dx_m,
     detrend_degree, padlen (samples), gravity_m_s2."""
-    refuse_unknown("algorithm.", table, set(ALGORITHM_KEYS))
-    kw = {"cutoff_wavelength": 20.0}
-    kw.update({ALGORITHM_KEYS[k]: v for k, v in table.items()})
-    return MeasuringAlgorithm(**kw)
+    return MeasuringAlgorithm(**fields_from("algorithm.", table, MeasuringAlgorithm, ALGORITHM_KEYS))
+
+
+def algorithm_to_dict(algorithm: MeasuringAlgorithm) -> dict:
+    """``[algorithm]`` as the study file spells it (the inverse of algorithm_from)."""
+    return table_of(algorithm, ALGORITHM_KEYS)
 
 
 def refuse_unknown(prefix: str, table, known: set) -> None:

@@ -6,7 +6,9 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import numbers
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -17,29 +19,52 @@ from ..road import ISO_8608_GD_N0, Road
 from ..sensors import Sensors
 from ..simulation import METHODS
 from ..two_track import TwoTrackRoad
-from ..vehicles import FullCar, HalfCar, QuarterCar
+from ..vehicles import MODELS, FullCar, HalfCar, QuarterCar
 
-FORMAT = 1  #: configuration layout version (part of the study's identity)
+FORMAT = 2  #: configuration layout version (part of the study's identity; 2: the whole study file)
 METRIC_COLUMNS = ("rms_error_mm", "max_error_mm", "correlation_pct", "reference_rms_mm")
 
 
 @dataclass(frozen=True)
 class RoadSpec:
     """A road of the study: an ISO 8608 random road (class or Gd(n0)) or a
-    CSV profile file (``distance_m,elevation_m``)."""
+    CSV profile file (``distance_m,elevation_m``).
 
-    name: str = "C"
-    road_class: str | None = "C"
-    gd_n0: float | None = None
+    ``name`` labels the road's cases. A label and a class never disagree:
+    ``RoadSpec("D")`` is class D, ``RoadSpec(road_class="D")`` is named "D",
+    ``RoadSpec()`` is class C, and a class-letter name beside another class
+    (or beside ``gd_n0`` or ``file``) is refused. Any other name with
+    neither a class nor ``gd_n0``/``file`` is a class C road.
+    """
+
+    name: str | None = None
+    road_class: str | None = None
+    gd_n0: float | None = None  #: m^3 (ISO 8608 displacement PSD at 0.1 cycle/m)
     waviness: float = 2.0
     seed: int = 0
     file: str | None = None
 
     def __post_init__(self):
-        # A class means nothing once Gd(n0) or a file is given; clearing it
-        # keeps one description (and one config hash) per road.
-        if self.gd_n0 is not None or self.file is not None:
-            object.__setattr__(self, "road_class", None)
+        name, cls = self.name, self.road_class
+        if name is not None and not (isinstance(name, str) and name):
+            raise TypeError(f"name: expected a non-empty string, got {name!r}")
+        other = "gd_n0" if self.gd_n0 is not None else "file" if self.file is not None else None
+        if other is not None:
+            # A class means nothing once Gd(n0) or a file is given; clearing it
+            # keeps one description (and one config hash) per road.
+            cls = None
+            if name in ISO_8608_GD_N0:
+                raise ValueError(f"name: {name!r} is an ISO 8608 class but the road is given by {other}; "
+                                 "use another name")
+            if name is None:
+                name = f"Gd {self.gd_n0:g}" if other == "gd_n0" else Path(self.file).stem
+        elif cls is None:
+            cls = name if name in ISO_8608_GD_N0 else "C"
+        elif name in ISO_8608_GD_N0 and name != cls:
+            raise ValueError(f"road_class: {cls!r} disagrees with the name {name!r}, an ISO 8608 class; "
+                             "give one of them or another name")
+        object.__setattr__(self, "name", cls if name is None else name)
+        object.__setattr__(self, "road_class", cls)
 
     def build(self, length: float) -> Road:
         if self.file is not None:
@@ -119,16 +144,21 @@ class Study:
     plan: str = "random"
 
     def __post_init__(self):
-        if not self.roads or not self.vehicles or not (self.speeds_kmh or self.speed_profiles):
-            raise ValueError("roads: a study needs at least one road, vehicle and speed")
+        self._normalise_collections()
+        for nm, what in (("roads", "road"), ("vehicles", "vehicle")):
+            if not getattr(self, nm):
+                raise ValueError(f"{nm}: a study needs at least one {what}")
+        if not (self.speeds_kmh or self.speed_profiles):
+            raise ValueError("speeds_kmh: a study needs at least one speed (speeds_kmh or speed_profiles)")
         names = [p.name for p in self.speed_profiles]
         if len(set(names)) != len(names) or "" in names:
             raise ValueError(f"speed_profiles: names must be unique and non-empty, got {names}")
+        names = [n for n, _ in self.vehicles]
+        if len(set(names)) != len(names):
+            raise ValueError(f"vehicles: names must be unique, got {names}")
         if self.sensors.gyro is not None:
             raise ValueError("sensors.gyro: the study engine does not apply pitch correction; "
                              "use rpms.simulate_measurement for gyro-corrected runs")
-        for v in self.speeds_kmh:
-            _checks.positive("speeds_kmh", v)
         for nm in ("draws", "seed"):
             v = getattr(self, nm)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (1 if nm == "draws" else 0):
@@ -146,6 +176,32 @@ class Study:
         names = [r.name for r in self.roads]
         if len(set(names)) != len(names):
             raise ValueError(f"roads: names must be unique, got {names}")
+
+    def _normalise_collections(self) -> None:
+        """Lists become tuples (a study is hashable and compares equal to its
+        file's); a single road, profile or speed stands for a one-item tuple;
+        anything else is refused naming the field."""
+        items = {"roads": RoadSpec, "speed_profiles": SpeedProfile}
+        for nm, cls in items.items():
+            v = getattr(self, nm)
+            v = (v,) if isinstance(v, cls) else v
+            if not isinstance(v, (tuple, list)) or not all(isinstance(x, cls) for x in v):
+                raise TypeError(f"{nm}: expected a tuple of {cls.__name__}, e.g. ({cls.__name__}(...),), got {v!r}")
+            object.__setattr__(self, nm, tuple(v))
+        v = self.speeds_kmh
+        v = (v,) if isinstance(v, numbers.Real) and not isinstance(v, bool) else v
+        if not isinstance(v, (tuple, list, np.ndarray)):
+            raise TypeError(f"speeds_kmh: expected a number or a tuple of numbers (km/h), got {v!r}")
+        object.__setattr__(self, "speeds_kmh", tuple(_checks.positive("speeds_kmh", x) for x in v))
+        v = self.vehicles
+        pair = lambda x: (isinstance(x, (tuple, list)) and len(x) == 2 and isinstance(x[0], str)  # noqa: E731
+                          and isinstance(x[1], tuple(MODELS.values())))
+        if not isinstance(v, (tuple, list)) or not all(pair(x) for x in v):
+            raise TypeError(f'vehicles: expected (name, vehicle) pairs, e.g. (("paper", HalfCar()),), got {v!r}')
+        object.__setattr__(self, "vehicles", tuple((n, car) for n, car in v))
+        for nm, cls in (("sensors", Sensors), ("algorithm", MeasuringAlgorithm)):
+            if not isinstance(getattr(self, nm), cls):
+                raise TypeError(f"{nm}: expected a {cls.__name__}, got {getattr(self, nm)!r}")
 
     def replace(self, **changes) -> Study:
         return dataclasses.replace(self, **changes)
@@ -204,23 +260,13 @@ class Study:
         return full
 
     def config(self) -> dict:
-        """Everything that decides the results, as plain data."""
-        def plain(obj):
-            return {f.name: getattr(obj, f.name) for f in dataclasses.fields(obj) if f.init}
-
-        return {
-            "format": FORMAT,
-            "roads": [plain(r) for r in self.roads],
-            "vehicles": [[n, type(v).__name__, v.parameters()] for n, v in self.vehicles],
-            "speeds_kmh": [float(v) for v in self.speeds_kmh],
-            "sensors": json.loads(json.dumps(dataclasses.asdict(self.sensors), default=str)),
-            "algorithm": plain(self.algorithm),
-            "draws": int(self.draws),
-            "seed": int(self.seed),
-            "length": float(self.length),
-            "method": self.method,
-            "plan": self.plan,
-        }
+        """Everything that decides the results, as plain data: the whole
+        study file (:meth:`to_dict`, so whatever is written is hashed), the
+        layout version, and the SHA-256 of each road file's bytes (a changed
+        file is a changed study). Numbers are canonical (an integral float
+        as an int), so equal studies give equal configurations."""
+        return _canonical({"format": FORMAT, "study": self.to_dict(),
+                           "road_files": {r.name: _file_sha256(r) for r in self.roads if r.file is not None}})
 
     def config_hash(self) -> str:
         return hashlib.sha256(json.dumps(self.config(), sort_keys=True).encode()).hexdigest()
@@ -284,6 +330,30 @@ def sobol_problem(sensors: Sensors) -> dict:
             else:
                 raise ValueError(f"{name}: a Sobol plan needs a normal with both limits or neither")
     return {"num_vars": len(names), "names": names, "bounds": bounds, "dists": dists}
+
+
+def _canonical(value):
+    """``value`` with every integral float as an int (60.0 and 60 are the
+    same speed) and numpy scalars as Python ones, recursively."""
+    if isinstance(value, dict):
+        return {k: _canonical(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_canonical(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real):
+        v = float(value)
+        return int(v) if v.is_integer() else v
+    return value
+
+
+def _file_sha256(road: RoadSpec) -> str:
+    try:
+        return hashlib.sha256(Path(road.file).read_bytes()).hexdigest()
+    except OSError as exc:
+        raise ValueError(f"roads.{road.name}.file: cannot read {road.file}: {exc}") from None
 
 
 def _track_labels(vehicle, road: str) -> list[str]:

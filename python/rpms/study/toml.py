@@ -1,15 +1,40 @@
 """The study file (TOML): read with every unknown key refused by name, and
-written back so that reading it gives the same study (and hash)."""
+written back so that reading it gives the same study (and hash).
+
+Both directions iterate the dataclass fields (:func:`rpms.config.table_of`,
+:func:`rpms.config.fields_from`); :data:`KEYS` holds the only TOML keys
+that differ from their field names. Layout::
+
+    [study]                draws, seed, speeds_kmh, length_m, method, plan
+    [[roads]]              name, class | gd_n0 (+ waviness), seed; or file
+    [[speed_profiles]]     name, distance_m, speed_kmh
+    [vehicles.NAME]        model = "half" | "quarter" | "full", and any of its parameters
+    [algorithm]            see rpms.config.algorithm_from
+    [accelerometer], [laser], [encoder], [sensors]   see rpms.config.sensors_from
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import numbers
+import re
 import tomllib
 
-import numpy as np
-
-from ..config import algorithm_from, refuse_unknown, sensors_from, sensors_to_dict
+from ..config import (algorithm_from, algorithm_to_dict, fields_from, refuse_unknown, sensors_from,
+                      sensors_to_dict, table_of)
 from ..vehicles import MODELS
 from .description import RoadSpec, SpeedProfile, Study
+
+#: TOML key of each field whose key differs from its name (units in the key).
+KEYS: dict[type, dict[str, str]] = {Study: {"length": "length_m"}, RoadSpec: {"road_class": "class"},
+                                    SpeedProfile: {}}
+#: Study fields written as sections of their own (the others go in [study]).
+SECTIONS = ("roads", "speed_profiles", "vehicles", "algorithm", "sensors")
+#: The sensor sections (rpms.config.sensors_from / sensors_to_dict).
+SENSOR_SECTIONS = ("accelerometer", "laser", "encoder", "sensors")
+#: [study] keys that must be TOML integers (a float seed is a typo, not a seed).
+_INTEGER_KEYS = ("draws", "seed")
 
 
 def _vehicle_from(name: str, table: dict):
@@ -17,101 +42,127 @@ def _vehicle_from(name: str, table: dict):
     kind = table.pop("model", "half")
     if kind not in MODELS:
         raise ValueError(f"vehicles.{name}.model: expected one of {', '.join(map(repr, MODELS))}, got {kind!r}")
-    cls = MODELS[kind]
-    refuse_unknown(f"vehicles.{name}.", table, set(cls().parameters()))
-    return cls(**table)
-
+    return MODELS[kind](**fields_from(f"vehicles.{name}.", table, MODELS[kind]))
 
 
 def _study_dict(study: Study) -> dict:
-    """The study as a TOML-shaped dict (round-trips through from_dict)."""
-    s, a = study.sensors, study.algorithm
-
-    alg = {"cutoff_wavelength_m": a.cutoff_wavelength, "order": a.order, "dx_m": a.dx,
-           "detrend_degree": a.detrend_degree, "gravity_m_s2": a.gravity}
-    if a.lowpass_wavelength is not None:
-        alg["lowpass_wavelength_m"] = a.lowpass_wavelength
-    if a.padlen is not None:
-        alg["padlen"] = a.padlen
-    roads = []
-    for r in study.roads:
-        d = {"name": r.name, "seed": r.seed, "waviness": r.waviness}
-        if r.file is not None:
-            d = {"name": r.name, "file": r.file}
-        elif r.gd_n0 is not None:
-            d["gd_n0"] = r.gd_n0
-        else:
-            d["class"] = r.road_class
-        roads.append(d)
-    out = {
-        "study": {"draws": int(study.draws), "seed": int(study.seed), "speeds_kmh": [float(v) for v in study.speeds_kmh],
-                  "length_m": float(study.length), "method": study.method, "plan": study.plan},
-        "roads": roads,
-        "vehicles": {n: {"model": v.model_kind, **v.parameters()} for n, v in study.vehicles},
-
-        "algorithm": alg,
-        **sensors_to_dict(s),
-    }
-    if study.speed_profiles:  # only when used, so older studies keep their hash
-        out["speed_profiles"] = [{"name": p.name, "distance_m": list(p.distance_m), "speed_kmh": list(p.speed_kmh)}
-                                 for p in study.speed_profiles]
+    """The study as a TOML-shaped dict (round-trips through study_from_dict)."""
+    out = {"study": table_of(study, KEYS[Study], skip=SECTIONS),
+           "roads": [table_of(r, KEYS[RoadSpec]) for r in study.roads]}
+    if study.speed_profiles:
+        out["speed_profiles"] = [table_of(p, KEYS[SpeedProfile]) for p in study.speed_profiles]
+    out["vehicles"] = {n: {"model": v.model_kind, **table_of(v)} for n, v in study.vehicles}
+    out["algorithm"] = algorithm_to_dict(study.algorithm)
+    out.update(sensors_to_dict(study.sensors))
     return out
 
 
 def read_toml(path) -> Study:
-    """Reads a study file (see ``examples/*.toml``). Layout::
-
-        [study]          draws, seed, speeds_kmh, length_m, method
-        [[roads]]        name, class | gd_n0 (+ waviness), seed; or file
-        [vehicles.NAME]  model = "half" | "quarter" | "full", and any of its parameters
-        [algorithm], [accelerometer], [laser], [encoder], [sensors]  as for rpms paper
-    """
-
+    """Reads a study file (see ``examples/*.toml`` and the module docstring)."""
     with open(path, "rb") as fh:
         return study_from_dict(tomllib.load(fh))
 
 
+def write_toml(study: Study, path) -> None:
+    """Writes the study file that :func:`read_toml` reads back as ``study``
+    (published atomically: a reader never sees half a file)."""
+    from .._io import publish
+
+    text = dumps(_study_dict(study))
+    publish(path, lambda tmp: tmp.write_text(text))
+
+
+def _tables(name: str, value) -> list:
+    if not isinstance(value, list):
+        raise TypeError(f"{name}: expected an array of tables ([[{name}]])")
+    return value
+
+
 def study_from_dict(data: dict) -> Study:
     """The study of a TOML-shaped dict; unknown keys are refused by name."""
-    refuse_unknown("", data, {"study", "roads", "vehicles", "speed_profiles", "algorithm", "accelerometer",
-                              "laser", "encoder", "sensors"})
-    study = data.get("study", {})
-    keys = {"draws": "draws", "seed": "seed", "speeds_kmh": "speeds_kmh", "length_m": "length", "method": "method",
-            "plan": "plan"}
-    refuse_unknown("study.", study, set(keys))
-    kw = {keys[k]: (tuple(v) if isinstance(v, list) else v) for k, v in study.items()}
-    for k, v in kw.items():
-        if k in ("draws", "seed") and (isinstance(v, bool) or not isinstance(v, int)):
-            raise TypeError(f"study.{k}: expected an integer, got {type(v).__name__}")
-    if "roads" in data:
-        roads = []
-        if not isinstance(data["roads"], list):
-            raise TypeError("roads: expected an array of tables ([[roads]])")
-        for i, r in enumerate(data["roads"]):
-            refuse_unknown(f"roads[{i}].", r, {"name", "class", "gd_n0", "waviness", "seed", "file"})
-            roads.append(RoadSpec(name=str(r.get("name", r.get("class", f"road{i}"))),
-                                  road_class=r.get("class", None if "gd_n0" in r or "file" in r else "C"), gd_n0=r.get("gd_n0"),
-                                  waviness=r.get("waviness", 2.0), seed=r.get("seed", 0), file=r.get("file")))
-        kw["roads"] = tuple(roads)
-    if "speed_profiles" in data:
-        if not isinstance(data["speed_profiles"], list):
-            raise TypeError("speed_profiles: expected an array of tables ([[speed_profiles]])")
-        profiles = []
-        for i, p in enumerate(data["speed_profiles"]):
-            refuse_unknown(f"speed_profiles[{i}].", p, {"name", "distance_m", "speed_kmh"})
-            for key in ("name", "distance_m", "speed_kmh"):
-                if key not in p:
-                    raise ValueError(f"speed_profiles[{i}].{key}: missing")
-            if not isinstance(p["distance_m"], list) or not isinstance(p["speed_kmh"], list):
-                raise TypeError(f"speed_profiles[{i}]: distance_m and speed_kmh must be lists of numbers")
-            profiles.append(SpeedProfile(str(p["name"]), tuple(p["distance_m"]), tuple(p["speed_kmh"])))
-        kw["speed_profiles"] = tuple(profiles)
+    refuse_unknown("", data, {"study", "roads", "speed_profiles", "vehicles", "algorithm", *SENSOR_SECTIONS})
+    table = data.get("study", {})
+    kw = fields_from("study.", table, Study, KEYS[Study], skip=SECTIONS)
+    for k in _INTEGER_KEYS:
+        if k in table and (isinstance(table[k], bool) or not isinstance(table[k], int)):
+            raise TypeError(f"study.{k}: expected an integer, got {type(table[k]).__name__}")
+    for nm, cls in (("roads", RoadSpec), ("speed_profiles", SpeedProfile)):
+        if nm in data:
+            kw[nm] = tuple(cls(**fields_from(f"{nm}[{i}].", t, cls, KEYS[cls]))
+                           for i, t in enumerate(_tables(nm, data[nm])))
     if "vehicles" in data:
         if not isinstance(data["vehicles"], dict):
             raise TypeError("vehicles: expected tables [vehicles.NAME]")
         kw["vehicles"] = tuple((n, _vehicle_from(n, t)) for n, t in data["vehicles"].items())
     if "algorithm" in data:
         kw["algorithm"] = algorithm_from(data["algorithm"])
-    if any(k in data for k in ("accelerometer", "laser", "encoder", "sensors")):
+    if any(k in data for k in SENSOR_SECTIONS):
         kw["sensors"] = sensors_from(data)
     return Study(**kw)
+
+
+# ------------------------------------------------------------ TOML text
+# The standard library reads TOML but does not write it (and tomli_w is not
+# a dependency): this writes the subset the study files use, i.e. tables,
+# tables of tables, arrays of tables, inline tables, arrays and scalars.
+
+_BARE_KEY = re.compile(r"^[A-Za-z0-9_-]+$")
+
+
+def dumps(data: dict) -> str:
+    """``data`` (a dict as tomllib returns it) as TOML text that reads back
+    equal: ``tomllib.loads(dumps(d)) == d``."""
+    lines = [f"{_key(k)} = {_value(v)}" for k, v in data.items() if not _is_table(v) and not _is_tables(v)]
+    for k, v in data.items():
+        if _is_table(v):
+            _table(lines, [k], v)
+        elif _is_tables(v):
+            for item in v:
+                lines += ["", f"[[{_key(k)}]]", *(f"{_key(a)} = {_value(b)}" for a, b in item.items())]
+    return "\n".join(lines).lstrip("\n") + "\n"
+
+
+def _is_table(v) -> bool:
+    return isinstance(v, dict)
+
+
+def _is_tables(v) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
+
+
+def _table(lines: list, path: list, table: dict) -> None:
+    """``[path]`` with its keys; a table whose values are all tables (the
+    vehicles) becomes ``[path.name]`` sub-tables, other dicts inline."""
+    if table and all(isinstance(v, dict) for v in table.values()):
+        for k, v in table.items():
+            _table(lines, [*path, k], v)
+        return
+    lines += ["", "[" + ".".join(map(_key, path)) + "]", *(f"{_key(k)} = {_value(v)}" for k, v in table.items())]
+
+
+def _key(k: str) -> str:
+    return k if _BARE_KEY.match(k) else _string(k)
+
+
+def _string(s: str) -> str:
+    # JSON's escapes are TOML's, except that TOML also wants DEL escaped.
+    return json.dumps(s, ensure_ascii=False).replace("\x7f", "\\u007f")
+
+
+def _value(v) -> str:
+    if isinstance(v, str):
+        return _string(v)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, numbers.Integral):
+        return str(int(v))
+    if isinstance(v, numbers.Real):
+        v = float(v)
+        if math.isnan(v):
+            return "nan"
+        return repr(v) if math.isfinite(v) else ("inf" if v > 0 else "-inf")
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{_key(k)} = {_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(f"{type(v).__name__}: cannot be written to TOML ({v!r})")
