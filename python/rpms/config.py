@@ -94,12 +94,14 @@ def sensors_from(data: dict) -> Sensors:
     refuse_unknown("accelerometer.", acc, set(acc_keys))
     refuse_unknown("laser.", las, set(las_keys))
     refuse_unknown("encoder.", enc, {"scale_error"})
-    refuse_unknown("sensors.", sen, {"position_m"})
+    refuse_unknown("sensors.", sen, {"position_m", "lateral_m"})
     a = dataclasses.replace(base.accelerometer, **{acc_keys[k]: term_from(f"accelerometer.{k}", v) for k, v in acc.items()})
     lw = {las_keys[k]: (tuple(v) if k == "range_m" else term_from(f"laser.{k}", v)) for k, v in las.items()}
     la = dataclasses.replace(base.laser, **lw)
     e = DistanceEncoder(**{k: term_from(f"encoder.{k}", v) for k, v in enc.items()})
-    return Sensors(accelerometer=a, laser=la, encoder=e, position=sen.get("position_m"))
+    lateral = sen.get("lateral_m")  # [left, right] m from the CG, left positive
+    return Sensors(accelerometer=a, laser=la, encoder=e, position=sen.get("position_m"),
+                   lateral=None if lateral is None else tuple(lateral))
 
 
 def term_to_toml(v):
@@ -133,4 +135,6 @@ def sensors_to_dict(s: Sensors) -> dict:
     }
     if s.position is not None:
         out["sensors"] = {"position_m": s.position}
+    if s.lateral is not None:
+        out.setdefault("sensors", {})["lateral_m"] = list(s.lateral)
     return out
