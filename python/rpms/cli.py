@@ -82,7 +82,8 @@ def cmd_simulate(args) -> int:
 
 
 def _paper_study(args):
-    from .measuring import MeasuringAlgorithm
+    import dataclasses
+
     from .paper import PaperStudy
 
     study = PaperStudy.from_toml(args.config) if args.config else PaperStudy()
@@ -96,15 +97,13 @@ def _paper_study(args):
             changes["speeds_kmh"] = tuple(float(v) for v in args.speeds.split(","))
         except ValueError:
             raise ValueError(f"speeds: expected comma-separated numbers, got {args.speeds!r}") from None
-    if args.cutoff is not None:
-        a = study.algorithm
-        changes["algorithm"] = MeasuringAlgorithm(cutoff_wavelength=args.cutoff, order=a.order,
-                                                  lowpass_wavelength=a.lowpass_wavelength, dx=a.dx)
+    if args.cutoff is not None:  # only the cut-off: the file's other algorithm settings stay
+        changes["algorithm"] = dataclasses.replace(study.algorithm, cutoff_wavelength=args.cutoff)
     return study.replace(**changes) if changes else study
 
 
 def cmd_paper(args) -> int:
-    from .paper import run_paper_study, write_outputs
+    from .paper import limits_text, run_paper_study, write_outputs
 
     study = _paper_study(args)
     result = run_paper_study(study, progress=not args.no_progress, threads=args.threads)
@@ -112,6 +111,7 @@ def cmd_paper(args) -> int:
     cols = ["speed_kmh", "correlation_pct", "rms_error_mm", "max_error_mm", "spectral_error_mm"]
     if not result.summary.empty:
         print(result.summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+        print(limits_text(result.summary))
     print(f"cut-off wavelength {study.algorithm.cutoff_wavelength:g} m, {study.draws} draws per speed")
     print("wrote " + ", ".join(str(p) for p in written))
     if not result.complete:
@@ -294,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     pp = sub.add_parser("paper", help="the seed paper's study: speeds x sensor-error draws, report and figures")
     pp.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
-    pp.add_argument("--config", help="TOML study file (see rpms.paper.PaperStudy.from_toml)")
+    pp.add_argument("--config", help="study file with an optional [paper] table (see examples/paper_study.toml)")
     pp.add_argument("--road-class", dest="road_class", choices=sorted(ISO_8608_GD_N0))
     pp.add_argument("--length", type=float, help="patch length, m (default 25)")
     pp.add_argument("--speeds", help="comma-separated speeds, km/h (default 10,20,...,100)")

@@ -17,13 +17,13 @@ import numpy as np
 import pandas as pd
 
 from . import _checks
-from .config import algorithm_from, refuse_unknown, sensors_from
+from .config import fields_from, refuse_unknown, table_of
 from .measurement import measure_draws, simulate_measurement
 from .measuring import MeasuringAlgorithm
 from .road import ISO_8608_GD_N0, Road
 from .sensors import Accelerometer, LaserSensor, Sensors
 from .simulation import METHODS, simulate
-from .study import run_study
+from .study import RoadSpec, Study, run_study
 from .vehicles import HalfCar
 
 #: The seed's Table 4 (distance domain) and Table 5 (frequency domain).
@@ -35,9 +35,23 @@ METRICS = ("correlation_pct", "rms_error_mm", "max_error_mm", "spectral_error_mm
            "spectral_correlation_pct", "waveband_correlation_pct")
 
 
+#: The PaperStudy fields that only the paper report needs: the ``[paper]``
+#: table of a study file, with its TOML key names.
+PAPER_KEYS = {"cutoff_sweep": "cutoff_sweep_m"}
+#: Keys of the former paper-only layout, and where they live now.
+_MOVED = {"study.road_class": "[[roads]] class", "study.road_seed": "[[roads]] seed",
+          "study.cutoff_sweep_m": "[paper] cutoff_sweep_m", "vehicle": '[vehicles.paper] with model = "half"'}
+
+
 @dataclass(frozen=True)
 class PaperStudy:
-    """Settings of the study; every field has the paper's default."""
+    """Settings of the study; every field has the paper's default.
+
+    On file it is a study file (:mod:`rpms.study.toml`: one ``[[roads]]``
+    class road, one half car in ``[vehicles.NAME]``, no speed profiles)
+    plus a ``[paper]`` table for what only the report needs
+    (``cutoff_sweep_m``). Keys a file leaves out take the paper's defaults.
+    """
 
     road_class: str = "C"
     length: float = 25.0  #: measured patch, m
@@ -65,54 +79,91 @@ class PaperStudy:
                 raise ValueError(f"{nm}: must be a {'positive' if nm == 'draws' else 'non-negative'} integer, got {v!r}")
         if self.method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")
-        for c in self.cutoff_sweep:
-            _checks.positive("cutoff_sweep", c)
+        if not isinstance(self.vehicle, HalfCar):
+            raise TypeError(f"vehicle: rpms paper drives a HalfCar, got {type(self.vehicle).__name__}")
+        if not isinstance(self.cutoff_sweep, (tuple, list)):
+            raise TypeError(f"cutoff_sweep: expected a tuple of wavelengths (m), got {self.cutoff_sweep!r}")
+        object.__setattr__(self, "cutoff_sweep", tuple(_checks.positive("cutoff_sweep", c) for c in self.cutoff_sweep))
+        object.__setattr__(self, "speeds_kmh", tuple(self.speeds_kmh))
 
     def road(self) -> Road:
-        lead = self.vehicle.wheelbase
-        return Road.iso8608(self.road_class, length=self.length + lead + 0.05, seed=self.road_seed)
+        """The road of every speed: the study's road with a lead for the wheelbase."""
+        return self.to_study().roads[0].build(self.length + self.vehicle.wheelbase + 0.05)
 
     def replace(self, **changes) -> PaperStudy:
         return dataclasses.replace(self, **changes)
 
-    # ------------------------------------------------------------ TOML
+    # ------------------------------------------------- as a study file
+    def to_study(self) -> Study:
+        """The study part: one class road, the half car, every speed."""
+        return Study(roads=(RoadSpec(road_class=self.road_class, seed=self.road_seed),),
+                     vehicles=(("paper", self.vehicle),), speeds_kmh=self.speeds_kmh, sensors=self.sensors,
+                     algorithm=self.algorithm, draws=self.draws, seed=self.seed, length=self.length,
+                     method=self.method)
+
+    @classmethod
+    def from_study(cls, study: Study, **paper) -> PaperStudy:
+        """The paper study of ``study`` (one class road of waviness 2, one
+        half car, constant speeds, random draws) and the ``paper`` fields."""
+        if len(study.roads) != 1 or len(study.vehicles) != 1:
+            raise ValueError("roads: rpms paper runs one road and one vehicle "
+                             f"(got {len(study.roads)} and {len(study.vehicles)}); use rpms study for more")
+        road, (name, car) = study.roads[0], study.vehicles[0]
+        if road.road_class is None or road.waviness != 2.0:
+            raise ValueError(f"roads.{road.name}: rpms paper needs an ISO 8608 class road of waviness 2")
+        if not isinstance(car, HalfCar):
+            raise ValueError(f'vehicles.{name}.model: rpms paper drives the half car, got "{car.model_kind}"')
+        if study.speed_profiles or study.plan != "random":
+            raise ValueError("speed_profiles: rpms paper runs constant speeds with random draws; use rpms study")
+        return cls(road_class=road.road_class, length=study.length, speeds_kmh=study.speeds_kmh, draws=study.draws,
+                   seed=study.seed, road_seed=road.seed, vehicle=car, sensors=study.sensors,
+                   algorithm=study.algorithm, method=study.method, **paper)
+
+    def to_dict(self) -> dict:
+        """The study file as a TOML-shaped dict: the study's sections plus [paper]."""
+        return {**self.to_study().to_dict(), "paper": table_of(self, PAPER_KEYS, skip=_study_fields())}
+
+    def to_toml(self, path) -> None:
+        """Writes the study file that :meth:`from_toml` reads back as this study."""
+        from ._io import publish
+        from .study.toml import dumps
+
+        text = dumps(self.to_dict())
+        publish(path, lambda tmp: tmp.write_text(text))
+
     @classmethod
     def from_toml(cls, path) -> PaperStudy:
-        """Reads a study file; unknown keys are refused by name. Layout::
-
-            [study]       road_class, length_m, speeds_kmh, draws, seed, road_seed, method
-            [vehicle]     any HalfCar parameter (SI)
-            [algorithm]   cutoff_wavelength_m, order, lowpass_wavelength_m, dx_m
-            [accelerometer] scale_error, bias_m_s2, noise_sd_m_s2, full_scale_m_s2,
-                            resolution_m_s2, bandwidth_hz
-            [laser]       standoff_m, scale_error, noise_sd_m, resolution_m, range_m
-            [encoder]     scale_error
-            [sensors]     position_m
-
-        An error term is a number or a table ``{uniform = [low, high]}`` or
-        ``{normal = [mean, sd]}`` (optionally ``low``/``high`` limits).
-        """
+        """Reads a study file (see the class docstring and
+        ``examples/paper_study.toml``); unknown keys are refused by name."""
         with open(path, "rb") as fh:
             data = tomllib.load(fh)
         return cls.from_dict(data)
 
     @classmethod
     def from_dict(cls, data: dict) -> PaperStudy:
-        known = {"study", "vehicle", "algorithm", "accelerometer", "laser", "encoder", "sensors"}
-        refuse_unknown("", data, known)
-        study = data.get("study", {})
-        keys = {"road_class": "road_class", "length_m": "length", "speeds_kmh": "speeds_kmh", "draws": "draws",
-                "seed": "seed", "road_seed": "road_seed", "method": "method", "cutoff_sweep_m": "cutoff_sweep"}
-        refuse_unknown("study.", study, set(keys))
-        kw = {keys[k]: (tuple(v) if isinstance(v, list) else v) for k, v in study.items()}
-        if "vehicle" in data:
-            refuse_unknown("vehicle.", data["vehicle"], set(HalfCar().parameters()))
-            kw["vehicle"] = HalfCar(**data["vehicle"])
-        if "algorithm" in data:
-            kw["algorithm"] = algorithm_from(data["algorithm"])
-        if any(k in data for k in ("accelerometer", "laser", "encoder", "sensors")):
-            kw["sensors"] = sensors_from(data)
-        return cls(**kw)
+        from .study.toml import SENSOR_SECTIONS, study_from_dict
+
+        refuse_unknown("", data, {"study", "roads", "speed_profiles", "vehicles", "algorithm", "paper",
+                                  *SENSOR_SECTIONS, "vehicle"})
+        table = data.get("study", {})
+        refuse_unknown("study.", table, set(table))  # a table, or TypeError naming it
+        for path, where in _MOVED.items():
+            section, _, key = path.partition(".")
+            if section in data and (not key or key in data[section]):
+                raise ValueError(f"{path}: the paper study file is a study file now; give this as {where} "
+                                 "(see examples/paper_study.toml)")
+        paper = fields_from("paper.", data.get("paper", {}), cls, PAPER_KEYS, skip=_study_fields())
+        defaults = cls().to_dict()
+        merged = {k: v for k, v in data.items() if k != "paper"}
+        merged["study"] = {**defaults["study"], **table}
+        for key in ("roads", "vehicles"):
+            merged.setdefault(key, defaults[key])
+        return cls.from_study(study_from_dict(merged), **paper)
+
+
+def _study_fields() -> tuple[str, ...]:
+    """The PaperStudy fields that live in the study file's sections."""
+    return tuple(f.name for f in dataclasses.fields(PaperStudy) if f.name not in PAPER_KEYS)
 
 
 # ------------------------------------------------------------------ run
@@ -147,24 +198,37 @@ def _budget_sensors() -> dict[str, Sensors]:
     }
 
 
+def _limit_columns(runs: pd.DataFrame, sim) -> dict:
+    """Shares of a speed's runs whose accelerometer saturated or whose laser
+    left its range, and the least tyre force of the case (N, static load
+    included): below zero the linear car pulls the road, i.e. a tyre would
+    have lifted off, which the model does not represent."""
+    least = float(sim.tyre_forces.min())
+    return {"acc_saturated_share": float(np.mean(runs.acc_saturated != 0)),
+            "laser_out_of_range_share": float(np.mean(runs.laser_out_of_range != 0)),
+            "min_tyre_force_N": least, "tyre_lift_off": bool(least < 0.0)}
+
+
+def limits_text(summary: pd.DataFrame) -> str:
+    """One line on sensor limits and tyre contact over all speeds."""
+    if summary.empty:
+        return ""
+    worst = lambda col: (f"{100 * summary[col].max():.1f} % of runs"  # noqa: E731
+                         + (f" (at {summary.speed_kmh[summary[col].idxmax()]:g} km/h)" if summary[col].max() > 0 else ""))
+    lift = summary.speed_kmh[summary.tyre_lift_off]
+    tyres = ("a tyre force goes below zero (lift-off, not modelled) at " + ", ".join(f"{v:g}" for v in lift) + " km/h"
+             if len(lift) else "tyre forces stay above zero at every speed")
+    return (f"sensor limits: accelerometer saturated in at most {worst('acc_saturated_share')}, laser out of range "
+            f"in at most {worst('laser_out_of_range_share')}; {tyres}")
+
+
 SPECTRAL_DRAWS = 50  #: draws per speed whose spectral metrics are computed (in Python)
 ENGINE_METRICS = ("correlation_pct", "rms_error_mm", "max_error_mm")
 
 
 def _speed_study(study: PaperStudy, v: float, algorithm: MeasuringAlgorithm | None = None, draws: int | None = None):
-    from .study import RoadSpec, Study
-
-    return Study(
-        roads=(RoadSpec(name=study.road_class, road_class=study.road_class, seed=study.road_seed),),
-        vehicles=(("paper", study.vehicle),),
-        speeds_kmh=(float(v),),
-        sensors=study.sensors,
-        algorithm=algorithm or study.algorithm,
-        draws=draws or study.draws,
-        seed=study.seed,
-        length=study.length,
-        method=study.method,
-    )
+    return study.to_study().replace(speeds_kmh=(float(v),), algorithm=algorithm or study.algorithm,
+                                    draws=draws or study.draws)
 
 
 def run_paper_study(study: PaperStudy | None = None, *, progress: bool = True, threads: int = 0) -> PaperResult:
@@ -205,6 +269,7 @@ def run_paper_study(study: PaperStudy | None = None, *, progress: bool = True, t
                 one = measure_draws(sim, sensors, study.algorithm, seed=study.seed, runs=[0])
                 budget[label] = one.comparisons()[0].rms_error_mm
             row["limits_rms_error_mm"] = budget["all at limits"]
+            row.update(_limit_columns(runs, sim))
             budget_rows.append(budget)
             for cut in study.cutoff_sweep:
                 alg = dataclasses.replace(study.algorithm, cutoff_wavelength=cut)
@@ -326,6 +391,12 @@ def report_markdown(result: PaperResult) -> str:
         pe, pc = (f"{p[0]:.4f}", f"{p[1]:.2f} %") if p else ("", "")
         lines.append(f"| {r.speed_kmh:g} | {pe} | {pc} | {r.spectral_error_mm:.3f} | {r.spectral_correlation_pct:.3f} "
                      f"| {r.waveband_correlation_pct:.3f} |")
+    lines += ["", "## Sensor limits and tyre contact", "", limits_text(s) + ".", "",
+              "| speed km/h | accelerometer saturated % of runs | laser out of range % of runs | least tyre force kN | tyre lift-off |",
+              "|---|---|---|---|---|"]
+    for _, r in s.iterrows():
+        lines.append(f"| {r.speed_kmh:g} | {100 * r.acc_saturated_share:.1f} | {100 * r.laser_out_of_range_share:.1f} "
+                     f"| {r.min_tyre_force_N / 1e3:.2f} | {'yes' if r.tyre_lift_off else 'no'} |")
     lines += ["", "## Accuracy targets", "", "| speed km/h | target | median correlation | median RMS | verdict |",
               "|---|---|---|---|---|", *_targets(s)]
     b = result.budget
