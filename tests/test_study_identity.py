@@ -3,7 +3,6 @@ study and hash for random values of every field, every single-field change
 changes the hash, and bad study arguments are refused naming the field."""
 
 import dataclasses
-import math
 import tomllib
 
 import numpy as np
@@ -268,7 +267,7 @@ def test_rerunning_a_folder_with_another_speed_profile_is_not_the_old_table(tmp_
     fresh = run_study(second, tmp_path / "fresh", progress=False).runs
     assert again.rms_error_mm.tolist() == fresh.rms_error_mm.tolist()
     # Harder braking pitches the body more: a different, larger error.
-    assert np.median(again.rms_error_mm) > 2 * np.median(first.rms_error_mm)
+    assert np.median(again.rms_error_mm) > 5 * np.median(first.rms_error_mm)  # about 17 mm against 1.5 mm
 
 
 def test_a_changed_road_file_changes_the_hash(tmp_path, road_files):
