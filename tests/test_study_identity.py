@@ -246,9 +246,9 @@ def test_study_file_written_and_read_gives_the_same_study(tmp_path, road_files):
     back = read_toml(path)
     assert back == study and back.config_hash() == study.config_hash()
     lateral = Study(vehicles=(("full", FullCar(lift_off=True)),), sensors=Sensors.paper().replace(lateral=(0.6, -0.6)))
-    write_toml(lateral, path)
+    lateral.to_toml(path)
     assert "lateral_m = [0.6, -0.6]" in path.read_text() and "lift_off = true" in path.read_text()
-    assert read_toml(path) == lateral
+    assert Study.from_toml(path) == lateral
 
 
 def test_rerunning_a_folder_with_another_speed_profile_is_not_the_old_table(tmp_path):

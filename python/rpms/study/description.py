@@ -120,7 +120,14 @@ class SpeedProfile:
 
 @dataclass(frozen=True)
 class Study:
-    """A Monte Carlo study (see the module docstring). Units: m, km/h."""
+    """A Monte Carlo study (see the module docstring). Units: m, km/h.
+
+    ``roads``, ``speeds_kmh`` and ``speed_profiles`` take a tuple (or list);
+    a single RoadSpec, number or SpeedProfile stands for a one-item tuple.
+    ``vehicles`` are (name, vehicle) pairs: a bare vehicle is refused, since
+    its cases need a name. Its identity (:meth:`config_hash`) is its study
+    file (:meth:`to_dict`) and the bytes of its road files.
+    """
 
     roads: tuple[RoadSpec, ...] = (RoadSpec(),)
     vehicles: tuple[tuple[str, HalfCar | QuarterCar | FullCar], ...] = (("paper", HalfCar()),)
@@ -194,9 +201,7 @@ class Study:
             raise TypeError(f"speeds_kmh: expected a number or a tuple of numbers (km/h), got {v!r}")
         object.__setattr__(self, "speeds_kmh", tuple(_checks.positive("speeds_kmh", x) for x in v))
         v = self.vehicles
-        pair = lambda x: (isinstance(x, (tuple, list)) and len(x) == 2 and isinstance(x[0], str)  # noqa: E731
-                          and isinstance(x[1], tuple(MODELS.values())))
-        if not isinstance(v, (tuple, list)) or not all(pair(x) for x in v):
+        if not isinstance(v, (tuple, list)) or not all(_is_vehicle_pair(x) for x in v):
             raise TypeError(f'vehicles: expected (name, vehicle) pairs, e.g. (("paper", HalfCar()),), got {v!r}')
         object.__setattr__(self, "vehicles", tuple((n, car) for n, car in v))
         for nm, cls in (("sensors", Sensors), ("algorithm", MeasuringAlgorithm)):
@@ -279,6 +284,13 @@ class Study:
 
         return read_toml(path)
 
+    def to_toml(self, path) -> None:
+        """Writes the study file that :meth:`from_toml` reads back as this
+        study, with the same hash (published atomically)."""
+        from .toml import write_toml
+
+        write_toml(self, path)
+
     @classmethod
     def from_dict(cls, data: dict) -> Study:
         """The study of a TOML-shaped dict (see :mod:`rpms.study.toml`)."""
@@ -330,6 +342,11 @@ def sobol_problem(sensors: Sensors) -> dict:
             else:
                 raise ValueError(f"{name}: a Sobol plan needs a normal with both limits or neither")
     return {"num_vars": len(names), "names": names, "bounds": bounds, "dists": dists}
+
+
+def _is_vehicle_pair(x) -> bool:
+    return (isinstance(x, (tuple, list)) and len(x) == 2 and isinstance(x[0], str)
+            and isinstance(x[1], tuple(MODELS.values())))
 
 
 def _canonical(value):
