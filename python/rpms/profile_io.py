@@ -41,6 +41,7 @@ from pathlib import Path
 import numpy as np
 
 from . import _checks
+from . import units as _units
 from ._io import atomic_text
 from .measuring import Profile
 
@@ -58,35 +59,14 @@ __all__ = [
 ]
 
 # ===================================================================== units
-#: Metres per unit of elevation.
-LENGTH_UNITS: dict[str, float] = {"m": 1.0, "mm": 1e-3, "in": 0.0254, "ft": 0.3048}
-#: Metres per unit of distance.
-DISTANCE_UNITS: dict[str, float] = {**LENGTH_UNITS, "km": 1e3, "mi": 1609.344}
-
-# Spelled-out names as some profiler software writes them.
-_UNIT_ALIASES = {
-    "meter": "m", "meters": "m", "metre": "m", "metres": "m",
-    "millimeter": "mm", "millimeters": "mm", "millimetre": "mm", "millimetres": "mm",
-    "inch": "in", "inches": "in",
-    "foot": "ft", "feet": "ft",
-    "kilometer": "km", "kilometers": "km", "kilometre": "km", "kilometres": "km",
-    "mile": "mi", "miles": "mi",
-}
-
-
-def _canonical_unit(text: str) -> str:
-    u = text.strip().lower().rstrip(".")
-    return _UNIT_ALIASES.get(u, u)
-
-
 def _unit_scale(text: str, *, distance: bool) -> float | None:
-    """Metres per ``text`` unit, or None if it is not a known unit."""
-    table = DISTANCE_UNITS if distance else LENGTH_UNITS
-    return table.get(_canonical_unit(text))
+    """Metres per ``text`` unit (:data:`rpms.units.UNITS`: elevations m, mm,
+    in, ft; distances also km, mi), or None if it is not a known unit."""
+    return _units.factor("distance" if distance else "elevation", text)
 
 
 def _known_units(distance: bool) -> str:
-    return ", ".join(DISTANCE_UNITS if distance else LENGTH_UNITS)
+    return ", ".join(_units.names("distance" if distance else "elevation"))
 
 
 # =================================================================== numbers
@@ -533,8 +513,9 @@ def write_erd(path, profiles: ProfileSet, *, units: str = "mm", title: str | Non
     significant digits.
     """
     profiles = _as_profile_set(profiles)
-    unit = _canonical_unit(units)
-    if unit not in LENGTH_UNITS:
+    unit = _units.canonical(units)
+    scale = _unit_scale(unit, distance=False)
+    if scale is None:
         raise ValueError(f"units: unknown unit {units!r}, expected one of {_known_units(False)}")
     title = profiles.header.get("TITLE", profiles.name).split("\n")[0] if title is None else str(title)
     if "\n" in title or "\r" in title:
@@ -553,7 +534,7 @@ def write_erd(path, profiles: ProfileSet, *, units: str = "mm", title: str | Non
         "",
         "END",
     ]
-    data = np.column_stack(list(profiles.channels.values())) / LENGTH_UNITS[unit]
+    data = np.column_stack(list(profiles.channels.values())) / scale
     with atomic_text(path) as fh:
         fh.write("\n".join(lines) + "\n")
         np.savetxt(fh, data, fmt=" %.10g", delimiter="")

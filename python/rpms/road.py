@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import _checks
+from . import _checks, units
 
 #: ISO 8608 class geometric means of Gd(n0) at n0 = 0.1 cycles/m, m^3. Class
 #: limits are half and double these values (not the values themselves).
@@ -205,14 +205,13 @@ class Road:
     ) -> Road:
         """A road from a CSV file with a header row.
 
-        Columns are chosen by header name or 0-based index; units are
-        ``"m"``, ``"mm"`` or ``"ft"`` (distance also ``"km"``).
+        Columns are chosen by header name or 0-based index; units are those
+        of :data:`rpms.units.UNITS`: ``"m"``, ``"mm"``, ``"in"`` or ``"ft"``
+        (distance also ``"km"``, ``"mi"``).
         """
         path = Path(path)
-        scale = {"m": 1.0, "mm": 1e-3, "ft": 0.3048, "km": 1e3}
-        for pname, unit in (("distance_unit", distance_unit), ("elevation_unit", elevation_unit)):
-            if unit not in scale or (pname == "elevation_unit" and unit == "km"):
-                raise ValueError(f"{pname}: unknown unit {unit!r}")
+        distance_scale = units.to_si("distance_unit", "distance", distance_unit)
+        elevation_scale = units.to_si("elevation_unit", "elevation", elevation_unit)
         with path.open(newline="") as fh:
             rows = list(csv.reader(fh, delimiter=delimiter))
         if len(rows) < 3:
@@ -243,8 +242,8 @@ class Road:
                     f"{header[i_z]!r}, got {row}"
                 ) from None
         return cls(
-            np.array(d) * scale[distance_unit],
-            np.array(z) * scale[elevation_unit],
+            np.array(d) * distance_scale,
+            np.array(z) * elevation_scale,
             name=path.stem,
         )
 
