@@ -181,10 +181,10 @@ def cmd_checks(args) -> int:
 
 
 def _log_columns(args):
-    from .logs import LogColumns
+    from .logs import COLUMNS, LogColumns
 
     changes = {}
-    for q in ("time", "distance", "speed", "acceleration", "laser"):
+    for q in COLUMNS:
         name, unit = getattr(args, f"{q}_column"), getattr(args, f"{q}_unit")
         if name is not None:
             changes[q] = None if name == "" else name
@@ -193,14 +193,26 @@ def _log_columns(args):
     return LogColumns().replace(**changes)
 
 
+def _log_checks(args):
+    from .logs import LogChecks
+
+    changes = {k: v for k, v in (("speed_kmh", args.speed_range), ("laser_max_slope", args.laser_max_slope),
+                                 ("laser_max_jump_share", args.laser_max_jump_share)) if v is not None}
+    return LogChecks(**changes)
+
+
+def _warn(message: str) -> None:
+    print(f"rpms: WARNING: {message}", file=sys.stderr)
+
+
 def cmd_measure(args) -> int:
     from .logs import IRI_CUTOFF_M, process_log
     from .measuring import MeasuringAlgorithm
 
     alg = MeasuringAlgorithm(cutoff_wavelength=args.cutoff if args.cutoff is not None else IRI_CUTOFF_M)
-    res = process_log(args.log, args.out, columns=_log_columns(args), algorithm=alg,
-                      segment=args.segment, crg_width=args.crg_width)
-    print((Path(args.out) / "summary.txt").read_text(), end="")
+    res = process_log(args.log, args.out, columns=_log_columns(args), algorithm=alg, checks=_log_checks(args),
+                      segment=args.segment, crg_width=args.crg_width, on_warning=_warn)
+    print((Path(args.out) / "summary.txt").read_text(encoding="utf-8"), end="")
     print("wrote " + ", ".join(str(p) for p in res.written))
     return 0
 
@@ -226,14 +238,18 @@ def _resampled(profile, dx: float | None):
 
     step = _checks.positive("dx", dx)
     grid = np.arange(profile.distance[0], profile.distance[-1] + 1e-9 * step, step)
+    if grid.size < 2:
+        raise ValueError(f"dx: {step:g} m leaves {grid.size} sample of the {profile.length:g} m profile")
     return Profile(grid, np.interp(grid, profile.distance, profile.elevation), name=profile.name)
 
 
 def cmd_iri(args) -> int:
     from .iri import iri
 
-    for name, prof in _one_channel(args.file, args.channel):
-        r = iri(_resampled(prof, args.dx), segment=args.segment, name=name)
+    # Every channel is computed before any is printed: no partial answer.
+    results = [(name, prof, iri(_resampled(prof, args.dx), dx=args.dx, segment=args.segment, name=name))
+               for name, prof in _one_channel(args.file, args.channel)]
+    for name, prof, r in results:
         print(f"{name}: IRI {r.iri:.3f} m/km over {prof.length:.2f} m (sample interval {r.dx:g} m)")
         if args.segment is not None:
             print(r.to_pandas().to_string(index=False, float_format=lambda v: f"{v:.3f}"))
@@ -243,15 +259,16 @@ def cmd_iri(args) -> int:
 def cmd_classify(args) -> int:
     from .iso8608 import classify
 
-    for name, prof in _one_channel(args.file, args.channel):
-        c = classify(prof)
+    channels = _one_channel(args.file, args.channel)
+    results = [(name, classify(prof)) for name, prof in channels]
+    for name, c in results:
         print(f"{name}: ISO 8608 class {c.road_class}, Gd(n0) = {c.gd_n0 * 1e6:.2f}e-6 m^3, "
               f"waviness {c.waviness:.2f} (r^2 {c.r_squared:.3f})")
         if args.plot:
             import matplotlib.pyplot as plt
 
             target = Path(args.plot)
-            if len(_one_channel(args.file, args.channel)) > 1:
+            if len(channels) > 1:
                 target = target.with_name(f"{target.stem}_{name}{target.suffix}")
             fig = c.plot()
             fig.savefig(target, dpi=110)
@@ -273,6 +290,15 @@ def cmd_convert(args) -> int:
 def cmd_modes(args) -> int:
     print(_modes_table(_vehicle(args.vehicle)))
     return 0
+
+
+def _pair(text: str) -> tuple[float, float]:
+    """``LO,HI`` as two numbers (argparse type)."""
+    try:
+        lo, hi = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LO,HI (two numbers), got {text!r}") from None
+    return lo, hi
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -326,37 +352,66 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--run", type=int, default=0)
     c.set_defaults(func=cmd_checks)
 
-    me = sub.add_parser("measure", help="a logged run (CSV) to a profile: ERD, CSV, CRG, IRI, ISO 8608 class, plots")
-    me.add_argument("log", help="CSV log with a header row (see rpms.logs.LogColumns for the default columns)")
-    me.add_argument("--out", required=True, help="output folder")
+    me = sub.add_parser(
+        "measure", help="a logged run (CSV) to a profile: ERD, CSV, CRG, IRI, ISO 8608 class, plots",
+        description="Reads a logged run (accelerometer, laser, and two of time, distance and speed), checks it "
+                    "is plausible (mean reading about 1 g, speed 1 to 200 km/h, no laser jumps, no cut-off "
+                    "last line), measures the profile and writes profile.erd/.csv/.crg, iri.csv, three plots "
+                    "and summary.txt into OUT, replacing OUT whole only when everything is written.",
+        epilog="example: rpms measure examples/logs/example_run.csv --out out/log\n"
+               "         rpms measure run.csv --out out/run --acc-unit g --time-unit ms",
+        formatter_class=argparse.RawDescriptionHelpFormatter)
+    me.add_argument("log", help="CSV log with a header row (default columns time_s, distance_m, speed_kmh, "
+                                "acc_mps2, laser_mm: see rpms.logs.LogColumns)")
+    me.add_argument("--out", required=True, help="output folder, new or holding an earlier run's outputs only")
     me.add_argument("--cutoff", type=float, help="high-pass cut-off wavelength, m (default 91.44, i.e. 300 ft)")
     me.add_argument("--segment", type=float, default=100.0, help="IRI segment length, m (default 100)")
-    me.add_argument("--crg-width", dest="crg_width", type=float, default=3.0, help="width of the CRG road, m")
-    from .logs import UNITS
+    me.add_argument("--crg-width", dest="crg_width", type=float, default=3.0,
+                    help="width of the CRG road, m (default 3)")
+    from .logs import COLUMNS, LogChecks, LogColumns, option
+    from .units import names
 
-    for q, short in (("time", "time"), ("distance", "distance"), ("speed", "speed"),
-                     ("acceleration", "acc"), ("laser", "laser")):
-        me.add_argument(f"--{short}-column", dest=f"{q}_column",
-                        help=f"{q} column name ('' to ignore it)")
-        me.add_argument(f"--{short}-unit", dest=f"{q}_unit", choices=sorted(UNITS[q]), help=f"{q} unit")
+    defaults, bounds = LogColumns(), LogChecks()
+    for q, (kind, _) in COLUMNS.items():
+        me.add_argument(option(q, "column"), dest=f"{q}_column",
+                        metavar="NAME", help=f"{q} column name (default {getattr(defaults, q)}; '' to ignore it)")
+        me.add_argument(option(q, "unit"), dest=f"{q}_unit", choices=names(kind),
+                        help=f"{q} unit (default {getattr(defaults, f'{q}_unit')})")
+    me.add_argument("--speed-range", dest="speed_range", type=_pair, metavar="LO,HI",
+                    help="plausible mean speed LO,HI, km/h (default %g,%g)" % bounds.speed_kmh)
+    me.add_argument("--laser-max-slope", dest="laser_max_slope", type=float,
+                    help="steepest road slope the laser may see, m/m: larger steps between samples are "
+                         f"reported as jumps (default {bounds.laser_max_slope:g})")
+    me.add_argument("--laser-max-jump-share", dest="laser_max_jump_share", type=float,
+                    help="refuse the log when more than this fraction of the steps are laser jumps "
+                         f"(default {bounds.laser_max_jump_share:g})")
     me.set_defaults(func=cmd_measure)
 
-    ir = sub.add_parser("iri", help="IRI (m/km) of a profile file (.erd, .csv, .crg)")
-    ir.add_argument("file")
+    ir = sub.add_parser("iri", help="IRI (m/km) of a profile file (.erd, .csv, .crg)",
+                        description="International Roughness Index (ASTM E1926) of each channel, m/km.",
+                        epilog="example: rpms iri out/log/profile.erd --segment 100")
+    ir.add_argument("file", help="profile file: .erd, .csv or .crg (with rpms track lines)")
     ir.add_argument("--segment", type=float, help="also report per segment of this length, m")
-    ir.add_argument("--dx", type=float, help="resample to this sample interval first, m")
+    from .iri import MAX_DX
+
+    ir.add_argument("--dx", type=float, help=f"resample to this sample interval first, m (at most {MAX_DX:.2f})")
     ir.add_argument("--channel", help="only this channel (default: every channel)")
     ir.set_defaults(func=cmd_iri)
 
-    cl = sub.add_parser("classify", help="ISO 8608 class of a profile file (.erd, .csv, .crg)")
-    cl.add_argument("file")
+    cl = sub.add_parser("classify", help="ISO 8608 class of a profile file (.erd, .csv, .crg)",
+                        description="ISO 8608 class of each channel from its displacement PSD (Welch, "
+                                    "octave bands 0.011 to 2.83 cycles/m).",
+                        epilog="example: rpms classify out/log/profile.erd --plot out/log/psd.png")
+    cl.add_argument("file", help="profile file: .erd, .csv or .crg (with rpms track lines)")
     cl.add_argument("--channel", help="only this channel (default: every channel)")
-    cl.add_argument("--plot", help="save the PSD against the class bands to this PNG")
+    cl.add_argument("--plot", help="save the PSD (m^3 against cycles/m) with the class bands to this PNG")
     cl.set_defaults(func=cmd_classify)
 
-    cv = sub.add_parser("convert", help="convert a profile file between .erd, .csv and .crg")
-    cv.add_argument("input")
-    cv.add_argument("output")
+    cv = sub.add_parser("convert", help="convert a profile file between .erd, .csv and .crg",
+                        description="Converts a profile file; the formats follow the suffixes.",
+                        epilog="example: rpms convert out/log/profile.erd out/log/profile_ft.csv")
+    cv.add_argument("input", help="profile file to read: .erd, .csv or .crg")
+    cv.add_argument("output", help="profile file to write: .erd, .csv or .crg (written atomically)")
     cv.add_argument("--width", type=float, default=3.0, help="road width for .crg output, m (default 3)")
     cv.set_defaults(func=cmd_convert)
 

@@ -25,6 +25,14 @@ K1, K2, C, MU = 653.0, 63.3, 6.0, 0.15
 SPEED = 80.0 / 3.6
 #: Moving-average base length and initialisation length, m.
 BASE_LENGTH, INIT_LENGTH = 0.25, 11.0
+#: The golden car's wheel-hop frequency, rad/s: tyre and suspension
+#: stiffness over the unsprung mass, sqrt((K1 + K2) / MU), 69 rad/s (11 Hz),
+#: the fastest response the index weighs.
+WHEEL_HOP = float(np.sqrt((K1 + K2) / MU))
+#: Coarsest sample interval, m: half the wavelength that excites the wheel
+#: hop at 80 km/h (2.0 m), the Nyquist limit of the car's response. Coarser
+#: samples alias it away (a 20 m step gives 0.08 m/km on a 9 m/km road).
+MAX_DX = float(np.pi * SPEED / WHEEL_HOP)
 
 
 def uniform_profile(profile, dx: float | None = None, name: str = "profile") -> tuple[np.ndarray, np.ndarray]:
@@ -102,18 +110,29 @@ def iri(profile, *, dx: float | None = None, segment: float | None = None, name:
 
     ``profile``: a :class:`rpms.Road`, :class:`rpms.measuring.Profile`,
     ``(distance, elevation)`` arrays in m, or an elevation array with
-    ``dx``. The profile must be longer than the 11 m initialisation. Any
-    sample interval works; above 0.25 m no moving average is applied (the
-    base is one sample), as ASTM E1926 prescribes.
+    ``dx``. The profile must be longer than the 11 m initialisation, and
+    sampled at most :data:`MAX_DX` (1.0 m) apart; above 0.25 m no moving
+    average is applied (the base is one sample), as ASTM E1926 prescribes.
+    Raises ValueError (naming ``dx`` or the profile) for a profile too
+    short or too coarse, so the result is never NaN.
     """
     d, z = uniform_profile(profile, dx)
     step = float(d[1] - d[0])
+    if step > MAX_DX * (1 + 1e-9):
+        raise ValueError(
+            f"{'dx' if dx is not None else 'profile'}: a sample interval of {step:g} m is too coarse for "
+            f"IRI: the golden car's wheel hop ({WHEEL_HOP / (2 * np.pi):.1f} Hz at 80 km/h) responds to "
+            f"wavelengths down to {2 * MAX_DX:.2f} m, which need samples at most {MAX_DX:.2f} m apart"
+        )
     seg = None
     if segment is not None:
         seg = int(round(_checks.positive("segment", segment) / step))
         if seg < 1:
             raise ValueError(f"segment: {segment} m is shorter than one sample ({step} m)")
     total, values, bounds, base = _core.iri(np.ascontiguousarray(z), step, seg)
+    if not (np.isfinite(total) and np.all(np.isfinite(values))):
+        # Only elevations far beyond any road's overflow the golden car.
+        raise ValueError(f"profile: the IRI overflows (elevations up to {np.max(np.abs(z)):.3g} m)")
     b = np.asarray(bounds, dtype=np.int64).reshape(-1, 2)
     # Segments split the slope series; the last one runs to the profile's
     # end, where its last slope's base ends.

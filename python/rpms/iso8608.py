@@ -41,6 +41,10 @@ NYQUIST_FRACTION = 0.5
 SEGMENT_CYCLES = 4
 #: Fewest fitted points accepted.
 MIN_POINTS = 3
+#: A profile departing from its mean line by less than this fraction of its
+#: largest value is flat: what is left is float64 rounding (2.2e-16 of a
+#: value, grown by the arithmetic), which would otherwise fit as class A.
+FLAT_RTOL = 1e-12
 _FIT_ITERATIONS = 8
 
 
@@ -350,6 +354,20 @@ def _too_few(points: int, band, dx: float, samples: int, nperseg: int) -> ValueE
     )
 
 
+def _refuse_flat(z: np.ndarray, dx: float) -> None:
+    """ValueError for a profile that is a straight line to within
+    :data:`FLAT_RTOL`: a level or constant-grade road has no class."""
+    x = np.arange(z.size) * dx
+    residual = z - np.polyval(np.polyfit(x, z, 1), x)
+    scale = float(np.max(np.abs(z)))
+    if float(np.max(np.abs(residual))) <= FLAT_RTOL * scale or scale == 0.0:
+        raise ValueError(
+            "profile: flat (a straight line to within float rounding, "
+            f"{float(np.max(np.abs(residual))):.3g} m off its mean line): a level or constant-grade road "
+            "has no ISO 8608 class"
+        )
+
+
 # ------------------------------------------------------------------ public
 def classify(
     profile,
@@ -389,10 +407,12 @@ def classify(
     ``waviness``: if given, ``w`` is fixed and only ``Gd(n0)`` is fitted.
 
     Raises ValueError (naming the parameter) for non-finite samples, a
-    non-uniform grid, a band beyond the Nyquist frequency, or a profile too
-    short or too coarse to give 3 points in the band.
+    non-uniform grid, a band beyond the Nyquist frequency, a flat profile
+    (a straight line to within :data:`FLAT_RTOL`), or a profile too short
+    or too coarse to give 3 points in the band.
     """
     z, step, name = _samples(profile, dx)
+    _refuse_flat(z, step)
     lo_hi = _band(band, step)
     per_octave = _method(method)
     w_fixed = _fixed_waviness(waviness)
@@ -406,6 +426,8 @@ def classify(
     segments = (z.size - seg // 2) // (seg - seg // 2)
     bias = _log_bias(np.array([g.size for g in groups]), seg, segments)
     gd, w, fit_n, fit_psd, r2 = _fit(n, psd, groups, w_fixed, bias)
+    if not all(np.isfinite(v) for v in (gd, w, r2)):
+        raise ValueError(f"profile: the PSD fit is not finite (elevations up to {np.max(np.abs(z)):.3g} m)")
     return Classification(
         road_class=class_of(gd), gd_n0=float(gd), waviness=float(w),
         n=_checks.frozen(n), psd=_checks.frozen(psd),

@@ -10,24 +10,45 @@ integrated). Everything inside is SI: s, m, m/s, m/s^2.
 
 from __future__ import annotations
 
+import io
+import warnings
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
-from .measuring import MeasuringAlgorithm, Profile, measure
+from . import _checks, units
+from .measuring import MeasuringAlgorithm, Profile, _cumulative, measure
+from .sensors import G
 
-#: Unit -> factor to SI, per quantity.
-UNITS: dict[str, dict[str, float]] = {
-    "time": {"s": 1.0, "ms": 1e-3},
-    "distance": {"m": 1.0, "km": 1e3, "ft": 0.3048, "mi": 1609.344},
-    "speed": {"m/s": 1.0, "km/h": 1 / 3.6, "mph": 0.44704},
-    "acceleration": {"m/s^2": 1.0, "g": 9.80665, "mm/s^2": 1e-3},
-    "laser": {"m": 1.0, "mm": 1e-3, "in": 0.0254},
+#: Per log column: its quantity in :data:`rpms.units.UNITS` and the stem of
+#: its command-line options (``--acc-column``, ``--acc-unit``).
+COLUMNS: dict[str, tuple[str, str]] = {
+    "time": ("time", "time"),
+    "distance": ("distance", "distance"),
+    "speed": ("speed", "speed"),
+    "acceleration": ("acceleration", "acc"),
+    "laser": ("elevation", "laser"),
 }
+
+#: Unit -> factor to SI, per log column (derived from :data:`rpms.units.UNITS`).
+UNITS: dict[str, dict[str, float]] = {q: units.UNITS[kind] for q, (kind, _) in COLUMNS.items()}
 
 #: The cut-off used for logs by default: 300 ft, common IRI practice.
 IRI_CUTOFF_M = 91.44
+
+#: Files :func:`process_log` writes into its output folder.
+OUTPUTS = ("profile.erd", "profile.csv", "profile.crg", "iri.csv", "profile.png", "iri.png",
+           "iso8608.png", "summary.txt")
+
+
+class LogWarning(UserWarning):
+    """A log passed its checks but something in it is suspect."""
+
+
+def option(quantity: str, what: str) -> str:
+    """The command-line option of a column's ``what`` ("column" or "unit")."""
+    return f"--{COLUMNS[quantity][1]}-{what}"
 
 
 @dataclass(frozen=True)
@@ -48,10 +69,12 @@ class LogColumns:
     laser_unit: str = "mm"
 
     def __post_init__(self):
-        for q in UNITS:
-            unit = getattr(self, f"{q}_unit")
-            if unit not in UNITS[q]:
-                raise ValueError(f"{q}_unit: unknown unit {unit!r}; expected one of {sorted(UNITS[q])}")
+        for q in COLUMNS:
+            self.scale(q)
+
+    def scale(self, quantity: str) -> float:
+        """SI per unit of the ``quantity`` column."""
+        return units.to_si(f"{quantity}_unit", COLUMNS[quantity][0], getattr(self, f"{quantity}_unit"))
 
     def replace(self, **changes) -> LogColumns:
         import dataclasses
@@ -63,7 +86,8 @@ class LogColumns:
 class SensorLog:
     """A logged run in SI units: accelerometer output (m/s^2, gravity
     included), laser reading (m), and the sampling: time (s), distance (m)
-    and speed (m/s), each None when the log does not have it."""
+    and speed (m/s), each None when the log does not have it. ``warnings``:
+    what reading it found suspect (a cut-off last line, dropped)."""
 
     acceleration: np.ndarray
     laser: np.ndarray
@@ -72,38 +96,107 @@ class SensorLog:
     speed: np.ndarray | None = None
     name: str = "log"
     source: dict = field(default_factory=dict)
+    warnings: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
         return int(self.acceleration.size)
 
 
+# How many lines before the last one show a column's format, and the
+# fewest that do.
+_CUT_LOOKBACK, _CUT_MIN_LINES = 100, 10
+
+
+def _shape(cell: str) -> tuple[int, int]:
+    """(characters, digits after the decimal point; -1 without one)."""
+    return len(cell), len(cell) - cell.index(".") - 1 if "." in cell else -1
+
+
+def _cut_off_reason(lines: list[str], last: int, header: list[str]) -> str | None:
+    """Why line ``last`` (0-based, the log's last data line) looks cut off
+    mid-line: fewer fields than the header, or a value with fewer decimals
+    than its column's fixed format in the lines before (a logger stopped
+    while writing ``290.120`` leaves ``29``; in a column of integers all
+    of one width, fewer digits); None if it looks whole. Columns whose
+    format varies (``%g``) cannot tell and are not judged."""
+    cells = [c.strip() for c in lines[last].split(",")]
+    if len(cells) < len(header):
+        return f"{len(cells)} of the header's {len(header)} fields"
+    before = [[c.strip() for c in ln.split(",")] for ln in lines[max(1, last - _CUT_LOOKBACK):last]
+              if ln.strip() and not ln.lstrip().startswith("#")]
+    before = [row for row in before if len(row) == len(cells)]
+    if len(before) < _CUT_MIN_LINES:
+        return None
+    for j, cell in enumerate(cells):
+        shapes = {_shape(row[j]) for row in before}
+        decimals = {d for _, d in shapes}
+        if len(decimals) != 1:
+            continue
+        usual = decimals.pop()
+        width = min(w for w, _ in shapes)
+        size, places = _shape(cell)
+        if (usual >= 0 and places < usual) or (usual < 0 and len(shapes) == 1 and size < width):
+            what = f"{usual} decimals" if usual >= 0 else f"{width} digits"
+            return f"{header[j]!r} is {cell!r}, where the {len(before)} lines before all have {what}"
+    return None
+
+
+def _truncated_last_line(path: Path, text: str, header: list[str]) -> str | None:
+    """A warning if the log's last data line was cut off (the logger lost
+    power or the copy stopped): a file that does not end with a line break,
+    or a last line with missing fields or a value shorter than its column's
+    usual digits. None if the last line looks whole."""
+    lines = text.splitlines()
+    last = next((k for k in range(len(lines) - 1, 0, -1) if lines[k].strip()), 0)
+    if last == 0 or lines[last].lstrip().startswith("#"):
+        return None
+    reasons = []
+    if not text.endswith(("\n", "\r")):
+        reasons.append("no line break at the end of the file")
+    cut = _cut_off_reason(lines, last, header)
+    if cut is not None:
+        reasons.append(cut)
+    if not reasons:
+        return None
+    return (f"{path}:{last + 1}: the last line {lines[last]!r} looks cut off ({'; '.join(reasons)}); "
+            "it is dropped. Check how the log was copied or why the logger stopped")
+
+
 def read_log(path, columns: LogColumns | None = None) -> SensorLog:
-    """Reads a CSV log. Errors name the file, and the line for a bad value."""
+    """Reads a CSV log. Errors name the file, and the line for a bad value.
+    A last line cut off mid-line is dropped with a warning in
+    :attr:`SensorLog.warnings` (see :func:`_truncated_last_line`)."""
     import pandas as pd
 
     cols = columns or LogColumns()
     path = Path(path)
     try:
-        df = pd.read_csv(path, comment="#", skipinitialspace=True)
+        text = path.read_bytes().decode("utf-8-sig")
+        df = pd.read_csv(io.StringIO(text), comment="#", skipinitialspace=True)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
         raise ValueError(f"{path}: not a readable CSV log ({exc})") from None
     header = [str(c).strip() for c in df.columns]
     df.columns = header
+    notes = []
+    cut = _truncated_last_line(path, text, header)
+    if cut is not None:
+        df = df.iloc[:-1]
+        notes.append(cut)
 
     def column(quantity: str, required: bool) -> np.ndarray | None:
         name = getattr(cols, quantity)
         if name is None or name not in header:
             if required:
                 raise ValueError(f"{path}: no {quantity} column {name!r} in header {header} "
-                                 f"(set it with --{quantity[:3] if quantity == 'acceleration' else quantity}-column)")
+                                 f"(set it with {option(quantity, 'column')})")
             return None
         values = pd.to_numeric(df[name], errors="coerce").to_numpy(dtype=float)
         bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
             # +2: one header line, and lines count from 1.
             raise ValueError(f"{path}:{bad[0] + 2}: expected a number in column {name!r}, got {df[name].iloc[bad[0]]!r}")
-        return values * UNITS[quantity][getattr(cols, f"{quantity}_unit")]
+        return values * cols.scale(quantity)
 
     acc = column("acceleration", True)
     laser = column("laser", True)
@@ -114,7 +207,7 @@ def read_log(path, columns: LogColumns | None = None) -> SensorLog:
     if acc.size < 3:
         raise ValueError(f"{path}: needs at least 3 samples, got {acc.size}")
     used = {f.name: getattr(cols, f.name) for f in fields(cols)}
-    return SensorLog(acc, laser, t, s, v, name=path.stem, source=used)
+    return SensorLog(acc, laser, t, s, v, name=path.stem, source=used, warnings=tuple(notes))
 
 
 def measure_log(log: SensorLog, algorithm: MeasuringAlgorithm | None = None) -> Profile:
@@ -128,15 +221,238 @@ def measure_log(log: SensorLog, algorithm: MeasuringAlgorithm | None = None) -> 
     return measure(log.acceleration, log.laser, algorithm=alg, name=log.name, **given)
 
 
+def _range(name: str, value, unit: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in value)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: expected (low, high) in {unit}, got {value!r}") from None
+    lo, hi = _checks.positive(name, lo), _checks.positive(name, hi)
+    if not lo < hi:
+        raise ValueError(f"{name}: low {lo:g} must be below high {hi:g} {unit}")
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class LogChecks:
+    """The plausibility bounds :func:`check_log` holds a real log to; each
+    bound's physics is given with its check there.
+
+    ``specific_force_g``: range of the mean accelerometer reading, in g.
+    ``speed_kmh``: range of the mean speed, km/h. ``laser_max_slope``
+    (m/m) and ``body_max_speed`` (m/s): the fastest the road and the body
+    can change the laser reading. ``laser_max_jump_share``: the share of
+    sample steps allowed to exceed that before the log is refused.
+    """
+
+    specific_force_g: tuple[float, float] = (0.8, 1.2)
+    speed_kmh: tuple[float, float] = (1.0, 200.0)
+    laser_max_slope: float = 1.0
+    body_max_speed: float = 0.5
+    laser_max_jump_share: float = 1e-3
+
+    def __post_init__(self):
+        object.__setattr__(self, "specific_force_g", _range("specific_force_g", self.specific_force_g, "g"))
+        object.__setattr__(self, "speed_kmh", _range("speed_kmh", self.speed_kmh, "km/h"))
+        object.__setattr__(self, "laser_max_slope", _checks.positive("laser_max_slope", self.laser_max_slope))
+        object.__setattr__(self, "body_max_speed", _checks.non_negative("body_max_speed", self.body_max_speed))
+        share = _checks.non_negative("laser_max_jump_share", self.laser_max_jump_share)
+        if share >= 1.0:
+            raise ValueError(f"laser_max_jump_share: must be below 1, got {share}")
+        object.__setattr__(self, "laser_max_jump_share", share)
+
+
+@dataclass(frozen=True)
+class LogStats:
+    """What :func:`check_log` measured of a log: the speed (km/h: min,
+    mean and max of the per-sample speed, and what it came from), the mean
+    accelerometer reading (m/s^2), the laser range (m), the laser jumps
+    (distances, m) and the warnings."""
+
+    speed_kmh: tuple[float, float, float]
+    speed_source: str
+    mean_acceleration: float
+    laser_range: tuple[float, float]
+    laser_jumps: np.ndarray
+    warnings: tuple[str, ...]
+
+    def summary_lines(self) -> list[str]:
+        lo, mean, hi = self.speed_kmh
+        return [
+            f"speed        {lo:.2f} / {mean:.2f} / {hi:.2f} km/h (min / mean / max, {self.speed_source})",
+            f"acceleration mean {self.mean_acceleration:.4f} m/s^2 = {self.mean_acceleration / G:.4f} g",
+            f"laser        {self.laser_range[0] * 1e3:.2f} to {self.laser_range[1] * 1e3:.2f} mm",
+            f"laser jumps  {self.laser_jumps.size}",
+        ]
+
+
+def _unit_hints(quantity: str, cols: LogColumns, fix, good, unit: str) -> list[str]:
+    """The other units of a column under which the checked value
+    ``fix(ratio of the unit's scale to the current one)`` is ``good``, as
+    option hints with that value (``--time-unit ms (60 km/h)``)."""
+    kind = COLUMNS[quantity][0]
+    current = cols.scale(quantity)
+    return [f"{option(quantity, 'unit')} {u} ({fix(f / current):.3g} {unit})" for u, f in units.UNITS[kind].items()
+            if f != current and good(fix(f / current))]
+
+
+def _sampling(log: SensorLog) -> tuple[np.ndarray, np.ndarray, np.ndarray, str]:
+    """``(time s, distance m, per-step speed m/s, source)`` as
+    :func:`measure_log` samples the log: time and distance if both are
+    there, else the missing one integrated from the speed."""
+    if log.time is not None and log.distance is not None:
+        t, s = log.time, log.distance
+        return t, s, np.diff(s) / np.diff(t), "from time and distance"
+    v = log.speed
+    if log.time is None:
+        t, s = _cumulative(1.0 / v, log.distance), log.distance
+    else:
+        t, s = log.time, _cumulative(v, log.time)
+    return t, s, 0.5 * (v[1:] + v[:-1]), "from the speed column"
+
+
+def _check_specific_force(log: SensorLog, cols: LogColumns, checks: LogChecks) -> float:
+    """The mean accelerometer reading, m/s^2, refused outside
+    ``checks.specific_force_g``.
+
+    Over a run the body returns to its ride height, so its mean vertical
+    acceleration is nil and a vertical accelerometer reads on average the
+    specific force of gravity along its axis, g cos(grade): 0.94 g on the
+    steepest public streets (about 35 %), more on any road in use. Add the
+    bias of a +/-2 g part (up to 4 % of full scale, 0.08 g) and its scale
+    error: 0.8 to 1.2 g holds every plausible run. A log in g reads ~0.1
+    of that, one in mm/s^2 ~1000 times it, a sensor mounted upside down -1 g.
+    """
+    mean = float(np.mean(log.acceleration))
+    lo, hi = checks.specific_force_g
+    if lo <= mean / G <= hi:
+        return mean
+    hints = _unit_hints("acceleration", cols, lambda r: mean * r / G, lambda g: lo <= g <= hi, "g")
+    advice = (f"The log looks to be in other units: pass {' or '.join(hints)}" if hints else
+              f"Check the acceleration column {cols.acceleration!r}, its unit ({option('acceleration', 'unit')}) "
+              "and the sensor's mounting (a negative mean: mounted upside down)")
+    raise ValueError(
+        f"acceleration_unit: the mean accelerometer reading is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a "
+        f"vertical accelerometer on a road vehicle reads {lo:g} to {hi:g} g on average. {advice}"
+    )
+
+
+def _check_speed(log: SensorLog, cols: LogColumns, checks: LogChecks, t, s, v) -> tuple[float, float, float]:
+    """The per-step speed's (min, mean, max), km/h; the mean refused outside
+    ``checks.speed_kmh``, min or max outside it warned of by the caller.
+
+    An inertial profiler needs speed for its accelerometer to see the road
+    (below walking pace, 1 km/h, the long waves drown in its noise), and no
+    road vehicle profiles above 200 km/h. A time logged in ms read as s
+    makes a 60 km/h run crawl at 0.06 km/h; a distance in ft read as m
+    makes it 3.3 times faster."""
+    lo, hi = checks.speed_kmh
+    mean = float((s[-1] - s[0]) / (t[-1] - t[0])) * 3.6
+    stats = (float(np.min(v)) * 3.6, mean, float(np.max(v)) * 3.6)
+    if lo <= mean <= hi:
+        return stats
+    good = lambda kmh: lo <= kmh <= hi  # noqa: E731
+    if log.time is not None and log.distance is not None:
+        # Time divides the speed, distance multiplies it.
+        suspects = [("time", lambda r: mean / r), ("distance", lambda r: mean * r)]
+    else:
+        suspects = [("speed", lambda r: mean * r)]
+    hints = {q: _unit_hints(q, cols, fix, good, "km/h") for q, fix in suspects}
+    names = [q for q, _ in suspects]
+    first = next((q for q in names if hints[q]), names[0])
+    hints = [h for q in names for h in hints[q]]
+    advice = (f"Its units look wrong: pass {' or '.join(hints)}" if hints else
+              f"Check the {' and '.join(names)} columns and their units")
+    raise ValueError(
+        f"{first}_unit: the log implies a mean speed of {mean:.4g} km/h ({s[-1] - s[0]:.4g} m in "
+        f"{t[-1] - t[0]:.4g} s), outside the {lo:g} to {hi:g} km/h a road profiler runs at. {advice}"
+    )
+
+
+def _laser_jumps(log: SensorLog, checks: LogChecks, t, s) -> np.ndarray:
+    """Indices ``k`` where the laser reading steps from sample ``k - 1`` to
+    ``k`` faster than road and body can move it.
+
+    The laser reads the body's height above the road. Between two samples
+    the road under it rises at most ``laser_max_slope`` times the distance
+    travelled (1 m/m: a 45 degree face, far steeper than road grades (about
+    35 % at most) or the texture a laser spot sees) and the body moves at
+    most ``body_max_speed`` times the time taken (0.5 m/s: a body bouncing
+    50 mm at 1.5 Hz). A larger step is a spike: a lost digit, a dropout, a
+    kerb or a pothole edge."""
+    bound = checks.laser_max_slope * np.abs(np.diff(s)) + checks.body_max_speed * np.diff(t)
+    return np.flatnonzero(np.abs(np.diff(log.laser)) > bound) + 1
+
+
+def _jumps_text(log: SensorLog, s, jumps: np.ndarray, checks: LogChecks) -> str:
+    shown = ", ".join(f"{s[k]:.2f}" for k in jumps[:8]) + (", ..." if jumps.size > 8 else "")
+    steps = np.abs(log.laser[jumps] - log.laser[jumps - 1])
+    return (f"{jumps.size} laser jump(s) ({100 * jumps.size / (log.n - 1):.3g} % of the steps) faster than the "
+            f"road and the body can move the reading (slope {checks.laser_max_slope:g} m/m, "
+            f"--laser-max-slope; body {checks.body_max_speed:g} m/s) at {shown} m; the largest is "
+            f"{steps.max() * 1e3:.1f} mm. A lost digit or a dropout is measured as a bump")
+
+
+def check_log(log: SensorLog, columns: LogColumns | None = None, checks: LogChecks | None = None) -> LogStats:
+    """Plausibility checks of a real log (:class:`LogChecks` gives the
+    bounds): the mean accelerometer reading against g
+    (:func:`_check_specific_force`), the implied speed
+    (:func:`_check_speed`) and laser jumps (:func:`_laser_jumps`).
+    Refusals raise ValueError naming the unit or option to fix; what is
+    only suspect is in :attr:`LogStats.warnings`, after the log's own."""
+    cols = columns or LogColumns()
+    checks = checks or LogChecks()
+    mean_acc = _check_specific_force(log, cols, checks)
+    t, s, v, source = _sampling(log)
+    speed = _check_speed(log, cols, checks, t, s, v)
+    notes = list(log.warnings)
+    lo, hi = checks.speed_kmh
+    if speed[0] < lo or speed[2] > hi:
+        notes.append(f"speed: the per-sample speed leaves {lo:g} to {hi:g} km/h ({speed[0]:.3g} to "
+                     f"{speed[2]:.3g} km/h); check the time and distance columns where it does")
+    jumps = _laser_jumps(log, checks, t, s)
+    if jumps.size > checks.laser_max_jump_share * (log.n - 1):
+        raise ValueError(f"laser: {_jumps_text(log, s, jumps, checks)}. That is more than "
+                         f"--laser-max-jump-share {checks.laser_max_jump_share:g} of the steps: check the "
+                         f"laser column {cols.laser!r} and its unit ({option('laser', 'unit')})")
+    if jumps.size:
+        notes.append(f"laser: {_jumps_text(log, s, jumps, checks)}")
+    return LogStats(speed, source, mean_acc, (float(log.laser.min()), float(log.laser.max())),
+                    _checks.frozen(s[jumps].copy()), tuple(notes))
+
+
 @dataclass(frozen=True)
 class LogResult:
-    """What :func:`process_log` found: the profile, its IRI and class, and
-    the files it wrote."""
+    """What :func:`process_log` found: the profile, its IRI and class, the
+    log's checks, and the files it wrote."""
 
     profile: Profile
     iri: object
     classification: object
     written: list[Path]
+    stats: LogStats | None = None
+
+    @property
+    def warnings(self) -> tuple[str, ...]:
+        return () if self.stats is None else self.stats.warnings
+
+
+def _default_warning(message: str) -> None:
+    warnings.warn(message, LogWarning, stacklevel=3)
+
+
+def _output_folder(out) -> Path:
+    """``out``, refused if swapping it whole would lose anything but an
+    earlier run's outputs (the log itself, other files)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"out: {out} is a file, not a folder")
+    if out.is_dir():
+        others = sorted(p.name for p in out.iterdir() if p.name not in OUTPUTS)
+        if others:
+            raise ValueError(f"out: {out} holds files rpms measure does not write ({', '.join(others[:5])}"
+                             f"{', ...' if len(others) > 5 else ''}); the folder is replaced whole, so "
+                             "choose a new or empty folder")
+    return out
 
 
 def process_log(
@@ -145,23 +461,44 @@ def process_log(
     *,
     columns: LogColumns | None = None,
     algorithm: MeasuringAlgorithm | None = None,
+    checks: LogChecks | None = None,
     segment: float = 100.0,
     crg_width: float = 3.0,
+    on_warning=None,
 ) -> LogResult:
-    """Reads the log at ``path``, measures it and writes into ``out``:
-    ``profile.erd``, ``profile.csv``, ``profile.crg`` (a straight road
-    ``crg_width`` m wide), ``iri.csv`` (per ``segment`` m), ``summary.txt``
-    and plots ``profile.png``, ``iri.png``, ``iso8608.png``."""
+    """Reads the log at ``path``, checks it (:func:`check_log`), measures
+    it and writes into the folder ``out``: ``profile.erd``,
+    ``profile.csv``, ``profile.crg`` (a straight road ``crg_width`` m
+    wide), ``iri.csv`` (per ``segment`` m), ``summary.txt`` and plots
+    ``profile.png``, ``iri.png``, ``iso8608.png``.
+
+    Everything is computed before anything is written, and the files are
+    written into a temporary folder that replaces ``out`` whole only when
+    complete: a failing run leaves an earlier run's results as they were.
+    ``out`` must be new or hold only such results. Each warning (also in
+    ``summary.txt``) goes to ``on_warning(message)``, by default
+    :func:`warnings.warn` with :class:`LogWarning`.
+    """
     import matplotlib.pyplot as plt
 
     from . import iso8608, profile_io
+    from ._io import staged_folder
     from .iri import iri
     from .plotting import plot_iri, plot_road
 
-    log = read_log(path, columns)
-    profile = measure_log(log, algorithm)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    segment = _checks.positive("segment", segment)
+    crg_width = _checks.positive("crg_width", crg_width)
+    cols = columns or LogColumns()
+    alg = algorithm or MeasuringAlgorithm(cutoff_wavelength=IRI_CUTOFF_M)
+    warn = on_warning or _default_warning
+    out = _output_folder(out)
+    log = read_log(path, cols)
+    for note in log.warnings:
+        warn(note)  # now: a refusal below must not hide it
+    profile = measure_log(log, alg)
+    stats = check_log(log, cols, checks)
+    for note in stats.warnings[len(log.warnings):]:
+        warn(note)
     roughness = iri(profile, segment=segment, name=log.name)
     try:
         cls = iso8608.classify(profile)
@@ -172,32 +509,39 @@ def process_log(
         cls_note = (f"ISO 8608 class {cls.road_class}: Gd(n0) = {cls.gd_n0 * 1e6:.1f}e-6 m^3, "
                     f"waviness {cls.waviness:.2f}")
     profiles = profile_io.ProfileSet.from_profiles(profile, names=["measured"])
-    written = []
-    for name, writer in (("profile.erd", profile_io.write_erd), ("profile.csv", profile_io.write_csv)):
-        writer(out / name, profiles)
-        written.append(out / name)
-    # One track is level across the road, so a coarse lateral step suffices.
-    profile_io.write_crg(out / "profile.crg", profiles, width=crg_width, dv=crg_width / 12,
-                         comment=f"rpms measure {Path(path).name}")
-    written.append(out / "profile.crg")
-    roughness.to_pandas().to_csv(out / "iri.csv", index=False)
-    written.append(out / "iri.csv")
-    figures = {"profile.png": plot_road(profile.to_road()), "iri.png": plot_iri(roughness)}
-    if cls is not None:
-        figures["iso8608.png"] = cls.plot()
-    for name, fig in figures.items():
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        written.append(out / name)
-    alg = algorithm or MeasuringAlgorithm(cutoff_wavelength=IRI_CUTOFF_M)
     lines = [
         f"log          {Path(path)} ({log.n} samples)",
+        *stats.summary_lines(),
         f"profile      {profile.length:.2f} m at {profile.dx * 100:g} cm, high-pass cut-off "
         f"{alg.cutoff_wavelength:g} m, rms {np.std(profile.elevation) * 1e3:.2f} mm",
         f"IRI          {roughness.iri:.3f} m/km overall; per {segment:g} m: "
         + ", ".join(f"{v:.3f}" for v in roughness.segment_iri),
         cls_note,
+        *(f"WARNING      {note}" for note in stats.warnings),
     ]
-    (out / "summary.txt").write_text("\n".join(lines) + "\n")
-    written.append(out / "summary.txt")
-    return LogResult(profile, roughness, cls, written)
+    writers = {
+        "profile.erd": lambda p: profile_io.write_erd(p, profiles),
+        "profile.csv": lambda p: profile_io.write_csv(p, profiles),
+        # One track is level across the road, so a coarse lateral step suffices.
+        "profile.crg": lambda p: profile_io.write_crg(p, profiles, width=crg_width, dv=crg_width / 12,
+                                                      comment=f"rpms measure {Path(path).name}"),
+        "iri.csv": lambda p: roughness.to_pandas().to_csv(p, index=False),
+    }
+    figures = {"profile.png": lambda: plot_road(profile.to_road()), "iri.png": lambda: plot_iri(roughness)}
+    if cls is not None:
+        figures["iso8608.png"] = cls.plot
+    written = []
+    with staged_folder(out) as stage:
+        for name, write in writers.items():
+            write(stage / name)
+            written.append(name)
+        for name, draw in figures.items():
+            fig = draw()
+            try:
+                fig.savefig(stage / name, dpi=110)
+            finally:
+                plt.close(fig)
+            written.append(name)
+        (stage / "summary.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
+        written.append("summary.txt")
+    return LogResult(profile, roughness, cls, [out / name for name in written], stats)
