@@ -111,3 +111,143 @@ def test_iri_classify_and_convert_commands(tmp_path, capsys):
     assert main(["convert", str(erd), str(tmp_path / "road.crg"), "--width", "2.0"]) == 0
     assert main(["iri", str(src), "--channel", "right"]) == 2
     assert "channel" in capsys.readouterr().err
+
+
+# ------------------------------------------- a failing run keeps the last one
+def folder_bytes(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def no_staging_left(folder: Path) -> bool:
+    return not [p for p in folder.parent.iterdir() if p.name.startswith(f".{folder.name}.")]
+
+
+@pytest.fixture
+def first_run(tmp_path, capsys):
+    out = tmp_path / "log"
+    assert main(["measure", str(EXAMPLE / "example_run.csv"), "--out", str(out)]) == 0
+    capsys.readouterr()
+    return out, folder_bytes(out)
+
+
+def test_a_failing_measure_leaves_the_earlier_run_byte_identical(first_run, tmp_path, capsys):
+    out, before = first_run
+    assert set(before) == {"profile.erd", "profile.csv", "profile.crg", "iri.csv", "summary.txt",
+                           "profile.png", "iri.png", "iso8608.png"}
+    failing = [
+        ["--laser-column", "height"],                   # no such column
+        ["--acc-unit", "g"],                            # refused by the checks
+        ["--crg-width", "0"],                           # used to fail after the ERD and CSV were replaced
+        ["--segment", "-5"],
+    ]
+    for extra in failing:
+        assert main(["measure", str(EXAMPLE / "example_run.csv"), "--out", str(out), *extra]) == 2, extra
+        assert capsys.readouterr().err.startswith("rpms: error: "), extra
+        assert folder_bytes(out) == before, extra
+        assert no_staging_left(out)
+
+
+def test_a_failure_mid_write_leaves_the_earlier_run_byte_identical(first_run, monkeypatch, capsys):
+    out, before = first_run
+    from rpms import profile_io
+
+    def disk_full(path, *args, **kw):
+        Path(path).write_text("half a CRG")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(profile_io, "write_crg", disk_full)
+    assert main(["measure", str(EXAMPLE / "example_run.csv"), "--out", str(out), "--segment", "50"]) == 2
+    assert "No space left on device" in capsys.readouterr().err
+    assert folder_bytes(out) == before
+    assert no_staging_left(out)
+
+
+def test_a_new_run_replaces_the_folder_whole(first_run, monkeypatch):
+    out, before = first_run
+    from rpms import iso8608
+
+    def too_short(profile, **kw):
+        raise ValueError("profile: too short or too coarse for the band")
+
+    # A run that cannot be classified writes no iso8608.png ...
+    monkeypatch.setattr(iso8608, "classify", too_short)
+    assert main(["measure", str(EXAMPLE / "example_run.csv"), "--out", str(out), "--segment", "50"]) == 0
+    after = folder_bytes(out)
+    # ... and the earlier run's plot does not outlive it beside the new results.
+    assert set(before) - set(after) == {"iso8608.png"}
+    assert b"not classified: profile: too short" in after["summary.txt"]
+    assert len(pd.read_csv(out / "iri.csv")) == 3
+    assert no_staging_left(out)
+
+
+def test_measure_refuses_a_folder_holding_other_files(tmp_path, capsys):
+    out = tmp_path / "data"
+    out.mkdir()
+    (out / "run.csv").write_bytes((EXAMPLE / "example_run.csv").read_bytes())
+    assert main(["measure", str(out / "run.csv"), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "out: " in err and "holds files rpms measure does not write (run.csv)" in err
+    assert sorted(p.name for p in out.iterdir()) == ["run.csv"]
+
+
+# ------------------------------------------------- no NaN from the toolkit
+@pytest.fixture
+def profile_file(tmp_path):
+    from rpms.profile_io import ProfileSet, write_profile
+
+    road = rpms.Road.iso8608("C", length=150.0, dx=0.01, seed=3)
+    path = tmp_path / "road.csv"
+    write_profile(path, ProfileSet.from_profiles(rpms.Profile(road.distance, road.elevation), names=["left"]))
+    return path
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--dx", "100"], "dx: a sample interval of 100 m is too coarse for IRI"),
+    (["--dx", "20"], "dx: a sample interval of 20 m is too coarse for IRI"),
+    (["--dx", "1000"], "dx: 1000 m leaves 1 sample of the 150 m profile"),
+])
+def test_iri_refuses_a_resampling_that_leaves_no_iri(profile_file, capsys, args, message):
+    assert main(["iri", str(profile_file), *args]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and f"rpms: error: {message}" in captured.err
+    assert "nan" not in (captured.out + captured.err).lower()
+
+
+def test_iri_refuses_a_profile_shorter_than_its_initialisation(tmp_path, capsys):
+    from rpms.profile_io import ProfileSet, write_profile
+
+    road = rpms.Road.iso8608("C", length=8.0, dx=0.01, seed=3)
+    path = tmp_path / "short.erd"
+    write_profile(path, ProfileSet.from_profiles(rpms.Profile(road.distance, road.elevation), names=["left"]))
+    assert main(["iri", str(path)]) == 2
+    assert "IRI needs more than 11 m of profile" in capsys.readouterr().err
+
+
+def test_classify_refuses_a_flat_profile(tmp_path, capsys):
+    from rpms.profile_io import ProfileSet, write_profile
+
+    d = np.arange(0.0, 300.0, 0.05)
+    path = tmp_path / "level.csv"
+    write_profile(path, ProfileSet(d, {"left": np.full(d.size, 0.3), "right": 0.02 * d}))
+    assert main(["classify", str(path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == "" and "rpms: error: profile: flat" in captured.err
+
+
+def test_every_toolkit_option_has_help_with_units_and_each_command_an_example():
+    import argparse
+
+    from rpms.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    for name in ("measure", "iri", "classify", "convert"):
+        parser = sub.choices[name]
+        assert f"example: rpms {name} " in (parser.epilog or ""), name
+        for action in parser._actions:
+            if action.dest != "help":
+                assert action.help, (name, action.dest)
+    helps = {a.dest: a.help for a in sub.choices["measure"]._actions}
+    for dest, unit in (("cutoff", ", m"), ("segment", ", m"), ("crg_width", ", m"), ("speed_range", "km/h"),
+                       ("laser_max_slope", "m/m")):
+        assert unit in helps[dest], dest
+    assert "example: rpms measure examples/logs/example_run.csv --out out/log" in sub.choices["measure"].epilog

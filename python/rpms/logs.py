@@ -331,7 +331,7 @@ def _check_specific_force(log: SensorLog, cols: LogColumns, checks: LogChecks) -
               f"Check the acceleration column {cols.acceleration!r}, its unit ({option('acceleration', 'unit')}) "
               "and the sensor's mounting (a negative mean: mounted upside down)")
     raise ValueError(
-        f"acceleration_unit: the mean accelerometer reading is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a "
+        f"{'acceleration_unit' if hints else 'acceleration'}: the mean accelerometer reading is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a "
         f"vertical accelerometer on a road vehicle reads {lo:g} to {hi:g} g on average. {advice}"
     )
 
