@@ -107,3 +107,29 @@ def test_iri_input_checks():
         rpms.iri(z, dx=0.01)
     with pytest.raises(ValueError, match="right"):
         rpms.mri(rpms.Road.flat(50.0), rpms.Road.flat(60.0))
+
+
+def test_iri_refuses_a_sample_interval_too_coarse_for_the_wheel_hop():
+    from rpms.iri import K1, K2, MAX_DX, MU, SPEED
+
+    # Half the wavelength of the wheel hop (sqrt((K1 + K2) / MU) rad/s) at 80 km/h.
+    assert MAX_DX == pytest.approx(np.pi * SPEED / np.sqrt((K1 + K2) / MU))
+    assert 1.0 < MAX_DX < 1.02
+    road = rpms.Road.iso8608("C", length=300.0, dx=0.01, seed=2)
+    fine = rpms.iri(road).iri
+    # At the limit the index still holds; at 20 m (which used to give 0.08
+    # m/km here) and 100 m (which gave NaN) it is refused.
+    k = int(MAX_DX / 0.01)
+    assert rpms.iri((road.distance[::k], road.elevation[::k])).iri == pytest.approx(fine, rel=0.35)
+    for step in (2.0, 20.0, 100.0):
+        k = int(round(step / 0.01))
+        with pytest.raises(ValueError, match=rf"^profile: a sample interval of {step:g} m is too coarse"):
+            rpms.iri((road.distance[::k], road.elevation[::k]))
+        with pytest.raises(ValueError, match=r"^dx: a sample interval"):
+            rpms.iri(road.elevation[::k], dx=step)
+
+
+def test_iri_refuses_elevations_that_overflow_it():
+    d = np.arange(0.0, 100.0, 0.1)
+    with pytest.raises(ValueError, match=r"^profile: the IRI overflows"):
+        rpms.iri((d, 1e305 * np.sin(d)))

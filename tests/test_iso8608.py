@@ -275,3 +275,20 @@ def test_plot_returns_figure_with_class_labels_and_does_not_show(base_roads, mon
     plt.close(fig2)
     with pytest.raises(TypeError, match="^result:"):
         plot_classification(base_roads[0])
+
+
+@pytest.mark.parametrize("shape", ["level", "offset", "grade"])
+def test_a_flat_profile_is_refused_not_classed_a(shape):
+    d = np.arange(0.0, 300.0, 0.05)
+    # An offset or a constant grade leaves only float rounding after the
+    # detrend, which used to fit as class A with Gd(n0) ~ 1e-33 m^3.
+    z = {"level": np.zeros(d.size), "offset": np.full(d.size, 0.3), "grade": 0.02 * d + 120.0}[shape]
+    with pytest.raises(ValueError, match=r"^profile: flat"):
+        classify((d, z))
+
+
+def test_a_very_smooth_profile_is_still_classed():
+    road = Road.iso8608("A", length=300.0, dx=0.05, seed=1)
+    # Smoother than any road, yet far above rounding: a class, not a refusal.
+    tiny = classify((road.distance, 1e-4 * road.elevation + 50.0))
+    assert tiny.road_class == "A" and np.isfinite(tiny.gd_n0)

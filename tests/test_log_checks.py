@@ -169,7 +169,7 @@ def test_a_lost_laser_digit_is_reported_as_two_jumps_with_their_position(tmp_pat
     log = write(tmp_path / "digit.csv", lose_digit(lines, 113))
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 0
-    assert re.search(r"WARNING: laser: 2 laser jump\(s\) .* \(slope 1 m/m, --laser-max-slope; body 0\.5 m/s\) "
+    assert re.search(r"WARNING: laser: 2 laser jump\(s\) .* \(road slope 1 m/m: laser_max_slope, --laser-max-slope; body 0\.5 m/s\) "
                      r"at 1\.11, 1\.12 m; the largest is 2\d\d\.\d mm", err)
     summary = (tmp_path / "out" / "summary.txt").read_text()
     assert "laser jumps  2" in summary and "WARNING      laser: 2 laser jump(s)" in summary
@@ -185,8 +185,8 @@ def test_many_laser_jumps_are_refused_naming_the_option(tmp_path, capsys):
     log = write(tmp_path / "digits.csv", lines)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert re.search(r"error: laser: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than "
-                     r"--laser-max-jump-share 0\.001 of the steps", err)
+    assert re.search(r"error: laser: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than the 0\.001 of "
+                     r"the steps allowed \(laser_max_jump_share, --laser-max-jump-share\)", err)
     # The bound is an option: a looser share lets the log through, with the warning.
     code, _, err = run(capsys, log, tmp_path / "out", "--laser-max-jump-share", "0.01")
     assert code == 0 and "WARNING: laser: 40 laser jump(s)" in err
@@ -220,3 +220,14 @@ def test_checks_use_the_columns_units(tmp_path):
     assert stats.speed_kmh[1] == pytest.approx(60.0, rel=1e-9)
     assert stats.mean_acceleration == pytest.approx(log.acc_mps2.mean(), rel=1e-12)
     assert stats.warnings == ()
+
+
+def test_a_time_glitch_is_warned_of_by_the_per_sample_speed(tmp_path):
+    lines = example_lines()
+    assert lines[1000].startswith("0.599400,9.9900,")
+    lines[1000] = lines[1000].replace("0.599400,", "0.599900,", 1)  # 1.1 ms then 0.1 ms for 1 cm each
+    log = read_log(write(tmp_path / "glitch.csv", lines))
+    stats = check_log(log)
+    assert stats.speed_kmh == pytest.approx((32.727, 60.0, 360.0), rel=1e-3)
+    assert stats.warnings == ("speed: the per-sample speed (from time and distance) runs from 32.7 to 360 km/h, "
+                              "leaving 1 to 200 km/h at places: a stop, a missed encoder pulse or a time glitch",)

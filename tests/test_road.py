@@ -129,6 +129,26 @@ def test_malformed_csv_names_the_line(tmp_path):
         Road.from_csv(bad, elevation_unit="furlong")
 
 
+def test_from_csv_reads_units_from_the_one_unit_table(tmp_path):
+    from rpms import logs, profile_io, units
+    from rpms.sensors import G
+
+    path = tmp_path / "imperial.csv"
+    path.write_text("x_mi,z [in]\n0,0\n0.5,2\n1,-1\n")
+    # Miles and inches were unknown to Road.from_csv, known to the other readers.
+    r = Road.from_csv(path, distance_unit="mi", elevation_unit="inches")
+    np.testing.assert_allclose(r.distance, [0, 804.672, 1609.344])
+    np.testing.assert_allclose(r.elevation, [0, 0.0508, -0.0254])
+    p = profile_io.read_csv(path)
+    np.testing.assert_allclose(p.channel("z").elevation, r.elevation, rtol=0, atol=1e-15)
+    with pytest.raises(ValueError, match="^elevation_unit: unknown unit 'km'; expected one of m, mm, in, ft"):
+        Road.from_csv(path, elevation_unit="km")
+    # One table: the log columns and gravity come from it, not from copies.
+    assert logs.UNITS["laser"] is units.UNITS["elevation"] and logs.UNITS["distance"] is units.UNITS["distance"]
+    assert units.UNITS["acceleration"]["g"] == G
+    assert logs.LogColumns(acceleration_unit="G", distance_unit="Feet").scale("distance") == 0.3048
+
+
 def test_user_profile_drives_the_simulation(tmp_path):
     s = np.linspace(0.0, 30.0, 3001)
     z = 0.01 * np.sin(2 * np.pi * s / 3.0)

@@ -19,7 +19,7 @@ import numpy as np
 
 import rpms
 from rpms.measurement import sensor_truth
-from rpms.sensors import Accelerometer, DistanceEncoder, LaserSensor, Sensors
+from rpms.sensors import G, Accelerometer, DistanceEncoder, LaserSensor, Sensors
 
 HERE = Path(__file__).resolve().parent
 LENGTH_M = 150.0
@@ -28,7 +28,7 @@ SPEED_KMH = 60.0
 #: A calibrated profiler: errors fixed at plausible values, so the log is
 #: one concrete run (drawn terms would be just as possible).
 SENSORS = Sensors(
-    accelerometer=Accelerometer(scale_error=0.005, bias=0.05, noise_sd=0.0196, full_scale=2 * 9.80665, resolution=1e-3),
+    accelerometer=Accelerometer(scale_error=0.005, bias=0.05, noise_sd=0.0196, full_scale=2 * G, resolution=1e-3),
     laser=LaserSensor(scale_error=0.002, noise_sd=5e-5, resolution=1e-5),
     encoder=DistanceEncoder(scale_error=0.0),
 )

@@ -6,6 +6,14 @@ A log is a CSV file with a header row. The columns are chosen by name
 (:class:`LogColumns`) with their units; any two of time, distance and speed
 give the sampling (distance from the encoder is best; speed with time is
 integrated). Everything inside is SI: s, m, m/s, m/s^2.
+
+Real logs go wrong in ways that still measure: acceleration logged in g,
+time in ms, a file cut off mid-line, a laser digit lost. :func:`check_log`
+refuses what no road run can give (a mean reading far from 1 g, a speed
+outside 1 to 200 km/h, many laser jumps) naming the unit or option to
+fix, and warns of the rest; :func:`read_log` drops a cut-off last line
+with a warning. :func:`process_log` (``rpms measure``) writes its outputs
+into a temporary folder swapped in whole.
 """
 
 from __future__ import annotations
@@ -330,9 +338,10 @@ def _check_specific_force(log: SensorLog, cols: LogColumns, checks: LogChecks) -
     advice = (f"The log looks to be in other units: pass {' or '.join(hints)}" if hints else
               f"Check the acceleration column {cols.acceleration!r}, its unit ({option('acceleration', 'unit')}) "
               "and the sensor's mounting (a negative mean: mounted upside down)")
+    name = "acceleration_unit" if hints else "acceleration"
     raise ValueError(
-        f"{'acceleration_unit' if hints else 'acceleration'}: the mean accelerometer reading is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a "
-        f"vertical accelerometer on a road vehicle reads {lo:g} to {hi:g} g on average. {advice}"
+        f"{name}: the mean accelerometer reading is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a vertical "
+        f"accelerometer on a road vehicle reads {lo:g} to {hi:g} g on average. {advice}"
     )
 
 
@@ -387,8 +396,8 @@ def _jumps_text(log: SensorLog, s, jumps: np.ndarray, checks: LogChecks) -> str:
     shown = ", ".join(f"{s[k]:.2f}" for k in jumps[:8]) + (", ..." if jumps.size > 8 else "")
     steps = np.abs(log.laser[jumps] - log.laser[jumps - 1])
     return (f"{jumps.size} laser jump(s) ({100 * jumps.size / (log.n - 1):.3g} % of the steps) faster than the "
-            f"road and the body can move the reading (slope {checks.laser_max_slope:g} m/m, "
-            f"--laser-max-slope; body {checks.body_max_speed:g} m/s) at {shown} m; the largest is "
+            f"road and the body can move the reading (road slope {checks.laser_max_slope:g} m/m: "
+            f"laser_max_slope, --laser-max-slope; body {checks.body_max_speed:g} m/s) at {shown} m; the largest is "
             f"{steps.max() * 1e3:.1f} mm. A lost digit or a dropout is measured as a bump")
 
 
@@ -407,12 +416,13 @@ def check_log(log: SensorLog, columns: LogColumns | None = None, checks: LogChec
     notes = list(log.warnings)
     lo, hi = checks.speed_kmh
     if speed[0] < lo or speed[2] > hi:
-        notes.append(f"speed: the per-sample speed leaves {lo:g} to {hi:g} km/h ({speed[0]:.3g} to "
-                     f"{speed[2]:.3g} km/h); check the time and distance columns where it does")
+        notes.append(f"speed: the per-sample speed ({source}) runs from {speed[0]:.3g} to {speed[2]:.3g} km/h, "
+                     f"leaving {lo:g} to {hi:g} km/h at places: a stop, a missed encoder pulse or a time glitch")
     jumps = _laser_jumps(log, checks, t, s)
     if jumps.size > checks.laser_max_jump_share * (log.n - 1):
-        raise ValueError(f"laser: {_jumps_text(log, s, jumps, checks)}. That is more than "
-                         f"--laser-max-jump-share {checks.laser_max_jump_share:g} of the steps: check the "
+        raise ValueError(f"laser: {_jumps_text(log, s, jumps, checks)}. That is more than the "
+                         f"{checks.laser_max_jump_share:g} of the steps allowed (laser_max_jump_share, "
+                         f"--laser-max-jump-share): check the "
                          f"laser column {cols.laser!r} and its unit ({option('laser', 'unit')})")
     if jumps.size:
         notes.append(f"laser: {_jumps_text(log, s, jumps, checks)}")
