@@ -201,7 +201,7 @@ def _log_checks(args):
     return LogChecks(**changes)
 
 
-def _warn(message: str) -> None:
+def _log_warning(message: str) -> None:
     print(f"rpms: WARNING: {message}", file=sys.stderr)
 
 
@@ -211,7 +211,7 @@ def cmd_measure(args) -> int:
 
     alg = MeasuringAlgorithm(cutoff_wavelength=args.cutoff if args.cutoff is not None else IRI_CUTOFF_M)
     res = process_log(args.log, args.out, columns=_log_columns(args), algorithm=alg, checks=_log_checks(args),
-                      segment=args.segment, crg_width=args.crg_width, on_warning=_warn)
+                      segment=args.segment, crg_width=args.crg_width, on_warning=_log_warning)
     print((Path(args.out) / "summary.txt").read_text(encoding="utf-8"), end="")
     print("wrote " + ", ".join(str(p) for p in res.written))
     return 0
@@ -359,7 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "last line), measures the profile and writes profile.erd/.csv/.crg, iri.csv, three plots "
                     "and summary.txt into OUT, replacing OUT whole only when everything is written.",
         epilog="example: rpms measure examples/logs/example_run.csv --out out/log\n"
-               "         rpms measure run.csv --out out/run --acc-unit g --time-unit ms",
+               "         rpms measure run.csv --out out/run --acc-unit g --time-unit ms --laser-max-slope 2",
         formatter_class=argparse.RawDescriptionHelpFormatter)
     me.add_argument("log", help="CSV log with a header row (default columns time_s, distance_m, speed_kmh, "
                                 "acc_mps2, laser_mm: see rpms.logs.LogColumns)")
@@ -401,7 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     cl = sub.add_parser("classify", help="ISO 8608 class of a profile file (.erd, .csv, .crg)",
                         description="ISO 8608 class of each channel from its displacement PSD (Welch, "
                                     "octave bands 0.011 to 2.83 cycles/m).",
-                        epilog="example: rpms classify out/log/profile.erd --plot out/log/psd.png")
+                        epilog="example: rpms classify out/log/profile.erd --plot out/psd.png")
     cl.add_argument("file", help="profile file: .erd, .csv or .crg (with rpms track lines)")
     cl.add_argument("--channel", help="only this channel (default: every channel)")
     cl.add_argument("--plot", help="save the PSD (m^3 against cycles/m) with the class bands to this PNG")
@@ -409,7 +409,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     cv = sub.add_parser("convert", help="convert a profile file between .erd, .csv and .crg",
                         description="Converts a profile file; the formats follow the suffixes.",
-                        epilog="example: rpms convert out/log/profile.erd out/log/profile_ft.csv")
+                        epilog="example: rpms convert out/log/profile.erd out/road.crg --width 3.5")
     cv.add_argument("input", help="profile file to read: .erd, .csv or .crg")
     cv.add_argument("output", help="profile file to write: .erd, .csv or .crg (written atomically)")
     cv.add_argument("--width", type=float, default=3.0, help="road width for .crg output, m (default 3)")

@@ -355,8 +355,9 @@ def _check_speed(log: SensorLog, cols: LogColumns, checks: LogChecks, t, s, v) -
     makes a 60 km/h run crawl at 0.06 km/h; a distance in ft read as m
     makes it 3.3 times faster."""
     lo, hi = checks.speed_kmh
-    mean = float((s[-1] - s[0]) / (t[-1] - t[0])) * 3.6
-    stats = (float(np.min(v)) * 3.6, mean, float(np.max(v)) * 3.6)
+    kmh = units.UNITS["speed"]["km/h"]
+    mean = float((s[-1] - s[0]) / (t[-1] - t[0])) / kmh
+    stats = (float(np.min(v)) / kmh, mean, float(np.max(v)) / kmh)
     if lo <= mean <= hi:
         return stats
     good = lambda kmh: lo <= kmh <= hi  # noqa: E731
