@@ -216,7 +216,7 @@ def test_checks_use_the_columns_units(tmp_path):
                   "h": log.laser_mm / 25.4}).to_csv(path, index=False)
     cols = LogColumns(time="t", time_unit="ms", distance="x", distance_unit="ft", acceleration="a",
                       acceleration_unit="g", laser="h", laser_unit="in", speed=None)
-    stats = check_log(read_log(path, cols), cols)
+    stats = check_log(read_log(path, cols))
     assert stats.speed_kmh[1] == pytest.approx(60.0, rel=1e-9)
     assert stats.mean_acceleration == pytest.approx(log.acc_mps2.mean(), rel=1e-12)
     assert stats.warnings == ()

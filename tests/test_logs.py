@@ -132,8 +132,10 @@ def first_run(tmp_path, capsys):
 
 def test_a_failing_measure_leaves_the_earlier_run_byte_identical(first_run, tmp_path, capsys):
     out, before = first_run
-    assert set(before) == {"profile.erd", "profile.csv", "profile.crg", "iri.csv", "summary.txt",
-                           "profile.png", "iri.png", "iso8608.png"}
+    from rpms.logs import OUTPUTS
+
+    assert set(before) == set(OUTPUTS) == {"profile.erd", "profile.csv", "profile.crg", "iri.csv",
+                                           "summary.txt", "profile.png", "iri.png", "iso8608.png"}
     failing = [
         ["--laser-column", "height"],                   # no such column
         ["--acc-unit", "g"],                            # refused by the checks

@@ -402,19 +402,20 @@ def _jumps_text(log: SensorLog, s, jumps: np.ndarray, checks: LogChecks) -> str:
             f"{steps.max() * 1e3:.1f} mm. A lost digit or a dropout is measured as a bump")
 
 
-def check_log(log: SensorLog, columns: LogColumns | None = None, checks: LogChecks | None = None) -> LogStats:
+def check_log(log: SensorLog, checks: LogChecks | None = None) -> LogStats:
     """Plausibility checks of a real log (:class:`LogChecks` gives the
     bounds): the mean accelerometer reading against g
     (:func:`_check_specific_force`), the implied speed
     (:func:`_check_speed`) and laser jumps (:func:`_laser_jumps`).
-    Refusals raise ValueError naming the unit or option to fix; what is
-    only suspect is in :attr:`LogStats.warnings`, after the log's own."""
-    cols = columns or LogColumns()
+    Refusals raise ValueError naming the unit (of the columns the log was
+    read with) or the option to fix; what is only suspect is in
+    :attr:`LogStats.warnings`."""
+    cols = LogColumns(**log.source) if log.source else LogColumns()
     checks = checks or LogChecks()
     mean_acc = _check_specific_force(log, cols, checks)
     t, s, v, source = _sampling(log)
     speed = _check_speed(log, cols, checks, t, s, v)
-    notes = list(log.warnings)
+    notes = []
     lo, hi = checks.speed_kmh
     if speed[0] < lo or speed[2] > hi:
         notes.append(f"speed: the per-sample speed ({source}) runs from {speed[0]:.3g} to {speed[2]:.3g} km/h, "
@@ -434,17 +435,15 @@ def check_log(log: SensorLog, columns: LogColumns | None = None, checks: LogChec
 @dataclass(frozen=True)
 class LogResult:
     """What :func:`process_log` found: the profile, its IRI and class, the
-    log's checks, and the files it wrote."""
+    files it wrote, the log's checks, and every warning (the log's when
+    read, then the checks')."""
 
     profile: Profile
     iri: object
     classification: object
     written: list[Path]
     stats: LogStats | None = None
-
-    @property
-    def warnings(self) -> tuple[str, ...]:
-        return () if self.stats is None else self.stats.warnings
+    warnings: tuple[str, ...] = ()
 
 
 def _default_warning(message: str) -> None:
@@ -507,9 +506,10 @@ def process_log(
     for note in log.warnings:
         warn(note)  # now: a refusal below must not hide it
     profile = measure_log(log, alg)
-    stats = check_log(log, cols, checks)
-    for note in stats.warnings[len(log.warnings):]:
+    stats = check_log(log, checks)
+    for note in stats.warnings:
         warn(note)
+    notes = log.warnings + stats.warnings
     roughness = iri(profile, segment=segment, name=log.name)
     try:
         cls = iso8608.classify(profile)
@@ -528,7 +528,7 @@ def process_log(
         f"IRI          {roughness.iri:.3f} m/km overall; per {segment:g} m: "
         + ", ".join(f"{v:.3f}" for v in roughness.segment_iri),
         cls_note,
-        *(f"WARNING      {note}" for note in stats.warnings),
+        *(f"WARNING      {note}" for note in notes),
     ]
     writers = {
         "profile.erd": lambda p: profile_io.write_erd(p, profiles),
@@ -555,4 +555,4 @@ def process_log(
             written.append(name)
         (stage / "summary.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
         written.append("summary.txt")
-    return LogResult(profile, roughness, cls, [out / name for name in written], stats)
+    return LogResult(profile, roughness, cls, [out / name for name in written], stats, notes)
