@@ -156,3 +156,45 @@ def test_max_stable_step_is_the_rk4_stability_limit():
     assert gain(lam * h * 1.001).max() > 1.0
     # About 2.5 to 2.8 over |lambda|max, as the RK4 stability region says.
     assert 2.5 < h * np.abs(lam).max() < 2.85
+
+
+# ------------------------------------------------- vehicles describe themselves
+@pytest.mark.parametrize("kind", sorted(rpms.vehicles.MODELS))
+def test_each_model_describes_its_wheels_body_and_tracks_consistently_with_the_core(kind):
+    car = rpms.vehicles.MODELS[kind].paper()
+    assert car.model_kind == kind
+    assert len(car.wheel_names) == len(car.wheel_lags) == car.n_wheels == len(car.wheel_tracks)
+    assert set(car.wheel_tracks) <= set(car.tracks)
+    assert car.body_dof in car.dof_names and car.front_axle_dof in car.dof_names
+    # The front axle's wheel is the leading one (lag 0).
+    assert car.wheel_lags[0] == 0.0
+    assert len(car.track_laterals) == len(car.tracks)
+    assert car.is_linear and car.nonlinear_effects == ()
+
+
+def test_sensor_lever_arm_defaults_to_the_front_axle_and_is_zero_without_pitch():
+    half, full, quarter = rpms.HalfCar.paper(), rpms.FullCar.paper(), rpms.QuarterCar.paper()
+    assert half.sensor_lever_arm() == half.a == half.front_axle_position
+    assert full.sensor_lever_arm(0.2) == 0.2
+    assert quarter.sensor_lever_arm() == 0.0 and quarter.sensor_lever_arm(0.5) == 0.0
+    assert quarter.front_axle_position == 0.0 and not quarter.pitches
+    assert rpms.QuarterCar.paper() == rpms.QuarterCar.paper_front()
+
+
+def test_full_car_track_laterals_follow_its_front_track_width():
+    car = rpms.FullCar(track_front=1.6)
+    assert car.track_laterals == (0.8, -0.8)
+    assert car.tracks == ("left", "right")
+
+
+@pytest.mark.parametrize("changes, effects", [
+    ({}, ()),
+    ({"lift_off": True}, ("lift_off",)),
+    ({"bump_gap": 0.02}, ()),  # a gap without a stop stiffness changes nothing
+    ({"bump_gap": 0.02, "bump_stiffness": 5e4, "damper_quadratic": 0.5}, ("bump_stiffness", "damper_quadratic")),
+])
+def test_full_car_nonlinear_effects_agree_with_the_core(changes, effects):
+    car = rpms.FullCar(**changes)
+    assert car.nonlinear_effects == effects
+    assert car.is_linear == bool(car._core_model.is_linear) == (effects == ())
+    assert car.linear_part().is_linear

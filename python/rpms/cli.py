@@ -13,13 +13,12 @@ import numpy as np
 
 from .road import ISO_8608_GD_N0, Road
 from .simulation import METHODS, simulate
-from .vehicles import FullCar, HalfCar, QuarterCar
-
-VEHICLES = {"half": HalfCar.paper, "quarter": QuarterCar.paper_front, "full": FullCar.paper}
+from .vehicles import MODELS
 
 
 def _vehicle(name: str):
-    return VEHICLES[name]()
+    """The paper preset of the model kind ``name``."""
+    return MODELS[name].paper()
 
 
 def _road(args, lead: float) -> Road:
@@ -52,7 +51,7 @@ def cmd_simulate(args) -> int:
     t0 = time.perf_counter()
     res = simulate(vehicle, road, args.speed, method=args.method, dx=args.dx)
     elapsed = time.perf_counter() - t0
-    body = next(b for b in ("x3", "xs", "zs") if b in vehicle.state_names)
+    body = vehicle.body_dof
     body_dof = vehicle.dof_names.index(body)
     acc = res.accelerations[:, body_dof]
     print(f"vehicle      {type(vehicle).__name__} (paper preset: {args.vehicle})")
@@ -280,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("simulate", help="drive the paper's car over a road and save a plot")
-    s.add_argument("--vehicle", choices=sorted(VEHICLES), default="half")
+    s.add_argument("--vehicle", choices=sorted(MODELS), default="half")
     s.add_argument("--road", choices=["iso8608", "bump", "obstacle", "file"], default="iso8608")
     s.add_argument("--road-class", choices=sorted(ISO_8608_GD_N0), default="C")
     s.add_argument("--road-file", help="CSV with distance_m, elevation_m columns (with --road file)")
@@ -318,7 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("checks", help="bounce and block tests of a sensor set")
     c.add_argument("--sensors", choices=sorted(SENSOR_PRESETS), default="paper")
-    c.add_argument("--vehicle", choices=sorted(VEHICLES), default="half")
+    c.add_argument("--vehicle", choices=sorted(MODELS), default="half")
     c.add_argument("--force", type=float, default=300.0, help="bounce force amplitude, N (default 300)")
     c.add_argument("--speed", type=float, default=10.0, help="encoder speed, km/h (default 10)")
     c.add_argument("--tolerance", type=float, default=0.1, help="bounce pass limit, mm (default 0.1)")
@@ -361,7 +360,7 @@ def build_parser() -> argparse.ArgumentParser:
     cv.set_defaults(func=cmd_convert)
 
     m = sub.add_parser("modes", help="print natural frequencies and damping ratios")
-    m.add_argument("--vehicle", choices=sorted(VEHICLES), default="half")
+    m.add_argument("--vehicle", choices=sorted(MODELS), default="half")
     m.set_defaults(func=cmd_modes)
     return p
 

@@ -13,10 +13,7 @@ from .measuring import MeasuringAlgorithm, Profile, pitch_corrected
 from .road import Road
 from .sensors import G, Sensors
 from .simulation import SimulationResult, simulate, wheel_tracks
-from .vehicles import FullCar, HalfCar, QuarterCar
-
-#: The full car's two measuring points: over the left and right wheel tracks.
-TRACKS = ("left", "right")
+from .vehicles import Vehicle
 
 
 @dataclass(frozen=True)
@@ -54,9 +51,7 @@ class SensorTruth:
 
 def sensor_offset(vehicle, sensors: Sensors) -> float:
     """Sensor position ahead of the CG, m (default: above the front axle)."""
-    if isinstance(vehicle, QuarterCar):
-        return 0.0
-    return vehicle.a if sensors.position is None else float(sensors.position)
+    return vehicle.sensor_lever_arm(sensors.position)
 
 
 def track_lateral(vehicle, track: str | None, sensors: Sensors | None = None) -> float:
@@ -64,16 +59,16 @@ def track_lateral(vehicle, track: str | None, sensors: Sensors | None = None) ->
     ``track`` ("left" or "right": by default above that front wheel's path,
     else ``sensors.lateral``); 0 for the planar models, which have one
     point."""
-    if not isinstance(vehicle, FullCar):
-        if track is not None:
-            raise ValueError(f"track: only a FullCar has two measuring points, not a {type(vehicle).__name__}")
-        return 0.0
-    if track not in TRACKS:
-        raise ValueError(f"track: expected 'left' or 'right' for a FullCar, got {track!r}")
+    tracks = vehicle.tracks
+    if track not in tracks:
+        if tracks == (None,):
+            raise ValueError(f"track: a {type(vehicle).__name__} has one measuring point; give no track")
+        raise ValueError(f"track: expected one of {tracks} for a {type(vehicle).__name__}, got {track!r}")
+    if track is None:
+        return vehicle.track_laterals[0]
     if sensors is not None and sensors.lateral is not None:
-        return float(sensors.lateral[TRACKS.index(track)])
-    half = 0.5 * vehicle.track_front
-    return half if track == "left" else -half
+        return float(sensors.lateral[tracks.index(track)])
+    return vehicle.track_laterals[tracks.index(track)]
 
 
 def _road_across(vehicle, road, lateral: float) -> tuple[np.ndarray, np.ndarray]:
@@ -82,11 +77,11 @@ def _road_across(vehicle, road, lateral: float) -> tuple[np.ndarray, np.ndarray]
     wheels' paths (+-track/2), linear across between them and constant
     beyond (as rpms.profile_io.write_crg builds a surface)."""
     tracks = wheel_tracks(vehicle, road)
-    if not isinstance(vehicle, FullCar):
+    if len(vehicle.tracks) == 1:
         return tracks[0].distance, tracks[0].elevation
-    half = 0.5 * vehicle.track_front
-    w = float(np.clip((half - lateral) / (2 * half), 0.0, 1.0))
-    left, right = tracks[0], tracks[1]
+    left, right = (tracks[vehicle.wheel_tracks.index(t)] for t in vehicle.tracks)
+    at_left, at_right = vehicle.track_laterals
+    w = float(np.clip((at_left - lateral) / (at_left - at_right), 0.0, 1.0))
     return left.distance, (1 - w) * left.elevation + w * right.elevation
 
 
@@ -99,8 +94,7 @@ def sensor_truth(sim: SimulationResult, sensors: Sensors, track: str | None = No
     vehicle = sim.vehicle
     offset = sensor_offset(vehicle, sensors)
     lateral = track_lateral(vehicle, track, sensors)
-    # The sensor rides (a - offset) behind the front axle.
-    behind_front = vehicle.a - offset if isinstance(vehicle, (HalfCar, FullCar)) else 0.0
+    behind_front = vehicle.front_axle_position - offset
     distance, elevation = _road_across(vehicle, sim.road, lateral)
     where = sim.front_position - behind_front
     if where[0] < distance[0] - 1e-9 or where[-1] > distance[-1] + 1e-9:
@@ -143,7 +137,7 @@ def _reference(algorithm: MeasuringAlgorithm, truth: SensorTruth) -> Profile:
 
 
 def simulate_measurement(
-    vehicle: HalfCar | QuarterCar | FullCar,
+    vehicle: Vehicle,
     road,
     speed_kmh,
     *,
@@ -167,8 +161,9 @@ def simulate_measurement(
     algorithm = algorithm or MeasuringAlgorithm()
     _check_seed(seed, run)
     sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps)
-    if isinstance(vehicle, FullCar):
-        left, right = (_measure(sim, sensors, algorithm, seed, 2 * run + k, track) for k, track in enumerate(TRACKS))
+    if len(vehicle.tracks) == 2:
+        left, right = (_measure(sim, sensors, algorithm, seed, 2 * run + k, track)
+                       for k, track in enumerate(vehicle.tracks))
         return TwoTrackMeasurement(left, right)
     return _measure(sim, sensors, algorithm, seed, run, None)
 

@@ -33,9 +33,7 @@ def plot_simulation(result, ax=None, *, x: str = "distance"):
         raise ValueError(f"x: expected 'distance' or 'time', got {x!r}")
     fig, ax = _axes(ax)
     xs = result.distance if x == "distance" else result.t
-    names = result.state_names
-    body = next(b for b in ("x3", "xs", "zs") if b in names)
-    axle = "z_fl" if "z_fl" in names else names[0]
+    body, axle = result.vehicle.body_dof, result.vehicle.front_axle_dof
     ax.plot(xs, result.front_road * 1e3, lw=0.8, color="0.5", label="road under front wheel")
     ax.plot(xs, result.state(axle) * 1e3, lw=0.8, label=f"front axle ({axle})")
     ax.plot(xs, result.state(body) * 1e3, lw=1.2, label=f"body ({body})")

@@ -10,12 +10,9 @@ import numpy as np
 from . import _checks, _core
 from .road import Road
 from .two_track import TwoTrackRoad
-from .vehicles import FullCar, HalfCar, QuarterCar
+from .vehicles import MODELS, Vehicle
 
 METHODS = ("rk4", "exact")
-
-#: Wheel names per vehicle type, in the order of the road inputs.
-WHEEL_NAMES = {HalfCar: ("front", "rear"), QuarterCar: ("wheel",), FullCar: ("fl", "fr", "rl", "rr")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,7 +25,7 @@ class SimulationResult:
     each sample's); ``dt`` is NaN at varying speed.
     """
 
-    vehicle: HalfCar | QuarterCar | FullCar
+    vehicle: Vehicle
     road: Road | TwoTrackRoad
     speed_kmh: float
     method: str
@@ -47,7 +44,7 @@ class SimulationResult:
 
     @property
     def wheel_names(self) -> tuple[str, ...]:
-        return WHEEL_NAMES[type(self.vehicle)]
+        return self.vehicle.wheel_names
 
     def lift_offs(self):
         """Where and for how long each wheel left the road (tyre force 0,
@@ -128,8 +125,10 @@ class SimulationResult:
 
 
 def _check_vehicle(vehicle) -> None:
-    if not isinstance(vehicle, (HalfCar, QuarterCar, FullCar)):
-        raise TypeError(f"vehicle: expected HalfCar, QuarterCar or FullCar, got {type(vehicle).__name__}")
+    models = tuple(MODELS.values())
+    if not isinstance(vehicle, models):
+        names = ", ".join(m.__name__ for m in models)
+        raise TypeError(f"vehicle: expected one of {names}, got {type(vehicle).__name__}")
 
 
 def _time_step(speed: float, dx, dt) -> float:
@@ -144,14 +143,15 @@ def wheel_tracks(vehicle, road) -> list[Road]:
     """The road under each wheel, in the vehicle's wheel order: a full car
     puts its left wheels on ``road.left`` and right wheels on
     ``road.right`` (one :class:`rpms.Road` serves both tracks)."""
-    n = len(WHEEL_NAMES[type(vehicle)])
     if isinstance(road, TwoTrackRoad):
-        if not isinstance(vehicle, FullCar):
-            raise TypeError(f"road: a two-track road needs a FullCar, not a {type(vehicle).__name__}")
-        return [road.left, road.right, road.left, road.right]
+        if None in vehicle.wheel_tracks:
+            two = ", ".join(m.__name__ for m in MODELS.values() if len(m.tracks) == 2)
+            raise TypeError(f"road: a two-track road needs a two-track vehicle ({two}), "
+                            f"not a {type(vehicle).__name__}")
+        return [getattr(road, track) for track in vehicle.wheel_tracks]
     if not isinstance(road, Road):
         raise TypeError(f"road: expected rpms.Road or rpms.TwoTrackRoad, got {type(road).__name__}")
-    return [road] * n
+    return [road] * vehicle.n_wheels
 
 
 def _sample_positions(vehicle, road, travelled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -248,7 +248,7 @@ def varying_speed_samples(speed_fn, run: float, dx: float):
 
 
 def simulate(
-    vehicle: HalfCar | QuarterCar | FullCar,
+    vehicle: Vehicle,
     road: Road | TwoTrackRoad,
     speed_kmh: SpeedProfile,
     *,
@@ -292,10 +292,10 @@ def simulate(
     if substeps < 1:
         raise ValueError(f"substeps: must be at least 1, got {substeps}")
     speed_fn = _speed_function(speed_kmh)
-    nonlinear = isinstance(vehicle, FullCar) and not vehicle.is_linear
+    nonlinear = not vehicle.is_linear
     if (speed_fn is not None or nonlinear) and method == "exact":
         why = "a varying speed" if speed_fn is not None else "nonlinear effects (" + ", ".join(
-            n for n in FullCar._nonlinear if getattr(vehicle, n)) + ")"
+            vehicle.nonlinear_effects) + ")"
         raise ValueError(f"method: 'exact' needs a linear model at constant speed; this run has {why}; use 'rk4'")
     if speed_fn is None:
         speed_kmh = _checks.positive("speed_kmh", speed_kmh)

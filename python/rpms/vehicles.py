@@ -70,6 +70,16 @@ class _LinearVehicle:
     model_kind: ClassVar[str]
     #: The tracks it measures: ``(None,)`` for one, ``("left", "right")`` for two.
     tracks: ClassVar[tuple[str | None, ...]] = (None,)
+    #: Wheel names, in the order of the road inputs (``wheel_lags``).
+    wheel_names: ClassVar[tuple[str, ...]]
+    #: The track each wheel runs in (an entry of :attr:`tracks`): a two-track
+    #: road gives each wheel its own profile.
+    wheel_tracks: ClassVar[tuple[str | None, ...]]
+    #: The body's vertical degree of freedom at the CG, where the sensors ride
+    #: (plus the pitch and roll lever arms of :meth:`sensor_lever_arm`).
+    body_dof: ClassVar[str]
+    #: The front (leading) axle's vertical degree of freedom.
+    front_axle_dof: ClassVar[str]
 
     def __post_init__(self) -> None:
         params = {}
@@ -102,7 +112,44 @@ class _LinearVehicle:
 
     @property
     def n_wheels(self) -> int:
-        return len(self.wheel_lags)
+        return len(self.wheel_names)
+
+    @property
+    def is_linear(self) -> bool:
+        """False when a nonlinear effect is on (see :attr:`nonlinear_effects`)."""
+        return not self.nonlinear_effects
+
+    @property
+    def nonlinear_effects(self) -> tuple[str, ...]:
+        """Names of the nonlinear effects switched on (none for the planar
+        models, which are linear by construction)."""
+        return ()
+
+    @property
+    def pitches(self) -> bool:
+        """Whether the body pitches, so that a sensor off the CG moves with a
+        lever arm."""
+        return "theta" in self.dof_names
+
+    @property
+    def front_axle_position(self) -> float:
+        """Front axle ahead of the CG, m (0 for a quarter car: one point)."""
+        return float(getattr(self, "a", 0.0))
+
+    def sensor_lever_arm(self, position: float | None = None) -> float:
+        """The sensors' position ahead of the CG, m: ``position``, or above the
+        front axle by default; 0 on a body that does not pitch, where every
+        point moves alike."""
+        if not self.pitches:
+            return 0.0
+        return self.front_axle_position if position is None else float(position)
+
+    @property
+    def track_laterals(self) -> tuple[float, ...]:
+        """Default lateral position of each track's measuring point, m, left
+        positive, in the order of :attr:`tracks`: above the front wheels'
+        paths; 0 for the planar models, which have one point."""
+        return (0.0,)
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -198,6 +245,10 @@ class HalfCar(_LinearVehicle):
 
     _core_class: ClassVar[type] = _core.HalfCar
     model_kind: ClassVar[str] = "half"
+    wheel_names: ClassVar[tuple[str, ...]] = ("front", "rear")
+    wheel_tracks: ClassVar[tuple[str | None, ...]] = (None, None)
+    body_dof: ClassVar[str] = "x3"
+    front_axle_dof: ClassVar[str] = "x1"
     _non_negative: ClassVar[frozenset[str]] = frozenset({"cf1", "cr1", "cf2", "cr2", "cg_height"})
 
     @classmethod
@@ -228,12 +279,22 @@ class QuarterCar(_LinearVehicle):
 
     _core_class: ClassVar[type] = _core.QuarterCar
     model_kind: ClassVar[str] = "quarter"
+    wheel_names: ClassVar[tuple[str, ...]] = ("wheel",)
+    wheel_tracks: ClassVar[tuple[str | None, ...]] = (None,)
+    body_dof: ClassVar[str] = "xs"
+    front_axle_dof: ClassVar[str] = "xu"
     _non_negative: ClassVar[frozenset[str]] = frozenset({"cs", "ct"})
 
     @classmethod
     def paper_front(cls) -> QuarterCar:
         """Front corner of the paper's half car."""
         return cls()
+
+    @classmethod
+    def paper(cls) -> QuarterCar:
+        """The preset of the command line and study files: the front corner
+        (:meth:`paper_front`), where the sensors ride."""
+        return cls.paper_front()
 
     @classmethod
     def paper_rear(cls) -> QuarterCar:
@@ -294,14 +355,20 @@ class FullCar(_LinearVehicle):
     _core_class: ClassVar[type] = _core.FullCar
     model_kind: ClassVar[str] = "full"
     tracks: ClassVar[tuple[str | None, ...]] = ("left", "right")
+    wheel_names: ClassVar[tuple[str, ...]] = ("fl", "fr", "rl", "rr")
+    wheel_tracks: ClassVar[tuple[str | None, ...]] = ("left", "right", "left", "right")
+    body_dof: ClassVar[str] = "zs"
+    front_axle_dof: ClassVar[str] = "z_fl"
     _non_negative: ClassVar[frozenset[str]] = frozenset(
         {"ct_front", "ct_rear", "cs_front", "cs_rear", "arb_front", "arb_rear", "cg_height", "bump_gap",
          "bump_stiffness", "rebound_gap", "rebound_stiffness", "damper_quadratic"}
     )
     _flags: ClassVar[frozenset[str]] = frozenset({"lift_off"})
-    _nonlinear: ClassVar[tuple[str, ...]] = (
-        "lift_off", "bump_gap", "bump_stiffness", "rebound_gap", "rebound_stiffness", "damper_quadratic"
-    )
+    #: The parameters that switch a nonlinear effect on when true or non-zero
+    #: (a stop's gap means nothing without its stiffness).
+    _switches: ClassVar[dict[str, object]] = {
+        "lift_off": False, "bump_stiffness": 0.0, "rebound_stiffness": 0.0, "damper_quadratic": 0.0
+    }
 
     @classmethod
     def paper(cls) -> FullCar:
@@ -327,13 +394,18 @@ class FullCar(_LinearVehicle):
         return self.a + self.b
 
     @property
-    def is_linear(self) -> bool:
-        """False when any nonlinear effect is on."""
-        return bool(self._core_model.is_linear)
+    def nonlinear_effects(self) -> tuple[str, ...]:
+        """The parameters that switch a nonlinear effect on (see the class)."""
+        return tuple(n for n, off in self._switches.items() if getattr(self, n) != off)
+
+    @property
+    def track_laterals(self) -> tuple[float, ...]:
+        half = 0.5 * self.track_front
+        return (half, -half)
 
     def linear_part(self) -> FullCar:
         """This car with every nonlinear effect off."""
-        return self.replace(lift_off=False, bump_stiffness=0.0, rebound_stiffness=0.0, damper_quadratic=0.0)
+        return self.replace(**self._switches)
 
     def state_space(self) -> StateSpace:
         """Of the linear part (the nonlinear effects vanish at equilibrium)."""
