@@ -106,3 +106,11 @@ def test_checks_command(capsys):
     assert main(["checks", "--sensors", "perfect"]) == 0
     out = capsys.readouterr().out
     assert "bounce test" in out and "-> pass" in out and "block_mm" in out
+
+
+@pytest.mark.parametrize("option", ["--run", "--seed"])
+def test_checks_refuses_a_negative_draw_index_with_a_message(option):
+    proc = subprocess.run([sys.executable, "-m", "rpms.cli", "checks", option, "-1"], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert f"{option[2:]}: expected a non-negative integer" in proc.stderr
+    assert "Traceback" not in proc.stderr

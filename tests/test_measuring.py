@@ -380,3 +380,10 @@ def test_metrics_match_their_definitions():
     band = tf.reference_psd > 1e-3 * tf.reference_psd.max()
     np.testing.assert_allclose(tf.gain[band], 1.1, rtol=1e-6)
     np.testing.assert_allclose(tf.coherence[band], 1.0, atol=1e-6)
+
+
+def test_bounce_and_block_tests_refuse_negative_runs_naming_them():
+    with pytest.raises(ValueError, match="^run: expected a non-negative integer"):
+        rpms.bounce_test(run=-1)
+    with pytest.raises(ValueError, match="^seed: expected a non-negative integer"):
+        rpms.block_test(seed=-3)

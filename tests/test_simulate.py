@@ -333,3 +333,24 @@ def test_quarter_car_result_has_no_rear_road():
     assert res.rear_road is None
     assert res.states.shape == (1001, 4)
     assert "wheel_tyre_force_N" in res.to_pandas().columns
+
+
+# ------------------------------------------------- speed profiles as plain numbers
+def test_a_constant_speed_function_broadcasts_like_an_array_valued_one():
+    road = rpms.Road.iso8608("C", length=20.0, seed=3)
+    plain = rpms.simulate(CAR, road, lambda s: 60.0)
+    array = rpms.simulate(CAR, road, lambda s: np.full(np.shape(s), 60.0))
+    np.testing.assert_array_equal(plain.states, array.states)
+    np.testing.assert_allclose(plain.speeds, 60.0 / 3.6)
+
+
+def test_speed_from_time_takes_a_plain_number():
+    distance, speed = rpms.simulation.speed_from_time(lambda t: 36.0, 2.0, dt=0.01)
+    np.testing.assert_allclose(speed, 36.0)
+    assert distance[-1] == pytest.approx(20.0)
+
+
+def test_a_speed_function_returning_text_names_the_parameter():
+    road = rpms.Road.iso8608("C", length=20.0, seed=3)
+    with pytest.raises(TypeError, match="^speed_kmh: the profile must return numbers"):
+        rpms.simulate(CAR, road, lambda s: "fast")

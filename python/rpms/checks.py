@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 
 from . import _checks, _core
-from .measurement import Readings, sensor_offset
+from .measurement import Readings, check_seed, sensor_offset
 from .measuring import MeasuringAlgorithm, Profile
 from .sensors import G, Sensors
 from .vehicles import HalfCar, QuarterCar
@@ -60,6 +60,7 @@ def bounce_test(
     bounce and as the encoder speed falls (0.35 mm at 5 km/h). A quarter car
     (no pitch) reads flat within 0.001 mm.
     """
+    check_seed(seed, run)
     vehicle = vehicle or HalfCar.paper()
     sensors = sensors or Sensors.perfect()
     algorithm = algorithm or MeasuringAlgorithm()
@@ -100,6 +101,7 @@ def block_test(
     with the measured height change, its error (mm) and the reading's
     standard deviation (mm). The sensors are drawn once (``seed``, ``run``)
     for the whole test, as one unit on the bench."""
+    check_seed(seed, run)
     sensors = sensors or Sensors.perfect()
     heights = _checks.vector("heights_m", heights_m)
     if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:

@@ -159,7 +159,7 @@ def simulate_measurement(
     """
     sensors = Sensors.paper() if sensors is None else sensors
     algorithm = algorithm or MeasuringAlgorithm()
-    _check_seed(seed, run)
+    check_seed(seed, run)
     sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps)
     if len(vehicle.tracks) == 2:
         left, right = (_measure(sim, sensors, algorithm, seed, 2 * run + k, track)
@@ -218,10 +218,14 @@ class TwoTrackMeasurement:
         return {"left": self.left.compare(**kwargs), "right": self.right.compare(**kwargs)}
 
 
-def _check_seed(seed, run):
+def check_seed(seed, run) -> None:
+    """Seeds and run indices key the sensor draws: non-negative integers
+    (the core takes them as unsigned 64-bit)."""
     for name, v in (("seed", seed), ("run", run)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
             raise TypeError(f"{name}: expected a non-negative integer, got {v!r}")
+        if v < 0 or v >= 2**64:
+            raise ValueError(f"{name}: expected a non-negative integer below 2**64, got {v!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -252,8 +256,11 @@ def measure_draws(
 ) -> DrawSet:
     """Measured profiles of ``runs`` (indices) over the simulated run ``sim``
     (for a full car, of the sensor pair over ``track``)."""
-    runs = np.asarray(list(runs), dtype=np.uint64)
-    _check_seed(seed, 0)
+    runs = list(runs)
+    check_seed(seed, 0)
+    for r in runs:
+        check_seed(seed, r)
+    runs = np.asarray(runs, dtype=np.uint64)
     truth = sensor_truth(sim, sensors, track)
     out = _core.measure_runs(truth.arrays(), sensors._spec(), algorithm._chain, seed, [int(r) for r in runs])
     measured = [Profile(d, z, name=f"run {r}") for d, z, r in zip(out["distance"], out["elevation"], runs)]

@@ -212,6 +212,16 @@ def _speed_function(speed_kmh) -> Callable[[np.ndarray], np.ndarray] | None:
     return None
 
 
+def _profile_values(name: str, values, at: np.ndarray) -> np.ndarray:
+    """A speed profile's output as floats, one per point of ``at``: a plain
+    number (``lambda s: 60.0``) is that speed throughout."""
+    try:
+        v = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: the profile must return numbers (km/h), got {type(values).__name__}") from None
+    return np.full(at.shape, float(v)) if v.ndim == 0 else v
+
+
 def speed_from_time(speed_of_time: Callable[[np.ndarray], np.ndarray], duration: float, *, dt: float = 1e-3):
     """A speed given against time, ``speed_of_time(t_s) -> km/h`` over
     ``duration`` s from the start, as the ``(distance_m, speed_kmh)``
@@ -220,7 +230,7 @@ def speed_from_time(speed_of_time: Callable[[np.ndarray], np.ndarray], duration:
     from scipy.integrate import cumulative_trapezoid
 
     t = np.arange(0.0, _checks.positive("duration", duration) + 0.5 * dt, _checks.positive("dt", dt))
-    v = np.asarray(speed_of_time(t), dtype=float)
+    v = _profile_values("speed_of_time", speed_of_time(t), t)
     if v.shape != t.shape or not np.all(np.isfinite(v)) or np.any(v <= 0):
         raise ValueError("speed_of_time: must give one finite, positive speed (km/h) per time")
     return cumulative_trapezoid(v / 3.6, t, initial=0.0), v
@@ -234,7 +244,7 @@ def varying_speed_samples(speed_fn, run: float, dx: float):
     if n < 2:
         raise ValueError(f"distance: the run ({run:.4g} m) is shorter than two steps of {dx} m")
     travelled = np.arange(n + 1) * dx
-    v = np.asarray(speed_fn(travelled), dtype=float) / 3.6
+    v = _profile_values("speed_kmh", speed_fn(travelled), travelled) / 3.6
     if v.shape != travelled.shape:
         raise ValueError(f"speed_kmh: the profile returned shape {v.shape} for {travelled.size} distances")
     if not np.all(np.isfinite(v)) or np.any(v <= 0):
