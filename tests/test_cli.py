@@ -114,3 +114,13 @@ def test_checks_refuses_a_negative_draw_index_with_a_message(option):
     assert proc.returncode == 2
     assert f"{option[2:]}: expected a non-negative integer" in proc.stderr
     assert "Traceback" not in proc.stderr
+
+
+def test_simulate_refuses_a_huge_length_with_the_estimate_and_limit(tmp_path, capsys):
+    out = tmp_path / "never"
+    assert main(["simulate", "--length", "1e9", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rpms: error: length: needs about ") and "TiB of memory, over the limit of" in err
+    assert not out.exists()
+    assert main(["simulate", "--length", "100", "--memory-limit", "1MB", "--out", str(out)]) == 2
+    assert "over the limit of 977 KiB" in capsys.readouterr().err

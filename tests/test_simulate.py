@@ -354,3 +354,41 @@ def test_a_speed_function_returning_text_names_the_parameter():
     road = rpms.Road.iso8608("C", length=20.0, seed=3)
     with pytest.raises(TypeError, match="^speed_kmh: the profile must return numbers"):
         rpms.simulate(CAR, road, lambda s: "fast")
+
+
+# ------------------------------------------------- memory refused up front
+def test_run_memory_estimate_counts_every_per_sample_array():
+    road = rpms.Road.iso8608("C", length=12.0, seed=1)
+    res = rpms.simulate(rpms.FullCar.paper(), road, 60.0)
+    held = sum(a.nbytes for a in (res.t, res.distance, res.front_position, res.wheel_road, res.wheel_road_rate,
+                                  res.states, res.accelerations, res.tyre_forces, res.suspension_deflections,
+                                  res.speeds, res.longitudinal_acceleration))
+    estimate = rpms.simulation.run_memory_bytes(res.vehicle, res.t.size)
+    assert held <= estimate <= 1.25 * held
+
+
+@pytest.mark.parametrize("speed", [60.0, lambda s: 60.0])
+def test_simulate_refuses_a_run_over_the_memory_limit_before_running_it(monkeypatch, speed):
+    def must_not_run(*args, **kwargs):
+        raise AssertionError("the run started")
+
+    monkeypatch.setattr(rpms.simulation._core, "simulate", must_not_run)
+    monkeypatch.setattr(rpms.simulation._core, "simulate_time_stepped", must_not_run)
+    road = rpms.Road.iso8608("C", length=30.0, seed=1)
+    with pytest.raises(ValueError, match=r"^distance: needs about .* over the limit of 1\.95 KiB"):
+        rpms.simulate(CAR, road, speed, memory_limit="2000B")
+    with pytest.raises(ValueError, match="^memory_limit: expected a size"):
+        rpms.simulate(CAR, road, speed, memory_limit="lots")
+
+
+def test_simulate_memory_limit_defaults_to_the_environment(monkeypatch):
+    road = rpms.Road.iso8608("C", length=30.0, seed=1)
+    monkeypatch.setenv("RPMS_MEMORY_LIMIT", "100kB")
+    with pytest.raises(ValueError, match="^distance: needs about"):
+        rpms.simulate(CAR, road, 60.0)
+    assert rpms.simulate(CAR, road, 60.0, memory_limit="1GB").t.size > 2000
+
+
+def test_a_road_generator_refuses_a_length_that_cannot_fit():
+    with pytest.raises(ValueError, match=r"^length: needs about 5\.82 TiB"):
+        rpms.Road.iso8608("C", length=1e9)

@@ -11,8 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .road import ISO_8608_GD_N0, Road
-from .simulation import METHODS, simulate
+from ._checks import check_memory, memory_limit_bytes, positive
+from .road import GENERATOR_BYTES_PER_SAMPLE, ISO_8608_GD_N0, Road
+from .simulation import METHODS, run_memory_bytes, simulate
 from .vehicles import MODELS
 
 
@@ -45,11 +46,23 @@ def _modes_table(vehicle) -> str:
     return "\n".join(lines)
 
 
+def _check_simulate_memory(args, vehicle, lead: float) -> float:
+    """The memory limit (bytes), after refusing a run whose road and
+    simulation would not fit in it, before either is built."""
+    limit = memory_limit_bytes(args.memory_limit)
+    length, dx = positive("length", args.length), positive("dx", args.dx)
+    samples = (length + lead) / dx + 1
+    check_memory("length", samples * GENERATOR_BYTES_PER_SAMPLE + run_memory_bytes(vehicle, samples), limit)
+    return limit
+
+
 def cmd_simulate(args) -> int:
     vehicle = _vehicle(args.vehicle)
-    road = _road(args, float(vehicle.wheel_lags.max()))
+    lead = float(vehicle.wheel_lags.max())
+    limit = _check_simulate_memory(args, vehicle, lead)
+    road = _road(args, lead)
     t0 = time.perf_counter()
-    res = simulate(vehicle, road, args.speed, method=args.method, dx=args.dx)
+    res = simulate(vehicle, road, args.speed, method=args.method, dx=args.dx, memory_limit=limit)
     elapsed = time.perf_counter() - t0
     body = vehicle.body_dof
     body_dof = vehicle.dof_names.index(body)
@@ -289,6 +302,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", choices=METHODS, default="rk4")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", default="out", help="output folder (default ./out)")
+    s.add_argument("--memory-limit", dest="memory_limit",
+                   help="refuse a run needing more memory, e.g. 4GB or 512MiB "
+                        "(default $RPMS_MEMORY_LIMIT, else half the physical memory)")
     s.set_defaults(func=cmd_simulate)
 
     pp = sub.add_parser("paper", help="the seed paper's study: speeds x sensor-error draws, report and figures")

@@ -37,12 +37,18 @@ def iso8608_psd(n, gd_n0: float, waviness: float = 2.0) -> np.ndarray:
     return gd_n0 * (np.asarray(n, dtype=float) / ISO_8608_N0) ** (-waviness)
 
 
+#: Peak memory of a road generator per sample, bytes: about eight float64
+#: arrays of the grid's size (grid, spectrum, phases, profile, Road's copies).
+GENERATOR_BYTES_PER_SAMPLE = 64
+
+
 def _grid(length: float, dx: float) -> np.ndarray:
     length = _checks.positive("length", length)
     dx = _checks.positive("dx", dx)
     n = int(np.floor(length / dx + 1e-9))
     if n < 1:
         raise ValueError(f"dx: step {dx} m is longer than the road ({length} m)")
+    _checks.check_memory("length", GENERATOR_BYTES_PER_SAMPLE * (n + 1.0), _checks.memory_limit_bytes())
     return np.arange(n + 1) * dx
 
 

@@ -179,6 +179,23 @@ def _run_length(vehicle, road, distance) -> float:
     return run
 
 
+#: Float64 columns of a run beyond the vehicle's own: time, distance, front
+#: position, speed, longitudinal acceleration, and one working copy in the core.
+_RUN_COLUMNS = 6
+
+
+def run_memory_bytes(vehicle, samples: float) -> float:
+    """Estimated memory of a run of ``samples`` samples, bytes: its states,
+    accelerations, per-wheel road, road rate, tyre force and deflection, and
+    the per-sample time, distance and speed, 8 bytes each."""
+    dof = len(vehicle.dof_names)
+    return 8.0 * samples * (3 * dof + 4 * vehicle.n_wheels + _RUN_COLUMNS)
+
+
+def _check_run_memory(vehicle, samples: float, memory_limit) -> None:
+    _checks.check_memory("distance", run_memory_bytes(vehicle, samples), _checks.memory_limit_bytes(memory_limit))
+
+
 def wheel_inputs(vehicle, road, speed_kmh: float, dt: float, distance: float | None = None):
     """Sample times (s), distance travelled (m) and the road under each
     wheel (n, wheels), m, for a constant-speed run starting with the
@@ -267,6 +284,7 @@ def simulate(
     dt: float | None = None,
     distance: float | None = None,
     substeps: int = 1,
+    memory_limit: float | str | None = None,
 ) -> SimulationResult:
     """Drive ``vehicle`` over ``road``.
 
@@ -292,6 +310,11 @@ def simulate(
     errs by about 5e-5 of the axle-velocity RMS; ``substeps=4`` brings that
     below 1e-6. A ``FullCar`` with nonlinear effects and any varying-speed
     run are stepped by RK4 on the model's equations.
+
+    ``memory_limit``: bytes, or a size such as ``"4GB"`` (default
+    ``$RPMS_MEMORY_LIMIT``, else half the physical memory). A run whose
+    arrays would need more (:func:`run_memory_bytes`) is refused before
+    anything is allocated, with a ``ValueError`` naming ``distance``.
     """
     _check_vehicle(vehicle)
     wheel_tracks(vehicle, road)
@@ -310,6 +333,7 @@ def simulate(
     if speed_fn is None:
         speed_kmh = _checks.positive("speed_kmh", speed_kmh)
         step = _time_step(speed_kmh / 3.6, dx, dt)
+        _check_run_memory(vehicle, _run_length(vehicle, road, distance) / (speed_kmh / 3.6 * step) + 1, memory_limit)
         t, travelled, inputs = wheel_inputs(vehicle, road, speed_kmh, step, distance)
         speeds = np.full(t.size, speed_kmh / 3.6)
         ax = None
@@ -322,7 +346,9 @@ def simulate(
             raise ValueError("dt: at varying speed samples come every dx of distance; give dx, not dt")
         step = float("nan")
         run = _run_length(vehicle, road, distance)
-        travelled, t, speeds, ax = varying_speed_samples(speed_fn, run, _checks.positive("dx", dx or 0.01))
+        step_m = _checks.positive("dx", 0.01 if dx is None else dx)
+        _check_run_memory(vehicle, run / step_m + 1, memory_limit)
+        travelled, t, speeds, ax = varying_speed_samples(speed_fn, run, step_m)
         inputs = _sample_positions(vehicle, road, travelled)[1]
         out = _core.simulate_time_stepped(vehicle._core_model, inputs, t, ax, getattr(vehicle, "cg_height", 0.0),
                                           int(substeps))
