@@ -88,6 +88,9 @@ PERFECT_ROADS = (
 )
 
 
+# From 30 km/h the 5 cm bump makes the linear tyres pull (warned); the
+# algorithm must still recover the road the model's body rode over.
+@pytest.mark.filterwarnings("ignore::rpms.PhysicsWarning")
 @pytest.mark.parametrize("cutoff", [10.0, 20.0])
 @pytest.mark.parametrize("speed_kmh", [10, 30, 60, 100, 130])
 def test_perfect_sensors_measure_the_filtered_true_profile(speed_kmh, cutoff):
@@ -387,3 +390,60 @@ def test_bounce_and_block_tests_refuse_negative_runs_naming_them():
         rpms.bounce_test(run=-1)
     with pytest.raises(ValueError, match="^seed: expected a non-negative integer"):
         rpms.block_test(seed=-3)
+
+
+# ------------------------------------------------- physics leaves the model
+#: A truck-like half car: 3 t body, stiff 2 MN/m tyres, 150 kg axles.
+TRUCK = rpms.HalfCar(m1=150.0, m2=150.0, m3=3000.0, i_pitch=6000.0, kf1=2e6, kr1=2e6, kf2=75_000.0,
+                     kr2=75_000.0, cf2=4500.0, cr2=4500.0)
+CLASS_C = rpms.Road.iso8608("C", length=60.0, seed=2)
+
+
+def test_lift_off_lists_where_a_linear_tyre_would_pull():
+    sim = rpms.simulate(TRUCK, CLASS_C, 60.0)
+    spans = sim.lift_off
+    assert not spans.empty and set(spans.wheel) <= {"front", "rear"}
+    for row in spans.itertuples():
+        i = sim.wheel_names.index(row.wheel)
+        inside = (sim.distance >= row.start_m) & (sim.distance <= row.end_m)
+        assert np.all(sim.tyre_forces[inside, i] < 0.0)
+        assert row.samples == np.count_nonzero(inside)
+        assert row.min_force_n == sim.tyre_forces[inside, i].min()
+    assert sum(spans.samples) == np.count_nonzero(sim.tyre_forces < 0.0)
+    assert rpms.simulate(rpms.HalfCar.paper(), CLASS_C, 60.0).lift_off.empty
+
+
+def test_simulate_measurement_warns_of_a_linear_lift_off_with_where_and_how_much():
+    with pytest.warns(rpms.PhysicsWarning, match=r"tyre force below zero on wheel\(s\) .* between .* m of the run, "
+                                                 r"down to -\d+\.\d+ kN") as record:
+        rpms.simulate_measurement(TRUCK, CLASS_C, 60.0)
+    assert issubclass(rpms.PhysicsWarning, RuntimeWarning)
+    assert record[0].filename == __file__  # points at the caller
+
+
+def test_no_physics_warning_for_the_paper_car_on_class_c(recwarn):
+    rpms.simulate_measurement(rpms.HalfCar.paper(), CLASS_C, 60.0)
+    rpms.simulate_measurement(rpms.FullCar(lift_off=True), rpms.TwoTrackRoad.iso8608("C", length=60.0), 60.0)
+    assert not [w for w in recwarn if issubclass(w.category, rpms.PhysicsWarning)]
+
+
+def test_a_saturating_accelerometer_and_a_short_laser_range_are_warned_with_counts():
+    sensors = Sensors.perfect().replace(accelerometer=rpms.Accelerometer(full_scale=10.3),
+                                        laser=rpms.LaserSensor(range=(0.295, 0.305)))
+    with pytest.warns(rpms.PhysicsWarning) as record:
+        m = rpms.simulate_measurement(rpms.HalfCar.paper(), CLASS_C, 60.0, sensors=sensors)
+    text = str(record[0].message)
+    assert m.readings.acc_saturated > 0 and m.readings.laser_out_of_range > 0
+    assert f"accelerometer saturated on {m.readings.acc_saturated} of {m.readings.distance.size} samples" in text
+    assert "against a full scale of +/-10.3 m/s^2" in text
+    assert f"laser left its range (0.295 to 0.305 m) on {m.readings.laser_out_of_range} of" in text
+
+
+def test_a_full_car_warning_names_the_track():
+    sensors = Sensors.perfect().replace(accelerometer=rpms.Accelerometer(full_scale=10.3))
+    with pytest.warns(rpms.PhysicsWarning) as record:
+        rpms.simulate_measurement(rpms.FullCar.paper(), rpms.TwoTrackRoad.iso8608("C", length=60.0), 60.0,
+                                  sensors=sensors)
+    texts = [str(w.message) for w in record]
+    assert any("accelerometer over the left track saturated" in t for t in texts)
+    assert any("accelerometer over the right track saturated" in t for t in texts)

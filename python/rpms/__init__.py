@@ -1,11 +1,13 @@
 """rpms: design and validation of road profile measuring systems.
 
-Vehicle models (:class:`HalfCar`, :class:`QuarterCar`) driven over roads
-(:class:`Road`) by :func:`simulate`; sensors (:class:`Sensors`) and the
+Vehicle models (:class:`HalfCar`, :class:`QuarterCar`, :class:`FullCar`)
+driven over roads (:class:`Road`, :class:`TwoTrackRoad`) by :func:`simulate`; sensors (:class:`Sensors`) and the
 measuring algorithm (:func:`measure`, :class:`MeasuringAlgorithm`) turn the
-motion into a measured profile, judged by :func:`compare`. Rust numerical
-core. SI units
-throughout (m, s, kg, N, rad) unless a name says otherwise (``speed_kmh``).
+motion into a measured profile, judged by :func:`compare`; a run that
+leaves the models' range (a tyre that would pull, a saturated sensor) warns
+with :class:`PhysicsWarning`. Rust numerical core. SI units throughout (m,
+s, kg, N, rad) unless a name says otherwise (``speed_kmh``). The model
+equations are in ``docs/model.md``.
 """
 
 from . import _core
@@ -20,7 +22,7 @@ from .measuring import MeasuringAlgorithm, Profile, measure
 from .paper import PaperStudy, run_paper_study
 from .road import ISO_8608_GD_N0, ISO_8608_N0, Road, iso8608_psd
 from .sensors import Accelerometer, DistanceEncoder, Gyro, LaserSensor, Normal, Sensors, Uniform
-from .simulation import SimulationResult, simulate
+from .simulation import PhysicsWarning, SimulationResult, simulate
 from .two_track import TwoTrackRoad
 from .vehicles import FullCar, HalfCar, Modes, QuarterCar, SecondOrderMatrices, StateSpace
 
@@ -39,6 +41,7 @@ __all__ = [
     "MeasuringAlgorithm",
     "Normal",
     "PaperStudy",
+    "PhysicsWarning",
     "Profile",
     "ProfileSet",
     "SensorLog",

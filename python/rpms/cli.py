@@ -13,7 +13,7 @@ import numpy as np
 
 from ._checks import check_memory, memory_limit_bytes, positive
 from .road import GENERATOR_BYTES_PER_SAMPLE, ISO_8608_GD_N0, Road
-from .simulation import METHODS, run_memory_bytes, simulate
+from .simulation import METHODS, lift_off_message, run_memory_bytes, simulate
 from .vehicles import MODELS
 
 
@@ -77,9 +77,9 @@ def cmd_simulate(args) -> int:
     fmax = res.tyre_forces.max(axis=0)
     for i, label in enumerate(res.wheel_names):
         print(f"{label:<5} tyre   force {fmin[i] / 1e3:.3f} to {fmax[i] / 1e3:.3f} kN")
-    if np.any(fmin < 0):
-        print("warning      a tyre force goes negative: the wheel would leave the road, "
-              "which this linear model does not represent")
+    lift_off = lift_off_message(res)
+    if lift_off:
+        print(f"warning      {lift_off}")
     print(f"compute      {elapsed * 1e3:.2f} ms")
     print(_modes_table(vehicle))
     out = Path(args.out)

@@ -3,6 +3,7 @@ and the measured profile beside its reference."""
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,7 +13,7 @@ from .analysis import Comparison, compare
 from .measuring import MeasuringAlgorithm, Profile, pitch_corrected
 from .road import Road
 from .sensors import G, Sensors
-from .simulation import SimulationResult, simulate, wheel_tracks
+from .simulation import PhysicsWarning, SimulationResult, lift_off_message, simulate, wheel_tracks
 from .vehicles import Vehicle
 
 
@@ -123,13 +124,45 @@ class Measurement:
     measured: Profile
     reference: Profile
 
+    truth: SensorTruth  #: what the sensors saw, before their errors
+    track: str | None  #: the wheel track the sensors rode over (None on a planar model)
+
     @property
     def speed_kmh(self) -> float:
         return self.simulation.speed_kmh
 
+    def out_of_range_message(self) -> str | None:
+        """What the accelerometer's saturation and the laser's leaving its
+        range (counted in :attr:`readings`) did, where and how much; None
+        when every reading was in range."""
+        r, truth, parts = self.readings, self.truth, []
+        where = f" over the {self.track} track" if self.track else ""
+        n = r.distance.size
+        if r.acc_saturated:
+            fs = self.sensors.accelerometer.full_scale
+            f = np.abs(truth.specific_force)
+            parts.append(f"the accelerometer{where} saturated on {r.acc_saturated} of {n} samples"
+                         f"{_span(truth.distance[f > fs])}: the specific force reached {f.max():.3g} m/s^2 "
+                         f"against a full scale of +/-{fs:.3g} m/s^2")
+        if r.laser_out_of_range:
+            lo, hi = self.sensors.laser.range
+            h = truth.laser_distance
+            parts.append(f"the laser{where} left its range ({lo:g} to {hi:g} m) on {r.laser_out_of_range} of {n} "
+                         f"samples{_span(truth.distance[(h < lo) | (h > hi)])}: the distance to the road went "
+                         f"from {h.min():.4g} to {h.max():.4g} m")
+        if not parts:
+            return None
+        return "; ".join(parts) + "; the measured profile is wrong there"
+
     def compare(self, **kwargs) -> Comparison:
         """Metrics of measured against reference (see :func:`rpms.compare`)."""
         return compare(self.measured, self.reference, **kwargs)
+
+
+def _span(distances: np.ndarray) -> str:
+    """`` between a and b m of the run`` for the distances where something
+    happened ('' for none: the sensor's own errors alone took it there)."""
+    return f" between {distances.min():.2f} and {distances.max():.2f} m of the run" if distances.size else ""
 
 
 def _reference(algorithm: MeasuringAlgorithm, truth: SensorTruth) -> Profile:
@@ -162,10 +195,15 @@ def simulate_measurement(
     check_seed(seed, run)
     sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps)
     if len(vehicle.tracks) == 2:
-        left, right = (_measure(sim, sensors, algorithm, seed, 2 * run + k, track)
-                       for k, track in enumerate(vehicle.tracks))
-        return TwoTrackMeasurement(left, right)
-    return _measure(sim, sensors, algorithm, seed, run, None)
+        result = TwoTrackMeasurement(*(_measure(sim, sensors, algorithm, seed, 2 * run + k, track)
+                                       for k, track in enumerate(vehicle.tracks)))
+        measurements = (result.left, result.right)
+    else:
+        result = _measure(sim, sensors, algorithm, seed, run, None)
+        measurements = (result,)
+    for message in filter(None, [lift_off_message(sim), *(m.out_of_range_message() for m in measurements)]):
+        warnings.warn(message, PhysicsWarning, stacklevel=2)
+    return result
 
 
 def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
@@ -187,6 +225,8 @@ def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
         readings=readings,
         measured=measured,
         reference=_reference(algorithm, truth),
+        truth=truth,
+        track=track,
     )
 
 

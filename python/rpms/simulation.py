@@ -15,6 +15,26 @@ from .vehicles import MODELS, Vehicle
 METHODS = ("rk4", "exact")
 
 
+class PhysicsWarning(RuntimeWarning):
+    """A run left the range where its models hold: a linear model's tyre
+    would pull (the wheel would lift off), or a sensor saturated or left its
+    measuring range."""
+
+
+def lift_off_message(result) -> str | None:
+    """What a lift-off the model does not represent
+    (:attr:`SimulationResult.lift_off`) means, where and how much; None when
+    every tyre kept pushing."""
+    spans = result.lift_off
+    if spans.empty:
+        return None
+    wheels = ", ".join(dict.fromkeys(spans.wheel))
+    return (f"tyre force below zero on wheel(s) {wheels}: {len(spans)} span(s) between "
+            f"{spans.start_m.min():.2f} and {spans.end_m.max():.2f} m of the run, down to "
+            f"{spans.min_force_n.min() / 1e3:.3f} kN; the wheel would leave the road, which this model "
+            f"does not represent (see SimulationResult.lift_off; FullCar(lift_off=True) models it)")
+
+
 @dataclass(frozen=True, eq=False)
 class SimulationResult:
     """One run. Arrays have one row per sample (``n`` rows; every ``dt`` s at
@@ -46,21 +66,37 @@ class SimulationResult:
     def wheel_names(self) -> tuple[str, ...]:
         return self.vehicle.wheel_names
 
-    def lift_offs(self):
-        """Where and for how long each wheel left the road (tyre force 0,
-        with ``lift_off`` on): one row per flight with ``wheel``,
-        ``start_m``/``end_m`` (distance travelled), ``duration_s`` and
-        ``samples``."""
+    def _force_spans(self, off: np.ndarray):
+        """One row per run of consecutive samples where ``off`` (n, wheels)
+        holds: ``wheel``, ``start_m``/``end_m`` (distance travelled),
+        ``duration_s``, ``samples`` and the least tyre force ``min_force_n``."""
         import pandas as pd
 
         rows = []
         for i, wheel in enumerate(self.wheel_names):
-            off = np.concatenate([[False], self.tyre_forces[:, i] <= 0.0, [False]])
-            edges = np.flatnonzero(np.diff(off.astype(np.int8)))
+            padded = np.concatenate([[False], off[:, i], [False]])
+            edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
             for a, b in zip(edges[::2], edges[1::2]):
                 rows.append({"wheel": wheel, "start_m": self.distance[a], "end_m": self.distance[b - 1],
-                             "duration_s": self.t[b - 1] - self.t[a], "samples": int(b - a)})
-        return pd.DataFrame(rows, columns=["wheel", "start_m", "end_m", "duration_s", "samples"])
+                             "duration_s": self.t[b - 1] - self.t[a], "samples": int(b - a),
+                             "min_force_n": float(self.tyre_forces[a:b, i].min())})
+        return pd.DataFrame(rows, columns=["wheel", "start_m", "end_m", "duration_s", "samples", "min_force_n"])
+
+    def lift_offs(self):
+        """Where and for how long each wheel left the road (tyre force 0,
+        with ``lift_off`` on): one row per flight with ``wheel``,
+        ``start_m``/``end_m`` (distance travelled), ``duration_s``,
+        ``samples`` and ``min_force_n`` (N)."""
+        return self._force_spans(self.tyre_forces <= 0.0)
+
+    @property
+    def lift_off(self):
+        """Where a tyre would have to pull (force below zero): the wheel
+        would leave the road, which a linear model does not represent, so
+        its motion there is not the car's. One row per span as in
+        :meth:`lift_offs`; always empty for a ``FullCar(lift_off=True)``,
+        whose wheels do fly (see :meth:`lift_offs`)."""
+        return self._force_spans(self.tyre_forces < 0.0)
 
     @property
     def state_names(self) -> tuple[str, ...]:
