@@ -7,13 +7,24 @@ from __future__ import annotations
 import numpy as np
 
 
-def _axes(ax):
+def _axes(ax, figsize=(9, 4)):
     if ax is None:
         import matplotlib.pyplot as plt
 
-        fig, ax = plt.subplots(figsize=(9, 4), layout="constrained")
+        fig, ax = plt.subplots(figsize=figsize, layout="constrained")
         return fig, ax
     return ax.figure, ax
+
+
+#: Decades below its peak that a reference PSD is drawn over: where the road
+#: has less content than this the spectra are round-off and the ratios noise.
+CONTENT_DECADES = 6.0
+
+
+def _content(reference_psd: np.ndarray, frequency: np.ndarray) -> np.ndarray:
+    """Where the reference has content (see :data:`CONTENT_DECADES`), at
+    positive frequencies."""
+    return (frequency > 0) & (reference_psd > 10.0 ** -CONTENT_DECADES * reference_psd.max())
 
 
 def plot_road(road, ax=None):
@@ -27,6 +38,10 @@ def plot_road(road, ax=None):
     return fig
 
 
+def _x_label(x: str) -> str:
+    return "distance travelled (m)" if x == "distance" else "time (s)"
+
+
 def plot_simulation(result, ax=None, *, x: str = "distance"):
     """Road under the front wheel, front axle and body (mm) of one run."""
     if x not in ("distance", "time"):
@@ -37,7 +52,7 @@ def plot_simulation(result, ax=None, *, x: str = "distance"):
     ax.plot(xs, result.front_road * 1e3, lw=0.8, color="0.5", label="road under front wheel")
     ax.plot(xs, result.state(axle) * 1e3, lw=0.8, label=f"front axle ({axle})")
     ax.plot(xs, result.state(body) * 1e3, lw=1.2, label=f"body ({body})")
-    ax.set_xlabel("distance travelled (m)" if x == "distance" else "time (s)")
+    ax.set_xlabel(_x_label(x))
     ax.set_ylabel("vertical displacement (mm)")
     ax.set_title(f"{result.road.name} at {result.speed_kmh:g} km/h ({result.method})")
     ax.grid(True, alpha=0.3)
@@ -46,35 +61,44 @@ def plot_simulation(result, ax=None, *, x: str = "distance"):
 
 
 def plot_response(result, fig=None):
-    """Three panels over distance: displacements, body pitch and accelerations,
-    tyre forces. Returns the figure."""
+    """Three panels over distance: displacements; body and axle
+    accelerations with pitch and roll; every wheel's tyre force, with the
+    spans where a tyre would pull (:attr:`SimulationResult.lift_off`)
+    shaded. Returns the figure."""
     import matplotlib.pyplot as plt
 
     if fig is None:
         fig = plt.figure(figsize=(10, 9), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     plot_simulation(result, ax=axes[0])
+    axes[0].set_xlabel("")
     s = result.distance
-    dof = result.vehicle.dof_names
-    for i, name in enumerate(dof):
-        if name == "theta":
-            continue
-        axes[1].plot(s, result.accelerations[:, i], lw=0.7, label=f"{name} acceleration")
+    angles = {"theta": "pitch", "phi": "roll"}
+    for i, name in enumerate(result.vehicle.dof_names):
+        if name not in angles:
+            axes[1].plot(s, result.accelerations[:, i], lw=0.7, label=f"{name} acceleration")
     axes[1].set_ylabel("acceleration (m/s²)")
-    if "theta" in dof:
+    turning = [n for n in angles if n in result.vehicle.dof_names]
+    if turning:
         twin = axes[1].twinx()
-        twin.plot(s, np.degrees(result.state("theta")), color="k", lw=1.0, label="pitch")
-        twin.set_ylabel("pitch (deg)")
+        for name, color in zip(turning, ("k", "0.45")):
+            twin.plot(s, np.degrees(result.state(name)), color=color, lw=1.0, label=angles[name])
+        twin.set_ylabel("angle (deg)")
         twin.legend(loc="upper right", fontsize="small")
-    axes[1].legend(loc="upper left", fontsize="small")
+    axes[1].legend(loc="upper left", fontsize="small", ncols=2)
     axes[1].grid(True, alpha=0.3)
-    labels = ("front", "rear") if result.tyre_forces.shape[1] == 2 else ("wheel",)
-    for i, lab in enumerate(labels):
-        axes[2].plot(s, result.tyre_forces[:, i] / 1e3, lw=0.8, label=f"{lab} tyre")
+    # Right-track wheels dashed: on one road for both tracks they overlay the left.
+    for i, (wheel, track) in enumerate(zip(result.wheel_names, result.vehicle.wheel_tracks)):
+        axes[2].plot(s, result.tyre_forces[:, i] / 1e3, lw=0.8, ls="--" if track == "right" else "-",
+                     label=f"{wheel} tyre")
     axes[2].axhline(0.0, color="r", lw=0.8, ls="--")
+    spans = result.lift_off
+    for k, row in enumerate(spans.itertuples()):
+        axes[2].axvspan(row.start_m, row.end_m, color="r", alpha=0.15,
+                        label="tyre would pull (lift-off)" if k == 0 else None)
     axes[2].set_ylabel("tyre force (kN)")
     axes[2].set_xlabel("distance travelled (m)")
-    axes[2].legend(loc="best", fontsize="small")
+    axes[2].legend(loc="best", fontsize="small", ncols=min(len(result.wheel_names) + (not spans.empty), 5))
     axes[2].grid(True, alpha=0.3)
     return fig
 
@@ -93,13 +117,21 @@ def plot_profiles(measurements, ax=None, *, x: str = "distance"):
         raise ValueError(f"x: expected 'distance' or 'time', got {x!r}")
     fig, ax = _axes(ax)
     first = measurements[0]
+    reference = "reference (true, filtered)"
     if x == "distance":
-        ax.plot(first.reference.distance, first.reference.elevation * 1e3, color="k", lw=1.6, label="reference (true, filtered)")
+        # Filtered in distance, the reference is one curve at every speed.
+        ax.plot(first.reference.distance, first.reference.elevation * 1e3, color="k", lw=1.6, label=reference)
     for m in measurements:
-        xs = m.measured.distance if x == "distance" else m.measured.distance / (m.speed_kmh / 3.6)
+        v = m.speed_kmh / 3.6
         if x == "time":
-            ax.plot(m.reference.distance / (m.speed_kmh / 3.6), m.reference.elevation * 1e3, color="k", lw=1.4)
-        ax.plot(xs, m.measured.elevation * 1e3, lw=0.9, ls="--", label=f"measured, {m.speed_kmh:g} km/h")
+            line, = ax.plot(m.reference.distance / v, m.reference.elevation * 1e3, lw=2.2, alpha=0.35,
+                            label=f"{reference}, {m.speed_kmh:g} km/h")
+            color = line.get_color()
+            ax.plot(m.measured.distance / v, m.measured.elevation * 1e3, lw=0.9, ls="--", color=color,
+                    label=f"measured, {m.speed_kmh:g} km/h")
+        else:
+            ax.plot(m.measured.distance, m.measured.elevation * 1e3, lw=0.9, ls="--",
+                    label=f"measured, {m.speed_kmh:g} km/h")
     ax.set_ylabel("profile (mm)")
     _mm(ax, "distance (m)" if x == "distance" else "time (s)")
     return fig
@@ -125,11 +157,19 @@ def plot_psd(measurement, ax=None):
     from .analysis import profile_psd
 
     fig, ax = _axes(ax)
-    for prof, label, style in ((measurement.reference, "reference", "-"), (measurement.measured, "measured", "--")):
-        n, g = profile_psd(prof)
-        keep = n > 0
-        ax.loglog(1.0 / n[keep], g[keep], ls=style, label=f"{label}, {measurement.speed_kmh:g} km/h")
-    ax.invert_xaxis()
+    n, ref = profile_psd(measurement.reference)
+    n_m, meas = profile_psd(measurement.measured)
+    keep = _content(ref, n)
+    # Drawn over the band where the road has content; beyond it both PSDs are
+    # round-off (19 decades of it on a band-limited road).
+    lo, hi = n[keep].min(), n[keep].max()
+    keep_m = (n_m >= lo) & (n_m <= hi)
+    for f, g, label, style in ((n[keep], ref[keep], "reference", "-"), (n_m[keep_m], meas[keep_m], "measured", "--")):
+        ax.loglog(1.0 / f, g, ls=style, label=f"{label}, {measurement.speed_kmh:g} km/h")
+    drawn = np.concatenate([ref[keep], meas[keep_m]])
+    drawn = drawn[drawn > 0]
+    ax.set_ylim(drawn.min() / 2, drawn.max() * 2)
+    ax.set_xlim(1.0 / lo, 1.0 / hi)
     ax.set_ylabel("PSD (m³/(cycle/m))")
     _mm(ax, "wavelength (m)")
     return fig
@@ -146,8 +186,7 @@ def plot_transfer(measurement, fig=None):
         fig = plt.figure(figsize=(9, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
     tf = transfer_function(measurement.measured, measurement.reference)
-    # Where the road has (almost) no content the ratio is noise: not drawn.
-    keep = (tf.frequency > 0) & (tf.reference_psd > 1e-6 * tf.reference_psd.max())
+    keep = _content(tf.reference_psd, tf.frequency)
     lam = tf.wavelength[keep]
     axes[0].semilogx(lam, tf.gain[keep])
     axes[0].set_ylabel("gain (-)")
@@ -155,6 +194,8 @@ def plot_transfer(measurement, fig=None):
     axes[1].set_ylabel("phase (deg)")
     axes[2].semilogx(lam, tf.coherence[keep])
     axes[2].set_ylabel("coherence (-)")
+    # 0 to 1 whatever the values: near 1 an automatic axis reads "1e-6+9.9999e-1".
+    axes[2].set_ylim(0.0, 1.05)
     axes[2].set_xlabel("wavelength (m)")
     axes[0].set_title(f"measured / reference at {measurement.speed_kmh:g} km/h")
     for a in axes:
@@ -197,23 +238,41 @@ def plot_study_bands(summary, metric: str = "rms_error_mm", ax=None, *, label: s
     return fig
 
 
-def plot_sensitivity(indices, ax=None, *, index: str = "S1"):
-    """Sensitivity index of each sensor-error term per case (bars, with the
-    bootstrap half-width), from :func:`rpms.study.sensitivity`."""
-    fig, ax = _axes(ax)
+def top_terms(indices, index: str = "S1", top: int = 6) -> list[str]:
+    """The ``top`` sensor-error terms with the largest ``index`` in any case,
+    largest first."""
+    if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or top < 1:
+        raise ValueError(f"top: expected a positive integer, got {top!r}")
+    if index not in indices.columns:
+        raise ValueError(f"index: no column {index!r} in the indices table")
+    peak = indices.groupby("term", sort=False)[index].max()
+    return list(peak.sort_values(ascending=False, kind="stable").index[:top])
+
+
+def plot_sensitivity(indices, ax=None, *, index: str = "S1", top: int = 6):
+    """Sensitivity index of the ``top`` sensor-error terms (those with the
+    largest index in any case) per case: bars grouped by case, one colour
+    per term, with the bootstrap half-width, from
+    :func:`rpms.study.sensitivity` or :func:`rpms.study.sobol_indices`."""
+    terms = top_terms(indices, index, top)
     cases = indices[["vehicle", "road", "speed_kmh"]].drop_duplicates()
-    terms = list(dict.fromkeys(indices.term))
-    width = 0.8 / max(len(cases), 1)
-    x = np.arange(len(terms))
-    for i, (_, c) in enumerate(cases.iterrows()):
-        g = indices[(indices.vehicle == c.vehicle) & (indices.road == c.road) & (indices.speed_kmh == c.speed_kmh)]
-        g = g.set_index("term").reindex(terms)
-        ax.bar(x + i * width, g[index], width, yerr=g[f"{index}_conf"], capsize=2,
-               label=f"{c.vehicle}, {c.road}, {c.speed_kmh:g} km/h")
-    ax.set_xticks(x + 0.4 - width / 2, terms, rotation=20, ha="right")
+    # About half an inch per case group, within a page-friendly 9 to 18 inches.
+    fig, ax = _axes(ax, figsize=(float(np.clip(0.55 * len(cases), 9.0, 18.0)), 5.0))
+    width = 0.8 / len(terms)
+    x = np.arange(len(cases))
+    keys = list(cases.itertuples(index=False, name=None))
+    table = indices.set_index(["vehicle", "road", "speed_kmh", "term"])
+    for k, term in enumerate(terms):
+        rows = table.reindex([(*c, term) for c in keys])
+        ax.bar(x + k * width, rows[index], width, yerr=rows[f"{index}_conf"], capsize=2, label=term)
+    ax.set_xticks(x + 0.4 - width / 2, [f"{v}, {r}, {s:.4g} km/h" for v, r, s in keys],
+                  rotation=30 if len(keys) > 4 else 0, ha="right" if len(keys) > 4 else "center")
     ax.set_ylabel(f"{index} of {indices.metric.iloc[0]}")
+    n_terms = indices.term.nunique()
+    if n_terms > len(terms):
+        ax.set_title(f"the {len(terms)} of {n_terms} terms with the largest {index}")
     ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(loc="best", fontsize="small")
+    ax.legend(loc="best", fontsize="small", title="term")
     return fig
 
 

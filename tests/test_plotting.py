@@ -1,0 +1,107 @@
+"""Figures show what they claim: axes over the band with content, coherence
+on 0 to 1, a legend entry for every curve, every wheel's tyre force, the top
+sensitivity terms."""
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+import pytest
+
+import rpms
+from rpms import plotting
+from rpms.analysis import profile_psd, transfer_function
+
+ROAD = rpms.Road.iso8608("C", length=25.0 + rpms.HalfCar.paper().wheelbase + 0.05, seed=0)
+
+
+@pytest.fixture(scope="module")
+def measurements():
+    return [rpms.simulate_measurement(rpms.HalfCar.paper(), ROAD, v, seed=1) for v in (30.0, 60.0, 100.0)]
+
+
+@pytest.fixture(autouse=True)
+def close_figures():
+    yield
+    plt.close("all")
+
+
+def legend_labels(ax) -> set[str]:
+    return {t.get_text() for t in ax.get_legend().get_texts()}
+
+
+def test_psd_axes_span_the_band_with_content_not_round_off(measurements):
+    m = measurements[1]
+    ax = plotting.plot_psd(m).axes[0]
+    n, ref = profile_psd(m.reference)
+    band = (n > 0) & (ref > 10.0 ** -plotting.CONTENT_DECADES * ref.max())
+    lo, hi = ax.get_ylim()
+    assert ref[band].min() / 10 <= lo and hi <= 2.5 * ref[band].max()
+    assert np.log10(hi / lo) <= plotting.CONTENT_DECADES + 1
+    assert sorted(ax.get_xlim()) == pytest.approx(sorted((1 / n[band].min(), 1 / n[band].max())))
+    for line in ax.get_lines():
+        assert np.all(line.get_ydata() >= lo) and np.all(line.get_ydata() <= hi)
+
+
+def test_coherence_axis_reads_zero_to_one(measurements):
+    m = measurements[1]
+    tf = transfer_function(m.measured, m.reference)
+    drawn = tf.coherence[(tf.frequency > 0) & (tf.reference_psd > 1e-6 * tf.reference_psd.max())]
+    assert drawn.min() > 0.99  # an automatic axis would read "1e-6+9.9999e-1"
+    coherence = plotting.plot_transfer(m).axes[2]
+    assert coherence.get_ylim() == (0.0, 1.05)
+
+
+@pytest.mark.parametrize("x", ["distance", "time"])
+def test_every_profile_curve_has_a_legend_entry_including_the_reference(measurements, x):
+    ax = plotting.plot_profiles(measurements, x=x).axes[0]
+    labels = [line.get_label() for line in ax.get_lines()]
+    assert all(not label.startswith("_") for label in labels)
+    assert set(labels) == legend_labels(ax)
+    assert any(label.startswith("reference") for label in labels)
+
+
+def test_simulate_plot_draws_every_tyre_and_shades_lift_off():
+    car = rpms.FullCar.paper()
+    road = rpms.Road.iso8608("D", length=25.0 + car.wheelbase, seed=0)
+    res = rpms.simulate(car, road, 100.0)
+    assert not res.lift_off.empty  # the rear tyres would pull on this road
+    tyres = plotting.plot_response(res).axes[2]
+    drawn = [line.get_label() for line in tyres.get_lines() if not line.get_label().startswith("_")]
+    assert drawn == [f"{w} tyre" for w in car.wheel_names]
+    assert "tyre would pull (lift-off)" in legend_labels(tyres)
+    assert len(tyres.patches) == len(res.lift_off)
+
+
+def synthetic_indices(n_speeds=14, tracks=("C/left", "C/right")):
+    """Indices of the study's shape: every term in every case, the laser
+    terms strongest."""
+    rng = np.random.default_rng(0)
+    rows = []
+    for speed in np.arange(1, n_speeds + 1) * 10.0:
+        for road in tracks:
+            for k, term in enumerate(rpms.Sensors.drawn_terms()):
+                rows.append({"vehicle": "full", "road": road, "speed_kmh": speed, "metric": "rms_error_mm",
+                             "term": term, "S1": rng.uniform(0.0, 0.1) + 0.1 * k, "S1_conf": 0.02})
+    return pd.DataFrame(rows)
+
+
+def test_sensitivity_plot_shows_the_top_terms_and_stays_readable():
+    indices = synthetic_indices()
+    terms = rpms.Sensors.drawn_terms()
+    want = plotting.top_terms(indices, "S1", 3)
+    assert want == list(reversed(terms))[:3]
+    fig = plotting.plot_sensitivity(indices, top=3)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == want
+    assert len(ax.patches) == 3 * 28
+    width, height = fig.get_size_inches()
+    assert width <= 18 and height >= 4  # not a thin strip
+    assert "3 of 6 terms" in ax.get_title()
+
+
+def test_top_terms_refuses_bad_arguments():
+    indices = synthetic_indices(n_speeds=1)
+    with pytest.raises(ValueError, match="^top:"):
+        plotting.top_terms(indices, "S1", 0)
+    with pytest.raises(ValueError, match="^index:"):
+        plotting.plot_sensitivity(indices, index="ST")
