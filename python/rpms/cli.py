@@ -287,66 +287,111 @@ def cmd_modes(args) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rpms", description="Road profile measuring system simulation.")
-    sub = p.add_subparsers(dest="command", required=True)
+#: A usage example per command, shown at the end of its ``--help``.
+EXAMPLES = {
+    "simulate": ["rpms simulate --vehicle full --road-class D --speed 100 --out out/sim",
+                 "rpms simulate --road bump --speed 30 --length 8 --vehicle quarter"],
+    "paper": ["rpms paper --draws 20 --speeds 30,60,100 --out out/paper",
+              "rpms paper --config examples/paper_study.toml"],
+    "study": ["rpms study examples/study_full_car.toml --out out/study-full-car",
+              "rpms study examples/study_paper.toml --out out/s --threads 2   # run again to resume"],
+    "checks": ["rpms checks --sensors limits --vehicle half --force 300 --speed 10"],
+    "measure": ["rpms measure examples/logs/example_run.csv --out out/measured",
+                "rpms measure log.csv --out out/m --acc-column az --acc-unit g --cutoff 50"],
+    "iri": ["rpms iri out/measured/profile.erd --segment 100"],
+    "classify": ["rpms classify out/measured/profile.csv --plot out/measured/class.png"],
+    "convert": ["rpms convert out/measured/profile.erd out/measured/profile.crg --width 3.5"],
+    "modes": ["rpms modes --vehicle full"],
+}
 
-    s = sub.add_parser("simulate", help="drive the paper's car over a road and save a plot")
-    s.add_argument("--vehicle", choices=sorted(MODELS), default="half")
-    s.add_argument("--road", choices=["iso8608", "bump", "obstacle", "file"], default="iso8608")
-    s.add_argument("--road-class", choices=sorted(ISO_8608_GD_N0), default="C")
+
+def _command(sub, name: str, help: str) -> argparse.ArgumentParser:
+    return sub.add_parser(name, help=help, description=help[0].upper() + help[1:] + ".",
+                          epilog="example:\n" + "\n".join(f"  {e}" for e in EXAMPLES[name]),
+                          formatter_class=argparse.RawDescriptionHelpFormatter)
+
+
+def _version() -> str:
+    from . import __version__
+
+    return f"rpms {__version__}"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="rpms", description="Road profile measuring system simulation: vehicle over road, sensors, "
+                                 "measuring chain, metrics, Monte Carlo studies. Model equations: docs/model.md.",
+        epilog="Run 'rpms COMMAND --help' for a command's options and an example.")
+    p.add_argument("--version", action="version", version=_version(), help="print the version and exit")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    vehicle_help = "vehicle model, the paper preset of each (default half): " + ", ".join(
+        f"{k} ({MODELS[k].__name__})" for k in sorted(MODELS))
+
+    s = _command(sub, "simulate", "drive the paper's car over a road and save a plot and a CSV of the run")
+    s.add_argument("--vehicle", choices=sorted(MODELS), default="half", help=vehicle_help)
+    s.add_argument("--road", choices=["iso8608", "bump", "obstacle", "file"], default="iso8608",
+                   help="road: an ISO 8608 random road, a 50 mm x 0.5 m half-sine bump, a 20 mm x 0.1 m "
+                        "obstacle (both 2 m into the run), or a CSV file (--road-file) (default iso8608)")
+    s.add_argument("--road-class", choices=sorted(ISO_8608_GD_N0), default="C",
+                   help="ISO 8608 class of the random road, A (smooth) to H (default C)")
     s.add_argument("--road-file", help="CSV with distance_m, elevation_m columns (with --road file)")
     s.add_argument("--length", type=float, default=25.0, help="run length, m (default 25)")
     s.add_argument("--speed", type=float, default=60.0, help="speed, km/h (default 60)")
-    s.add_argument("--dx", type=float, default=0.01, help="spatial step, m (default 0.01)")
-    s.add_argument("--method", choices=METHODS, default="rk4")
-    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--dx", type=float, default=0.01, help="spatial step of road and run, m (default 0.01)")
+    s.add_argument("--method", choices=METHODS, default="rk4",
+                   help="integrator: rk4 (fixed-step RK4) or exact (matrix exponential) (default rk4)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the random road (default 0)")
     s.add_argument("--out", default="out", help="output folder (default ./out)")
     s.add_argument("--memory-limit", dest="memory_limit",
                    help="refuse a run needing more memory, e.g. 4GB or 512MiB "
                         "(default $RPMS_MEMORY_LIMIT, else half the physical memory)")
     s.set_defaults(func=cmd_simulate)
 
-    pp = sub.add_parser("paper", help="the seed paper's study: speeds x sensor-error draws, report and figures")
+    pp = _command(sub, "paper", "the seed paper's study: speeds x sensor-error draws, report and figures")
     pp.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
     pp.add_argument("--config", help="TOML study file (see rpms.paper.PaperStudy.from_toml)")
-    pp.add_argument("--road-class", dest="road_class", choices=sorted(ISO_8608_GD_N0))
+    pp.add_argument("--road-class", dest="road_class", choices=sorted(ISO_8608_GD_N0),
+                    help="ISO 8608 class of the patch (default C)")
     pp.add_argument("--length", type=float, help="patch length, m (default 25)")
     pp.add_argument("--speeds", help="comma-separated speeds, km/h (default 10,20,...,100)")
     pp.add_argument("--draws", type=int, help="sensor-error draws per speed (default 100)")
     pp.add_argument("--seed", type=int, help="seed of the sensor draws (default 0)")
     pp.add_argument("--road-seed", dest="road_seed", type=int, help="seed of the road (default 0)")
     pp.add_argument("--cutoff", type=float, help="high-pass cut-off wavelength, m (default 20)")
-    pp.add_argument("--method", choices=METHODS)
-    pp.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
+    pp.add_argument("--method", choices=METHODS, help="integrator: rk4 or exact (default rk4)")
+    pp.add_argument("--threads", type=int, default=0, help="worker threads (default 0: all cores)")
     pp.add_argument("--no-progress", action="store_true", help="no progress bar")
     pp.set_defaults(func=cmd_paper)
 
-    st = sub.add_parser("study", help="a Monte Carlo study from a TOML file, resumable")
+    st = _command(sub, "study", "a Monte Carlo study from a TOML file, in Parquet chunks, resumable")
     st.add_argument("study", help="study file (see examples/study_*.toml)")
     st.add_argument("--out", required=True, help="study folder: chunks, manifest, summary")
-    st.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
-    st.add_argument("--chunk-size", dest="chunk_size", type=int, default=4096, help="runs per chunk file")
+    st.add_argument("--threads", type=int, default=0, help="worker threads (default 0: all cores)")
+    st.add_argument("--chunk-size", dest="chunk_size", type=int, default=4096,
+                    help="runs per chunk file (default 4096)")
     st.add_argument("--new", action="store_true", help="discard a different study already in --out")
-    st.add_argument("--no-progress", action="store_true")
+    st.add_argument("--no-progress", action="store_true", help="no progress bar")
     st.set_defaults(func=cmd_study)
 
-    c = sub.add_parser("checks", help="bounce and block tests of a sensor set")
-    c.add_argument("--sensors", choices=sorted(SENSOR_PRESETS), default="paper")
-    c.add_argument("--vehicle", choices=sorted(MODELS), default="half")
+    c = _command(sub, "checks", "bounce and block tests of a sensor set")
+    c.add_argument("--sensors", choices=sorted(SENSOR_PRESETS), default="paper",
+                   help="sensor set: perfect (no errors), paper (Table 2, drawn) or limits "
+                        "(Table 2 at its limits) (default paper)")
+    c.add_argument("--vehicle", choices=sorted(MODELS), default="half", help=vehicle_help)
     c.add_argument("--force", type=float, default=300.0, help="bounce force amplitude, N (default 300)")
     c.add_argument("--speed", type=float, default=10.0, help="encoder speed, km/h (default 10)")
     c.add_argument("--tolerance", type=float, default=0.1, help="bounce pass limit, mm (default 0.1)")
-    c.add_argument("--seed", type=int, default=0)
-    c.add_argument("--run", type=int, default=0)
+    c.add_argument("--seed", type=int, default=0, help="seed of the sensor draw (default 0)")
+    c.add_argument("--run", type=int, default=0, help="run index of the sensor draw, 0 or more (default 0)")
     c.set_defaults(func=cmd_checks)
 
-    me = sub.add_parser("measure", help="a logged run (CSV) to a profile: ERD, CSV, CRG, IRI, ISO 8608 class, plots")
+    me = _command(sub, "measure", "a logged run (CSV) to a profile: ERD, CSV, CRG, IRI, ISO 8608 class, plots")
     me.add_argument("log", help="CSV log with a header row (see rpms.logs.LogColumns for the default columns)")
     me.add_argument("--out", required=True, help="output folder")
     me.add_argument("--cutoff", type=float, help="high-pass cut-off wavelength, m (default 91.44, i.e. 300 ft)")
     me.add_argument("--segment", type=float, default=100.0, help="IRI segment length, m (default 100)")
-    me.add_argument("--crg-width", dest="crg_width", type=float, default=3.0, help="width of the CRG road, m")
+    me.add_argument("--crg-width", dest="crg_width", type=float, default=3.0,
+                    help="width of the CRG road, m (default 3)")
     from .logs import UNITS
 
     for q, short in (("time", "time"), ("distance", "distance"), ("speed", "speed"),
@@ -356,27 +401,27 @@ def build_parser() -> argparse.ArgumentParser:
         me.add_argument(f"--{short}-unit", dest=f"{q}_unit", choices=sorted(UNITS[q]), help=f"{q} unit")
     me.set_defaults(func=cmd_measure)
 
-    ir = sub.add_parser("iri", help="IRI (m/km) of a profile file (.erd, .csv, .crg)")
-    ir.add_argument("file")
+    ir = _command(sub, "iri", "IRI (m/km) of a profile file (.erd, .csv, .crg)")
+    ir.add_argument("file", help="profile file: .erd, .csv or .crg")
     ir.add_argument("--segment", type=float, help="also report per segment of this length, m")
     ir.add_argument("--dx", type=float, help="resample to this sample interval first, m")
     ir.add_argument("--channel", help="only this channel (default: every channel)")
     ir.set_defaults(func=cmd_iri)
 
-    cl = sub.add_parser("classify", help="ISO 8608 class of a profile file (.erd, .csv, .crg)")
-    cl.add_argument("file")
+    cl = _command(sub, "classify", "ISO 8608 class of a profile file (.erd, .csv, .crg)")
+    cl.add_argument("file", help="profile file: .erd, .csv or .crg")
     cl.add_argument("--channel", help="only this channel (default: every channel)")
     cl.add_argument("--plot", help="save the PSD against the class bands to this PNG")
     cl.set_defaults(func=cmd_classify)
 
-    cv = sub.add_parser("convert", help="convert a profile file between .erd, .csv and .crg")
-    cv.add_argument("input")
-    cv.add_argument("output")
+    cv = _command(sub, "convert", "convert a profile file between .erd, .csv and .crg")
+    cv.add_argument("input", help="profile file to read: .erd, .csv or .crg")
+    cv.add_argument("output", help="file to write; its suffix (.erd, .csv, .crg) sets the format")
     cv.add_argument("--width", type=float, default=3.0, help="road width for .crg output, m (default 3)")
     cv.set_defaults(func=cmd_convert)
 
-    m = sub.add_parser("modes", help="print natural frequencies and damping ratios")
-    m.add_argument("--vehicle", choices=sorted(MODELS), default="half")
+    m = _command(sub, "modes", "print natural frequencies (Hz) and damping ratios of a vehicle model")
+    m.add_argument("--vehicle", choices=sorted(MODELS), default="half", help=vehicle_help)
     m.set_defaults(func=cmd_modes)
     return p
 
