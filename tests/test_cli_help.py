@@ -62,3 +62,20 @@ def test_model_page_gives_the_modal_check_the_model_meets():
     np.testing.assert_allclose(computed, documented, rtol=7e-4)
     for section in ("Half car", "Quarter car", "Full car", "Sensors", "measuring chain", "Metrics"):
         assert section in text
+
+
+def test_the_package_exports_every_public_name_lazily():
+    import importlib
+
+    for name in rpms.__all__:
+        assert getattr(rpms, name) is not None
+    assert rpms.PhysicsWarning is importlib.import_module("rpms.simulation").PhysicsWarning
+    assert rpms.plotting.plot_psd  # a submodule after a bare import rpms
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        rpms.nonsense
+
+
+def test_the_command_line_starts_without_the_analysis_stack():
+    code = "import sys, rpms.cli; print(sorted(m for m in ('pandas', 'matplotlib', 'rpms.paper') if m in sys.modules))"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "[]"

@@ -10,72 +10,51 @@ s, kg, N, rad) unless a name says otherwise (``speed_kmh``). The model
 equations are in ``docs/model.md``.
 """
 
+from __future__ import annotations
+
+import importlib
+
 from . import _core
-from .analysis import Comparison, compare, transfer_function
-from .checks import block_test, bounce_test
-from .iri import IriResult, MriResult, iri, mri
-from .iso8608 import Classification, classify
-from .logs import LogColumns, SensorLog, measure_log, read_log
-from .profile_io import ProfileSet, read_profile, write_profile
-from .measurement import Measurement, TwoTrackMeasurement, measure_draws, simulate_measurement
-from .measuring import MeasuringAlgorithm, Profile, measure
-from .paper import PaperStudy, run_paper_study
-from .road import ISO_8608_GD_N0, ISO_8608_N0, Road, iso8608_psd
-from .sensors import Accelerometer, DistanceEncoder, Gyro, LaserSensor, Normal, Sensors, Uniform
-from .simulation import PhysicsWarning, SimulationResult, simulate
-from .two_track import TwoTrackRoad
-from .vehicles import FullCar, HalfCar, Modes, QuarterCar, SecondOrderMatrices, StateSpace
 
 __version__ = _core.__version__
 
-__all__ = [
-    "Accelerometer",
-    "Classification",
-    "Comparison",
-    "IriResult",
-    "MriResult",
-    "DistanceEncoder",
-    "LaserSensor",
-    "LogColumns",
-    "Measurement",
-    "MeasuringAlgorithm",
-    "Normal",
-    "PaperStudy",
-    "PhysicsWarning",
-    "Profile",
-    "ProfileSet",
-    "SensorLog",
-    "Sensors",
-    "Uniform",
-    "block_test",
-    "bounce_test",
-    "classify",
-    "compare",
-    "iri",
-    "mri",
-    "measure",
-    "measure_draws",
-    "measure_log",
-    "read_log",
-    "read_profile",
-    "write_profile",
-    "run_paper_study",
-    "simulate_measurement",
-    "transfer_function",
-    "FullCar",
-    "Gyro",
-    "HalfCar",
-    "ISO_8608_GD_N0",
-    "ISO_8608_N0",
-    "Modes",
-    "QuarterCar",
-    "Road",
-    "SecondOrderMatrices",
-    "SimulationResult",
-    "StateSpace",
-    "TwoTrackMeasurement",
-    "TwoTrackRoad",
-    "__version__",
-    "iso8608_psd",
-    "simulate",
-]
+#: The public names by the module that defines them. They are imported on
+#: first use (PEP 562), so that ``rpms simulate`` and a refusal of bad input
+#: start without loading scipy.signal, pandas and the study machinery.
+_EXPORTS: dict[str, tuple[str, ...]] = {
+    "analysis": ("Comparison", "compare", "transfer_function"),
+    "checks": ("block_test", "bounce_test"),
+    "iri": ("IriResult", "MriResult", "iri", "mri"),
+    "iso8608": ("Classification", "classify"),
+    "logs": ("LogColumns", "SensorLog", "measure_log", "read_log"),
+    "profile_io": ("ProfileSet", "read_profile", "write_profile"),
+    "measurement": ("Measurement", "TwoTrackMeasurement", "measure_draws", "simulate_measurement"),
+    "measuring": ("MeasuringAlgorithm", "Profile", "measure"),
+    "paper": ("PaperStudy", "run_paper_study"),
+    "road": ("ISO_8608_GD_N0", "ISO_8608_N0", "Road", "iso8608_psd"),
+    "sensors": ("Accelerometer", "DistanceEncoder", "Gyro", "LaserSensor", "Normal", "Sensors", "Uniform"),
+    "simulation": ("PhysicsWarning", "SimulationResult", "simulate"),
+    "two_track": ("TwoTrackRoad",),
+    "vehicles": ("FullCar", "HalfCar", "Modes", "QuarterCar", "SecondOrderMatrices", "StateSpace"),
+}
+_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(_HOME) + ["__version__"]
+
+
+def __getattr__(name: str):
+    if name in _HOME:
+        value = getattr(importlib.import_module(f".{_HOME[name]}", __name__), name)
+    else:
+        try:  # a submodule, e.g. rpms.plotting after a bare ``import rpms``
+            value = importlib.import_module(f".{name}", __name__)
+        except ModuleNotFoundError as exc:
+            if exc.name != f"{__name__}.{name}":
+                raise
+            raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -20,7 +20,7 @@ from . import _checks, _core
 from .measurement import Readings, check_seed, sensor_offset
 from .measuring import MeasuringAlgorithm, Profile
 from .sensors import G, Sensors
-from .vehicles import HalfCar, QuarterCar
+from .vehicles import HalfCar, Vehicle
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,7 +36,7 @@ class BounceResult:
 
 
 def bounce_test(
-    vehicle: HalfCar | QuarterCar | None = None,
+    vehicle: Vehicle | None = None,
     sensors: Sensors | None = None,
     algorithm: MeasuringAlgorithm | None = None,
     *,
