@@ -447,3 +447,8 @@ def test_a_full_car_warning_names_the_track():
     texts = [str(w.message) for w in record]
     assert any("accelerometer over the left track saturated" in t for t in texts)
     assert any("accelerometer over the right track saturated" in t for t in texts)
+
+
+def test_simulate_measurement_passes_its_memory_limit_on():
+    with pytest.raises(ValueError, match="^distance: needs about"):
+        simulate_measurement(rpms.HalfCar.paper(), CLASS_C, 60.0, memory_limit="10kB")

@@ -181,6 +181,7 @@ def simulate_measurement(
     method: str = "rk4",
     distance: float | None = None,
     substeps: int = 1,
+    memory_limit: float | str | None = None,
 ):
     """Drive ``vehicle`` over ``road`` with ``sensors`` (default: the seed
     paper's, drawn for ``run`` of ``seed``) and measure the profile.
@@ -189,11 +190,17 @@ def simulate_measurement(
     carries a sensor pair over each wheel track and gives a
     :class:`TwoTrackMeasurement`; its two pairs are different instruments,
     so the left one draws from run ``2 run`` and the right from ``2 run + 1``.
+    ``memory_limit`` is :func:`rpms.simulate`'s.
+
+    Warns (:class:`rpms.PhysicsWarning`) where the run leaves the models'
+    range: a tyre that would pull (:attr:`SimulationResult.lift_off`), an
+    accelerometer that saturated, a laser out of its range.
     """
     sensors = Sensors.paper() if sensors is None else sensors
     algorithm = algorithm or MeasuringAlgorithm()
     check_seed(seed, run)
-    sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps)
+    sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps,
+                   memory_limit=memory_limit)
     if len(vehicle.tracks) == 2:
         result = TwoTrackMeasurement(*(_measure(sim, sensors, algorithm, seed, 2 * run + k, track)
                                        for k, track in enumerate(vehicle.tracks)))
