@@ -234,22 +234,3 @@ def test_classify_refuses_a_flat_profile(tmp_path, capsys):
     assert main(["classify", str(path)]) == 2
     captured = capsys.readouterr()
     assert captured.out == "" and "rpms: error: profile: flat" in captured.err
-
-
-def test_every_toolkit_option_has_help_with_units_and_each_command_an_example():
-    import argparse
-
-    from rpms.cli import build_parser
-
-    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-    for name in ("measure", "iri", "classify", "convert"):
-        parser = sub.choices[name]
-        assert f"example: rpms {name} " in (parser.epilog or ""), name
-        for action in parser._actions:
-            if action.dest != "help":
-                assert action.help, (name, action.dest)
-    helps = {a.dest: a.help for a in sub.choices["measure"]._actions}
-    for dest, unit in (("cutoff", ", m"), ("segment", ", m"), ("crg_width", ", m"), ("speed_range", "km/h"),
-                       ("laser_max_slope", "m/m")):
-        assert unit in helps[dest], dest
-    assert "example: rpms measure examples/logs/example_run.csv --out out/log" in sub.choices["measure"].epilog

@@ -3,6 +3,7 @@ and the measured profile beside its reference."""
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,11 +13,8 @@ from .analysis import Comparison, compare
 from .measuring import MeasuringAlgorithm, Profile, pitch_corrected
 from .road import Road
 from .sensors import G, Sensors
-from .simulation import SimulationResult, simulate, wheel_tracks
-from .vehicles import FullCar, HalfCar, QuarterCar
-
-#: The full car's two measuring points: over the left and right wheel tracks.
-TRACKS = ("left", "right")
+from .simulation import PhysicsWarning, SimulationResult, lift_off_message, simulate, wheel_tracks
+from .vehicles import Vehicle
 
 
 @dataclass(frozen=True)
@@ -54,9 +52,7 @@ class SensorTruth:
 
 def sensor_offset(vehicle, sensors: Sensors) -> float:
     """Sensor position ahead of the CG, m (default: above the front axle)."""
-    if isinstance(vehicle, QuarterCar):
-        return 0.0
-    return vehicle.a if sensors.position is None else float(sensors.position)
+    return vehicle.sensor_lever_arm(sensors.position)
 
 
 def track_lateral(vehicle, track: str | None, sensors: Sensors | None = None) -> float:
@@ -64,16 +60,16 @@ def track_lateral(vehicle, track: str | None, sensors: Sensors | None = None) ->
     ``track`` ("left" or "right": by default above that front wheel's path,
     else ``sensors.lateral``); 0 for the planar models, which have one
     point."""
-    if not isinstance(vehicle, FullCar):
-        if track is not None:
-            raise ValueError(f"track: only a FullCar has two measuring points, not a {type(vehicle).__name__}")
-        return 0.0
-    if track not in TRACKS:
-        raise ValueError(f"track: expected 'left' or 'right' for a FullCar, got {track!r}")
+    tracks = vehicle.tracks
+    if track not in tracks:
+        if tracks == (None,):
+            raise ValueError(f"track: a {type(vehicle).__name__} has one measuring point; give no track")
+        raise ValueError(f"track: expected one of {tracks} for a {type(vehicle).__name__}, got {track!r}")
+    if track is None:
+        return vehicle.track_laterals[0]
     if sensors is not None and sensors.lateral is not None:
-        return float(sensors.lateral[TRACKS.index(track)])
-    half = 0.5 * vehicle.track_front
-    return half if track == "left" else -half
+        return float(sensors.lateral[tracks.index(track)])
+    return vehicle.track_laterals[tracks.index(track)]
 
 
 def _road_across(vehicle, road, lateral: float) -> tuple[np.ndarray, np.ndarray]:
@@ -82,11 +78,11 @@ def _road_across(vehicle, road, lateral: float) -> tuple[np.ndarray, np.ndarray]
     wheels' paths (+-track/2), linear across between them and constant
     beyond (as rpms.profile_io.write_crg builds a surface)."""
     tracks = wheel_tracks(vehicle, road)
-    if not isinstance(vehicle, FullCar):
+    if len(vehicle.tracks) == 1:
         return tracks[0].distance, tracks[0].elevation
-    half = 0.5 * vehicle.track_front
-    w = float(np.clip((half - lateral) / (2 * half), 0.0, 1.0))
-    left, right = tracks[0], tracks[1]
+    left, right = (tracks[vehicle.wheel_tracks.index(t)] for t in vehicle.tracks)
+    at_left, at_right = vehicle.track_laterals
+    w = float(np.clip((at_left - lateral) / (at_left - at_right), 0.0, 1.0))
     return left.distance, (1 - w) * left.elevation + w * right.elevation
 
 
@@ -99,8 +95,7 @@ def sensor_truth(sim: SimulationResult, sensors: Sensors, track: str | None = No
     vehicle = sim.vehicle
     offset = sensor_offset(vehicle, sensors)
     lateral = track_lateral(vehicle, track, sensors)
-    # The sensor rides (a - offset) behind the front axle.
-    behind_front = vehicle.a - offset if isinstance(vehicle, (HalfCar, FullCar)) else 0.0
+    behind_front = vehicle.front_axle_position - offset
     distance, elevation = _road_across(vehicle, sim.road, lateral)
     where = sim.front_position - behind_front
     if where[0] < distance[0] - 1e-9 or where[-1] > distance[-1] + 1e-9:
@@ -129,13 +124,45 @@ class Measurement:
     measured: Profile
     reference: Profile
 
+    truth: SensorTruth  #: what the sensors saw, before their errors
+    track: str | None  #: the wheel track the sensors rode over (None on a planar model)
+
     @property
     def speed_kmh(self) -> float:
         return self.simulation.speed_kmh
 
+    def out_of_range_message(self) -> str | None:
+        """What the accelerometer's saturation and the laser's leaving its
+        range (counted in :attr:`readings`) did, where and how much; None
+        when every reading was in range."""
+        r, truth, parts = self.readings, self.truth, []
+        where = f" over the {self.track} track" if self.track else ""
+        n = r.distance.size
+        if r.acc_saturated:
+            fs = self.sensors.accelerometer.full_scale
+            f = np.abs(truth.specific_force)
+            parts.append(f"the accelerometer{where} saturated on {r.acc_saturated} of {n} samples"
+                         f"{_span(truth.distance[f > fs])}: the specific force reached {f.max():.3g} m/s^2 "
+                         f"against a full scale of +/-{fs:.3g} m/s^2")
+        if r.laser_out_of_range:
+            lo, hi = self.sensors.laser.range
+            h = truth.laser_distance
+            parts.append(f"the laser{where} left its range ({lo:g} to {hi:g} m) on {r.laser_out_of_range} of {n} "
+                         f"samples{_span(truth.distance[(h < lo) | (h > hi)])}: the distance to the road went "
+                         f"from {h.min():.4g} to {h.max():.4g} m")
+        if not parts:
+            return None
+        return "; ".join(parts) + "; the measured profile is wrong there"
+
     def compare(self, **kwargs) -> Comparison:
         """Metrics of measured against reference (see :func:`rpms.compare`)."""
         return compare(self.measured, self.reference, **kwargs)
+
+
+def _span(distances: np.ndarray) -> str:
+    """`` between a and b m of the run`` for the distances where something
+    happened ('' for none: the sensor's own errors alone took it there)."""
+    return f" between {distances.min():.2f} and {distances.max():.2f} m of the run" if distances.size else ""
 
 
 def _reference(algorithm: MeasuringAlgorithm, truth: SensorTruth) -> Profile:
@@ -143,7 +170,7 @@ def _reference(algorithm: MeasuringAlgorithm, truth: SensorTruth) -> Profile:
 
 
 def simulate_measurement(
-    vehicle: HalfCar | QuarterCar | FullCar,
+    vehicle: Vehicle,
     road,
     speed_kmh,
     *,
@@ -154,6 +181,7 @@ def simulate_measurement(
     method: str = "rk4",
     distance: float | None = None,
     substeps: int = 1,
+    memory_limit: float | str | None = None,
 ):
     """Drive ``vehicle`` over ``road`` with ``sensors`` (default: the seed
     paper's, drawn for ``run`` of ``seed``) and measure the profile.
@@ -162,15 +190,27 @@ def simulate_measurement(
     carries a sensor pair over each wheel track and gives a
     :class:`TwoTrackMeasurement`; its two pairs are different instruments,
     so the left one draws from run ``2 run`` and the right from ``2 run + 1``.
+    ``memory_limit`` is :func:`rpms.simulate`'s.
+
+    Warns (:class:`rpms.PhysicsWarning`) where the run leaves the models'
+    range: a tyre that would pull (:attr:`SimulationResult.lift_off`), an
+    accelerometer that saturated, a laser out of its range.
     """
     sensors = Sensors.paper() if sensors is None else sensors
     algorithm = algorithm or MeasuringAlgorithm()
-    _check_seed(seed, run)
-    sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps)
-    if isinstance(vehicle, FullCar):
-        left, right = (_measure(sim, sensors, algorithm, seed, 2 * run + k, track) for k, track in enumerate(TRACKS))
-        return TwoTrackMeasurement(left, right)
-    return _measure(sim, sensors, algorithm, seed, run, None)
+    check_seed(seed, run)
+    sim = simulate(vehicle, road, speed_kmh, method=method, distance=distance, substeps=substeps,
+                   memory_limit=memory_limit)
+    if len(vehicle.tracks) == 2:
+        result = TwoTrackMeasurement(*(_measure(sim, sensors, algorithm, seed, 2 * run + k, track)
+                                       for k, track in enumerate(vehicle.tracks)))
+        measurements = (result.left, result.right)
+    else:
+        result = _measure(sim, sensors, algorithm, seed, run, None)
+        measurements = (result,)
+    for message in filter(None, [lift_off_message(sim), *(m.out_of_range_message() for m in measurements)]):
+        warnings.warn(message, PhysicsWarning, stacklevel=2)
+    return result
 
 
 def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
@@ -192,6 +232,8 @@ def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
         readings=readings,
         measured=measured,
         reference=_reference(algorithm, truth),
+        truth=truth,
+        track=track,
     )
 
 
@@ -223,10 +265,14 @@ class TwoTrackMeasurement:
         return {"left": self.left.compare(**kwargs), "right": self.right.compare(**kwargs)}
 
 
-def _check_seed(seed, run):
+def check_seed(seed, run) -> None:
+    """Seeds and run indices key the sensor draws: non-negative integers
+    (the core takes them as unsigned 64-bit)."""
     for name, v in (("seed", seed), ("run", run)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 0:
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)):
             raise TypeError(f"{name}: expected a non-negative integer, got {v!r}")
+        if v < 0 or v >= 2**64:
+            raise ValueError(f"{name}: expected a non-negative integer below 2**64, got {v!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -257,8 +303,11 @@ def measure_draws(
 ) -> DrawSet:
     """Measured profiles of ``runs`` (indices) over the simulated run ``sim``
     (for a full car, of the sensor pair over ``track``)."""
-    runs = np.asarray(list(runs), dtype=np.uint64)
-    _check_seed(seed, 0)
+    runs = list(runs)
+    check_seed(seed, 0)
+    for r in runs:
+        check_seed(seed, r)
+    runs = np.asarray(runs, dtype=np.uint64)
     truth = sensor_truth(sim, sensors, track)
     out = _core.measure_runs(truth.arrays(), sensors._spec(), algorithm._chain, seed, [int(r) for r in runs])
     measured = [Profile(d, z, name=f"run {r}") for d, z, r in zip(out["distance"], out["elevation"], runs)]

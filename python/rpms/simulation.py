@@ -10,12 +10,29 @@ import numpy as np
 from . import _checks, _core
 from .road import Road
 from .two_track import TwoTrackRoad
-from .vehicles import FullCar, HalfCar, QuarterCar
+from .vehicles import MODELS, Vehicle
 
 METHODS = ("rk4", "exact")
 
-#: Wheel names per vehicle type, in the order of the road inputs.
-WHEEL_NAMES = {HalfCar: ("front", "rear"), QuarterCar: ("wheel",), FullCar: ("fl", "fr", "rl", "rr")}
+
+class PhysicsWarning(RuntimeWarning):
+    """A run left the range where its models hold: a linear model's tyre
+    would pull (the wheel would lift off), or a sensor saturated or left its
+    measuring range."""
+
+
+def lift_off_message(result) -> str | None:
+    """What a lift-off the model does not represent
+    (:attr:`SimulationResult.lift_off`) means, where and how much; None when
+    every tyre kept pushing."""
+    spans = result.lift_off
+    if spans.empty:
+        return None
+    wheels = ", ".join(dict.fromkeys(spans.wheel))
+    return (f"tyre force below zero on wheel(s) {wheels}: {len(spans)} span(s) between "
+            f"{spans.start_m.min():.2f} and {spans.end_m.max():.2f} m of the run, down to "
+            f"{spans.min_force_n.min() / 1e3:.3f} kN; the wheel would leave the road, which this model "
+            f"does not represent (see SimulationResult.lift_off; FullCar(lift_off=True) models it)")
 
 
 @dataclass(frozen=True, eq=False)
@@ -28,7 +45,7 @@ class SimulationResult:
     each sample's); ``dt`` is NaN at varying speed.
     """
 
-    vehicle: HalfCar | QuarterCar | FullCar
+    vehicle: Vehicle
     road: Road | TwoTrackRoad
     speed_kmh: float
     method: str
@@ -47,23 +64,39 @@ class SimulationResult:
 
     @property
     def wheel_names(self) -> tuple[str, ...]:
-        return WHEEL_NAMES[type(self.vehicle)]
+        return self.vehicle.wheel_names
 
-    def lift_offs(self):
-        """Where and for how long each wheel left the road (tyre force 0,
-        with ``lift_off`` on): one row per flight with ``wheel``,
-        ``start_m``/``end_m`` (distance travelled), ``duration_s`` and
-        ``samples``."""
+    def _force_spans(self, off: np.ndarray):
+        """One row per run of consecutive samples where ``off`` (n, wheels)
+        holds: ``wheel``, ``start_m``/``end_m`` (distance travelled),
+        ``duration_s``, ``samples`` and the least tyre force ``min_force_n``."""
         import pandas as pd
 
         rows = []
         for i, wheel in enumerate(self.wheel_names):
-            off = np.concatenate([[False], self.tyre_forces[:, i] <= 0.0, [False]])
-            edges = np.flatnonzero(np.diff(off.astype(np.int8)))
+            padded = np.concatenate([[False], off[:, i], [False]])
+            edges = np.flatnonzero(np.diff(padded.astype(np.int8)))
             for a, b in zip(edges[::2], edges[1::2]):
                 rows.append({"wheel": wheel, "start_m": self.distance[a], "end_m": self.distance[b - 1],
-                             "duration_s": self.t[b - 1] - self.t[a], "samples": int(b - a)})
-        return pd.DataFrame(rows, columns=["wheel", "start_m", "end_m", "duration_s", "samples"])
+                             "duration_s": self.t[b - 1] - self.t[a], "samples": int(b - a),
+                             "min_force_n": float(self.tyre_forces[a:b, i].min())})
+        return pd.DataFrame(rows, columns=["wheel", "start_m", "end_m", "duration_s", "samples", "min_force_n"])
+
+    def lift_offs(self):
+        """Where and for how long each wheel left the road (tyre force 0,
+        with ``lift_off`` on): one row per flight with ``wheel``,
+        ``start_m``/``end_m`` (distance travelled), ``duration_s``,
+        ``samples`` and ``min_force_n`` (N)."""
+        return self._force_spans(self.tyre_forces <= 0.0)
+
+    @property
+    def lift_off(self):
+        """Where a tyre would have to pull (force below zero): the wheel
+        would leave the road, which a linear model does not represent, so
+        its motion there is not the car's. One row per span as in
+        :meth:`lift_offs`; always empty for a ``FullCar(lift_off=True)``,
+        whose wheels do fly (see :meth:`lift_offs`)."""
+        return self._force_spans(self.tyre_forces < 0.0)
 
     @property
     def state_names(self) -> tuple[str, ...]:
@@ -128,8 +161,10 @@ class SimulationResult:
 
 
 def _check_vehicle(vehicle) -> None:
-    if not isinstance(vehicle, (HalfCar, QuarterCar, FullCar)):
-        raise TypeError(f"vehicle: expected HalfCar, QuarterCar or FullCar, got {type(vehicle).__name__}")
+    models = tuple(MODELS.values())
+    if not isinstance(vehicle, models):
+        names = ", ".join(m.__name__ for m in models)
+        raise TypeError(f"vehicle: expected one of {names}, got {type(vehicle).__name__}")
 
 
 def _time_step(speed: float, dx, dt) -> float:
@@ -144,14 +179,15 @@ def wheel_tracks(vehicle, road) -> list[Road]:
     """The road under each wheel, in the vehicle's wheel order: a full car
     puts its left wheels on ``road.left`` and right wheels on
     ``road.right`` (one :class:`rpms.Road` serves both tracks)."""
-    n = len(WHEEL_NAMES[type(vehicle)])
     if isinstance(road, TwoTrackRoad):
-        if not isinstance(vehicle, FullCar):
-            raise TypeError(f"road: a two-track road needs a FullCar, not a {type(vehicle).__name__}")
-        return [road.left, road.right, road.left, road.right]
+        if None in vehicle.wheel_tracks:
+            two = ", ".join(m.__name__ for m in MODELS.values() if len(m.tracks) == 2)
+            raise TypeError(f"road: a two-track road needs a two-track vehicle ({two}), "
+                            f"not a {type(vehicle).__name__}")
+        return [getattr(road, track) for track in vehicle.wheel_tracks]
     if not isinstance(road, Road):
         raise TypeError(f"road: expected rpms.Road or rpms.TwoTrackRoad, got {type(road).__name__}")
-    return [road] * n
+    return [road] * vehicle.n_wheels
 
 
 def _sample_positions(vehicle, road, travelled: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -177,6 +213,23 @@ def _run_length(vehicle, road, distance) -> float:
             f"plus the run ({run:.4g} m)"
         )
     return run
+
+
+#: Float64 columns of a run beyond the vehicle's own: time, distance, front
+#: position, speed, longitudinal acceleration, and one working copy in the core.
+_RUN_COLUMNS = 6
+
+
+def run_memory_bytes(vehicle, samples: float) -> float:
+    """Estimated memory of a run of ``samples`` samples, bytes: its states,
+    accelerations, per-wheel road, road rate, tyre force and deflection, and
+    the per-sample time, distance and speed, 8 bytes each."""
+    dof = len(vehicle.dof_names)
+    return 8.0 * samples * (3 * dof + 4 * vehicle.n_wheels + _RUN_COLUMNS)
+
+
+def _check_run_memory(vehicle, samples: float, memory_limit) -> None:
+    _checks.check_memory("distance", run_memory_bytes(vehicle, samples), _checks.memory_limit_bytes(memory_limit))
 
 
 def wheel_inputs(vehicle, road, speed_kmh: float, dt: float, distance: float | None = None):
@@ -212,6 +265,16 @@ def _speed_function(speed_kmh) -> Callable[[np.ndarray], np.ndarray] | None:
     return None
 
 
+def _profile_values(name: str, values, at: np.ndarray) -> np.ndarray:
+    """A speed profile's output as floats, one per point of ``at``: a plain
+    number (``lambda s: 60.0``) is that speed throughout."""
+    try:
+        v = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise TypeError(f"{name}: the profile must return numbers (km/h), got {type(values).__name__}") from None
+    return np.full(at.shape, float(v)) if v.ndim == 0 else v
+
+
 def speed_from_time(speed_of_time: Callable[[np.ndarray], np.ndarray], duration: float, *, dt: float = 1e-3):
     """A speed given against time, ``speed_of_time(t_s) -> km/h`` over
     ``duration`` s from the start, as the ``(distance_m, speed_kmh)``
@@ -220,7 +283,7 @@ def speed_from_time(speed_of_time: Callable[[np.ndarray], np.ndarray], duration:
     from scipy.integrate import cumulative_trapezoid
 
     t = np.arange(0.0, _checks.positive("duration", duration) + 0.5 * dt, _checks.positive("dt", dt))
-    v = np.asarray(speed_of_time(t), dtype=float)
+    v = _profile_values("speed_of_time", speed_of_time(t), t)
     if v.shape != t.shape or not np.all(np.isfinite(v)) or np.any(v <= 0):
         raise ValueError("speed_of_time: must give one finite, positive speed (km/h) per time")
     return cumulative_trapezoid(v / 3.6, t, initial=0.0), v
@@ -234,7 +297,7 @@ def varying_speed_samples(speed_fn, run: float, dx: float):
     if n < 2:
         raise ValueError(f"distance: the run ({run:.4g} m) is shorter than two steps of {dx} m")
     travelled = np.arange(n + 1) * dx
-    v = np.asarray(speed_fn(travelled), dtype=float) / 3.6
+    v = _profile_values("speed_kmh", speed_fn(travelled), travelled) / 3.6
     if v.shape != travelled.shape:
         raise ValueError(f"speed_kmh: the profile returned shape {v.shape} for {travelled.size} distances")
     if not np.all(np.isfinite(v)) or np.any(v <= 0):
@@ -248,7 +311,7 @@ def varying_speed_samples(speed_fn, run: float, dx: float):
 
 
 def simulate(
-    vehicle: HalfCar | QuarterCar | FullCar,
+    vehicle: Vehicle,
     road: Road | TwoTrackRoad,
     speed_kmh: SpeedProfile,
     *,
@@ -257,6 +320,7 @@ def simulate(
     dt: float | None = None,
     distance: float | None = None,
     substeps: int = 1,
+    memory_limit: float | str | None = None,
 ) -> SimulationResult:
     """Drive ``vehicle`` over ``road``.
 
@@ -282,6 +346,11 @@ def simulate(
     errs by about 5e-5 of the axle-velocity RMS; ``substeps=4`` brings that
     below 1e-6. A ``FullCar`` with nonlinear effects and any varying-speed
     run are stepped by RK4 on the model's equations.
+
+    ``memory_limit``: bytes, or a size such as ``"4GB"`` (default
+    ``$RPMS_MEMORY_LIMIT``, else half the physical memory). A run whose
+    arrays would need more (:func:`run_memory_bytes`) is refused before
+    anything is allocated, with a ``ValueError`` naming ``distance``.
     """
     _check_vehicle(vehicle)
     wheel_tracks(vehicle, road)
@@ -292,14 +361,15 @@ def simulate(
     if substeps < 1:
         raise ValueError(f"substeps: must be at least 1, got {substeps}")
     speed_fn = _speed_function(speed_kmh)
-    nonlinear = isinstance(vehicle, FullCar) and not vehicle.is_linear
+    nonlinear = not vehicle.is_linear
     if (speed_fn is not None or nonlinear) and method == "exact":
         why = "a varying speed" if speed_fn is not None else "nonlinear effects (" + ", ".join(
-            n for n in FullCar._nonlinear if getattr(vehicle, n)) + ")"
+            vehicle.nonlinear_effects) + ")"
         raise ValueError(f"method: 'exact' needs a linear model at constant speed; this run has {why}; use 'rk4'")
     if speed_fn is None:
         speed_kmh = _checks.positive("speed_kmh", speed_kmh)
         step = _time_step(speed_kmh / 3.6, dx, dt)
+        _check_run_memory(vehicle, _run_length(vehicle, road, distance) / (speed_kmh / 3.6 * step) + 1, memory_limit)
         t, travelled, inputs = wheel_inputs(vehicle, road, speed_kmh, step, distance)
         speeds = np.full(t.size, speed_kmh / 3.6)
         ax = None
@@ -312,7 +382,9 @@ def simulate(
             raise ValueError("dt: at varying speed samples come every dx of distance; give dx, not dt")
         step = float("nan")
         run = _run_length(vehicle, road, distance)
-        travelled, t, speeds, ax = varying_speed_samples(speed_fn, run, _checks.positive("dx", dx or 0.01))
+        step_m = _checks.positive("dx", 0.01 if dx is None else dx)
+        _check_run_memory(vehicle, run / step_m + 1, memory_limit)
+        travelled, t, speeds, ax = varying_speed_samples(speed_fn, run, step_m)
         inputs = _sample_positions(vehicle, road, travelled)[1]
         out = _core.simulate_time_stepped(vehicle._core_model, inputs, t, ax, getattr(vehicle, "cg_height", 0.0),
                                           int(substeps))
