@@ -109,6 +109,18 @@ def staged_folder(out) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+    try:
+        replace_folder(stage, out)
+    except OSError:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+
+
+def replace_folder(stage, out) -> None:
+    """Swaps the complete folder ``stage`` in as ``out`` (the earlier ``out``,
+    if any, is removed once the swap is done); on an error both are left as
+    they were."""
+    stage, out = Path(stage), Path(out)
     old = out.with_name(f".{out.name}.{secrets.token_hex(6)}.old") if out.exists() else None
     try:
         if old is not None:
@@ -117,7 +129,6 @@ def staged_folder(out) -> Iterator[Path]:
     except OSError as exc:
         if old is not None and not out.exists():
             os.replace(old, out)  # put the earlier results back
-        shutil.rmtree(stage, ignore_errors=True)
         raise _named(exc, out) from exc
     fsync_folder(out.parent)
     if old is not None:

@@ -120,45 +120,106 @@ def cmd_paper(args) -> int:
     return 0
 
 
-def cmd_study(args) -> int:
+def _read_study(path):
+    import tomllib
+
+    from .study import Study
+
+    try:
+        return Study.from_toml(path)
+    except OSError as exc:
+        raise ValueError(f"study: cannot read {path}: {exc.strerror or exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"study: {path} is not valid TOML: {exc}") from None
+
+
+def _save_figure(fig, path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from . import plotting
-    from .study import Study, run_study, sensitivity, sobol_indices
+    from ._io import publish
 
-    study = Study.from_toml(args.study)
-    result = run_study(study, args.out, threads=args.threads, chunk_size=args.chunk_size,
-                       progress=not args.no_progress, new=args.new)
+    try:
+        publish(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    finally:
+        plt.close(fig)
+
+
+def _study_sensitivity(study, result, args):
+    """The study's sensitivity indices and their figure's options, reused
+    from the folder when already computed there; None when not asked for."""
+    from .study import sensitivity, sobol_indices
+
+    metric = "rms_error_mm"
+    if study.plan == "sobol":  # the design exists for it, and its estimator is cheap
+        return result.answer("sobol.csv", f"sobol:{metric}", lambda: sobol_indices(result, metric))[0], "sobol", "ST"
+    if not args.sensitivity:
+        return None
+    samples = args.sensitivity_samples
+    try:
+        table, _ = result.answer("sensitivity.csv", f"delta:{metric}:{samples}",
+                                 lambda: sensitivity(result.runs, metric, max_samples=samples,
+                                                     progress=not args.no_progress))
+    except ValueError as exc:  # e.g. every term fixed, or too few runs per case
+        print(f"rpms: warning: {exc}", file=sys.stderr)
+        return None
+    return table, "sensitivity", "S1"
+
+
+def _study_outputs(study, result, args) -> tuple[list[Path], pd.DataFrame]:
+    """summary.csv, the band figures, the sensitivity table and figure, and
+    report.md, each published whole."""
+    from . import plotting
+    from ._io import atomic_text, publish
+    from .study.answers import study_report
+
+    out = result.out
     summary = result.summary()
-    out = Path(args.out)
-    summary.to_csv(out / "summary.csv", index=False)
+    publish(out / "summary.csv", lambda tmp: summary.to_csv(tmp, index=False))
+    written = [out / "summary.csv"]
     for metric, label in (("rms_error_mm", "RMS error (mm)"), ("max_error_mm", "max error (mm)")):
-        fig = plotting.plot_study_bands(summary, metric, label=label)
-        fig.savefig(out / f"bands_{metric}.png", dpi=110)
-        plt.close(fig)
-    if result.complete and study.plan == "sobol":
-        indices = sobol_indices(result, "rms_error_mm")
-        indices.to_csv(out / "sobol.csv", index=False)
-        fig = plotting.plot_sensitivity(indices, index="ST")
-        fig.savefig(out / "sobol.png", dpi=110)
-        plt.close(fig)
-    elif result.complete and len(result.runs) >= 50 * len(study.cases()):
-        try:
-            indices = sensitivity(result.runs, "rms_error_mm")
-        except ValueError as exc:  # e.g. every term fixed
-            print(f"sensitivity: {exc}")
-        else:
-            indices.to_csv(out / "sensitivity.csv", index=False)
-            fig = plotting.plot_sensitivity(indices)
-            fig.savefig(out / "sensitivity.png", dpi=110)
-            plt.close(fig)
-    cols = ["vehicle", "road", "speed_kmh", "runs", "rms_error_mm_p50", "rms_error_mm_p95",
-            "correlation_pct_p50", "share_max_error_within_2mm"]
-    print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
-    print(f"{len(result.runs)} of {study.n_runs} runs in {out} (manifest.json, chunk-*.parquet, summary.csv)")
+        _save_figure(plotting.plot_study_bands(summary, metric, label=label), out / f"bands_{metric}.png")
+        written.append(out / f"bands_{metric}.png")
+    found = _study_sensitivity(study, result, args)
+    indices = None
+    if found is not None:
+        indices, name, index = found
+        _save_figure(plotting.plot_sensitivity(indices, index=index), out / f"{name}.png")
+        written += [out / f"{name}.csv", out / f"{name}.png"]
+    with atomic_text(out / "report.md") as fh:
+        fh.write(study_report(study, summary, indices))
+    written.append(out / "report.md")
+    return written, summary
+
+
+def cmd_study(args) -> int:
+    from .study import check_size, run_study
+    from .study.answers import physics_warnings
+
+    study = _read_study(args.study)
+    out = Path(args.out)
+    # rpms study reads the whole table back for its summary: count it.
+    check_size(study, args.memory_limit, out=out, table_in_memory=True)
+    result = run_study(study, out, threads=args.threads, chunk_size=args.chunk_size,
+                       progress=not args.no_progress, new=args.new, memory_limit=args.memory_limit)
     if not result.complete:
-        print("rpms: stopped before the end; run the same command again to resume", file=sys.stderr)
+        where = f"{result.out}" if result.out == out else f"{result.out} (the study in {out} stays until it completes)"
+        print(f"rpms: interrupted; {result.done} of {study.n_runs} runs are saved in {where}; "
+              "run the same command to resume", file=sys.stderr)
         return 130
+    try:
+        written, summary = _study_outputs(study, result, args)
+    except KeyboardInterrupt:
+        print(f"rpms: interrupted while writing the answers; all {study.n_runs} runs are saved in {out}; "
+              "run the same command to write them", file=sys.stderr)
+        return 130
+    cols = ["vehicle", "road", "speed_kmh", "runs", "rms_error_mm_p50", "rms_error_mm_p95",
+            "correlation_pct_p50", "share_max_error_within_2mm", "share_lift_off", "share_acc_saturated",
+            "share_laser_out_of_range"]
+    print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    for line in physics_warnings(summary):
+        print(f"rpms: WARNING: {line}", file=sys.stderr)
+    print(f"{study.n_runs} of {study.n_runs} runs in {out} (manifest.json, chunk-*.parquet); wrote "
+          + ", ".join(p.name for p in written))
     return 0
 
 
@@ -311,8 +372,18 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("study", help="study file (see examples/study_*.toml)")
     st.add_argument("--out", required=True, help="study folder: chunks, manifest, summary")
     st.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
-    st.add_argument("--chunk-size", dest="chunk_size", type=int, default=4096, help="runs per chunk file")
-    st.add_argument("--new", action="store_true", help="discard a different study already in --out")
+    st.add_argument("--chunk-size", dest="chunk_size", type=int,
+                    help="runs per chunk file (default 4096; a resumed study keeps its own)")
+    st.add_argument("--new", action="store_true",
+                    help="start over, replacing the study in --out once the new one is complete")
+    st.add_argument("--memory-limit", dest="memory_limit",
+                    help="refuse studies estimated to need more memory, e.g. 4GB "
+                         "(default $RPMS_MEMORY_LIMIT or half the machine's memory)")
+    st.add_argument("--sensitivity", action="store_true",
+                    help="also estimate each sensor-error term's share of the variance (sensitivity.csv; "
+                         "a Sobol plan always gives sobol.csv)")
+    st.add_argument("--sensitivity-samples", dest="sensitivity_samples", type=int, default=500,
+                    help="runs sampled per case for --sensitivity (default 500; the cost grows as its square)")
     st.add_argument("--no-progress", action="store_true")
     st.set_defaults(func=cmd_study)
 
@@ -375,6 +446,11 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, TypeError, OSError) as exc:
         print(f"rpms: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        # Every command writes its files atomically, so a stop at any point
+        # leaves each either as it was or complete.
+        print("rpms: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

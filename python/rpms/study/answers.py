@@ -3,6 +3,8 @@ and sensitivity indices of the sensor-error terms."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import warnings
 
 import numpy as np
@@ -12,13 +14,24 @@ from ..sensors import Sensors
 from .description import sobol_problem
 
 
+#: Per-run flags whose share of runs the summary gives, with what the share
+#: is called: a tyre force at or below zero (the wheel would leave the road,
+#: which a linear model does not represent), an accelerometer past its full
+#: scale, a laser past its range.
+PHYSICS_SHARES = {"lift_off": "share_lift_off", "acc_saturated": "share_acc_saturated",
+                  "laser_out_of_range": "share_laser_out_of_range"}
+
+
 def summarize(runs: pd.DataFrame, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
     """Per vehicle, road and speed: the 5th, 50th and 95th percentiles of each
-    metric, and the share of runs whose maximum error stays within each
-    tolerance (mm; the seed calls 2 mm acceptable)."""
+    metric, the share of runs whose maximum error stays within each
+    tolerance (mm; the seed calls 2 mm acceptable), and the shares of runs
+    where the physics leaves the model (:data:`PHYSICS_SHARES`, for the
+    flags the table has)."""
     rows = []
     if "speed_profile" not in runs.columns:
         runs = runs.assign(speed_profile="")
+    flags = [f for f in PHYSICS_SHARES if f in runs.columns]
     for (veh, road, speed, profile), g in runs.groupby(["vehicle", "road", "speed_kmh", "speed_profile"], sort=False):
         row = {"vehicle": veh, "road": road, "speed_kmh": speed, "speed_profile": profile, "runs": len(g)}
         for m in ("rms_error_mm", "max_error_mm", "correlation_pct"):
@@ -26,8 +39,24 @@ def summarize(runs: pd.DataFrame, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
                 row[f"{m}_p{p}"] = float(np.percentile(g[m], p))
         for tol in tolerances_mm:
             row[f"share_max_error_within_{tol:g}mm"] = float(np.mean(g["max_error_mm"] <= tol))
+        for f in flags:
+            row[PHYSICS_SHARES[f]] = float(np.mean(g[f].to_numpy() > 0))
         rows.append(row)
     return pd.DataFrame(rows)
+
+
+@contextlib.contextmanager
+def _quiet_salib():
+    """SALib reports notes through warnings it re-enables itself (its
+    ``analyze`` calls ``simplefilter("once")`` and replaces
+    ``formatwarning``) and through print(): both are caught here and the
+    global warning state is put back."""
+    formatter = warnings.formatwarning
+    try:
+        with warnings.catch_warnings(record=True), contextlib.redirect_stdout(io.StringIO()):
+            yield
+    finally:
+        warnings.formatwarning = formatter
 
 
 def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
@@ -47,7 +76,8 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
     rows = []
     for (veh, road, speed), g in runs.groupby(["vehicle", "road", "speed_kmh"], sort=False):
         y = g.sort_values("draw")[metric].to_numpy(dtype=float)
-        res = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=study.seed, print_to_console=False)
+        with _quiet_salib():
+            res = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=study.seed, print_to_console=False)
         for i, t in enumerate(problem["names"]):
             rows.append({"vehicle": veh, "road": road, "speed_kmh": speed, "metric": metric, "term": t,
                          "S1": float(res["S1"][i]), "S1_conf": float(res["S1_conf"][i]),
@@ -56,33 +86,37 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
 
 
 def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples: int = 2000,
-                seed: int = 0) -> pd.DataFrame:
+                seed: int = 0, progress: bool = False) -> pd.DataFrame:
     """Variance-based sensitivity of ``metric`` to each drawn sensor-error
     term, per vehicle, road and speed, from the study's own random sample
     (SALib's given-data estimators: first-order Sobol index ``S1`` and
     Borgonovo's moment-independent ``delta``, with 95 % bootstrap
     half-widths). Terms held fixed in the study are left out. At most
-    ``max_samples`` runs per case are used (the estimators cost grows
-    quickly)."""
+    ``max_samples`` runs per case are used: the estimators' cost grows as
+    its square (about 0.4 s per case at 500, 8 s at 2000 on one core).
+    ``progress`` shows a bar over the cases; SALib's notes are silenced
+    (its half-widths already carry the small-sample uncertainty they note)."""
     from SALib.analyze import delta as salib_delta
+    from tqdm.auto import tqdm
 
     if metric not in runs.columns:
         raise ValueError(f"metric: no column {metric!r} in the runs table")
+    if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 50:
+        raise ValueError(f"max_samples: must be an integer of 50 or more, got {max_samples!r}")
     terms = [t for t in Sensors.drawn_terms() if runs[t].nunique() > 1]
     if not terms:
         raise ValueError("runs: no sensor-error term varies between runs; nothing to attribute")
     rows = []
-    for (veh, road, speed), g in runs.groupby(["vehicle", "road", "speed_kmh"], sort=False):
+    groups = runs.groupby(["vehicle", "road", "speed_kmh"], sort=False)
+    for (veh, road, speed), g in tqdm(groups, total=groups.ngroups, unit="case", disable=not progress,
+                                      desc="sensitivity"):
         if len(g) < 50:
             raise ValueError(f"runs: case {veh}/{road}/{speed:g} km/h has {len(g)} runs; sensitivity needs 50 or more")
         g = g.sample(n=min(len(g), max_samples), random_state=seed) if len(g) > max_samples else g
         x = g[terms].to_numpy(dtype=float)
         problem = {"num_vars": len(terms), "names": terms,
                    "bounds": [[float(c.min()), float(c.max())] for c in x.T]}
-        with warnings.catch_warnings():
-            # SALib notes when it merges bins on small samples; the
-            # bootstrap half-widths already carry that uncertainty.
-            warnings.simplefilter("ignore")
+        with _quiet_salib():
             res = salib_delta.analyze(problem, x, g[metric].to_numpy(dtype=float), num_resamples=20,
                                       seed=seed, print_to_console=False)
         for i, t in enumerate(terms):
@@ -90,3 +124,67 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
                          "S1": float(res["S1"][i]), "S1_conf": float(res["S1_conf"][i]),
                          "delta": float(res["delta_raw"][i]), "delta_conf": float(res["delta_raw_conf"][i])})
     return pd.DataFrame(rows)
+
+
+#: What each physics share means, for the printout and the report.
+PHYSICS_MEANING = {
+    "share_lift_off": "a tyre force goes to zero or below: the wheel would leave the road, which a linear "
+                      "model does not represent, so those runs' errors are not to be trusted",
+    "share_acc_saturated": "the accelerometer passes its full scale (its readings are clipped)",
+    "share_laser_out_of_range": "the laser passes its measuring range (its readings are clipped)",
+}
+
+
+def physics_warnings(summary: pd.DataFrame) -> list[str]:
+    """One line per physics share that is not zero in some case: how many
+    runs and cases it hits and what it means."""
+    lines = []
+    for share, meaning in PHYSICS_MEANING.items():
+        if share not in summary.columns:
+            continue
+        hit = summary[summary[share] > 0]
+        if hit.empty:
+            continue
+        runs = float((hit[share] * hit["runs"]).sum())
+        total = float(summary["runs"].sum())
+        cases = ", ".join(f"{r.vehicle}/{r.road}/{r.speed_kmh:g} km/h" for r in hit.itertuples())
+        lines.append(f"{share}: in {100 * runs / total:.3g} % of runs ({len(hit)} of {len(summary)} cases: "
+                     f"{cases}) {meaning}")
+    return lines
+
+
+def _markdown(table: pd.DataFrame, digits: int = 4) -> list[str]:
+    def cell(v):
+        return f"{v:.{digits}g}" if isinstance(v, (float, np.floating)) else str(v)
+
+    return (["| " + " | ".join(table.columns) + " |", "|" + "---|" * len(table.columns)]
+            + ["| " + " | ".join(cell(v) for v in row) + " |" for row in table.itertuples(index=False)])
+
+
+def study_report(study, summary: pd.DataFrame, indices: pd.DataFrame | None = None) -> str:
+    """``report.md`` of a complete study: its identity, the summary per case,
+    where the physics leaves the model, and the sensitivity indices."""
+    shares = [c for c in PHYSICS_MEANING if c in summary.columns]
+    lines = ["# rpms study", "",
+             f"{study.n_runs} runs: {study.n_cases} cases x {study.draws_per_case} draws (plan {study.plan}, "
+             f"seed {study.seed}, {study.length:g} m per case, integration {study.method}); "
+             f"config hash `{study.config_hash()[:16]}`.", "",
+             "## Errors per case", "",
+             "Percentiles over the runs (p5, p50, p95) and the share of runs whose maximum error stays within "
+             "each tolerance.", ""]
+    cols = ["vehicle", "road", "speed_kmh", "speed_profile", "runs", "rms_error_mm_p50", "rms_error_mm_p95",
+            "max_error_mm_p95", "correlation_pct_p50"] + [c for c in summary.columns if c.startswith("share_max")]
+    lines += _markdown(summary[[c for c in cols if c in summary.columns]])
+    lines += ["", "## Where the physics leaves the model", ""]
+    warned = physics_warnings(summary)
+    lines += [f"- **{w}**" for w in warned] or ["No run lifts a wheel, saturates the accelerometer or leaves "
+                                                "the laser's range."]
+    if shares:
+        lines += ["", *_markdown(summary[["vehicle", "road", "speed_kmh", *shares]])]
+    if indices is not None and not indices.empty:
+        index = "ST" if "ST" in indices.columns else "S1"
+        top = indices.loc[indices.groupby(["vehicle", "road", "speed_kmh"], sort=False)[index].idxmax()]
+        lines += ["", f"## Sensitivity ({index} of {indices.metric.iloc[0]})", "",
+                  "The term with the largest index per case (all terms in the CSV beside this file).", "",
+                  *_markdown(top[["vehicle", "road", "speed_kmh", "term", index, f"{index}_conf"]])]
+    return "\n".join(lines) + "\n"

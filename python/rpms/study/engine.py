@@ -9,20 +9,115 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import _core
+from .. import _checks, _core
 from ..measurement import sensor_truth
 from ..sensors import Sensors
 from ..simulation import simulate
+from . import storage
 from .answers import summarize
 from .description import METRIC_COLUMNS, Study
 from .storage import MANIFEST, _chunk_table, _empty_out, _read_json, _Store
 from .toml import _study_dict
 
+#: Version of the engine's per-run random streams and per-run results. A
+#: study folder records it, and chunks of another version are never mixed
+#: with new ones (see rpms.study.storage). Bump it whenever the same study
+#: would give a different row for some run: a new generator, a changed
+#: kernel or metric. 1: ChaCha8 normal noise per sample; 2: noise words from
+#: a PCG seeded by the run's ChaCha8 stream (commit 7b3b245).
+RANDOM_STREAMS = 2
 
-def build_batch(study: Study):
+# ------------------------------------------------------------ sizes
+#: Memory the engine keeps per case track and sample of the case's trace
+#: (truth, reference and what the Rust kernel prepares from them), bytes.
+#: Measured: 285 (half car) and 218 (full car, per track) for a 20 km case.
+TRACE_BYTES_PER_SAMPLE = 320
+#: Peak memory of simulating one case, per sample, bytes (freed after the
+#: case; measured: 400 for the half car, 716 for the full car).
+SIMULATION_BYTES_PER_SAMPLE = 800
+#: Copies of the runs table alive at the peak of assembling it (the chunk
+#: tables, their concatenation, the merge with the cases, its reordering).
+TABLE_COPIES = 4
+#: Bytes per run of the case columns merged into the runs table (vehicle,
+#: road and profile names, speed, lift-off flag).
+CASE_COLUMN_BYTES = 33
+
+
+@dataclass(frozen=True)
+class SizeEstimate:
+    """What a study needs, bytes: ``memory`` at its peak and ``disk`` for
+    its chunk files (0 without a folder)."""
+
+    memory: float
+    disk: float
+    runs_table: float  #: the part of ``memory`` that is the runs table
+
+
+def _row_bytes(study: Study) -> int:
+    """Bytes of one engine row (the chunk columns, uncompressed): the width
+    of a chunk file's row, compression aside."""
+    return int(sum(dt.itemsize for dt in _chunk_table(study, _empty_out()).dtypes))
+
+
+def _samples_per_case(study: Study) -> float:
+    return study.length / min(0.01, study.algorithm.dx) + 1
+
+
+def estimate_size(study: Study, *, out=None, table_in_memory: bool | None = None,
+                  chunk_size: int = storage.DEFAULT_CHUNK_SIZE) -> SizeEstimate:
+    """What running ``study`` takes, estimated from its sizes alone (nothing
+    is built): the cases' traces, the runs table when it is assembled in
+    memory (``table_in_memory``, by default when there is no ``out``), one
+    chunk in flight, and with ``out`` the chunk files on disk."""
+    if table_in_memory is None:
+        table_in_memory = out is None
+    n, row = float(study.n_runs), _row_bytes(study)
+    samples = _samples_per_case(study)
+    traces = study.n_cases * samples * TRACE_BYTES_PER_SAMPLE + samples * SIMULATION_BYTES_PER_SAMPLE
+    plan = 0.0 if study.plan != "sobol" else 3.0 * study.draws_per_case * len(Sensors.drawn_terms()) * 8
+    table = TABLE_COPIES * n * (row + CASE_COLUMN_BYTES) if table_in_memory else 0.0
+    in_flight = TABLE_COPIES * min(n, chunk_size) * (row + CASE_COLUMN_BYTES)
+    return SizeEstimate(traces + plan + table + in_flight, 0.0 if out is None else n * row, table)
+
+
+def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bool | None = None,
+               chunk_size: int = storage.DEFAULT_CHUNK_SIZE) -> SizeEstimate:
+    """Refuses a study too big for ``memory_limit`` (bytes or a size such as
+    ``"4GB"``; default ``$RPMS_MEMORY_LIMIT`` or half the machine's memory)
+    or, with ``out``, for the free space of that folder's disk, before
+    anything is allocated: ``ValueError`` naming ``draws`` (or ``length``
+    when the cases' traces dominate) with the estimate and the limit. See
+    :func:`estimate_size`."""
+    import shutil
+
+    limit = _checks.memory_limit_bytes(memory_limit)
+    est = estimate_size(study, out=out, table_in_memory=table_in_memory, chunk_size=chunk_size)
+    name = "draws" if est.runs_table >= est.memory - est.runs_table else "length"
+    _checks.check_memory(name, est.memory, limit)
+    if out is not None:
+        root = Path(out).absolute()
+        have = sum(p.stat().st_size for p in root.glob("chunk-*.parquet")) if root.is_dir() else 0
+        probe = next(p for p in (root, *root.parents) if p.exists())
+        free = shutil.disk_usage(probe).free
+        if est.disk - have > free:
+            raise ValueError(f"draws: the study's chunk files need about {_checks.format_bytes(est.disk)} on disk, "
+                             f"only {_checks.format_bytes(free)} is free in {probe}; reduce it or use another folder")
+    return est
+
+
+# ------------------------------------------------------------ cases
+@dataclass(frozen=True, eq=False)
+class Prepared:
+    """A study's cases simulated and handed to the Rust engine."""
+
+    batch: object  #: the ``rpms._core.Batch``
+    lift_off: np.ndarray  #: per case: a tyre force went to zero or below (the wheel would leave the road)
+
+
+def prepare(study: Study) -> Prepared:
     """Simulates every case once (a full car once for both its tracks) and
-    hands the cases to the Rust engine."""
-    cases = []
+    hands the cases to the Rust engine, which checks them and the chain."""
+    cases, lift_off = [], []
     spec = study.sensors._spec()
     for _, vehicle in study.vehicles:
         lead = float(vehicle.wheel_lags.max())
@@ -32,22 +127,44 @@ def build_batch(study: Study):
             road = rs.build_two_track(length, vehicle.track_front) if two else rs.build(length)
             for v, profile in study._speeds():
                 sim = simulate(vehicle, road, study._speed_of(profile, v), method=study.method, distance=study.length)
+                lifts = not sim.lift_offs().empty
                 for track in vehicle.tracks:
                     truth = sensor_truth(sim, study.sensors, track)
                     ref = study.algorithm.reference(truth.road_under_sensor, truth.time, truth.distance)
                     cases.append((truth.specific_force, truth.laser_distance, truth.time, truth.distance,
                                   ref.distance, ref.elevation))
+                    lift_off.append(lifts)
     plan = study.plan_matrix()
-    return _core.Batch(cases, spec, study.algorithm._chain, int(study.draws_per_case), int(study.seed),
-                       None if plan is None else np.ascontiguousarray(plan))
+    batch = _core.Batch(cases, spec, study.algorithm._chain, int(study.draws_per_case), int(study.seed),
+                        None if plan is None else np.ascontiguousarray(plan))
+    return Prepared(batch, np.array(lift_off, dtype=bool))
 
 
-@dataclass(frozen=True, eq=False)
+def build_batch(study: Study):
+    """The study's ``rpms._core.Batch`` (see :func:`prepare`)."""
+    return prepare(study).batch
+
+
 class StudyResult:
-    study: Study
-    runs: pd.DataFrame  #: one row per finished run, in run order, with its case's vehicle, road and speed
-    complete: bool
-    out: Path | None = None
+    """A study's runs: ``runs`` has one row per finished run, in run order,
+    with its case's vehicle, road, speed and ``lift_off`` flag. For a study
+    folder the table is read from the chunks on first use."""
+
+    def __init__(self, study: Study, runs, complete: bool, out: Path | None = None, *, done: int | None = None,
+                 store: _Store | None = None):
+        self.study = study
+        self._store = store
+        self._runs = runs  # a table, or a function that loads it
+        self.complete = complete
+        self.out = out
+        #: finished runs (known without loading the table)
+        self.done = len(runs) if done is None else done
+
+    @property
+    def runs(self) -> pd.DataFrame:
+        if callable(self._runs):
+            self._runs = self._runs()
+        return self._runs
 
     def to_pandas(self) -> pd.DataFrame:
         return self.runs
@@ -55,9 +172,18 @@ class StudyResult:
     def summary(self, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
         return summarize(self.runs, tolerances_mm)
 
+    def answer(self, name: str, key: str, compute) -> tuple[pd.DataFrame, bool]:
+        """A table derived from the runs by ``compute()``, kept in the study
+        folder as the CSV ``name`` and reused while the study and ``key``
+        (what else it depends on) are the same; returns it and whether it
+        was reused. Without a folder it is computed each time."""
+        if self._store is None:
+            return compute(), False
+        return self._store.cached_table(name, f"{self.study.config_hash()}:{key}", compute)
 
-def _with_cases(study: Study, runs: pd.DataFrame) -> pd.DataFrame:
-    cases = study.cases()
+
+def _with_cases(study: Study, runs: pd.DataFrame, lift_off: np.ndarray) -> pd.DataFrame:
+    cases = study.cases().assign(lift_off=lift_off)
     merged = runs.merge(cases, on="case", how="left")
     front = ["run", "case", "vehicle", "road", "speed_kmh", "speed_profile", "draw"]
     return merged[front + [c for c in merged.columns if c not in front]]
@@ -96,20 +222,32 @@ def run_study(
     out=None,
     *,
     threads: int = 0,
-    chunk_size: int = 4096,
+    chunk_size: int | None = None,
     progress: bool = True,
     new: bool = False,
     max_chunks: int | None = None,
     client=None,
+    memory_limit=None,
 ) -> StudyResult:
     """Runs ``study`` on ``threads`` threads (0: all cores).
 
     Without ``out`` the table stays in memory. With it, chunks of
-    ``chunk_size`` runs are published to ``out`` as they finish; a folder that
-    holds this study already resumes it, one that holds a different study is
-    refused unless ``new=True``. Ctrl-C stops after the chunk in flight (keep
-    chunks small enough to take well under a second). ``max_chunks`` stops
-    after that many new chunks (for tests and partial runs).
+    ``chunk_size`` runs (default 4096, or the folder's when resuming) are
+    published to ``out`` as they finish; a folder that holds this study
+    resumes it, one that holds a different study, or chunks of another
+    random-stream version (:data:`RANDOM_STREAMS`), or was started with
+    another chunk size, is refused unless ``new=True``, which computes the
+    new study beside the old one and swaps it in only once complete (see
+    :mod:`rpms.study.storage`). The result reads its table from the folder
+    on first use.
+
+    Before anything is written: the study's size is checked against
+    ``memory_limit`` and the disk (see :func:`check_size`), and every case
+    is simulated and handed to the engine, so a study that fails changes
+    nothing. Ctrl-C stops after the chunk in flight and returns at once
+    (``complete=False``; keep chunks small enough to take well under a
+    second). ``max_chunks`` stops after that many new chunks (for tests and
+    partial runs).
 
     ``client`` (a ``dask.distributed.Client`` or a scheduler address) runs
     the chunks as tasks on a Dask cluster, ``threads`` threads each; results
@@ -120,47 +258,62 @@ def run_study(
 
     if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
         raise ValueError(f"threads: must be a non-negative integer, got {threads!r}")
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer)) or chunk_size < 1:
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer))
+                                   or chunk_size < 1):
         raise ValueError(f"chunk_size: must be a positive integer, got {chunk_size!r}")
-    store = None if out is None else _Store(Path(out), study, int(chunk_size), new)
-    chunk_size = store.chunk_size if store else int(chunk_size)
+    if max_chunks is not None and (isinstance(max_chunks, bool) or not isinstance(max_chunks, (int, np.integer))
+                                   or max_chunks < 0):
+        raise ValueError(f"max_chunks: must be a non-negative integer, got {max_chunks!r}")
+    chunk_size = None if chunk_size is None else int(chunk_size)
+    check_size(study, memory_limit, out=out, chunk_size=chunk_size or storage.DEFAULT_CHUNK_SIZE)
+    folder = None if out is None else storage.open_folder(out, study, chunk_size, new, RANDOM_STREAMS)
+    size = folder.chunk_size if folder else (chunk_size or storage.DEFAULT_CHUNK_SIZE)
     n = study.n_runs
-    chunks = [(k, k * chunk_size, min(n, (k + 1) * chunk_size)) for k in range(-(-n // chunk_size))]
+    chunks = [(k, k * size, min(n, (k + 1) * size)) for k in range(-(-n // size))]
+    store = None if folder is None else folder.store
     todo = [c for c in chunks if store is None or not store.has(c[0])]
+    done = n - sum(e - s for _, s, e in todo)
+    # Validate the whole study before the folder is touched.
+    prepared = prepare(study) if todo and (client is None or store is None) else None
+    if folder is not None and store is None:
+        folder = storage.start(folder, study, RANDOM_STREAMS, prepared.lift_off)
+        store = folder.store
+    elif store is not None:
+        store.sweep()
+    lift_off = prepared.lift_off if store is None else store.lift_off
     if max_chunks is not None:
-        complete = len(todo) <= max_chunks
         todo = todo[:max_chunks]
-    else:
-        complete = True
     tables: dict[int, pd.DataFrame] = {}
 
     def keep(k: int, table: pd.DataFrame) -> None:
+        nonlocal done
         if store is None:
             tables[k] = table
         else:
             store.publish(k, table)
+        done += len(table)
 
-    bar = tqdm(total=n, initial=n - sum(e - s for _, s, e in todo), unit="run", disable=not progress,
-               desc="rpms study")
+    bar = tqdm(total=n, initial=done, unit="run", disable=not progress, desc="rpms study")
     try:
         if client is not None and todo:
             _run_on_dask(study, todo, int(threads), client, keep, bar)
         elif todo:
-            batch = build_batch(study)
             for k, start, end in todo:
-                keep(k, _chunk_table(study, batch.run_range(start, end, int(threads))))
+                keep(k, _chunk_table(study, prepared.batch.run_range(start, end, int(threads))))
                 bar.update(end - start)
     except KeyboardInterrupt:
-        complete = False
+        pass  # what is published stays; the caller learns it from ``complete``
     finally:
         bar.close()
-    if store is not None:
-        runs = store.load()
-        complete = complete and len(runs) == n
-    else:
+    complete = done == n
+    if folder is None:
         runs = pd.concat([tables[k] for k in sorted(tables)], ignore_index=True) if tables else _chunk_table(
             study, _empty_out())
-    return StudyResult(study, _with_cases(study, runs), complete, None if store is None else store.root)
+        return StudyResult(study, _with_cases(study, runs, lift_off), complete)
+    if complete:
+        folder.finish()
+    return StudyResult(study, lambda: _with_cases(study, store.load(), lift_off), complete, store.root, done=done,
+                       store=store)
 
 
 def _run_on_dask(study: Study, todo, threads: int, client, keep, bar) -> None:
@@ -192,10 +345,8 @@ def load_study(out) -> StudyResult:
     root = Path(out)
     manifest = _read_json(root / MANIFEST)
     study = Study.from_dict(manifest["study_toml"]) if "study_toml" in manifest else None
-    if study is None:
-        raise ValueError(f"out: {root} has no study description")
-    store = _Store(root, study, manifest["chunk_size"], False)
-    runs = store.load()
-    return StudyResult(study, _with_cases(study, runs), len(runs) == study.n_runs, root)
-
-
+    if study is None or "lift_off" not in manifest:
+        raise ValueError(f"out: {root} has no study description of this rpms")
+    store = _Store(root, study, manifest)
+    runs = _with_cases(study, store.load(), store.lift_off)
+    return StudyResult(study, runs, len(runs) == study.n_runs, root, store=store)

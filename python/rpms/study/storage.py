@@ -1,19 +1,43 @@
 """The study folder: Parquet chunks of runs and the manifest that lists
-them, each published atomically (temporary name, fsync, rename)."""
+them, each published atomically (temporary name, fsync, rename).
+
+Rules of a folder (checked by :func:`open_folder` before anything is
+written):
+
+- it resumes only the study it holds (same config hash), with the chunk
+  size it was started with (another one given explicitly is refused), and
+  only when its chunks come from this engine's random streams and per-run
+  results (``random_streams`` in the manifest); chunks of two generators
+  must never mix. The rpms version that wrote it is recorded but a
+  different version alone does not refuse: releases that change a run's
+  row bump the engine's stream version;
+- ``new=True`` on a folder that holds a study computes the new one in a
+  sibling ``.<name>.new-study`` folder and swaps it in whole only when it is
+  complete: a typo, a failure or Ctrl-C leaves the old study as it was, and
+  the same command resumes the unfinished replacement.
+"""
 
 from __future__ import annotations
 
 import json
+import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from ..sensors import Sensors
 from .._io import publish as _publish
+from .._io import replace_folder
+from ..sensors import Sensors
 from .description import FORMAT, METRIC_COLUMNS, Study
 
 MANIFEST = "manifest.json"
+#: Runs per chunk file when neither the caller nor the folder says.
+DEFAULT_CHUNK_SIZE = 4096
+#: The per-run flags of the engine (counts of saturated / out-of-range
+#: samples); their shares go into the summary.
+FLAG_COLUMNS = ("acc_saturated", "laser_out_of_range")
 
 
 def _read_json(path: Path) -> dict:
@@ -23,43 +47,50 @@ def _read_json(path: Path) -> dict:
         raise ValueError(f"out: cannot read {path}: {exc}") from None
 
 
+def staging_folder(root: Path) -> Path:
+    """Where ``new=True`` computes a study that is to replace ``root``'s."""
+    return root.with_name(f".{root.name}.new-study")
+
+
 class _Store:
-    """A study folder: chunk files plus the manifest that lists them."""
+    """A study folder: chunk files plus the manifest that lists them. Built
+    by :func:`open_folder` (reads only) and :meth:`create` (writes)."""
 
-    def __init__(self, root: Path, study: Study, chunk_size: int, new: bool):
-        from .. import __version__
-
+    def __init__(self, root: Path, study: Study, manifest: dict):
         self.root = root
         self.study = study
+        self.manifest = manifest
+        self.chunk_size = int(manifest["chunk_size"])
+
+    @classmethod
+    def create(cls, root: Path, study: Study, chunk_size: int, streams: int, lift_off) -> _Store:
+        """A fresh manifest in ``root`` (chunk files not listed in it are
+        ignored and overwritten); call only once the study is validated."""
+        from .. import __version__
+
         root.mkdir(parents=True, exist_ok=True)
-        for stale in root.glob(".*.tmp"):
-            stale.unlink()
-        path = root / MANIFEST
-        digest = study.config_hash()
-        if path.exists() and not new:
-            m = _read_json(path)
-            if m.get("config_hash") != digest:
-                raise ValueError(
-                    f"out: {root} holds a different study (config hash {m.get('config_hash', '?')[:12]}, "
-                    f"this one {digest[:12]}); use a new folder or pass new=True (--new) to start over"
-                )
-            self.manifest = m
-        else:
-            for old in root.glob("chunk-*.parquet"):
-                old.unlink()
-            self.manifest = {
-                "format": FORMAT,
-                "config_hash": digest,
-                "config": study.config(),
-                "study_toml": study.to_dict(),
-                "seed": int(study.seed),
-                "rpms_version": __version__,
-                "n_runs": study.n_runs,
-                "chunk_size": chunk_size,
-                "chunks": {},
-            }
-            self._write_manifest()
-        self.chunk_size = int(self.manifest["chunk_size"])
+        manifest = {
+            "format": FORMAT,
+            "config_hash": study.config_hash(),
+            "config": study.config(),
+            "study_toml": study.to_dict(),
+            "seed": int(study.seed),
+            "rpms_version": __version__,
+            "random_streams": int(streams),
+            "n_runs": study.n_runs,
+            "chunk_size": int(chunk_size),
+            "lift_off": [bool(v) for v in lift_off],
+            "chunks": {},
+        }
+        store = cls(root, study, manifest)
+        store.sweep()
+        store._write_manifest()
+        return store
+
+    def sweep(self) -> None:
+        """Removes temporary files a killed writer left behind."""
+        for stale in self.root.glob(".*.tmp"):
+            stale.unlink(missing_ok=True)
 
     def _file(self, k: int) -> Path:
         return self.root / f"chunk-{k:06d}.parquet"
@@ -68,13 +99,14 @@ class _Store:
         start = k * self.chunk_size
         return start, min(self.study.n_runs, start + self.chunk_size)
 
-    def _read_chunk(self, k: int) -> pd.DataFrame | None:
-        """The chunk's table, or None when its file is missing or wrong."""
+    def _read_chunk(self, k: int, columns=None) -> pd.DataFrame | None:
+        """The chunk's table (or its ``columns``), or None when its file is
+        missing or wrong."""
         import pyarrow.parquet as pq
 
         start, end = self._expected(k)
         try:
-            table = pq.read_table(self._file(k)).to_pandas()
+            table = pq.read_table(self._file(k), columns=columns).to_pandas()
         except Exception:  # missing, truncated or corrupt: recompute
             return None
         runs = table.get("run")
@@ -83,7 +115,14 @@ class _Store:
         return table
 
     def has(self, k: int) -> bool:
-        return str(k) in self.manifest["chunks"] and self._read_chunk(k) is not None
+        """Whether chunk ``k`` is recorded and its file holds its runs (the
+        run column is read, which also checks the file's footer)."""
+        return str(k) in self.manifest["chunks"] and self._read_chunk(k, columns=["run"]) is not None
+
+    @property
+    def lift_off(self) -> np.ndarray:
+        """Per case: whether a tyre force went to zero or below."""
+        return np.asarray(self.manifest["lift_off"], dtype=bool)
 
     def publish(self, k: int, table: pd.DataFrame) -> None:
         import pyarrow as pa
@@ -107,6 +146,110 @@ class _Store:
             return _chunk_table(self.study, _empty_out())
         return pd.concat(parts, ignore_index=True)
 
+    # ------------------------------------------------------- answers
+    def cached_table(self, name: str, key: str, compute) -> tuple[pd.DataFrame, bool]:
+        """The table ``name`` (a CSV in the folder) computed for ``key``:
+        read back when the manifest records it for that key, else
+        ``compute()``-d, published and recorded. Returns it and whether it
+        was reused."""
+        answers = self.manifest.get("answers", {})
+        path = self.root / name
+        if answers.get(name) == key and path.exists():
+            try:
+                return pd.read_csv(path), True
+            except (OSError, ValueError):
+                pass  # damaged: compute it again
+        table = compute()
+        _publish(path, lambda tmp: table.to_csv(tmp, index=False))
+        self.manifest.setdefault("answers", {})[name] = key
+        self._write_manifest()
+        return table, False
+
+
+@dataclass(frozen=True)
+class Folder:
+    """Where a study's chunks go and what is there already."""
+
+    root: Path  #: the folder the user named
+    work: Path  #: where chunks are written: ``root``, or its staging folder under ``new=True``
+    store: _Store | None  #: the folder's study, when it is resumed; None to start afresh
+    chunk_size: int
+
+    @property
+    def staged(self) -> bool:
+        return self.work != self.root
+
+    def finish(self) -> None:
+        """Swaps a complete staged study in for the old one."""
+        if self.staged:
+            replace_folder(self.work, self.root)
+            if self.store is not None:
+                self.store.root = self.root
+
+
+def _refusal(root: Path, m: dict, study: Study, chunk_size: int | None, streams: int) -> str | None:
+    """Why the study in manifest ``m`` cannot be resumed as ``study``, or
+    None when it can."""
+    digest = study.config_hash()
+    if m.get("config_hash") != digest:
+        return (f"out: {root} holds a different study (config hash {str(m.get('config_hash', '?'))[:12]}, "
+                f"this one {digest[:12]}); use a new folder or pass new=True (--new) to start over")
+    if m.get("random_streams") != streams:
+        written = m.get("rpms_version", "an unknown version")
+        was = m.get("random_streams")
+        why = ("before rpms recorded its random-stream version" if was is None
+               else f"with random streams version {was}")
+        return (f"out: {root} was written by rpms {written} {why}; this rpms has version {streams}, so its "
+                f"runs would differ from the saved ones and the two must not mix; pass new=True (--new) to "
+                f"start over")
+    if chunk_size is not None and int(m.get("chunk_size", -1)) != chunk_size:
+        return (f"chunk_size: {root} was started with chunk_size {m.get('chunk_size')}; resume with that "
+                f"(or leave chunk_size out), or pass new=True (--new) to start over with {chunk_size}")
+    return None
+
+
+def _resumable(work: Path, study: Study, chunk_size: int | None, streams: int) -> _Store | None:
+    m = _read_json(work / MANIFEST)
+    reason = _refusal(work, m, study, chunk_size, streams)
+    if reason is not None:
+        raise ValueError(reason)
+    return _Store(work, study, m)
+
+
+def open_folder(root, study: Study, chunk_size: int | None, new: bool, streams: int) -> Folder:
+    """Reads what ``root`` holds and decides where the study goes, writing
+    nothing (see the module docstring). ``chunk_size`` None: the folder's,
+    or :data:`DEFAULT_CHUNK_SIZE` for a new study."""
+    root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise ValueError(f"out: {root} is not a folder")
+    holds = (root / MANIFEST).exists()
+    if holds and not new:
+        store = _resumable(root, study, chunk_size, streams)
+        return Folder(root, root, store, store.chunk_size)
+    if not holds:
+        return Folder(root, root, None, chunk_size or DEFAULT_CHUNK_SIZE)
+    stage = staging_folder(root)
+    if (stage / MANIFEST).exists():
+        # An earlier --new of this study, interrupted: resume it. Anything
+        # else there is an unfinished replacement that --new discards.
+        try:
+            store = _resumable(stage, study, chunk_size, streams)
+        except ValueError:
+            store = None
+        if store is not None:
+            return Folder(root, stage, store, store.chunk_size)
+    return Folder(root, stage, None, chunk_size or DEFAULT_CHUNK_SIZE)
+
+
+def start(folder: Folder, study: Study, streams: int, lift_off) -> Folder:
+    """The folder with a fresh manifest (for a study being started), once
+    the study is validated: a discarded staging folder is cleared first."""
+    if folder.staged and folder.work.exists():
+        shutil.rmtree(folder.work)
+    store = _Store.create(folder.work, study, folder.chunk_size, streams, lift_off)
+    return Folder(folder.root, folder.work, store, folder.chunk_size)
+
 
 def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
     cols = {"run": out["run"].astype(np.int64), "case": out["case"].astype(np.int32)}
@@ -115,13 +258,12 @@ def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
         cols[name] = out["drawn"][:, i]
     for name in METRIC_COLUMNS:
         cols[name] = out[name]
-    cols["acc_saturated"] = out["acc_saturated"].astype(np.int32)
-    cols["laser_out_of_range"] = out["laser_out_of_range"].astype(np.int32)
+    for name in FLAG_COLUMNS:
+        cols[name] = out[name].astype(np.int32)
     return pd.DataFrame(cols)
 
 
 def _empty_out() -> dict:
     z = np.zeros(0)
-    return {"run": z.astype(np.uint64), "case": z.astype(np.uint32), "drawn": np.zeros((0, 6)),
-            **{m: z for m in METRIC_COLUMNS}, "acc_saturated": z.astype(np.uint32),
-            "laser_out_of_range": z.astype(np.uint32)}
+    return {"run": z.astype(np.uint64), "case": z.astype(np.uint32), "drawn": np.zeros((0, len(Sensors.drawn_terms()))),
+            **{m: z for m in METRIC_COLUMNS}, **{f: z.astype(np.uint32) for f in FLAG_COLUMNS}}
