@@ -177,6 +177,8 @@ def run_paper_study(study: PaperStudy | None = None, *, progress: bool = True, t
     from tqdm.auto import tqdm
 
     study = study or PaperStudy()
+    from .study import check_size  # every speed's runs are kept: size them as one study, before any is run
+    check_size(_speed_study(study, study.speeds_kmh[0]).replace(speeds_kmh=tuple(study.speeds_kmh)))
     road = study.road()
     rows, run_tables, budget_rows, sweep_rows, examples = [], [], [], [], {}
     bar = tqdm(total=len(study.speeds_kmh) * study.draws, unit="run", disable=not progress,

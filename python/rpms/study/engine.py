@@ -35,9 +35,10 @@ TRACE_BYTES_PER_SAMPLE = 320
 #: Peak memory of simulating one case, per sample, bytes (freed after the
 #: case; measured: 400 for the half car, 716 for the full car).
 SIMULATION_BYTES_PER_SAMPLE = 800
-#: Copies of the runs table alive at the peak of assembling it (the chunk
-#: tables, their concatenation, the merge with the cases, its reordering).
-TABLE_COPIES = 4
+#: Peak memory of assembling the runs table (chunk tables, their
+#: concatenation, the merge with the cases), in tables' worth: measured 1.9
+#: for 10^6 runs held in memory.
+TABLE_COPIES = 2.5
 #: Bytes per run of the case columns merged into the runs table (vehicle,
 #: road and profile names, speed, lift-off flag).
 CASE_COLUMN_BYTES = 33
@@ -124,7 +125,10 @@ def prepare(study: Study) -> Prepared:
         two = len(vehicle.tracks) == 2
         for rs in study.roads:
             length = study.length + lead + 0.05
-            road = rs.build_two_track(length, vehicle.track_front) if two else rs.build(length)
+            try:
+                road = rs.build_two_track(length, vehicle.track_front) if two else rs.build(length)
+            except OSError as exc:
+                raise ValueError(f"roads.{rs.name}.file: cannot read {rs.file}: {exc.strerror or exc}") from None
             for v, profile in study._speeds():
                 sim = simulate(vehicle, road, study._speed_of(profile, v), method=study.method, distance=study.length)
                 lifts = not sim.lift_offs().empty
