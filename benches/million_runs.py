@@ -1,22 +1,33 @@
 """A 10^6-run study of the paper's case: 10 speeds x 100,000 sensor-error
-draws, 25 m at 1 cm each, written as Parquet chunks. Prints runs/s and the
-peak resident memory.
+draws, 25 m at 1 cm each, written as Parquet chunks. Prints the engine's
+time and runs/s, the peak resident memory, and the time of the sensitivity
+analysis ``rpms study --sensitivity`` adds (SALib's given-data estimators on
+``--sensitivity-samples`` runs per case, 500 by default) beside it.
 
-Run: ``python benches/million_runs.py out/million [threads]``
+Run: ``python benches/million_runs.py out/million [threads] [samples]``
 """
 
 import resource
 import sys
 import time
 
-from rpms.study import Study, run_study
+from rpms.study import Study, run_study, sensitivity
 
 if __name__ == "__main__":
     threads = int(sys.argv[2]) if len(sys.argv) > 2 else 2
+    samples = int(sys.argv[3]) if len(sys.argv) > 3 else 500
     study = Study(draws=100_000, speeds_kmh=tuple(float(v) for v in range(10, 101, 10)))
     t0 = time.perf_counter()
     res = run_study(study, sys.argv[1], threads=threads, progress=True, new=True)
-    dt = time.perf_counter() - t0
+    engine = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"{len(res.runs)} runs in {dt:.1f} s = {len(res.runs) / dt:.0f} runs/s on {threads} threads; "
+    print(f"engine       {res.done} runs in {engine:.1f} s = {res.done / engine:.0f} runs/s on {threads} threads; "
           f"peak RSS {peak:.0f} MiB")
+    t0 = time.perf_counter()
+    runs = res.runs
+    load = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    sensitivity(runs, "rms_error_mm", max_samples=samples, progress=True)
+    sens = time.perf_counter() - t0
+    print(f"load         {load:.1f} s to read the table back")
+    print(f"sensitivity  {sens:.1f} s on {samples} runs per case = {100 * sens / engine:.0f} % of the engine time")

@@ -224,37 +224,55 @@ def test_lift_off_and_saturation_shares_reach_the_summary_and_the_report(tmp_pat
 
 
 # ------------------------------------------------------------ sensitivity
-def test_sensitivity_is_opt_in_quiet_and_never_redone_for_a_complete_study(tmp_path, monkeypatch, capfd):
+def test_sensitivity_is_sampled_quiet_and_never_redone_for_a_complete_study(tmp_path, monkeypatch, capfd):
     f = tmp_path / "s.toml"
-    f.write_text("[study]\ndraws = 100\nspeeds_kmh = [20, 80]\nlength_m = 10.0\n")
+    f.write_text("[study]\ndraws = 600\nspeeds_kmh = [20, 80]\nlength_m = 10.0\n")
     out = tmp_path / "o"
-    assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 0
+    assert main(["study", str(f), "--out", str(out), "--no-progress", "--no-sensitivity"]) == 0
     assert not (out / "sensitivity.csv").exists()
     capfd.readouterr()
-    assert main(["study", str(f), "--out", str(out), "--no-progress", "--sensitivity"]) == 0
+    assert main(["study", str(f), "--out", str(out), "--no-progress", "--sensitivity-samples", "100"]) == 0
     printed = capfd.readouterr()
     assert "Notice" not in printed.out + printed.err  # SALib's notes on 100-run samples are silenced
     table = pd.read_csv(out / "sensitivity.csv")
     assert set(table.term) == {"acc_scale_error", "acc_bias", "laser_scale_error"}
+    runs = load_study(out).runs
+    pd.testing.assert_frame_equal(table, rpms.study.sensitivity(runs, max_samples=100), check_exact=False, rtol=1e-12)
     assert (out / "sensitivity.png").exists() and "## Sensitivity (S1" in (out / "report.md").read_text()
 
     def must_not_run(*args, **kwargs):
         raise AssertionError("sensitivity computed again for a complete study")
 
     monkeypatch.setattr(rpms.study, "sensitivity", must_not_run)
-    assert main(["study", str(f), "--out", str(out), "--no-progress", "--sensitivity"]) == 0
+    assert main(["study", str(f), "--out", str(out), "--no-progress", "--sensitivity-samples", "100"]) == 0
     pd.testing.assert_frame_equal(pd.read_csv(out / "sensitivity.csv"), table)
     # Another sample size is another answer: computed (here: refused by the stub).
     with pytest.raises(AssertionError, match="computed again"):
-        main(["study", str(f), "--out", str(out), "--no-progress", "--sensitivity", "--sensitivity-samples", "60"])
+        main(["study", str(f), "--out", str(out), "--no-progress", "--sensitivity-samples", "60"])
 
 
-def test_sensitivity_leaves_the_warning_machinery_as_it_was():
+def test_sensitivity_runs_blas_on_one_thread_and_puts_the_global_state_back(monkeypatch):
     import warnings
 
+    from SALib.analyze import delta
+
+    from rpms.study.answers import _openblas_thread_controls
+
+    controls = _openblas_thread_controls()
+    assert controls  # numpy's and scipy's OpenBLAS on this platform
+    real, seen = delta.analyze, []
+
+    def recording(*args, **kwargs):
+        seen.append([get() for get, _ in controls])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(delta, "analyze", recording)
     runs = run_study(SMALL.replace(draws=100), progress=False).runs
     formatter, filters = warnings.formatwarning, list(warnings.filters)
+    threads = [get() for get, _ in controls]
     rpms.study.sensitivity(runs)
+    assert seen == [[1] * len(controls)] * 2  # one call per case, BLAS on one thread
+    assert [get() for get, _ in controls] == threads
     assert warnings.formatwarning is formatter and warnings.filters == filters
 
 
@@ -315,3 +333,15 @@ def test_study_command_errors_are_one_line_naming_the_parameter(tmp_path, capsys
         assert len(err) == 1 and err[0].startswith(f"rpms: error: {start}"), err
         assert "not valid TOML" in err[0] or argv[1] != str(bad)
     assert not (tmp_path / "o").exists()
+
+
+def test_sensitivity_is_reproducible_for_seed_0_and_leaves_numpy_global_state_alone():
+    runs = run_study(SMALL.replace(draws=200), progress=False).runs
+    np.random.seed(1)
+    first = rpms.study.sensitivity(runs, max_samples=100)
+    after = np.random.get_state()[1].copy()
+    np.random.seed(2)
+    again = rpms.study.sensitivity(runs, max_samples=100)
+    pd.testing.assert_frame_equal(first, again)
+    np.random.seed(1)
+    assert np.array_equal(np.random.get_state()[1], after)  # the caller's stream was not consumed

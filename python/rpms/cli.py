@@ -145,15 +145,18 @@ def _save_figure(fig, path: Path) -> None:
 
 
 def _study_sensitivity(study, result, args):
-    """The study's sensitivity indices and their figure's options, reused
-    from the folder when already computed there; None when not asked for."""
+    """The study's sensitivity indices, what they are called and the index
+    to plot, reused from the folder when computed there already; None when
+    skipped. A random plan's are estimated on a sample of each case's runs
+    (``--sensitivity-samples``: on the 10^6-run paper study, 500 per case
+    cost about a tenth of the engine time)."""
     from .study import sensitivity, sobol_indices
 
     metric = "rms_error_mm"
-    if study.plan == "sobol":  # the design exists for it, and its estimator is cheap
-        return result.answer("sobol.csv", f"sobol:{metric}", lambda: sobol_indices(result, metric))[0], "sobol", "ST"
     if not args.sensitivity:
         return None
+    if study.plan == "sobol":
+        return result.answer("sobol.csv", f"sobol:{metric}", lambda: sobol_indices(result, metric))[0], "sobol", "ST"
     samples = args.sensitivity_samples
     try:
         table, _ = result.answer("sensitivity.csv", f"delta:{metric}:{samples}",
@@ -379,11 +382,11 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--memory-limit", dest="memory_limit",
                     help="refuse studies estimated to need more memory, e.g. 4GB "
                          "(default $RPMS_MEMORY_LIMIT or half the machine's memory)")
-    st.add_argument("--sensitivity", action="store_true",
-                    help="also estimate each sensor-error term's share of the variance (sensitivity.csv; "
-                         "a Sobol plan always gives sobol.csv)")
+    st.add_argument("--no-sensitivity", dest="sensitivity", action="store_false",
+                    help="skip the sensitivity indices (sensitivity.csv, or sobol.csv for a Sobol plan)")
     st.add_argument("--sensitivity-samples", dest="sensitivity_samples", type=int, default=500,
-                    help="runs sampled per case for --sensitivity (default 500; the cost grows as its square)")
+                    help="runs sampled per case for the sensitivity indices of a random plan (default 500, "
+                         "about 0.5 s per case; the cost grows as its square)")
     st.add_argument("--no-progress", action="store_true")
     st.set_defaults(func=cmd_study)
 

@@ -45,6 +45,67 @@ def summarize(runs: pd.DataFrame, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _openblas_thread_controls() -> list[tuple]:
+    """(get, set) of the number of threads of each OpenBLAS loaded in this
+    process (numpy and scipy bundle one each); empty where none is found
+    (not Linux, another BLAS)."""
+    import ctypes
+
+    try:
+        with open("/proc/self/maps") as fh:
+            paths = sorted({line.split()[-1] for line in fh if "openblas" in line.lower() and ".so" in line})
+    except OSError:
+        return []
+    controls = []
+    for path in paths:
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for suffix in ("64_", ""):  # scipy-openblas64 (numpy), scipy-openblas (scipy)
+            get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None)
+            put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None)
+            if get is None or put is None:
+                get, put = getattr(lib, "openblas_get_num_threads", None), getattr(lib, "openblas_set_num_threads", None)
+            if get is not None and put is not None:
+                controls.append((get, put))
+                break
+    return controls
+
+
+@contextlib.contextmanager
+def _one_blas_thread():
+    """SALib's given-data estimators do thousands of tiny matrix operations
+    (a kernel density per bin and resample); OpenBLAS threads cost more than
+    they save there, and on a busy machine their waits make it several times
+    slower (measured on a shared 2-core machine, one 500-run case: 0.4 to
+    0.9 s on one thread, 2 to 5 s on two). The thread counts are put back
+    afterwards."""
+    controls = _openblas_thread_controls()
+    saved = [get() for get, _ in controls]
+    for _, put in controls:
+        put(1)
+    try:
+        yield
+    finally:
+        for (_, put), n in zip(controls, saved):
+            put(n)
+
+
+@contextlib.contextmanager
+def _global_numpy_seeded(seed: int):
+    """SALib's delta draws its bootstraps from numpy's global generator and
+    seeds it only for a non-zero ``seed``: seeded here for every seed (the
+    same as SALib's own for non-zero ones), so that a seed of 0 is as
+    reproducible as any, and the caller's global state is put back."""
+    state = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(state)
+
+
 @contextlib.contextmanager
 def _quiet_salib():
     """SALib reports notes through warnings it re-enables itself (its
@@ -96,9 +157,6 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
     its square (about 0.4 s per case at 500, 8 s at 2000 on one core).
     ``progress`` shows a bar over the cases; SALib's notes are silenced
     (its half-widths already carry the small-sample uncertainty they note)."""
-    from SALib.analyze import delta as salib_delta
-    from tqdm.auto import tqdm
-
     if metric not in runs.columns:
         raise ValueError(f"metric: no column {metric!r} in the runs table")
     if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 50:
@@ -106,6 +164,14 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
     terms = [t for t in Sensors.drawn_terms() if runs[t].nunique() > 1]
     if not terms:
         raise ValueError("runs: no sensor-error term varies between runs; nothing to attribute")
+    with _one_blas_thread():
+        return _delta_per_case(runs, metric, terms, max_samples, seed, progress)
+
+
+def _delta_per_case(runs, metric, terms, max_samples, seed, progress) -> pd.DataFrame:
+    from SALib.analyze import delta as salib_delta
+    from tqdm.auto import tqdm
+
     rows = []
     groups = runs.groupby(["vehicle", "road", "speed_kmh"], sort=False)
     for (veh, road, speed), g in tqdm(groups, total=groups.ngroups, unit="case", disable=not progress,
@@ -116,7 +182,7 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
         x = g[terms].to_numpy(dtype=float)
         problem = {"num_vars": len(terms), "names": terms,
                    "bounds": [[float(c.min()), float(c.max())] for c in x.T]}
-        with _quiet_salib():
+        with _quiet_salib(), _global_numpy_seeded(seed):
             res = salib_delta.analyze(problem, x, g[metric].to_numpy(dtype=float), num_resamples=20,
                                       seed=seed, print_to_console=False)
         for i, t in enumerate(terms):
