@@ -5,6 +5,7 @@ reused and quiet, and Ctrl-C in every phase."""
 
 import json
 import resource
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -345,3 +346,33 @@ def test_sensitivity_is_reproducible_for_seed_0_and_leaves_numpy_global_state_al
     pd.testing.assert_frame_equal(first, again)
     np.random.seed(1)
     assert np.array_equal(np.random.get_state()[1], after)  # the caller's stream was not consumed
+
+
+def test_ctrl_c_during_the_swap_of_a_new_study_puts_the_old_one_back(tmp_path, monkeypatch):
+    import rpms._io
+
+    out = tmp_path / "s"
+    old = run_study(SMALL, out, chunk_size=5, progress=False)
+    before = _snapshot(out)
+    other = SMALL.replace(seed=1)
+    real, folder_moves = rpms._io.os.replace, []
+
+    def ctrl_c_between_the_renames(src, dst):
+        if Path(src).is_dir():
+            folder_moves.append((src, dst))
+            if len(folder_moves) == 2:  # the old study moved aside, the new one not yet in
+                raise KeyboardInterrupt
+        real(src, dst)
+
+    run_study(other, out, chunk_size=5, progress=False, new=True, max_chunks=4)  # all but the last chunk
+    monkeypatch.setattr(rpms._io.os, "replace", ctrl_c_between_the_renames)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(other, out, chunk_size=5, progress=False, new=True)  # the last chunk, then the swap
+    monkeypatch.undo()
+    assert len(folder_moves) == 3 and folder_moves[2][1] == out  # the third puts the old study back
+    assert _snapshot(out) == before
+    pd.testing.assert_frame_equal(load_study(out).runs, old.runs)
+    assert (staging_folder(out) / "manifest.json").exists()
+    done = run_study(other, out, chunk_size=5, progress=False, new=True)
+    assert done.complete and not staging_folder(out).exists()
+    pd.testing.assert_frame_equal(load_study(out).runs, run_study(other, progress=False).runs)

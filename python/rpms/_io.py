@@ -111,7 +111,7 @@ def staged_folder(out) -> Iterator[Path]:
         raise
     try:
         replace_folder(stage, out)
-    except OSError:
+    except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
 
@@ -126,10 +126,12 @@ def replace_folder(stage, out) -> None:
         if old is not None:
             os.replace(out, old)
         os.replace(stage, out)
-    except OSError as exc:
+    except BaseException as exc:  # Ctrl-C between the two renames too
         if old is not None and not out.exists():
             os.replace(old, out)  # put the earlier results back
-        raise _named(exc, out) from exc
+        if isinstance(exc, OSError):
+            raise _named(exc, out) from exc
+        raise
     fsync_folder(out.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)

@@ -215,9 +215,9 @@ def cmd_study(args) -> int:
         print(f"rpms: interrupted while writing the answers; all {study.n_runs} runs are saved in {out}; "
               "run the same command to write them", file=sys.stderr)
         return 130
-    cols = ["vehicle", "road", "speed_kmh", "runs", "rms_error_mm_p50", "rms_error_mm_p95",
-            "correlation_pct_p50", "share_max_error_within_2mm", "share_lift_off", "share_acc_saturated",
-            "share_laser_out_of_range"]
+    cols = ["vehicle", "road", "speed_kmh", *(["speed_profile"] if study.speed_profiles else []), "runs",
+            "rms_error_mm_p50", "rms_error_mm_p95", "correlation_pct_p50", "share_max_error_within_2mm",
+            "share_lift_off", "share_acc_saturated", "share_laser_out_of_range"]
     print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
     for line in physics_warnings(summary):
         print(f"rpms: WARNING: {line}", file=sys.stderr)

@@ -245,8 +245,8 @@ def study_report(study, summary: pd.DataFrame, indices: pd.DataFrame | None = No
     warned = physics_warnings(summary)
     lines += [f"- **{w}**" for w in warned] or ["No run lifts a wheel, saturates the accelerometer or leaves "
                                                 "the laser's range."]
-    if shares:
-        lines += ["", *_markdown(summary[["vehicle", "road", "speed_kmh", *shares]])]
+    if warned:
+        lines += ["", *_markdown(summary[["vehicle", "road", "speed_kmh", "speed_profile", *shares]])]
     if indices is not None and not indices.empty:
         index = "ST" if "ST" in indices.columns else "S1"
         top = indices.loc[indices.groupby(["vehicle", "road", "speed_kmh"], sort=False)[index].idxmax()]
