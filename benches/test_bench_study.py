@@ -232,3 +232,16 @@ def test_numpy_pipeline_agrees_with_engine():
         np.testing.assert_allclose(ours[name], engine[name], rtol=RTOL, atol=0, err_msg=name)
     np.testing.assert_allclose(ours["correlation_pct"], engine["correlation_pct"], rtol=0, atol=CORR_ATOL,
                                err_msg="correlation_pct")
+
+
+@pytest.mark.benchmark(group="study-size-check")
+def test_size_check_refuses_a_huge_study(benchmark):
+    """How long ``check_size`` takes to refuse ``draws = 10^12`` (it looks at
+    the study's sizes only; nothing is built or allocated)."""
+    huge = rpms.study.Study(draws=10**12, speeds_kmh=tuple(float(v) for v in range(10, 101, 10)))
+
+    def refuse():
+        with pytest.raises(ValueError, match="^draws: needs about"):
+            rpms.study.check_size(huge, "4GiB")
+
+    benchmark.pedantic(refuse, rounds=5, iterations=1)

@@ -42,6 +42,9 @@ TABLE_COPIES = 2.5
 #: Bytes per run of the case columns merged into the runs table (vehicle,
 #: road and profile names, speed, lift-off flag).
 CASE_COLUMN_BYTES = 33
+#: Bytes per chunk of the run's bookkeeping (the chunk list and what is left
+#: of it, the manifest's entry).
+CHUNK_BOOKKEEPING_BYTES = 400
 
 
 @dataclass(frozen=True)
@@ -78,7 +81,8 @@ def estimate_size(study: Study, *, out=None, table_in_memory: bool | None = None
     plan = 0.0 if study.plan != "sobol" else 3.0 * study.draws_per_case * len(Sensors.drawn_terms()) * 8
     table = TABLE_COPIES * n * (row + CASE_COLUMN_BYTES) if table_in_memory else 0.0
     in_flight = TABLE_COPIES * min(n, chunk_size) * (row + CASE_COLUMN_BYTES)
-    return SizeEstimate(traces + plan + table + in_flight, 0.0 if out is None else n * row, table)
+    bookkeeping = -(-n // chunk_size) * CHUNK_BOOKKEEPING_BYTES
+    return SizeEstimate(traces + plan + table + in_flight + bookkeeping, 0.0 if out is None else n * row, table)
 
 
 def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bool | None = None,
@@ -349,8 +353,11 @@ def load_study(out) -> StudyResult:
     root = Path(out)
     manifest = _read_json(root / MANIFEST)
     study = Study.from_dict(manifest["study_toml"]) if "study_toml" in manifest else None
-    if study is None or "lift_off" not in manifest:
-        raise ValueError(f"out: {root} has no study description of this rpms")
+    if study is None:
+        raise ValueError(f"out: {root} has no study description")
+    if "lift_off" not in manifest:
+        raise ValueError(f"out: {root} was written by rpms {manifest.get('rpms_version', '?')}, which did not "
+                         "record its cases' lift-off; run the study again with new=True (--new)")
     store = _Store(root, study, manifest)
     runs = _with_cases(study, store.load(), store.lift_off)
     return StudyResult(study, runs, len(runs) == study.n_runs, root, store=store)
