@@ -155,6 +155,8 @@ def test_a_huge_study_is_refused_before_anything_is_allocated(tmp_path):
     with pytest.raises(ValueError, match=r"^draws: .*over the limit of 4 GiB"):
         run_study(huge, progress=False, memory_limit="4GiB")
     with pytest.raises(ValueError, match=r"^draws: the study's chunk files need about .* TiB on disk"):
+        run_study(huge.replace(draws=10**11), tmp_path / "h", progress=False, chunk_size=10**6)
+    with pytest.raises(ValueError, match=r"^draws: needs about .* of memory"):  # 2.4e8 chunks to list
         run_study(huge, tmp_path / "h", progress=False)
     with pytest.raises(ValueError, match="^draws: needs about"):
         rpms.paper.run_paper_study(rpms.PaperStudy(draws=10**12), progress=False)

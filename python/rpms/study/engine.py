@@ -54,7 +54,7 @@ class SizeEstimate:
 
     memory: float
     disk: float
-    runs_table: float  #: the part of ``memory`` that is the runs table
+    of_runs: float  #: the part of ``memory`` that grows with the number of runs (the rest: the cases' traces)
 
 
 def _row_bytes(study: Study) -> int:
@@ -82,7 +82,8 @@ def estimate_size(study: Study, *, out=None, table_in_memory: bool | None = None
     table = TABLE_COPIES * n * (row + CASE_COLUMN_BYTES) if table_in_memory else 0.0
     in_flight = TABLE_COPIES * min(n, chunk_size) * (row + CASE_COLUMN_BYTES)
     bookkeeping = -(-n // chunk_size) * CHUNK_BOOKKEEPING_BYTES
-    return SizeEstimate(traces + plan + table + in_flight + bookkeeping, 0.0 if out is None else n * row, table)
+    of_runs = plan + table + in_flight + bookkeeping
+    return SizeEstimate(traces + of_runs, 0.0 if out is None else n * row, of_runs)
 
 
 def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bool | None = None,
@@ -97,7 +98,7 @@ def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bo
 
     limit = _checks.memory_limit_bytes(memory_limit)
     est = estimate_size(study, out=out, table_in_memory=table_in_memory, chunk_size=chunk_size)
-    name = "draws" if est.runs_table >= est.memory - est.runs_table else "length"
+    name = "draws" if est.of_runs >= est.memory - est.of_runs else "length"
     _checks.check_memory(name, est.memory, limit)
     if out is not None:
         root = Path(out).absolute()
