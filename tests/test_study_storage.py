@@ -378,3 +378,15 @@ def test_ctrl_c_during_the_swap_of_a_new_study_puts_the_old_one_back(tmp_path, m
     done = run_study(other, out, chunk_size=5, progress=False, new=True)
     assert done.complete and not staging_folder(out).exists()
     pd.testing.assert_frame_equal(load_study(out).runs, run_study(other, progress=False).runs)
+
+
+def test_a_chunk_damaged_after_the_run_is_never_a_silently_short_table(tmp_path):
+    out = tmp_path / "s"
+    res = run_study(SMALL, out, chunk_size=5, progress=False)  # the table is read on first use
+    victim = out / "chunk-000001.parquet"
+    victim.write_bytes(victim.read_bytes()[:100])
+    with pytest.raises(ValueError, match="^out: .* holds 19 readable runs of the 24 recorded"):
+        res.runs
+    again = run_study(SMALL, out, chunk_size=5, progress=False)
+    assert again.complete
+    pd.testing.assert_frame_equal(again.runs, run_study(SMALL, progress=False).runs)

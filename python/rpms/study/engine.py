@@ -321,8 +321,15 @@ def run_study(
         return StudyResult(study, _with_cases(study, runs, lift_off), complete)
     if complete:
         folder.finish()
-    return StudyResult(study, lambda: _with_cases(study, store.load(), lift_off), complete, store.root, done=done,
-                       store=store)
+
+    def load() -> pd.DataFrame:
+        runs = store.load()
+        if len(runs) != done:  # a chunk damaged since it was checked: never a silently short table
+            raise ValueError(f"out: {store.root} holds {len(runs)} readable runs of the {done} recorded; "
+                             "run the study again to recompute the damaged chunks")
+        return _with_cases(study, runs, lift_off)
+
+    return StudyResult(study, load, complete, store.root, done=done, store=store)
 
 
 def _run_on_dask(study: Study, todo, threads: int, client, keep, bar) -> None:

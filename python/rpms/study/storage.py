@@ -99,14 +99,13 @@ class _Store:
         start = k * self.chunk_size
         return start, min(self.study.n_runs, start + self.chunk_size)
 
-    def _read_chunk(self, k: int, columns=None) -> pd.DataFrame | None:
-        """The chunk's table (or its ``columns``), or None when its file is
-        missing or wrong."""
+    def _read_chunk(self, k: int) -> pd.DataFrame | None:
+        """The chunk's table, or None when its file is missing or wrong."""
         import pyarrow.parquet as pq
 
         start, end = self._expected(k)
         try:
-            table = pq.read_table(self._file(k), columns=columns).to_pandas()
+            table = pq.read_table(self._file(k)).to_pandas()
         except Exception:  # missing, truncated or corrupt: recompute
             return None
         runs = table.get("run")
@@ -115,9 +114,9 @@ class _Store:
         return table
 
     def has(self, k: int) -> bool:
-        """Whether chunk ``k`` is recorded and its file holds its runs (the
-        run column is read, which also checks the file's footer)."""
-        return str(k) in self.manifest["chunks"] and self._read_chunk(k, columns=["run"]) is not None
+        """Whether chunk ``k`` is recorded and its file reads whole, with its
+        runs."""
+        return str(k) in self.manifest["chunks"] and self._read_chunk(k) is not None
 
     @property
     def lift_off(self) -> np.ndarray:
