@@ -119,6 +119,8 @@ def test_an_interrupted_new_study_keeps_the_old_one_and_resumes_before_swapping_
     assert not stopped.complete and stopped.done == 10 and stopped.out == staging_folder(out)
     assert _snapshot(out) == before  # the old study is whole until the new one completes
     pd.testing.assert_frame_equal(load_study(out).runs, old.runs)
+    with pytest.raises(ValueError, match=r"^out: .*holds a different study.*unfinished --new run of this study"):
+        run_study(other, out, chunk_size=5, progress=False)
     done = run_study(other, out, chunk_size=5, progress=False, new=True)  # the same command resumes
     assert done.complete and done.out == out and not staging_folder(out).exists()
     assert _manifest(out)["config_hash"] == other.config_hash()

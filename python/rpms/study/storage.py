@@ -215,6 +215,13 @@ def _resumable(work: Path, study: Study, chunk_size: int | None, streams: int) -
     return _Store(work, study, m)
 
 
+def _holds_this(folder: Path, study: Study) -> bool:
+    try:
+        return _read_json(folder / MANIFEST).get("config_hash") == study.config_hash()
+    except ValueError:
+        return False
+
+
 def open_folder(root, study: Study, chunk_size: int | None, new: bool, streams: int) -> Folder:
     """Reads what ``root`` holds and decides where the study goes, writing
     nothing (see the module docstring). ``chunk_size`` None: the folder's,
@@ -223,12 +230,18 @@ def open_folder(root, study: Study, chunk_size: int | None, new: bool, streams: 
     if root.exists() and not root.is_dir():
         raise ValueError(f"out: {root} is not a folder")
     holds = (root / MANIFEST).exists()
+    stage = staging_folder(root)
     if holds and not new:
-        store = _resumable(root, study, chunk_size, streams)
+        try:
+            store = _resumable(root, study, chunk_size, streams)
+        except ValueError as exc:
+            if _holds_this(stage, study):
+                raise ValueError(f"{exc} (the unfinished --new run of this study in {stage} resumes with new=True, "
+                                 "--new)") from None
+            raise
         return Folder(root, root, store, store.chunk_size)
     if not holds:
         return Folder(root, root, None, chunk_size or DEFAULT_CHUNK_SIZE)
-    stage = staging_folder(root)
     if (stage / MANIFEST).exists():
         # An earlier --new of this study, interrupted: resume it. Anything
         # else there is an unfinished replacement that --new discards.
