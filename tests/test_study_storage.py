@@ -392,3 +392,14 @@ def test_a_chunk_damaged_after_the_run_is_never_a_silently_short_table(tmp_path)
     again = run_study(SMALL, out, chunk_size=5, progress=False)
     assert again.complete
     pd.testing.assert_frame_equal(again.runs, run_study(SMALL, progress=False).runs)
+
+
+def test_sobol_confidence_intervals_are_reproducible_for_seed_0():
+    from rpms.sensors import LaserSensor, Uniform
+
+    sensors = Sensors(laser=LaserSensor(scale_error=Uniform(-0.03, 0.03)))
+    res = run_study(Study(draws=32, speeds_kmh=(60.0,), sensors=sensors, length=10.0, plan="sobol"), progress=False)
+    np.random.seed(1)
+    first = rpms.study.sobol_indices(res)
+    np.random.seed(2)
+    pd.testing.assert_frame_equal(first, rpms.study.sobol_indices(res))

@@ -94,10 +94,11 @@ def _one_blas_thread():
 
 @contextlib.contextmanager
 def _global_numpy_seeded(seed: int):
-    """SALib's delta draws its bootstraps from numpy's global generator and
-    seeds it only for a non-zero ``seed``: seeded here for every seed (the
-    same as SALib's own for non-zero ones), so that a seed of 0 is as
-    reproducible as any, and the caller's global state is put back."""
+    """SALib's delta and Sobol estimators draw their bootstraps from numpy's
+    global generator unless given a non-zero ``seed``: seeded here for every
+    seed (the same as SALib's own seeding for delta's non-zero ones), so that
+    a seed of 0 is as reproducible as any, and the caller's global state is
+    put back."""
     state = np.random.get_state()
     np.random.seed(seed)
     try:
@@ -137,7 +138,7 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
     rows = []
     for (veh, road, speed), g in runs.groupby(["vehicle", "road", "speed_kmh"], sort=False):
         y = g.sort_values("draw")[metric].to_numpy(dtype=float)
-        with _quiet_salib():
+        with _quiet_salib(), _global_numpy_seeded(study.seed):
             res = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=study.seed, print_to_console=False)
         for i, t in enumerate(problem["names"]):
             rows.append({"vehicle": veh, "road": road, "speed_kmh": speed, "metric": metric, "term": t,
