@@ -89,13 +89,14 @@ def test_a_new_study_that_fails_validation_leaves_the_old_study_untouched(tmp_pa
 def test_a_failing_study_writes_no_manifest_so_the_corrected_one_runs(tmp_path, capsys):
     f = tmp_path / "s.toml"
     out = tmp_path / "o"
-    f.write_text(f"[study]\ndraws = 4\nspeeds_kmh = [40]\nlength_m = 8.0\n[[roads]]\nname = 'r'\nfile = '{tmp_path / 'r.csv'}'\n")
+    road = tmp_path / "r.csv"
+    f.write_text(f"[study]\ndraws = 4\nspeeds_kmh = [40]\nlength_m = 8.0\n[[roads]]\nname = 'r'\nfile = '{road}'\n")
     assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rpms: error: roads.r.file: cannot read")
     assert not (out / "manifest.json").exists()
     x = np.arange(0.0, 12.0, 0.01)
-    pd.DataFrame({"distance_m": x, "elevation_m": 0.003 * np.sin(2 * np.pi * x / 3.0)}).to_csv(tmp_path / "r.csv", index=False)
+    pd.DataFrame({"distance_m": x, "elevation_m": 0.003 * np.sin(2 * np.pi * x / 3.0)}).to_csv(road, index=False)
     assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 0
 
 
@@ -308,7 +309,8 @@ def test_ctrl_c_while_writing_the_answers_keeps_the_runs(tmp_path, monkeypatch, 
     monkeypatch.setattr(plotting, "plot_study_bands", ctrl_c)
     assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 130
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith(f"rpms: interrupted while writing the answers; all 6 runs are saved in {out}")
+    assert len(err) == 1
+    assert err[0].startswith(f"rpms: interrupted while writing the answers; all 6 runs are saved in {out}")
     assert load_study(out).complete
 
 

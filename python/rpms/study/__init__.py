@@ -24,7 +24,8 @@ The package is split by concern:
 
 from .answers import sensitivity, sobol_indices, summarize
 from .description import METRIC_COLUMNS, RoadSpec, SpeedProfile, Study, sobol_problem
-from .engine import RANDOM_STREAMS, SizeEstimate, StudyResult, build_batch, check_size, estimate_size, load_study, run_study
+from .engine import (RANDOM_STREAMS, SizeEstimate, StudyResult, build_batch, check_size, estimate_size, load_study,
+                     run_study)
 from .storage import FORMAT, MANIFEST
 from .toml import _study_dict
 

@@ -66,7 +66,8 @@ def _openblas_thread_controls() -> list[tuple]:
             get = getattr(lib, f"scipy_openblas_get_num_threads{suffix}", None)
             put = getattr(lib, f"scipy_openblas_set_num_threads{suffix}", None)
             if get is None or put is None:
-                get, put = getattr(lib, "openblas_get_num_threads", None), getattr(lib, "openblas_set_num_threads", None)
+                get = getattr(lib, "openblas_get_num_threads", None)
+                put = getattr(lib, "openblas_set_num_threads", None)
             if get is not None and put is not None:
                 controls.append((get, put))
                 break

@@ -15,7 +15,7 @@ from ..sensors import Sensors
 from ..simulation import simulate
 from . import storage
 from .answers import summarize
-from .description import METRIC_COLUMNS, Study
+from .description import Study
 from .storage import MANIFEST, _chunk_table, _empty_out, _read_json, _Store
 from .toml import _study_dict
 
