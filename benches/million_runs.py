@@ -2,7 +2,8 @@
 draws, 25 m at 1 cm each, written as Parquet chunks. Prints the engine's
 time and runs/s, the peak resident memory, and the time of the sensitivity
 analysis ``rpms study --sensitivity`` adds (SALib's given-data estimators on
-``--sensitivity-samples`` runs per case, 500 by default) beside it.
+``--sensitivity-samples`` runs per case, STUDY_SENSITIVITY_SAMPLES by
+default) beside it.
 
 Run: ``python benches/million_runs.py out/million [threads] [samples]``
 """
@@ -12,10 +13,11 @@ import sys
 import time
 
 from rpms.study import Study, run_study, sensitivity
+from rpms.study.answers import STUDY_SENSITIVITY_SAMPLES
 
 if __name__ == "__main__":
     threads = int(sys.argv[2]) if len(sys.argv) > 2 else 2
-    samples = int(sys.argv[3]) if len(sys.argv) > 3 else 500
+    samples = int(sys.argv[3]) if len(sys.argv) > 3 else STUDY_SENSITIVITY_SAMPLES
     study = Study(draws=100_000, speeds_kmh=tuple(float(v) for v in range(10, 101, 10)))
     t0 = time.perf_counter()
     res = run_study(study, sys.argv[1], threads=threads, progress=True, new=True)

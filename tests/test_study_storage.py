@@ -333,6 +333,8 @@ def test_study_command_errors_are_one_line_naming_the_parameter(tmp_path, capsys
         (["study", str(bad), "--out", str(tmp_path / "o")], "study: "),
         (["study", "examples/study_paper.toml", "--out", str(tmp_path / "o"), "--chunk-size", "0"], "chunk_size: "),
         (["study", "examples/study_paper.toml", "--out", str(tmp_path / "o"), "--threads", "-1"], "threads: "),
+        (["study", "examples/study_paper.toml", "--out", str(tmp_path / "o"), "--sensitivity-samples", "10"],
+         "sensitivity_samples: "),
     ]
     for argv, start in cases:
         assert main(argv + ["--no-progress"]) == 2
@@ -405,3 +407,25 @@ def test_sobol_confidence_intervals_are_reproducible_for_seed_0():
     first = rpms.study.sobol_indices(res)
     np.random.seed(2)
     pd.testing.assert_frame_equal(first, rpms.study.sobol_indices(res))
+
+
+def test_a_stop_just_after_a_chunk_is_recorded_counts_that_chunk(tmp_path, monkeypatch):
+    out = tmp_path / "s"
+    real, writes = study_engine._Store._write_manifest, []
+
+    def ctrl_c_once_written(self):
+        real(self)
+        writes.append(1)
+        if len(writes) == 3:  # the fresh manifest, chunk 0, chunk 1: stop right after chunk 1's entry
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(study_engine._Store, "_write_manifest", ctrl_c_once_written)
+    stopped = run_study(SMALL, out, chunk_size=5, progress=False)
+    monkeypatch.undo()
+    assert not stopped.complete and stopped.done == 10 == len(load_study(out).runs)
+    # A listed chunk whose file is damaged is dropped from the list before the resume computes it.
+    (out / "chunk-000001.parquet").write_bytes(b"junk")
+    monkeypatch.setattr(study_engine._Store, "publish", lambda self, k, table: (_ for _ in ()).throw(KeyboardInterrupt))
+    again = run_study(SMALL, out, chunk_size=5, progress=False)
+    monkeypatch.undo()
+    assert again.done == 5 and sorted(_manifest(out)["chunks"]) == ["0"]

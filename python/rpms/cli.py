@@ -148,8 +148,7 @@ def _study_sensitivity(study, result, args):
     """The study's sensitivity indices, what they are called and the index
     to plot, reused from the folder when computed there already; None when
     skipped. A random plan's are estimated on a sample of each case's runs
-    (``--sensitivity-samples``: on the 10^6-run paper study, 500 per case
-    cost about a tenth of the engine time)."""
+    (``--sensitivity-samples``, see STUDY_SENSITIVITY_SAMPLES)."""
     from .study import sensitivity, sobol_indices
 
     metric = "rms_error_mm"
@@ -199,6 +198,8 @@ def cmd_study(args) -> int:
     from .study.answers import physics_warnings
 
     study = _read_study(args.study)
+    if args.sensitivity_samples < 50:  # checked before the run, not after it
+        raise ValueError(f"sensitivity_samples: must be 50 or more, got {args.sensitivity_samples}")
     out = Path(args.out)
     # rpms study reads the whole table back for its summary: count it.
     check_size(study, args.memory_limit, out=out, table_in_memory=True)
@@ -371,12 +372,15 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--no-progress", action="store_true", help="no progress bar")
     pp.set_defaults(func=cmd_paper)
 
+    from .study.answers import STUDY_SENSITIVITY_SAMPLES
+    from .study.storage import DEFAULT_CHUNK_SIZE
+
     st = sub.add_parser("study", help="a Monte Carlo study from a TOML file, resumable")
     st.add_argument("study", help="study file (see examples/study_*.toml)")
     st.add_argument("--out", required=True, help="study folder: chunks, manifest, summary")
     st.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
     st.add_argument("--chunk-size", dest="chunk_size", type=int,
-                    help="runs per chunk file (default 4096; a resumed study keeps its own)")
+                    help=f"runs per chunk file (default {DEFAULT_CHUNK_SIZE}; a resumed study keeps its own)")
     st.add_argument("--new", action="store_true",
                     help="start over, replacing the study in --out once the new one is complete")
     st.add_argument("--memory-limit", dest="memory_limit",
@@ -384,9 +388,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "(default $RPMS_MEMORY_LIMIT or half the machine's memory)")
     st.add_argument("--no-sensitivity", dest="sensitivity", action="store_false",
                     help="skip the sensitivity indices (sensitivity.csv, or sobol.csv for a Sobol plan)")
-    st.add_argument("--sensitivity-samples", dest="sensitivity_samples", type=int, default=500,
-                    help="runs sampled per case for the sensitivity indices of a random plan (default 500, "
-                         "about 0.5 s per case; the cost grows as its square)")
+    st.add_argument("--sensitivity-samples", dest="sensitivity_samples", type=int,
+                    default=STUDY_SENSITIVITY_SAMPLES,
+                    help="runs sampled per case for the sensitivity indices of a random plan (default "
+                         f"{STUDY_SENSITIVITY_SAMPLES}, about 0.5 s per case; the cost grows as its square)")
     st.add_argument("--no-progress", action="store_true")
     st.set_defaults(func=cmd_study)
 

@@ -148,6 +148,12 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+#: Runs per case that ``rpms study`` samples for :func:`sensitivity`: on the
+#: 10^6-run paper study (10 cases) they cost 4 s beside the engine's 36 s
+#: (benches/million_runs.py, 2 threads on a shared 2-core machine).
+STUDY_SENSITIVITY_SAMPLES = 500
+
+
 def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples: int = 2000,
                 seed: int = 0, progress: bool = False) -> pd.DataFrame:
     """Variance-based sensitivity of ``metric`` to each drawn sensor-error

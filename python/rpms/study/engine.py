@@ -226,6 +226,13 @@ def _dask_client(client):
     return client, False
 
 
+def _count(name: str, value, low: int) -> int:
+    """An integer of at least ``low`` (bools refused)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        raise ValueError(f"{name}: must be {'a positive' if low == 1 else 'a non-negative'} integer, got {value!r}")
+    return int(value)
+
+
 def run_study(
     study: Study,
     out=None,
@@ -265,15 +272,9 @@ def run_study(
     """
     from tqdm.auto import tqdm
 
-    if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
-        raise ValueError(f"threads: must be a non-negative integer, got {threads!r}")
-    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, (int, np.integer))
-                                   or chunk_size < 1):
-        raise ValueError(f"chunk_size: must be a positive integer, got {chunk_size!r}")
-    if max_chunks is not None and (isinstance(max_chunks, bool) or not isinstance(max_chunks, (int, np.integer))
-                                   or max_chunks < 0):
-        raise ValueError(f"max_chunks: must be a non-negative integer, got {max_chunks!r}")
-    chunk_size = None if chunk_size is None else int(chunk_size)
+    threads = _count("threads", threads, 0)
+    chunk_size = None if chunk_size is None else _count("chunk_size", chunk_size, 1)
+    max_chunks = None if max_chunks is None else _count("max_chunks", max_chunks, 0)
     check_size(study, memory_limit, out=out, chunk_size=chunk_size or storage.DEFAULT_CHUNK_SIZE)
     folder = None if out is None else storage.open_folder(out, study, chunk_size, new, RANDOM_STREAMS)
     size = folder.chunk_size if folder else (chunk_size or storage.DEFAULT_CHUNK_SIZE)
@@ -289,6 +290,7 @@ def run_study(
         store = folder.store
     elif store is not None:
         store.sweep()
+        store.forget(k for k, _, _ in todo)
     lift_off = prepared.lift_off if store is None else store.lift_off
     if max_chunks is not None:
         todo = todo[:max_chunks]
@@ -305,13 +307,15 @@ def run_study(
     bar = tqdm(total=n, initial=done, unit="run", disable=not progress, desc="rpms study")
     try:
         if client is not None and todo:
-            _run_on_dask(study, todo, int(threads), client, keep, bar)
+            _run_on_dask(study, todo, threads, client, keep, bar)
         elif todo:
             for k, start, end in todo:
-                keep(k, _chunk_table(study, prepared.batch.run_range(start, end, int(threads))))
+                keep(k, _chunk_table(study, prepared.batch.run_range(start, end, threads)))
                 bar.update(end - start)
     except KeyboardInterrupt:
-        pass  # what is published stays; the caller learns it from ``complete``
+        # What is published stays; the caller learns it from ``complete``.
+        # The stop may come between a chunk's entry and its count here.
+        done = store.saved_runs() if store is not None else sum(len(t) for t in tables.values())
     finally:
         bar.close()
     complete = done == n

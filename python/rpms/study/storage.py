@@ -87,6 +87,21 @@ class _Store:
         store._write_manifest()
         return store
 
+    def forget(self, keys) -> None:
+        """Drops recorded chunks that are to be computed again (their files
+        failed the check), so that the manifest lists only good chunks."""
+        gone = [str(k) for k in keys if str(k) in self.manifest["chunks"]]
+        if gone:
+            for k in gone:
+                del self.manifest["chunks"][k]
+            self._write_manifest()
+
+    def saved_runs(self) -> int:
+        """Runs of the chunks the manifest on disk lists: what is saved, even
+        when a stop came between a chunk's manifest entry and its caller."""
+        self.manifest = _read_json(self.root / MANIFEST)
+        return sum(int(c["rows"]) for c in self.manifest["chunks"].values())
+
     def sweep(self) -> None:
         """Removes temporary files a killed writer left behind."""
         for stale in self.root.glob(".*.tmp"):
