@@ -156,12 +156,14 @@ def _study_sensitivity(study, result, args):
         return None
     if study.plan == "sobol":
         return result.answer("sobol.csv", f"sobol:{metric}", lambda: sobol_indices(result, metric))[0], "sobol", "ST"
+    if study.draws_per_case < 50:  # too few runs per case for the given-data estimators
+        return None
     samples = args.sensitivity_samples
     try:
         table, _ = result.answer("sensitivity.csv", f"delta:{metric}:{samples}",
                                  lambda: sensitivity(result.runs, metric, max_samples=samples,
                                                      progress=not args.no_progress))
-    except ValueError as exc:  # e.g. every term fixed, or too few runs per case
+    except ValueError as exc:  # e.g. every term fixed
         print(f"rpms: warning: {exc}", file=sys.stderr)
         return None
     return table, "sensitivity", "S1"
