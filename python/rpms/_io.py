@@ -109,16 +109,29 @@ def staged_folder(out) -> Iterator[Path]:
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
         raise
+    try:
+        replace_folder(stage, out)
+    except BaseException:
+        shutil.rmtree(stage, ignore_errors=True)
+        raise
+
+
+def replace_folder(stage, out) -> None:
+    """Swaps the complete folder ``stage`` in as ``out`` (the earlier ``out``,
+    if any, is removed once the swap is done); on an error both are left as
+    they were."""
+    stage, out = Path(stage), Path(out)
     old = out.with_name(f".{out.name}.{secrets.token_hex(6)}.old") if out.exists() else None
     try:
         if old is not None:
             os.replace(out, old)
         os.replace(stage, out)
-    except OSError as exc:
+    except BaseException as exc:  # Ctrl-C between the two renames too
         if old is not None and not out.exists():
             os.replace(old, out)  # put the earlier results back
-        shutil.rmtree(stage, ignore_errors=True)
-        raise _named(exc, out) from exc
+        if isinstance(exc, OSError):
+            raise _named(exc, out) from exc
+        raise
     fsync_folder(out.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
