@@ -20,6 +20,7 @@ from . import _checks, _core
 from .measurement import Readings, check_seed, sensor_offset
 from .measuring import MeasuringAlgorithm, Profile
 from .sensors import G, Sensors
+from .units import KMH_PER_MPS
 from .vehicles import HalfCar, Vehicle
 
 
@@ -66,7 +67,7 @@ def bounce_test(
     algorithm = algorithm or MeasuringAlgorithm()
     f0 = _checks.finite("force_n", force_n)
     freq = _checks.positive("frequency_hz", frequency_hz)
-    v = _checks.positive("speed_kmh", speed_kmh) / 3.6
+    v = _checks.positive("speed_kmh", speed_kmh) / KMH_PER_MPS
     n = int(np.floor(_checks.positive("length", length) / algorithm.dx + 1e-9)) + 1
     dt = algorithm.dx / v
     t = np.arange(n) * dt

@@ -18,11 +18,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _checks, _core
+from .units import KMH_PER_MPS
 
 #: Golden car parameters, per unit sprung mass (ASTM E1926).
 K1, K2, C, MU = 653.0, 63.3, 6.0, 0.15
 #: Simulation speed, m/s.
-SPEED = 80.0 / 3.6
+SPEED = 80.0 / KMH_PER_MPS
 #: Moving-average base length and initialisation length, m.
 BASE_LENGTH, INIT_LENGTH = 0.25, 11.0
 #: The golden car's wheel-hop frequency, rad/s: tyre and suspension

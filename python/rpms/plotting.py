@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .units import KMH_PER_MPS
+
 
 def _axes(ax, figsize=(9, 4)):
     if ax is None:
@@ -122,7 +124,7 @@ def plot_profiles(measurements, ax=None, *, x: str = "distance"):
         # Filtered in distance, the reference is one curve at every speed.
         ax.plot(first.reference.distance, first.reference.elevation * 1e3, color="k", lw=1.6, label=reference)
     for m in measurements:
-        v = m.speed_kmh / 3.6
+        v = m.speed_kmh / KMH_PER_MPS
         if x == "time":
             line, = ax.plot(m.reference.distance / v, m.reference.elevation * 1e3, lw=2.2, alpha=0.35,
                             label=f"{reference}, {m.speed_kmh:g} km/h")

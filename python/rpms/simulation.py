@@ -10,6 +10,7 @@ import numpy as np
 from . import _checks, _core
 from .road import Road
 from .two_track import TwoTrackRoad
+from .units import KMH_PER_MPS
 from .vehicles import MODELS, Vehicle
 
 METHODS = ("rk4", "exact")
@@ -105,7 +106,7 @@ class SimulationResult:
     @property
     def speed(self) -> float:
         """Speed, m/s."""
-        return self.speed_kmh / 3.6
+        return self.speed_kmh / KMH_PER_MPS
 
     @property
     def front_road(self) -> np.ndarray:
@@ -236,7 +237,7 @@ def wheel_inputs(vehicle, road, speed_kmh: float, dt: float, distance: float | N
     """Sample times (s), distance travelled (m) and the road under each
     wheel (n, wheels), m, for a constant-speed run starting with the
     rearmost wheel on the road's first sample."""
-    speed = _checks.positive("speed_kmh", speed_kmh) / 3.6
+    speed = _checks.positive("speed_kmh", speed_kmh) / KMH_PER_MPS
     run = _run_length(vehicle, road, distance)
     step = speed * dt
     n = int(np.floor(run / step + 1e-9))
@@ -286,7 +287,7 @@ def speed_from_time(speed_of_time: Callable[[np.ndarray], np.ndarray], duration:
     v = _profile_values("speed_of_time", speed_of_time(t), t)
     if v.shape != t.shape or not np.all(np.isfinite(v)) or np.any(v <= 0):
         raise ValueError("speed_of_time: must give one finite, positive speed (km/h) per time")
-    return cumulative_trapezoid(v / 3.6, t, initial=0.0), v
+    return cumulative_trapezoid(v / KMH_PER_MPS, t, initial=0.0), v
 
 
 def varying_speed_samples(speed_fn, run: float, dx: float):
@@ -297,12 +298,12 @@ def varying_speed_samples(speed_fn, run: float, dx: float):
     if n < 2:
         raise ValueError(f"distance: the run ({run:.4g} m) is shorter than two steps of {dx} m")
     travelled = np.arange(n + 1) * dx
-    v = _profile_values("speed_kmh", speed_fn(travelled), travelled) / 3.6
+    v = _profile_values("speed_kmh", speed_fn(travelled), travelled) / KMH_PER_MPS
     if v.shape != travelled.shape:
         raise ValueError(f"speed_kmh: the profile returned shape {v.shape} for {travelled.size} distances")
     if not np.all(np.isfinite(v)) or np.any(v <= 0):
         k = int(np.flatnonzero(~np.isfinite(v) | (v <= 0))[0])
-        raise ValueError(f"speed_kmh: must stay finite and positive; got {v[k] * 3.6} km/h at {travelled[k]:.3f} m")
+        raise ValueError(f"speed_kmh: must stay finite and positive; got {v[k] * KMH_PER_MPS} km/h at {travelled[k]:.3f} m")
     from scipy.integrate import cumulative_trapezoid
 
     t = cumulative_trapezoid(1.0 / v, travelled, initial=0.0)
@@ -368,10 +369,10 @@ def simulate(
         raise ValueError(f"method: 'exact' needs a linear model at constant speed; this run has {why}; use 'rk4'")
     if speed_fn is None:
         speed_kmh = _checks.positive("speed_kmh", speed_kmh)
-        step = _time_step(speed_kmh / 3.6, dx, dt)
-        _check_run_memory(vehicle, _run_length(vehicle, road, distance) / (speed_kmh / 3.6 * step) + 1, memory_limit)
+        step = _time_step(speed_kmh / KMH_PER_MPS, dx, dt)
+        _check_run_memory(vehicle, _run_length(vehicle, road, distance) / (speed_kmh / KMH_PER_MPS * step) + 1, memory_limit)
         t, travelled, inputs = wheel_inputs(vehicle, road, speed_kmh, step, distance)
-        speeds = np.full(t.size, speed_kmh / 3.6)
+        speeds = np.full(t.size, speed_kmh / KMH_PER_MPS)
         ax = None
         if nonlinear:
             out = _core.simulate_time_stepped(vehicle._core_model, inputs, t, None, 0.0, int(substeps))
@@ -388,7 +389,7 @@ def simulate(
         inputs = _sample_positions(vehicle, road, travelled)[1]
         out = _core.simulate_time_stepped(vehicle._core_model, inputs, t, ax, getattr(vehicle, "cg_height", 0.0),
                                           int(substeps))
-        speed_kmh = float(travelled[-1] / t[-1] * 3.6)
+        speed_kmh = float(travelled[-1] / t[-1] * KMH_PER_MPS)
     front, _ = _sample_positions(vehicle, road, travelled[:1])
     return SimulationResult(
         vehicle=vehicle,

@@ -15,6 +15,10 @@ from __future__ import annotations
 
 from .sensors import G
 
+#: km/h in one m/s (exact: 3600 s/h over 1000 m/km). Speeds are given in
+#: km/h and computed in m/s; divide by this, so every module gets the same bits.
+KMH_PER_MPS = 3.6
+
 #: Metres per unit of length.
 _LENGTH: dict[str, float] = {"m": 1.0, "mm": 1e-3, "in": 0.0254, "ft": 0.3048, "km": 1e3, "mi": 1609.344}
 
@@ -24,7 +28,7 @@ UNITS: dict[str, dict[str, float]] = {
     "time": {"s": 1.0, "ms": 1e-3},
     "distance": dict(_LENGTH),
     "elevation": {u: _LENGTH[u] for u in ("m", "mm", "in", "ft")},
-    "speed": {"m/s": 1.0, "km/h": 1.0 / 3.6, "mph": 0.44704},
+    "speed": {"m/s": 1.0, "km/h": 1.0 / KMH_PER_MPS, "mph": 0.44704},
     "acceleration": {"m/s^2": 1.0, "g": G, "mm/s^2": 1e-3},
 }
 

@@ -17,6 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from . import _checks, _core
+from .units import KMH_PER_MPS
 
 
 class Modes(NamedTuple):
@@ -210,7 +211,7 @@ class _LinearVehicle:
         h = np.stack([np.linalg.solve(s * eye - A, B + s * E) for s in jw])
         if speed_kmh is None:
             return h
-        v = _checks.positive("speed_kmh", speed_kmh) / 3.6
+        v = _checks.positive("speed_kmh", speed_kmh) / KMH_PER_MPS
         delays = np.exp(-jw[:, None] * self.wheel_lags[None, :] / v)
         return np.einsum("fsu,fu->fs", h, delays)
 
