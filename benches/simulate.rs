@@ -58,27 +58,22 @@ fn paper_case() -> (Case, SensorSpec, Chain) {
     let mount = Mount { offset: car.a, lateral: 0.0, standoff: 0.3, gravity: GRAVITY };
     let truth = sensor_truth(&car, &response, &under, mount, &time, &distance).unwrap();
     let fs = 2.0 * GRAVITY;
-    let spec = SensorSpec {
-        acc_scale_error: Draw::Uniform { low: -0.02, high: 0.02 },
-        acc_bias: Draw::Uniform { low: -0.04 * fs, high: 0.04 * fs },
-        acc_noise_sd: Draw::Fixed(0.001 * fs),
-        acc_full_scale: fs,
-        acc_resolution: 0.0,
-        acc_bandwidth_hz: 0.0,
-        laser_standoff: 0.3,
-        laser_scale_error: Draw::Uniform { low: -0.03, high: 0.03 },
-        laser_noise_sd: Draw::Fixed(0.0),
-        laser_resolution: 0.0,
-        laser_range_min: 0.1,
-        laser_range_max: 0.5,
-        encoder_scale_error: Draw::Fixed(0.0),
-    };
+    let spec = [
+        ("acc_scale_error", Draw::Uniform { low: -0.02, high: 0.02 }),
+        ("acc_bias", Draw::Uniform { low: -0.04 * fs, high: 0.04 * fs }),
+        ("acc_noise_sd", Draw::Fixed(0.001 * fs)),
+        ("acc_full_scale", Draw::Fixed(fs)),
+        ("laser_scale_error", Draw::Uniform { low: -0.03, high: 0.03 }),
+    ]
+    .into_iter()
+    .try_fold(SensorSpec::default(), |s, (name, d)| s.with(name, d))
+    .unwrap();
     // scipy.signal.butter(4, 1/20, 'highpass', fs=100, output='sos')
     let highpass = Sos::new("highpass", vec![
         [0.9959037221384247, -1.9918074442768494, 0.9959037221384247, 1.0, -1.9942020618642575, 0.9942119028974503],
         [1.0, -2.0, 1.0, 1.0, -1.997588562550215, 0.9975984202951876],
     ]).unwrap();
-    let chain = Chain { gravity: GRAVITY, dx: 0.01, detrend_degree: 2, highpass, lowpass: None, padlen: 2000 };
+    let chain = Chain { gravity: GRAVITY, dx: 0.01, cutoff_wavelength: 20.0, detrend_degree: 2, highpass, lowpass: None, padlen: 2000 };
     let reference = chain.finish(&under, &time, &distance).unwrap();
     (Case { truth, reference }, spec, chain)
 }

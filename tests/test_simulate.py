@@ -301,7 +301,7 @@ def test_core_rejects_bad_arrays_and_turns_panics_into_exceptions():
     with pytest.raises(TypeError, match="^vehicle:"):
         _core.simulate(object(), np.zeros((10, 2)), 0.001, "rk4")
     with pytest.raises(RuntimeError, match="internal error in rpms core"):
-        _core._panic_for_test()
+        _core._testing._panic_for_test()
 
 
 # ---------------------------------------------------------- result object

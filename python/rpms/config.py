@@ -8,7 +8,7 @@ import dataclasses
 import math
 
 from .measuring import MeasuringAlgorithm
-from .sensors import DistanceEncoder, Normal, Sensors, Uniform
+from .sensors import TERMS, Normal, Sensors, Uniform
 
 ALGORITHM_KEYS = {"cutoff_wavelength_m": "cutoff_wavelength", "order": "order",
                   "lowpass_wavelength_m": "lowpass_wavelength", "dx_m": "dx", "detrend_degree": "detrend_degree",
@@ -46,25 +46,36 @@ def term_from(name: str, v):
     return v
 
 
+def _sections() -> dict[str, dict[str, list[dict]]]:
+    """The sensor terms by study-file section and key: a key holding a
+    pair (``range_m``) lists its terms in element order."""
+    out: dict[str, dict[str, list[dict]]] = {}
+    for t in TERMS:
+        out.setdefault(t["group"], {}).setdefault(t["toml_key"], []).append(t)
+    return out
+
+
 def sensors_from(data: dict) -> Sensors:
+    """The sensor sections of a study file (keys of the core's term table;
+    unset terms keep :meth:`Sensors.paper`'s values)."""
     base = Sensors.paper()
-    acc_keys = {"scale_error": "scale_error", "bias_m_s2": "bias", "noise_sd_m_s2": "noise_sd",
-                "full_scale_m_s2": "full_scale", "resolution_m_s2": "resolution", "bandwidth_hz": "bandwidth_hz"}
-    las_keys = {"standoff_m": "standoff", "scale_error": "scale_error", "noise_sd_m": "noise_sd",
-                "resolution_m": "resolution", "range_m": "range"}
-    acc = data.get("accelerometer", {})
-    las = data.get("laser", {})
-    enc = data.get("encoder", {})
+    changes = {}
+    for group, keys in _sections().items():
+        table = data.get(group, {})
+        refuse_unknown(f"{group}.", table, set(keys))
+        fields = {}
+        for key, v in table.items():
+            terms = keys[key]
+            if terms[0]["element"] is not None:
+                if not isinstance(v, (list, tuple)) or len(v) != len(terms):
+                    raise ValueError(f"{group}.{key}: expected a list of {len(terms)} numbers, got {v!r}")
+                fields[terms[0]["field"]] = tuple(v)
+            else:
+                fields[terms[0]["field"]] = term_from(f"{group}.{key}", v)
+        changes[group] = dataclasses.replace(getattr(base, group), **fields)
     sen = data.get("sensors", {})
-    refuse_unknown("accelerometer.", acc, set(acc_keys))
-    refuse_unknown("laser.", las, set(las_keys))
-    refuse_unknown("encoder.", enc, {"scale_error"})
     refuse_unknown("sensors.", sen, {"position_m"})
-    a = dataclasses.replace(base.accelerometer, **{acc_keys[k]: term_from(f"accelerometer.{k}", v) for k, v in acc.items()})
-    lw = {las_keys[k]: (tuple(v) if k == "range_m" else term_from(f"laser.{k}", v)) for k, v in las.items()}
-    la = dataclasses.replace(base.laser, **lw)
-    e = DistanceEncoder(**{k: term_from(f"encoder.{k}", v) for k, v in enc.items()})
-    return Sensors(accelerometer=a, laser=la, encoder=e, position=sen.get("position_m"))
+    return Sensors(**changes, position=sen.get("position_m"))
 
 
 def term_to_toml(v):
@@ -82,20 +93,16 @@ def term_to_toml(v):
 
 
 def sensors_to_dict(s: Sensors) -> dict:
-    """The sensor sections of a study file (the inverse of sensors_from)."""
-    term = term_to_toml
-    acc = {"scale_error": term(s.accelerometer.scale_error), "bias_m_s2": term(s.accelerometer.bias),
-           "noise_sd_m_s2": term(s.accelerometer.noise_sd), "full_scale_m_s2": s.accelerometer.full_scale,
-           "resolution_m_s2": s.accelerometer.resolution}
-    if s.accelerometer.bandwidth_hz is not None:
-        acc["bandwidth_hz"] = s.accelerometer.bandwidth_hz
-    out = {
-        "accelerometer": acc,
-        "laser": {"standoff_m": s.laser.standoff, "scale_error": term(s.laser.scale_error),
-                  "noise_sd_m": term(s.laser.noise_sd), "resolution_m": s.laser.resolution,
-                  "range_m": list(s.laser.range)},
-        "encoder": {"scale_error": term(s.encoder.scale_error)},
-    }
+    """The sensor sections of a study file (the inverse of sensors_from);
+    an optional setting left at None is left out."""
+    out = {}
+    for group, keys in _sections().items():
+        sensor, table = getattr(s, group), {}
+        for key, terms in keys.items():
+            v = getattr(sensor, terms[0]["field"])
+            if v is not None:
+                table[key] = list(v) if terms[0]["element"] is not None else term_to_toml(v)
+        out[group] = table
     if s.position is not None:
         out["sensors"] = {"position_m": s.position}
     return out

@@ -106,6 +106,7 @@ class MeasuringAlgorithm:
         chain = _core.Chain(
             gravity=_checks.positive("gravity", self.gravity),
             dx=dx,
+            cutoff_wavelength=cut,
             detrend_degree=int(self.detrend_degree),
             highpass=np.ascontiguousarray(hp),
             lowpass=None if lp is None else np.ascontiguousarray(lp),
@@ -119,7 +120,10 @@ class MeasuringAlgorithm:
 
     def reference(self, elevation, time, distance, *, name: str = "reference") -> Profile:
         """Steps 4 to 6 applied to the true road ``elevation`` (m) under the
-        sensor at each sample's ``time`` (s) and true ``distance`` (m)."""
+        sensor at each sample's ``time`` (s) and true ``distance`` (m).
+        A record shorter than ``cutoff_wavelength`` is refused (so is one in
+        :func:`measure`): it holds less than one period of the longest
+        wavelength the filter keeps."""
         d, z = _core.chain_finish(self._chain, _arr("elevation", elevation), _arr("time", time),
                                   _arr("distance", distance))
         return Profile(d, z, name=name)

@@ -25,7 +25,15 @@ from dataclasses import dataclass
 
 from . import _checks, _core
 
-G = 9.80665  #: standard gravity, m/s^2
+G: float = _core.GRAVITY  #: standard gravity, m/s^2 (3rd CGPM, 1901), the core's constant
+
+#: The core's table of sensor terms, in draw order: one dict per term with
+#: ``name`` (as in study tables), ``group`` and ``field`` (where it lives on
+#: :class:`Sensors`), ``element`` (of a pair field), ``unit``, ``toml_key``,
+#: ``default``, ``optional`` (None allowed, meaning 0), ``drawn``, ``limit``
+#: and ``doc``.
+TERMS: tuple[dict, ...] = tuple(_core.sensor_terms())
+_BY_NAME = {t["name"]: t for t in TERMS}
 
 
 @dataclass(frozen=True)
@@ -67,10 +75,16 @@ class Normal:
 Term = float | Uniform | Normal
 
 
-def _term(name: str, value) -> tuple:
+def _core_value(info: dict, value):
+    """A term's value as the core's SensorSpec takes it."""
+    name = info["name"]
+    if value is None and info["optional"]:
+        return 0.0
     if isinstance(value, (Uniform, Normal)):
+        if not info["drawn"]:
+            raise TypeError(f"{name}: a setting of the sensor is one number, got {type(value).__name__}")
         return value._core()
-    return ("fixed", _checks.finite(name, value))
+    return _checks.finite(name, value)
 
 
 @dataclass(frozen=True)
@@ -117,7 +131,7 @@ class DistanceEncoder:
     """Triggers a sample every ``dx`` of reported distance; reported distance
     is the true one times ``1 + scale_error``."""
 
-    scale_error: Term = 0.0
+    scale_error: Term = 0.0  #: fraction of the true distance
 
 
 @dataclass(frozen=True)
@@ -177,29 +191,31 @@ class Sensors:
     def replace(self, **changes) -> Sensors:
         return dataclasses.replace(self, **changes)
 
+    def term(self, name: str):
+        """The value of the sensor term ``name`` (see :data:`TERMS`): a
+        number, a :class:`Uniform` or :class:`Normal`, or None for an
+        optional setting left off."""
+        info = _BY_NAME.get(name)
+        if info is None:
+            raise ValueError(f"name: {name!r} is not a sensor term (terms: {', '.join(_BY_NAME)})")
+        value = getattr(getattr(self, info["group"]), info["field"])
+        if info["element"] is None:
+            return value
+        try:
+            return value[info["element"]]
+        except (TypeError, IndexError):
+            raise ValueError(f"{info['group']}.{info['field']}: expected a pair, got {value!r}") from None
+
+    def terms(self) -> dict:
+        """Every sensor term's value, ``{name: value}`` in draw order."""
+        return {t["name"]: self.term(t["name"]) for t in TERMS}
+
     def _spec(self):
-        a, la, e = self.accelerometer, self.laser, self.encoder
-        bw = a.bandwidth_hz
         if self.position is not None:
             _checks.finite("position", self.position)
-        lo, hi = la.range
-        return _core.SensorSpec(
-            acc_scale_error=_term("acc_scale_error", a.scale_error),
-            acc_bias=_term("acc_bias", a.bias),
-            acc_noise_sd=_term("acc_noise_sd", a.noise_sd),
-            acc_full_scale=_checks.finite("acc_full_scale", a.full_scale),
-            acc_resolution=_checks.finite("acc_resolution", a.resolution),
-            acc_bandwidth_hz=0.0 if bw is None else _checks.positive("acc_bandwidth_hz", bw),
-            laser_standoff=_checks.finite("laser_standoff", la.standoff),
-            laser_scale_error=_term("laser_scale_error", la.scale_error),
-            laser_noise_sd=_term("laser_noise_sd", la.noise_sd),
-            laser_resolution=_checks.finite("laser_resolution", la.resolution),
-            laser_range_min=_checks.finite("laser_range_min", lo),
-            laser_range_max=_checks.finite("laser_range_max", hi),
-            encoder_scale_error=_term("encoder_scale_error", e.scale_error),
-        )
+        return _core.SensorSpec({t["name"]: _core_value(t, self.term(t["name"])) for t in TERMS})
 
     @staticmethod
     def drawn_terms() -> tuple[str, ...]:
         """Names of the terms drawn per run (columns of ``draws`` tables)."""
-        return tuple(_core.SensorSpec.drawn_terms())
+        return tuple(t["name"] for t in TERMS if t["drawn"])

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
-from .. import _checks
+from .. import _checks, _core
 from ..measuring import MeasuringAlgorithm
 from ..road import ISO_8608_GD_N0, Road
 from ..sensors import Sensors
@@ -20,7 +20,8 @@ from ..two_track import TwoTrackRoad
 from ..vehicles import FullCar, HalfCar, QuarterCar
 
 FORMAT = 1  #: configuration layout version (part of the study's identity)
-METRIC_COLUMNS = ("rms_error_mm", "max_error_mm", "correlation_pct", "reference_rms_mm")
+#: The per-run metric columns, from the core's metric table (name, unit).
+METRIC_COLUMNS = tuple(m["name"] for m in _core.metric_terms())
 
 
 @dataclass(frozen=True)
@@ -189,8 +190,9 @@ class Study:
         return self.n_cases * self.draws_per_case
 
     def plan_matrix(self) -> np.ndarray | None:
-        """The Sobol design, one row of all six drawn terms per draw (fixed
-        terms at their value), or None for random draws."""
+        """The Sobol design, one row of every drawn term per draw
+        (``Sensors.drawn_terms()`` order, fixed terms at their value), or
+        None for random draws."""
         if self.plan != "sobol":
             return None
         from SALib.sample import sobol as sobol_sample
@@ -247,18 +249,11 @@ class Study:
         return _study_dict(self)
 
 
-def _term_of(sensors: Sensors, name: str):
-    a, la, e = sensors.accelerometer, sensors.laser, sensors.encoder
-    return {"acc_scale_error": a.scale_error, "acc_bias": a.bias, "acc_noise_sd": a.noise_sd,
-            "laser_scale_error": la.scale_error, "laser_noise_sd": la.noise_sd,
-            "encoder_scale_error": e.scale_error}[name]
-
-
 def _fixed_terms(sensors: Sensors) -> np.ndarray:
     from ..sensors import Normal, Uniform
 
     return np.array([0.0 if isinstance(t, (Uniform, Normal)) else float(t)
-                     for t in (_term_of(sensors, n) for n in Sensors.drawn_terms())])
+                     for t in (sensors.term(n) for n in Sensors.drawn_terms())])
 
 
 def sobol_problem(sensors: Sensors) -> dict:
@@ -268,7 +263,7 @@ def sobol_problem(sensors: Sensors) -> dict:
 
     names, bounds, dists = [], [], []
     for name in Sensors.drawn_terms():
-        t = _term_of(sensors, name)
+        t = sensors.term(name)
         if isinstance(t, Uniform) and t.low < t.high:
             names.append(name)
             bounds.append([t.low, t.high])

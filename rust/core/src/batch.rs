@@ -11,10 +11,10 @@
 use rayon::prelude::*;
 
 use crate::error::{invalid, Error, Result};
-use crate::filter::Lanes;
 use crate::kernel::{run_lanes, Prepared, Scratch};
 use crate::measure::{Chain, Profile};
-use crate::sensors::{fill_noise, run_rng, SensorSpec, SensorTruth, Sensors};
+use crate::metrics::Metrics;
+use crate::sensors::{check_drawn, fill_noise, run_rng, SensorSpec, SensorTruth, Sensors, N_DRAWN};
 
 /// Runs measured side by side: enough independent recurrences to keep the
 /// floating-point pipelines busy.
@@ -28,72 +28,16 @@ pub struct Case {
     pub reference: Profile,
 }
 
-/// Per-run metrics of measured against reference, SI units (m).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Metrics {
-    pub rms_error: f64,
-    pub max_error: f64,
-    /// Pearson correlation, as a fraction.
-    pub correlation: f64,
-    pub reference_rms: f64,
-}
-
 /// The outcome of one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RunResult {
     pub run: u64,
     pub case: u32,
     /// The drawn error terms, in [`crate::sensors::DRAWN_TERMS`] order.
-    pub drawn: [f64; 6],
+    pub drawn: [f64; N_DRAWN],
     pub metrics: Metrics,
     pub acc_saturated: u32,
     pub laser_out_of_range: u32,
-}
-
-/// Metrics over the samples two profiles on one grid share.
-pub fn compare(measured: &Profile, reference: &Profile) -> Metrics {
-    compare_lanes(measured.elevation.as_chunks::<1>().0, &reference.elevation)[0]
-}
-
-/// [`compare`] for each lane of `m` against one reference `r`: two passes
-/// (means, then centred sums), the same arithmetic for every lane.
-#[allow(clippy::needless_range_loop)]
-#[inline(always)]
-pub(crate) fn compare_lanes<const K: usize>(m: &[Lanes<K>], r: &[f64]) -> [Metrics; K] {
-    let n = m.len().min(r.len());
-    let (m, r) = (&m[..n], &r[..n]);
-    let nf = n as f64;
-    let mut sum_m = [0.0; K];
-    let mut sum_r = 0.0;
-    for (a, b) in m.iter().zip(r) {
-        for l in 0..K {
-            sum_m[l] += a[l];
-        }
-        sum_r += b;
-    }
-    let mean_r = sum_r / nf;
-    let mean_m: Lanes<K> = std::array::from_fn(|l| sum_m[l] / nf);
-    let (mut se, mut max, mut smm, mut smr) = ([0.0; K], [0.0f64; K], [0.0; K], [0.0; K]);
-    let (mut srr, mut sr2) = (0.0, 0.0);
-    for (a, b) in m.iter().zip(r) {
-        let db = b - mean_r;
-        srr += db * db;
-        sr2 += b * b;
-        for l in 0..K {
-            let e = a[l] - b;
-            se[l] += e * e;
-            max[l] = max[l].max(e.abs());
-            let da = a[l] - mean_m[l];
-            smm[l] += da * da;
-            smr[l] += da * db;
-        }
-    }
-    std::array::from_fn(|l| Metrics {
-        rms_error: (se[l] / nf).sqrt(),
-        max_error: max[l],
-        correlation: smr[l] / (smm[l] * srr).sqrt(),
-        reference_rms: (sr2 / nf).sqrt(),
-    })
 }
 
 /// A study's runs: cases times draws, one sensor specification and chain.
@@ -108,7 +52,7 @@ pub struct Batch {
     /// its noise from one stream, `(seed, case)` (common random numbers), so
     /// the output is a deterministic function of the planned terms, as
     /// Sobol estimators need.
-    plan: Option<Vec<[f64; 6]>>,
+    plan: Option<Vec<[f64; N_DRAWN]>>,
     /// Per case, what the kernel precomputes (the cases themselves are not
     /// kept: this holds all a run needs of them).
     prepared: Vec<Prepared>,
@@ -130,28 +74,22 @@ impl Batch {
                 return Err(Error::Shape { name: format!("cases[{i}]"), reason: "truth arrays differ in length".into() });
             }
         }
-        let encoder = match spec.encoder_scale_error {
-            crate::sensors::Draw::Fixed(v) => v,
-            _ => 0.0,
-        };
+        let encoder = spec.encoder_scale_error();
         let prepared = cases
             .iter()
-            .map(|c| Prepared::new(&c.truth, &c.reference.elevation, &chain, spec.acc_bandwidth_hz, encoder))
+            .map(|c| Prepared::new(&c.truth, &c.reference.elevation, &chain, spec.acc_bandwidth_hz(), encoder))
             .collect::<Result<_>>()?;
         Ok(Batch { spec, chain, draws, seed, plan: None, prepared })
     }
 
     /// Uses `plan` (one row of term values per draw, [`crate::sensors::DRAWN_TERMS`]
     /// order) in place of random draws of the terms.
-    pub fn with_plan(mut self, plan: Vec<[f64; 6]>) -> Result<Self> {
+    pub fn with_plan(mut self, plan: Vec<[f64; N_DRAWN]>) -> Result<Self> {
         if plan.len() as u64 != self.draws {
             return Err(invalid("plan", format!("has {} rows, the batch has {} draws per case", plan.len(), self.draws)));
         }
-        if let Some(k) = plan.iter().position(|row| row.iter().any(|v| !v.is_finite())) {
-            return Err(invalid("plan", format!("row {k} is not finite")));
-        }
-        if let Some(k) = plan.iter().position(|r| r[0] <= -1.0 || r[3] <= -1.0 || r[5] <= -1.0 || r[2] < 0.0 || r[4] < 0.0) {
-            return Err(invalid("plan", format!("row {k}: scale errors must exceed -1 and noise levels be non-negative")));
+        for (k, row) in plan.iter().enumerate() {
+            check_drawn(row).map_err(|e| invalid("plan", format!("row {k}: {e}")))?;
         }
         self.plan = Some(plan);
         Ok(self)

@@ -3,7 +3,7 @@
 //! runs side by side.
 //!
 //! It computes what [`crate::sensors::read`], [`Chain::measure`] and
-//! [`crate::batch::compare`] compute one after another, with the same
+//! [`crate::metrics::compare`] compute one after another, with the same
 //! arithmetic per sample, but everything that depends only on the case
 //! (bandwidth lag of the truth, time steps, the detrending basis and its
 //! Gram inverse, the resampling plan, the filter's edge maps) is prepared
@@ -25,7 +25,7 @@ use std::sync::Arc;
 
 use nalgebra::DMatrix;
 
-use crate::batch::{compare_lanes, Metrics};
+use crate::metrics::{check_reference, compare_lanes, Metrics};
 use crate::error::{Error, Result};
 use crate::filter::{edge_maps, legendre, resample_weights, EdgeMaps, Lanes, Sos};
 use crate::measure::{check_increasing, check_series, Chain};
@@ -144,6 +144,8 @@ impl Prepared {
             })
             .collect();
         let grid = (encoder, Arc::new(resampling(&scaled(&truth.distance, encoder), chain.dx)));
+        chain.check_record(grid.1.output_len(n))?;
+        check_reference(reference)?;
         let edges = edge_maps_for(chain, grid.1.output_len(n));
         Ok(Prepared {
             lagged: lagged_force(truth, bandwidth_hz),
@@ -299,6 +301,7 @@ fn run_lanes_generic<const K: usize>(
     if profile.len() < 2 {
         return Err(Error::Shape { name: "distance".into(), reason: format!("covers less than one grid step of {} m", chain.dx) });
     }
+    chain.check_record(profile.len())?;
     let (pad, (hp_maps, lp_maps)) = if prep.edges.0 == chain.padlen.min(profile.len() - 1) {
         prep.edges.clone()
     } else {

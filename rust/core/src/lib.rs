@@ -14,12 +14,14 @@ pub mod iri;
 mod kernel;
 mod normal;
 pub mod measure;
+pub mod metrics;
 pub mod model;
 pub mod quartercar;
 pub mod sensors;
 pub mod simulate;
 
-pub use batch::{Batch, Case, Metrics, RunResult};
+pub use batch::{Batch, Case, RunResult};
+pub use metrics::{compare, MetricInfo, Metrics, METRICS};
 pub use error::{Error, Result};
 /// Re-exported so the bindings use the same matrix types.
 pub use nalgebra;
@@ -30,5 +32,5 @@ pub use integrate::{foh_discretise, rk4_max_stable_step, rk4_step, DiscreteMap, 
 pub use measure::{sensor_truth, sensor_truth_with, Chain, Mount, Profile};
 pub use model::{eigenvalues, modes, LinearSystem, Mode, SecondOrder, VehicleModel, GRAVITY};
 pub use quartercar::QuarterCar;
-pub use sensors::{run_rng, Draw, Readings, SensorSpec, SensorTruth, Sensors, DRAWN_TERMS};
+pub use sensors::{run_rng, Draw, Limit, Readings, SensorSpec, SensorTruth, Sensors, TermInfo, TermKind, DRAWN_TERMS, N_DRAWN, TERMS};
 pub use simulate::{forced_response, simulate, simulate_stepped, Response, Simulator};

@@ -37,6 +37,11 @@ pub struct Chain {
     pub gravity: f64,
     /// Output grid step, m.
     pub dx: f64,
+    /// Cut-off wavelength of `highpass`, m. A record shorter than this
+    /// holds less than one period of the longest wavelength kept: the filter
+    /// leaves it to the detrending alone, and the metrics flatter the
+    /// measurement, so such records are refused.
+    pub cutoff_wavelength: f64,
     /// Degree of the polynomial in time removed before filtering (2 removes
     /// bias and the unknown initial state exactly at constant speed).
     pub detrend_degree: usize,
@@ -69,8 +74,28 @@ impl Chain {
     pub fn validate(&self) -> Result<()> {
         check_positive("gravity", self.gravity)?;
         check_positive("dx", self.dx)?;
+        check_positive("cutoff_wavelength", self.cutoff_wavelength)?;
         if self.detrend_degree > 3 {
             return Err(invalid("detrend_degree", format!("must be 0 to 3, got {}", self.detrend_degree)));
+        }
+        Ok(())
+    }
+
+    /// Refuses a profile of `samples` grid points (every `dx`) shorter than
+    /// the cut-off wavelength.
+    pub fn check_record(&self, samples: usize) -> Result<()> {
+        let length = samples.saturating_sub(1) as f64 * self.dx;
+        if self.cutoff_wavelength > length {
+            // Rounded to the millimetre so the message reads 0.99 m, not 0.9900000000000001 m.
+            let length = (length * 1e3).round() / 1e3;
+            return Err(invalid(
+                "cutoff_wavelength",
+                format!(
+                    "{} m is longer than the record ({length} m); measure at least one cut-off wavelength, \
+                     or choose a shorter cut-off",
+                    self.cutoff_wavelength
+                ),
+            ));
         }
         Ok(())
     }
@@ -103,6 +128,7 @@ impl Chain {
         if z.len() < 2 {
             return Err(invalid("distance", format!("covers less than one grid step of {} m", self.dx)));
         }
+        self.check_record(z.len())?;
         let pad = self.padlen.min(z.len() - 1);
         z = self.highpass.filtfilt_lanes(&z, pad)?;
         if let Some(lp) = &self.lowpass {

@@ -12,7 +12,8 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
 
-use crate::error::{check_non_negative, check_positive, invalid, Result};
+use crate::error::{check_positive, invalid, Result};
+use crate::model::GRAVITY;
 use crate::normal::for_each_standard_normal;
 
 /// The generator of run `run` of a study seeded with `seed`: ChaCha8 keyed by
@@ -88,7 +89,7 @@ impl Draw {
 
 /// A vertical accelerometer on the body. It reads specific force along the
 /// body's vertical axis: `(z'' + g) cos(theta)` at constant speed.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Accelerometer {
     /// Scale-factor error, fraction of the reading.
     pub scale_error: f64,
@@ -106,7 +107,7 @@ pub struct Accelerometer {
 
 /// A laser height sensor: distance from its mount on the body to the road
 /// under it.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Laser {
     /// Distance to the road at static equilibrium, m.
     pub standoff: f64,
@@ -123,144 +124,358 @@ pub struct Laser {
 
 /// A distance encoder: samples are triggered every `dx` of *reported*
 /// distance, which is the true distance times `1 + scale_error`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Encoder {
     pub scale_error: f64,
 }
 
 /// The concrete sensors of one run.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Sensors {
     pub accelerometer: Accelerometer,
     pub laser: Laser,
     pub encoder: Encoder,
 }
 
-/// The sensor specification of a study: each error term a [`Draw`].
-#[derive(Debug, Clone, PartialEq)]
-pub struct SensorSpec {
-    pub acc_scale_error: Draw,
-    pub acc_bias: Draw,
-    pub acc_noise_sd: Draw,
-    pub acc_full_scale: f64,
-    pub acc_resolution: f64,
-    pub acc_bandwidth_hz: f64,
-    pub laser_standoff: f64,
-    pub laser_scale_error: Draw,
-    pub laser_noise_sd: Draw,
-    pub laser_resolution: f64,
-    pub laser_range_min: f64,
-    pub laser_range_max: f64,
-    pub encoder_scale_error: Draw,
+/// Whether a term is drawn per run or is a setting of the sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TermKind {
+    /// An error term: fixed or drawn from a [`Draw`] per run; a column of
+    /// study tables and of sampling plans.
+    Drawn,
+    /// A property of the part (range, resolution): always one number.
+    Setting,
 }
 
-/// Names of the drawn terms, in draw order (the order of [`Sensors::drawn`]).
-pub const DRAWN_TERMS: [&str; 6] = [
-    "acc_scale_error",
-    "acc_bias",
-    "acc_noise_sd",
-    "laser_scale_error",
-    "laser_noise_sd",
-    "encoder_scale_error",
+/// The values a term may take (every draw, for a drawn term).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limit {
+    /// Any finite value.
+    Finite,
+    /// A scale-factor error: above -1 (-100 % leaves no reading).
+    ScaleError,
+    /// Zero or more (standard deviations, resolutions, bandwidths).
+    NonNegative,
+    /// Strictly positive.
+    Positive,
+}
+
+impl Limit {
+    /// Refuses `low`, the lowest value a term can take, if outside the limit.
+    fn check(self, name: &str, low: f64) -> Result<()> {
+        match self {
+            Limit::Finite => Ok(()),
+            Limit::ScaleError if low <= -1.0 => Err(invalid(
+                name,
+                format!("values down to {low} reach -100 % or below, which leaves no reading; keep them above -1"),
+            )),
+            Limit::NonNegative if !(low >= 0.0) => {
+                Err(invalid(name, format!("values down to {low} are negative; it must not be negative")))
+            }
+            Limit::Positive => check_positive(name, low),
+            Limit::ScaleError | Limit::NonNegative => Ok(()),
+        }
+    }
+}
+
+/// One term of the sensor specification: its names, unit, default, kind and
+/// where it lives in [`Sensors`].
+#[derive(Debug, Clone, Copy)]
+pub struct TermInfo {
+    /// Name in the core, the binding and study tables (`acc_bias`).
+    pub name: &'static str,
+    /// The Python sensor it belongs to (`accelerometer`, `laser`, `encoder`).
+    pub group: &'static str,
+    /// Its field on that Python sensor (`bias`).
+    pub field: &'static str,
+    /// For a field holding a pair (the laser's `range`), which element.
+    pub element: Option<usize>,
+    /// Unit (`1` for fractions).
+    pub unit: &'static str,
+    /// Key in a study file's sensor table, unit in the name (`bias_m_s2`);
+    /// terms sharing a key form a list in element order.
+    pub toml_key: &'static str,
+    /// Value of a default-constructed sensor.
+    pub default: f64,
+    /// Whether the Python field may be None, meaning this term's 0 (off).
+    pub optional: bool,
+    pub kind: TermKind,
+    pub limit: Limit,
+    pub doc: &'static str,
+    /// Reads / writes the term in [`Sensors`] (once per run, never per sample).
+    pub get: fn(&Sensors) -> f64,
+    pub set: fn(&mut Sensors, f64),
+}
+
+/// Full scale of the default accelerometer: a +/-2 g part, m/s^2.
+pub const DEFAULT_FULL_SCALE: f64 = 2.0 * GRAVITY;
+
+/// Every term of a sensor specification, in draw order: drawn terms are
+/// drawn from a run's stream in this order, so appending a term leaves the
+/// draws of the others unchanged.
+pub const TERMS: [TermInfo; 13] = [
+    TermInfo {
+        name: "acc_scale_error", group: "accelerometer", field: "scale_error", element: None, unit: "1",
+        toml_key: "scale_error", default: 0.0, optional: false, kind: TermKind::Drawn, limit: Limit::ScaleError,
+        doc: "scale-factor error, fraction of the reading",
+        get: |s| s.accelerometer.scale_error, set: |s, v| s.accelerometer.scale_error = v,
+    },
+    TermInfo {
+        name: "acc_bias", group: "accelerometer", field: "bias", element: None, unit: "m/s^2",
+        toml_key: "bias_m_s2", default: 0.0, optional: false, kind: TermKind::Drawn, limit: Limit::Finite,
+        doc: "constant bias",
+        get: |s| s.accelerometer.bias, set: |s, v| s.accelerometer.bias = v,
+    },
+    TermInfo {
+        name: "acc_noise_sd", group: "accelerometer", field: "noise_sd", element: None, unit: "m/s^2",
+        toml_key: "noise_sd_m_s2", default: 0.0, optional: false, kind: TermKind::Drawn, limit: Limit::NonNegative,
+        doc: "white-noise standard deviation per sample",
+        get: |s| s.accelerometer.noise_sd, set: |s, v| s.accelerometer.noise_sd = v,
+    },
+    TermInfo {
+        name: "acc_full_scale", group: "accelerometer", field: "full_scale", element: None, unit: "m/s^2",
+        toml_key: "full_scale_m_s2", default: DEFAULT_FULL_SCALE, optional: false, kind: TermKind::Setting,
+        limit: Limit::Positive, doc: "readings saturate at +/- this",
+        get: |s| s.accelerometer.full_scale, set: |s, v| s.accelerometer.full_scale = v,
+    },
+    TermInfo {
+        name: "acc_resolution", group: "accelerometer", field: "resolution", element: None, unit: "m/s^2",
+        toml_key: "resolution_m_s2", default: 0.0, optional: false, kind: TermKind::Setting,
+        limit: Limit::NonNegative, doc: "quantisation step (0: none)",
+        get: |s| s.accelerometer.resolution, set: |s, v| s.accelerometer.resolution = v,
+    },
+    TermInfo {
+        name: "acc_bandwidth_hz", group: "accelerometer", field: "bandwidth_hz", element: None, unit: "Hz",
+        toml_key: "bandwidth_hz", default: 0.0, optional: true, kind: TermKind::Setting,
+        limit: Limit::NonNegative, doc: "first-order low-pass corner (0: unlimited)",
+        get: |s| s.accelerometer.bandwidth_hz, set: |s, v| s.accelerometer.bandwidth_hz = v,
+    },
+    TermInfo {
+        name: "laser_standoff", group: "laser", field: "standoff", element: None, unit: "m",
+        toml_key: "standoff_m", default: 0.30, optional: false, kind: TermKind::Setting,
+        limit: Limit::Positive, doc: "distance to the road at static equilibrium",
+        get: |s| s.laser.standoff, set: |s, v| s.laser.standoff = v,
+    },
+    TermInfo {
+        name: "laser_scale_error", group: "laser", field: "scale_error", element: None, unit: "1",
+        toml_key: "scale_error", default: 0.0, optional: false, kind: TermKind::Drawn, limit: Limit::ScaleError,
+        doc: "scale-factor error, fraction of the reading",
+        get: |s| s.laser.scale_error, set: |s, v| s.laser.scale_error = v,
+    },
+    TermInfo {
+        name: "laser_noise_sd", group: "laser", field: "noise_sd", element: None, unit: "m",
+        toml_key: "noise_sd_m", default: 0.0, optional: false, kind: TermKind::Drawn, limit: Limit::NonNegative,
+        doc: "white-noise standard deviation per sample",
+        get: |s| s.laser.noise_sd, set: |s, v| s.laser.noise_sd = v,
+    },
+    TermInfo {
+        name: "laser_resolution", group: "laser", field: "resolution", element: None, unit: "m",
+        toml_key: "resolution_m", default: 0.0, optional: false, kind: TermKind::Setting,
+        limit: Limit::NonNegative, doc: "quantisation step (0: none)",
+        get: |s| s.laser.resolution, set: |s, v| s.laser.resolution = v,
+    },
+    TermInfo {
+        name: "laser_range_min", group: "laser", field: "range", element: Some(0), unit: "m",
+        toml_key: "range_m", default: 0.10, optional: false, kind: TermKind::Setting,
+        limit: Limit::Finite, doc: "near end of the measuring range",
+        get: |s| s.laser.range_min, set: |s, v| s.laser.range_min = v,
+    },
+    TermInfo {
+        name: "laser_range_max", group: "laser", field: "range", element: Some(1), unit: "m",
+        toml_key: "range_m", default: 0.50, optional: false, kind: TermKind::Setting,
+        limit: Limit::Finite, doc: "far end of the measuring range",
+        get: |s| s.laser.range_max, set: |s, v| s.laser.range_max = v,
+    },
+    TermInfo {
+        name: "encoder_scale_error", group: "encoder", field: "scale_error", element: None, unit: "1",
+        toml_key: "scale_error", default: 0.0, optional: false, kind: TermKind::Drawn, limit: Limit::ScaleError,
+        doc: "scale-factor error of the reported distance, fraction",
+        get: |s| s.encoder.scale_error, set: |s, v| s.encoder.scale_error = v,
+    },
 ];
 
+/// Number of terms of a specification.
+pub const N_TERMS: usize = TERMS.len();
+
+/// Number of drawn terms (width of plan rows and `drawn` arrays).
+pub const N_DRAWN: usize = count_drawn();
+
+/// Indices into [`TERMS`] of the drawn terms, in draw order.
+pub const DRAWN: [usize; N_DRAWN] = drawn_indices();
+
+/// Names of the drawn terms, in draw order (the order of [`Sensors::drawn`]).
+pub const DRAWN_TERMS: [&str; N_DRAWN] = {
+    let mut names = [""; N_DRAWN];
+    let mut k = 0;
+    while k < N_DRAWN {
+        names[k] = TERMS[DRAWN[k]].name;
+        k += 1;
+    }
+    names
+};
+
+const fn count_drawn() -> usize {
+    let (mut k, mut n) = (0, 0);
+    while k < N_TERMS {
+        if matches!(TERMS[k].kind, TermKind::Drawn) {
+            n += 1;
+        }
+        k += 1;
+    }
+    n
+}
+
+const fn drawn_indices() -> [usize; N_DRAWN] {
+    let mut out = [0; N_DRAWN];
+    let (mut k, mut j) = (0, 0);
+    while k < N_TERMS {
+        if matches!(TERMS[k].kind, TermKind::Drawn) {
+            out[j] = k;
+            j += 1;
+        }
+        k += 1;
+    }
+    out
+}
+
+/// Index in [`TERMS`] of the term `name`; a missing name fails the build
+/// where it is used in a constant.
+pub const fn term_index(name: &str) -> usize {
+    let mut k = 0;
+    while k < N_TERMS {
+        if str_eq(TERMS[k].name, name) {
+            return k;
+        }
+        k += 1;
+    }
+    panic!("no such sensor term")
+}
+
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut k = 0;
+    while k < a.len() {
+        if a[k] != b[k] {
+            return false;
+        }
+        k += 1;
+    }
+    true
+}
+
+const ENCODER_SCALE_ERROR: usize = term_index("encoder_scale_error");
+const ACC_BANDWIDTH_HZ: usize = term_index("acc_bandwidth_hz");
+const LASER_STANDOFF: usize = term_index("laser_standoff");
+const LASER_RANGE_MIN: usize = term_index("laser_range_min");
+const LASER_RANGE_MAX: usize = term_index("laser_range_max");
+
+/// The sensor specification of a study: one [`Draw`] per term of
+/// [`TERMS`], in its order (a setting is always [`Draw::Fixed`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorSpec {
+    pub terms: [Draw; N_TERMS],
+}
+
+impl Default for SensorSpec {
+    /// Every term at its default (perfect sensors).
+    fn default() -> Self {
+        SensorSpec { terms: TERMS.map(|t| Draw::Fixed(t.default)) }
+    }
+}
+
 impl SensorSpec {
+    /// The spec with term `name` set to `draw`.
+    pub fn with(mut self, name: &str, draw: Draw) -> Result<Self> {
+        let k = TERMS
+            .iter()
+            .position(|t| t.name == name)
+            .ok_or_else(|| invalid(name, format!("not a sensor term (terms: {})", TERMS.map(|t| t.name).join(", "))))?;
+        self.terms[k] = draw;
+        Ok(self)
+    }
+
+    /// The draw of term `name`, if there is such a term.
+    pub fn get(&self, name: &str) -> Option<Draw> {
+        TERMS.iter().position(|t| t.name == name).map(|k| self.terms[k])
+    }
+
+    /// The value of a setting (or a drawn term's fixed value; 0 if drawn).
+    fn fixed(&self, k: usize) -> f64 {
+        match self.terms[k] {
+            Draw::Fixed(v) => v,
+            _ => 0.0,
+        }
+    }
+
+    /// Encoder scale error when fixed, else 0: the encoder most runs share.
+    pub fn encoder_scale_error(&self) -> f64 {
+        self.fixed(ENCODER_SCALE_ERROR)
+    }
+
+    /// The accelerometer's bandwidth, Hz (0: unlimited).
+    pub fn acc_bandwidth_hz(&self) -> f64 {
+        self.fixed(ACC_BANDWIDTH_HZ)
+    }
+
     pub fn validate(&self) -> Result<()> {
-        for (name, d) in self.draws() {
-            d.validate(name)?;
-        }
-        for (name, d) in [("acc_noise_sd", self.acc_noise_sd), ("laser_noise_sd", self.laser_noise_sd)] {
-            if d.bounds().0 < 0.0 {
-                return Err(invalid(name, "a standard deviation cannot be negative"));
+        for (t, d) in TERMS.iter().zip(&self.terms) {
+            d.validate(t.name)?;
+            if t.kind == TermKind::Setting && !matches!(d, Draw::Fixed(_)) {
+                return Err(invalid(t.name, "is a setting of the sensor, not an error term: give one number"));
             }
+            t.limit.check(t.name, d.bounds().0)?;
         }
-        for (name, d) in [
-            ("acc_scale_error", self.acc_scale_error),
-            ("laser_scale_error", self.laser_scale_error),
-            ("encoder_scale_error", self.encoder_scale_error),
-        ] {
-            if d.bounds().0 <= -1.0 {
-                return Err(invalid(name, "draws could reach -100 % or below, which leaves no reading; limit the distribution above -1"));
-            }
+        let (lo, hi) = (self.fixed(LASER_RANGE_MIN), self.fixed(LASER_RANGE_MAX));
+        if lo >= hi {
+            return Err(invalid("laser_range_min", format!("must be below laser_range_max ({lo} vs {hi})")));
         }
-        check_positive("acc_full_scale", self.acc_full_scale)?;
-        check_non_negative("acc_resolution", self.acc_resolution)?;
-        check_non_negative("acc_bandwidth_hz", self.acc_bandwidth_hz)?;
-        check_positive("laser_standoff", self.laser_standoff)?;
-        check_non_negative("laser_resolution", self.laser_resolution)?;
-        if self.laser_range_min.partial_cmp(&self.laser_range_max) != Some(std::cmp::Ordering::Less) {
-            return Err(invalid(
-                "laser_range_min",
-                format!("must be below laser_range_max ({} vs {})", self.laser_range_min, self.laser_range_max),
-            ));
-        }
-        if !(self.laser_range_min..=self.laser_range_max).contains(&self.laser_standoff) {
+        if !(lo..=hi).contains(&self.fixed(LASER_STANDOFF)) {
             return Err(invalid("laser_standoff", "must lie inside the laser's measuring range"));
         }
         Ok(())
     }
 
-    fn draws(&self) -> [(&'static str, Draw); 6] {
-        [
-            (DRAWN_TERMS[0], self.acc_scale_error),
-            (DRAWN_TERMS[1], self.acc_bias),
-            (DRAWN_TERMS[2], self.acc_noise_sd),
-            (DRAWN_TERMS[3], self.laser_scale_error),
-            (DRAWN_TERMS[4], self.laser_noise_sd),
-            (DRAWN_TERMS[5], self.encoder_scale_error),
-        ]
-    }
-
-    /// The sensors of one run. Terms are drawn first, in [`DRAWN_TERMS`]
-    /// order, so the noise that follows never shifts them.
+    /// The sensors of one run: every term in [`TERMS`] order, the drawn
+    /// ones from `rng` (a fixed value draws nothing), so the noise that
+    /// follows never shifts them.
     pub fn draw(&self, rng: &mut ChaCha8Rng) -> Sensors {
-        let [a, b, c, d, e, f] = self.draws().map(|(_, dist)| dist.sample(rng));
-        Sensors {
-            accelerometer: Accelerometer {
-                scale_error: a,
-                bias: b,
-                noise_sd: c,
-                full_scale: self.acc_full_scale,
-                resolution: self.acc_resolution,
-                bandwidth_hz: self.acc_bandwidth_hz,
-            },
-            laser: Laser {
-                standoff: self.laser_standoff,
-                scale_error: d,
-                noise_sd: e,
-                resolution: self.laser_resolution,
-                range_min: self.laser_range_min,
-                range_max: self.laser_range_max,
-            },
-            encoder: Encoder { scale_error: f },
+        let mut s = Sensors::default();
+        for (t, d) in TERMS.iter().zip(&self.terms) {
+            (t.set)(&mut s, d.sample(rng));
         }
+        s
     }
+}
+
+/// Refuses a plan value outside its term's limit (plan rows bypass the
+/// spec's distributions).
+pub fn check_drawn(values: &[f64; N_DRAWN]) -> Result<()> {
+    for (&k, &v) in DRAWN.iter().zip(values) {
+        let t = &TERMS[k];
+        if !v.is_finite() {
+            return Err(invalid(t.name, format!("must be finite, got {v}")));
+        }
+        t.limit.check(t.name, v)?;
+    }
+    Ok(())
 }
 
 impl Sensors {
     /// These sensors with the drawn terms replaced by `values` (in
     /// [`DRAWN_TERMS`] order), for prescribed designs such as Sobol plans.
-    pub fn with_drawn(mut self, values: &[f64; 6]) -> Sensors {
-        let [a, b, c, d, e, f] = *values;
-        self.accelerometer.scale_error = a;
-        self.accelerometer.bias = b;
-        self.accelerometer.noise_sd = c;
-        self.laser.scale_error = d;
-        self.laser.noise_sd = e;
-        self.encoder.scale_error = f;
+    pub fn with_drawn(mut self, values: &[f64; N_DRAWN]) -> Sensors {
+        for (&k, &v) in DRAWN.iter().zip(values) {
+            (TERMS[k].set)(&mut self, v);
+        }
         self
     }
 
     /// The drawn terms' values, in [`DRAWN_TERMS`] order.
-    pub fn drawn(&self) -> [f64; 6] {
-        [
-            self.accelerometer.scale_error,
-            self.accelerometer.bias,
-            self.accelerometer.noise_sd,
-            self.laser.scale_error,
-            self.laser.noise_sd,
-            self.encoder.scale_error,
-        ]
+    pub fn drawn(&self) -> [f64; N_DRAWN] {
+        DRAWN.map(|k| (TERMS[k].get)(self))
     }
 }
 

@@ -84,21 +84,22 @@ fn resampling_a_uniform_grid_is_the_identity() {
 }
 
 fn spec(bias: Draw, acc_scale: Draw, laser_scale: Draw) -> SensorSpec {
-    SensorSpec {
-        acc_scale_error: acc_scale,
-        acc_bias: bias,
-        acc_noise_sd: Draw::Fixed(0.0),
-        acc_full_scale: 2.0 * GRAVITY,
-        acc_resolution: 0.0,
-        acc_bandwidth_hz: 0.0,
-        laser_standoff: 0.3,
-        laser_scale_error: laser_scale,
-        laser_noise_sd: Draw::Fixed(0.0),
-        laser_resolution: 0.0,
-        laser_range_min: 0.1,
-        laser_range_max: 0.5,
-        encoder_scale_error: Draw::Fixed(0.0),
-    }
+    SensorSpec::default()
+        .with("acc_bias", bias)
+        .and_then(|s| s.with("acc_scale_error", acc_scale))
+        .and_then(|s| s.with("laser_scale_error", laser_scale))
+        .unwrap()
+}
+
+/// `spec` with term `name` set to `draw`.
+fn set(s: &SensorSpec, name: &str, draw: Draw) -> SensorSpec {
+    s.clone().with(name, draw).unwrap()
+}
+
+/// A chain with the one-section high-pass of corner `fc` (cycles per
+/// sample), whose cut-off wavelength is `dx / fc`.
+fn chain(dx: f64, fc: f64, padlen: usize) -> Chain {
+    Chain { gravity: GRAVITY, dx, cutoff_wavelength: dx / fc, detrend_degree: 2, highpass: highpass(fc), lowpass: None, padlen }
 }
 
 #[test]
@@ -117,8 +118,7 @@ fn draws_depend_on_seed_and_run_only_and_respect_their_limits() {
 fn bad_specs_are_named() {
     let s = spec(Draw::Uniform { low: 1.0, high: -1.0 }, Draw::Fixed(0.0), Draw::Fixed(0.0));
     assert!(s.validate().unwrap_err().to_string().starts_with("acc_bias:"));
-    let mut s = spec(Draw::Fixed(0.0), Draw::Fixed(0.0), Draw::Fixed(0.0));
-    s.laser_standoff = 0.9;
+    let s = set(&spec(Draw::Fixed(0.0), Draw::Fixed(0.0), Draw::Fixed(0.0)), "laser_standoff", Draw::Fixed(0.9));
     assert!(s.validate().unwrap_err().to_string().starts_with("laser_standoff:"));
 }
 
@@ -143,7 +143,7 @@ fn chain_recovers_the_road_whatever_the_bias_and_initial_velocity() {
         distance: time.iter().map(|t| t * v).collect(),
     };
     // Cut-off at 0.005 cycles/sample: a 2 m wavelength on the 1 cm grid.
-    let chain = Chain { gravity: GRAVITY, dx, detrend_degree: 2, highpass: highpass(0.005), lowpass: None, padlen: 500 };
+    let chain = chain(dx, 0.005, 500);
     let reference = chain.finish(&road, &truth.time, &truth.distance).unwrap();
     let s = spec(Draw::Fixed(0.4), Draw::Fixed(0.0), Draw::Fixed(0.0));
     let readings = read(&truth, &s.draw(&mut run_rng(0, 0)), &mut run_rng(0, 0));
@@ -171,10 +171,10 @@ fn lane_blocks_equal_single_runs_bitwise() {
         time: time.clone(),
         distance: distance.clone(),
     };
-    let chain = Chain { gravity: GRAVITY, dx: 0.01, detrend_degree: 2, highpass: highpass(0.001), lowpass: None, padlen: 400 };
+    let chain = chain(0.01, 0.001, 400);
     let reference = chain.finish(&road, &time, &distance).unwrap();
-    let mut s = spec(Draw::Uniform { low: -0.5, high: 0.5 }, Draw::Uniform { low: -0.02, high: 0.02 }, Draw::Uniform { low: -0.03, high: 0.03 });
-    s.acc_noise_sd = Draw::Fixed(0.02);
+    let s = spec(Draw::Uniform { low: -0.5, high: 0.5 }, Draw::Uniform { low: -0.02, high: 0.02 }, Draw::Uniform { low: -0.03, high: 0.03 });
+    let s = set(&s, "acc_noise_sd", Draw::Fixed(0.02));
     let batch = Batch::new(vec![Case { truth: truth.clone(), reference: reference.clone() }; 2], s, chain, 13, 5).unwrap();
     let blocks = batch.run_range(0, 26, 2).unwrap();
     for r in 0..26 {
@@ -205,7 +205,7 @@ fn filtfilt_edge_maps_equal_the_padded_passes() {
 /// low-pass, three sections, detrending of degree 1.
 #[test]
 fn fused_kernel_equals_the_chain_step_by_step() {
-    use rpms_core::batch::compare;
+    use rpms_core::compare;
     use rpms_core::{Batch, Case};
     let n = 1800;
     let dt = 0.01 / 12.0;
@@ -219,19 +219,16 @@ fn fused_kernel_equals_the_chain_step_by_step() {
         time: time.clone(),
         distance: distance.clone(),
     };
-    let base = Chain { gravity: GRAVITY, dx: 0.01, detrend_degree: 2, highpass: highpass(0.002), lowpass: None, padlen: 300 };
+    let base = chain(0.01, 0.002, 300);
     let three = Sos::new("hp", vec![highpass(0.002).sections()[0], highpass(0.004).sections()[0], highpass(0.001).sections()[0]]).unwrap();
-    let mut noisy = spec(Draw::Uniform { low: -0.3, high: 0.3 }, Draw::Uniform { low: -0.02, high: 0.02 }, Draw::Uniform { low: -0.03, high: 0.03 });
-    noisy.acc_noise_sd = Draw::Uniform { low: 0.0, high: 0.05 };
-    noisy.laser_noise_sd = Draw::Fixed(2e-4);
+    let noisy = spec(Draw::Uniform { low: -0.3, high: 0.3 }, Draw::Uniform { low: -0.02, high: 0.02 }, Draw::Uniform { low: -0.03, high: 0.03 });
+    let noisy = set(&set(&noisy, "acc_noise_sd", Draw::Uniform { low: 0.0, high: 0.05 }), "laser_noise_sd", Draw::Fixed(2e-4));
     let mut rough = noisy.clone();
-    rough.acc_resolution = 0.004;
-    rough.laser_resolution = 1e-4;
-    rough.acc_full_scale = 1.4 * GRAVITY;
-    rough.laser_range_max = 0.31;
-    let mut stretched = noisy.clone();
-    stretched.encoder_scale_error = Draw::Uniform { low: -0.01, high: 0.01 };
-    stretched.acc_bandwidth_hz = 40.0;
+    for (name, v) in [("acc_resolution", 0.004), ("laser_resolution", 1e-4), ("acc_full_scale", 1.4 * GRAVITY), ("laser_range_max", 0.31)] {
+        rough = set(&rough, name, Draw::Fixed(v));
+    }
+    let stretched = set(&noisy, "encoder_scale_error", Draw::Uniform { low: -0.01, high: 0.01 });
+    let stretched = set(&stretched, "acc_bandwidth_hz", Draw::Fixed(40.0));
     let mut filtered = base.clone();
     filtered.lowpass = Some(Sos::new("lp", vec![[0.2, 0.4, 0.2, 1.0, -0.3, 0.1]]).unwrap());
     filtered.highpass = three;
@@ -245,7 +242,7 @@ fn fused_kernel_equals_the_chain_step_by_step() {
             let mut rng = run_rng(9, r.run);
             let sensors = s.draw(&mut rng);
             let readings = read(&truth, &sensors, &mut rng);
-            let m = compare(&chain.measure(&readings).unwrap(), &reference);
+            let m = compare(&chain.measure(&readings).unwrap(), &reference).unwrap();
             assert_eq!(r.drawn, sensors.drawn());
             assert_eq!((r.acc_saturated as usize, r.laser_out_of_range as usize), (readings.acc_saturated, readings.laser_out_of_range));
             clipped += readings.acc_saturated + readings.laser_out_of_range;

@@ -1,0 +1,131 @@
+//! Metrics of a measured profile against its reference: one home for their
+//! arithmetic ([`compare`], and [`compare_lanes`] for the batch kernel) and
+//! for their names and units ([`METRICS`], the study's metric columns).
+
+use crate::error::{invalid, Error, Result};
+use crate::filter::Lanes;
+use crate::measure::Profile;
+
+/// Per-run metrics of measured against reference, SI units (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Metrics {
+    pub rms_error: f64,
+    pub max_error: f64,
+    /// Pearson correlation, as a fraction (0 for a constant measured
+    /// profile: it follows nothing of the reference).
+    pub correlation: f64,
+    pub reference_rms: f64,
+}
+
+/// One metric as a study table holds it.
+#[derive(Debug, Clone, Copy)]
+pub struct MetricInfo {
+    /// Column name, unit in the name (`rms_error_mm`).
+    pub name: &'static str,
+    pub unit: &'static str,
+    /// Column value = `scale * (get)(metrics)`: SI to the column's unit.
+    pub scale: f64,
+    pub doc: &'static str,
+    pub get: fn(&Metrics) -> f64,
+}
+
+impl MetricInfo {
+    /// The metric in its column's unit.
+    pub fn value(&self, m: &Metrics) -> f64 {
+        self.scale * (self.get)(m)
+    }
+}
+
+/// The metrics of every run, in column order.
+pub const METRICS: [MetricInfo; 4] = [
+    MetricInfo {
+        name: "rms_error_mm", unit: "mm", scale: 1e3,
+        doc: "root mean square of measured minus reference",
+        get: |m| m.rms_error,
+    },
+    MetricInfo {
+        name: "max_error_mm", unit: "mm", scale: 1e3,
+        doc: "largest absolute difference of measured and reference",
+        get: |m| m.max_error,
+    },
+    MetricInfo {
+        name: "correlation_pct", unit: "%", scale: 100.0,
+        doc: "Pearson correlation of measured with reference",
+        get: |m| m.correlation,
+    },
+    MetricInfo {
+        name: "reference_rms_mm", unit: "mm", scale: 1e3,
+        doc: "root mean square of the reference",
+        get: |m| m.reference_rms,
+    },
+];
+
+/// Metrics over the samples two profiles on one grid share. Refuses fewer
+/// than two shared samples and a constant reference (no correlation is
+/// defined against it), so no metric comes back NaN.
+pub fn compare(measured: &Profile, reference: &Profile) -> Result<Metrics> {
+    let n = measured.elevation.len().min(reference.elevation.len());
+    if n < 2 {
+        return Err(Error::Shape { name: "measured".into(), reason: format!("the profiles share {n} samples; need at least 2") });
+    }
+    for (name, v) in [("measured", &measured.elevation[..n]), ("reference", &reference.elevation[..n])] {
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            return Err(invalid(name, format!("not finite at sample {k}")));
+        }
+    }
+    check_reference(&reference.elevation[..n])?;
+    Ok(compare_lanes(measured.elevation.as_chunks::<1>().0, &reference.elevation)[0])
+}
+
+/// A reference must vary: against a constant one the correlation is 0/0.
+pub(crate) fn check_reference(r: &[f64]) -> Result<()> {
+    if r.len() < 2 {
+        return Err(Error::Shape { name: "reference".into(), reason: format!("has {} samples; need at least 2", r.len()) });
+    }
+    if r.windows(2).all(|w| w[0] == w[1]) {
+        return Err(invalid("reference", "is constant, so no correlation with it is defined; use a longer or rougher road"));
+    }
+    Ok(())
+}
+
+/// [`compare`] for each lane of `m` against one reference `r` (at least 2
+/// shared samples, not constant): two passes (means, then centred sums),
+/// the same arithmetic for every lane.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub(crate) fn compare_lanes<const K: usize>(m: &[Lanes<K>], r: &[f64]) -> [Metrics; K] {
+    let n = m.len().min(r.len());
+    let (m, r) = (&m[..n], &r[..n]);
+    let nf = n as f64;
+    let mut sum_m = [0.0; K];
+    let mut sum_r = 0.0;
+    for (a, b) in m.iter().zip(r) {
+        for l in 0..K {
+            sum_m[l] += a[l];
+        }
+        sum_r += b;
+    }
+    let mean_r = sum_r / nf;
+    let mean_m: Lanes<K> = std::array::from_fn(|l| sum_m[l] / nf);
+    let (mut se, mut max, mut smm, mut smr) = ([0.0; K], [0.0f64; K], [0.0; K], [0.0; K]);
+    let (mut srr, mut sr2) = (0.0, 0.0);
+    for (a, b) in m.iter().zip(r) {
+        let db = b - mean_r;
+        srr += db * db;
+        sr2 += b * b;
+        for l in 0..K {
+            let e = a[l] - b;
+            se[l] += e * e;
+            max[l] = max[l].max(e.abs());
+            let da = a[l] - mean_m[l];
+            smm[l] += da * da;
+            smr[l] += da * db;
+        }
+    }
+    std::array::from_fn(|l| Metrics {
+        rms_error: (se[l] / nf).sqrt(),
+        max_error: max[l],
+        correlation: if smm[l] > 0.0 { smr[l] / (smm[l] * srr).sqrt() } else { 0.0 },
+        reference_rms: (sr2 / nf).sqrt(),
+    })
+}

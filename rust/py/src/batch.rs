@@ -1,0 +1,85 @@
+//! The Monte Carlo batch engine.
+
+use numpy::{IntoPyArray, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use rpms_core::{Batch, Case, Profile, METRICS, N_DRAWN};
+
+use crate::convert::{arr1, inputs_rows, rows, vec1};
+use crate::errors::{detached, to_py};
+use crate::measure::PyChain;
+use crate::sensors::{truth_of, PySensorSpec};
+
+
+// ------------------------------------------------------------ batches
+
+type CaseArrays<'py> = (
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+);
+
+/// Cases times sensor draws, measured in parallel (see `rpms.study`).
+#[pyclass(frozen, name = "Batch", module = "rpms._core")]
+pub(crate) struct PyBatch(Batch);
+
+#[pymethods]
+impl PyBatch {
+    /// `cases`: one tuple per case, `(specific_force, laser_distance, time,
+    /// distance, reference_distance, reference_elevation)`.
+    #[new]
+    #[pyo3(signature = (cases, spec, chain, draws, seed, plan = None))]
+    fn new(
+        cases: Vec<CaseArrays<'_>>,
+        spec: &Bound<'_, PySensorSpec>,
+        chain: &Bound<'_, PyChain>,
+        draws: u64,
+        seed: u64,
+        plan: Option<PyReadonlyArray2<'_, f64>>,
+    ) -> PyResult<Self> {
+        let cases = cases
+            .iter()
+            .map(|(f, h, t, s, rd, re)| {
+                Ok(Case {
+                    truth: truth_of(f, h, t, s)?,
+                    reference: Profile { distance: vec1(rd), elevation: vec1(re) },
+                })
+            })
+            .collect::<PyResult<Vec<_>>>()?;
+        let mut batch = Batch::new(cases, spec.get().0.clone(), chain.get().0.clone(), draws, seed).map_err(to_py)?;
+        if let Some(plan) = plan {
+            let rows: Vec<[f64; N_DRAWN]> = inputs_rows(&plan.as_array())
+                .map_err(|_| PyValueError::new_err(format!("plan: expected shape (draws, {N_DRAWN})")))?;
+            batch = batch.with_plan(rows).map_err(to_py)?;
+        }
+        Ok(PyBatch(batch))
+    }
+
+    #[getter]
+    fn n_runs(&self) -> u64 {
+        self.0.n_runs()
+    }
+
+    /// Runs `start..end` on `threads` threads (0: all cores); a dict of
+    /// per-run columns in run order (errors in mm, correlation in %).
+    #[pyo3(signature = (start, end, threads = 0))]
+    fn run_range<'py>(&self, py: Python<'py>, start: u64, end: u64, threads: usize) -> PyResult<Bound<'py, PyDict>> {
+        let batch = &self.0;
+        let results = detached(py, move || batch.run_range(start, end, threads))?;
+        let d = PyDict::new(py);
+        d.set_item("run", results.iter().map(|r| r.run).collect::<Vec<u64>>().into_pyarray(py))?;
+        d.set_item("case", results.iter().map(|r| r.case).collect::<Vec<u32>>().into_pyarray(py))?;
+        d.set_item("drawn", rows(py, results.iter().map(|r| r.drawn).collect()))?;
+        for info in &METRICS {
+            d.set_item(info.name, arr1(py, results.iter().map(|r| info.value(&r.metrics)).collect()))?;
+        }
+        d.set_item("acc_saturated", results.iter().map(|r| r.acc_saturated).collect::<Vec<u32>>().into_pyarray(py))?;
+        d.set_item("laser_out_of_range", results.iter().map(|r| r.laser_out_of_range).collect::<Vec<u32>>().into_pyarray(py))?;
+        Ok(d)
+    }
+}

@@ -1,0 +1,163 @@
+//! The measuring chain and the metrics of its profiles.
+
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use rpms_core::sensors::draw_and_read;
+use rpms_core::{Chain, Profile, Readings, METRICS};
+
+use crate::convert::{profile_tuple, rows, sos_of, vec1, ArrayPair};
+use crate::errors::{detached, to_py};
+use crate::sensors::{truth_of, PySensorSpec, TruthArrays};
+
+
+/// Settings of the measuring algorithm (see `rpms.MeasuringAlgorithm`).
+#[pyclass(frozen, name = "Chain", module = "rpms._core")]
+pub(crate) struct PyChain(pub(crate) Chain);
+
+#[pymethods]
+impl PyChain {
+    #[new]
+    #[pyo3(signature = (*, gravity, dx, cutoff_wavelength, detrend_degree, highpass, lowpass, padlen))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        gravity: f64,
+        dx: f64,
+        cutoff_wavelength: f64,
+        detrend_degree: usize,
+        highpass: PyReadonlyArray2<'_, f64>,
+        lowpass: Option<PyReadonlyArray2<'_, f64>>,
+        padlen: usize,
+    ) -> PyResult<Self> {
+        let chain = Chain {
+            gravity,
+            dx,
+            cutoff_wavelength,
+            detrend_degree,
+            highpass: sos_of("highpass", &highpass)?,
+            lowpass: lowpass.map(|l| sos_of("lowpass", &l)).transpose()?,
+            padlen,
+        };
+        chain.validate().map_err(to_py)?;
+        Ok(PyChain(chain))
+    }
+}
+
+
+/// Runs `runs` (indices) of draw, read and measure on one sensor truth.
+/// Returns a dict: `distance`/`elevation` (lists of arrays, one per run),
+/// `draws` (runs, terms), `acc_saturated`, `laser_out_of_range`.
+#[pyfunction]
+pub(crate) fn measure_runs<'py>(
+    py: Python<'py>,
+    truth: TruthArrays<'py>,
+    spec: &Bound<'py, PySensorSpec>,
+    chain: &Bound<'py, PyChain>,
+    seed: u64,
+    runs: Vec<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let truth = truth_of(&truth.0, &truth.1, &truth.2, &truth.3)?;
+    let spec = spec.get().0.clone();
+    let chain = chain.get().0.clone();
+    let results = detached(py, move || {
+        runs.iter()
+            .map(|&run| {
+                let (sensors, r) = draw_and_read(&spec, &truth, seed, run);
+                let counts = (r.acc_saturated, r.laser_out_of_range);
+                Ok((chain.measure(&r)?, sensors.drawn(), counts))
+            })
+            .collect::<rpms_core::Result<Vec<_>>>()
+    })?;
+    let d = PyDict::new(py);
+    let mut dist = Vec::new();
+    let mut elev = Vec::new();
+    let mut draws = Vec::new();
+    let mut sat = Vec::new();
+    let mut oor = Vec::new();
+    for (p, drawn, (s, o)) in results {
+        let (a, b) = profile_tuple(py, p);
+        dist.push(a);
+        elev.push(b);
+        draws.push(drawn);
+        sat.push(s);
+        oor.push(o);
+    }
+    d.set_item("distance", dist)?;
+    d.set_item("elevation", elev)?;
+    d.set_item("draws", rows(py, draws))?;
+    d.set_item("acc_saturated", sat)?;
+    d.set_item("laser_out_of_range", oor)?;
+    Ok(d)
+}
+
+/// The measuring algorithm on logged readings: `(distance, elevation)`.
+#[pyfunction]
+pub(crate) fn chain_measure<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    acceleration: PyReadonlyArray1<'py, f64>,
+    laser: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+) -> PyResult<ArrayPair<'py>> {
+    let r = Readings {
+        acceleration: vec1(&acceleration),
+        laser: vec1(&laser),
+        time: vec1(&time),
+        distance: vec1(&distance),
+        ..Readings::default()
+    };
+    let chain = chain.get().0.clone();
+    let p = detached(py, move || chain.measure(&r))?;
+    Ok(profile_tuple(py, p))
+}
+
+/// Detrend, resample and filter a raw profile (the reference chain).
+#[pyfunction]
+pub(crate) fn chain_finish<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    raw: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+) -> PyResult<ArrayPair<'py>> {
+    let (raw, t, s) = (vec1(&raw), vec1(&time), vec1(&distance));
+    let chain = chain.get().0.clone();
+    let p = detached(py, move || chain.finish(&raw, &t, &s))?;
+    Ok(profile_tuple(py, p))
+}
+
+/// The metrics of every run, in column order: one dict per metric (`name`,
+/// `unit`, `doc`).
+#[pyfunction]
+pub(crate) fn metric_terms(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    METRICS
+        .iter()
+        .map(|m| {
+            let d = PyDict::new(py);
+            d.set_item("name", m.name)?;
+            d.set_item("unit", m.unit)?;
+            d.set_item("doc", m.doc)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// The core's metrics of `measured` against `reference` (elevations, m, on
+/// one grid; the shared samples): `{column: value}` in the columns' units.
+#[pyfunction]
+pub(crate) fn compare<'py>(
+    py: Python<'py>,
+    measured: PyReadonlyArray1<'py, f64>,
+    reference: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let profile = |v: &PyReadonlyArray1<'_, f64>| Profile { distance: Vec::new(), elevation: vec1(v) };
+    let (m, r) = (profile(&measured), profile(&reference));
+    let metrics = detached(py, move || rpms_core::compare(&m, &r))?;
+    let d = PyDict::new(py);
+    for info in &METRICS {
+        d.set_item(info.name, info.value(&metrics))?;
+    }
+    Ok(d)
+}

@@ -1,0 +1,204 @@
+//! Sensor specifications, their table of terms, and sensor readings.
+
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use rpms_core::sensors::draw_and_read;
+use rpms_core::{sensor_truth_with, Draw, Limit, Mount, Readings, Response, SensorSpec, SensorTruth, TermKind, TERMS};
+
+use crate::convert::{arr1, inputs_rows, vec1, ArrayPair};
+use crate::errors::{detached, to_py};
+use crate::vehicles::with_model;
+
+/// `("fixed", v)`, `("uniform", low, high)` or `("normal", mean, sd, low, high)`.
+fn draw_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Draw> {
+    let bad = || PyTypeError::new_err(format!(
+        "{name}: expected ('fixed', v), ('uniform', low, high) or ('normal', mean, sd, low, high)"
+    ));
+    let (kind, rest): (String, Vec<f64>) = if let Ok((k, v)) = obj.extract::<(String, f64)>() {
+        (k, vec![v])
+    } else if let Ok((k, a, b)) = obj.extract::<(String, f64, f64)>() {
+        (k, vec![a, b])
+    } else if let Ok((k, a, b, c, d)) = obj.extract::<(String, f64, f64, f64, f64)>() {
+        (k, vec![a, b, c, d])
+    } else {
+        return Err(bad());
+    };
+    let d = match (kind.as_str(), rest.as_slice()) {
+        ("fixed", [v]) => Draw::Fixed(*v),
+        ("uniform", [low, high]) => Draw::Uniform { low: *low, high: *high },
+        ("normal", [mean, sd, low, high]) => Draw::Normal { mean: *mean, sd: *sd, low: *low, high: *high },
+        _ => return Err(bad()),
+    };
+    d.validate(name).map_err(to_py)?;
+    Ok(d)
+}
+
+/// A sensor specification: one entry per term of [`TERMS`] (SI units).
+#[pyclass(frozen, name = "SensorSpec", module = "rpms._core")]
+pub(crate) struct PySensorSpec(pub(crate) SensorSpec);
+
+#[pymethods]
+impl PySensorSpec {
+    /// `terms`: `{name: value}` for every term of `sensor_terms()`; a
+    /// setting's value is a number, a drawn term's a number or a draw tuple.
+    #[new]
+    fn new(terms: &Bound<'_, PyDict>) -> PyResult<Self> {
+        for key in terms.keys() {
+            let key: String = key.extract().map_err(|_| PyTypeError::new_err("terms: keys must be term names"))?;
+            if !TERMS.iter().any(|t| t.name == key) {
+                return Err(to_py(SensorSpec::default().with(&key, Draw::Fixed(0.0)).unwrap_err()));
+            }
+        }
+        let mut spec = SensorSpec::default();
+        for (t, slot) in TERMS.iter().zip(spec.terms.iter_mut()) {
+            let value = terms
+                .get_item(t.name)?
+                .ok_or_else(|| PyValueError::new_err(format!("{}: missing from the sensor terms", t.name)))?;
+            *slot = match (t.kind, value.extract::<f64>()) {
+                (_, Ok(v)) => Draw::Fixed(v),
+                (TermKind::Drawn, Err(_)) => draw_of(t.name, &value)?,
+                (TermKind::Setting, Err(_)) => {
+                    return Err(PyTypeError::new_err(format!("{}: a setting is one number, got {}", t.name, value.get_type().name()?)))
+                }
+            };
+        }
+        spec.validate().map_err(to_py)?;
+        Ok(PySensorSpec(spec))
+    }
+}
+
+/// The table of sensor terms, in draw order: one dict per term (`name`,
+/// `group`, `field`, `element`, `unit`, `toml_key`, `default`, `optional`,
+/// `drawn`, `limit`, `doc`).
+#[pyfunction]
+pub(crate) fn sensor_terms(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    TERMS
+        .iter()
+        .map(|t| {
+            let d = PyDict::new(py);
+            d.set_item("name", t.name)?;
+            d.set_item("group", t.group)?;
+            d.set_item("field", t.field)?;
+            d.set_item("element", t.element)?;
+            d.set_item("unit", t.unit)?;
+            d.set_item("toml_key", t.toml_key)?;
+            d.set_item("default", t.default)?;
+            d.set_item("optional", t.optional)?;
+            d.set_item("drawn", t.kind == TermKind::Drawn)?;
+            d.set_item("limit", limit_name(t.limit))?;
+            d.set_item("doc", t.doc)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+fn limit_name(limit: Limit) -> &'static str {
+    match limit {
+        Limit::Finite => "finite",
+        Limit::ScaleError => "above -1",
+        Limit::NonNegative => "non-negative",
+        Limit::Positive => "positive",
+    }
+}
+
+/// Sensor truth of a run: `(specific_force, laser_distance)`, from the
+/// run's states (n, S) and position accelerations (n, S/2).
+/// `lateral`: sensors' distance left of the CG, m; `longitudinal`: the
+/// longitudinal acceleration per sample, m/s^2 (None: constant speed).
+#[pyfunction]
+#[pyo3(signature = (vehicle, states, accelerations, offset, road_under_sensor, standoff, gravity, lateral = 0.0, longitudinal = None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn sensor_truth_of<'py>(
+    py: Python<'py>,
+    vehicle: &Bound<'py, PyAny>,
+    states: PyReadonlyArray2<'py, f64>,
+    accelerations: PyReadonlyArray2<'py, f64>,
+    offset: f64,
+    road_under_sensor: PyReadonlyArray1<'py, f64>,
+    standoff: f64,
+    gravity: f64,
+    lateral: f64,
+    longitudinal: Option<PyReadonlyArray1<'py, f64>>,
+) -> PyResult<ArrayPair<'py>> {
+    let road = vec1(&road_under_sensor);
+    let n = road.len();
+    let ax = longitudinal.map(|a| vec1(&a));
+    let truth = with_model!(vehicle, m => {
+        let states = states.as_array();
+        let acc = accelerations.as_array();
+        let dof = states.ncols() / 2;
+        if states.nrows() != n || acc.nrows() != n || acc.ncols() != dof {
+            return Err(PyValueError::new_err("states: rows of states, accelerations and road_under_sensor differ"));
+        }
+        let resp = Response {
+            states: inputs_rows(&states)?,
+            accelerations: acc.iter().copied().collect(),
+            ..Response::default()
+        };
+        // Time and distance only pass through the truth; the caller has them.
+        let index: Vec<f64> = (0..n).map(|k| k as f64).collect();
+        let mount = Mount { offset, lateral, standoff, gravity };
+        detached(py, move || sensor_truth_with(&m, &resp, &road, mount, &index, &index, ax.as_deref()))?
+    });
+    Ok((arr1(py, truth.specific_force), arr1(py, truth.laser_distance)))
+}
+
+/// `(specific_force, laser_distance, time, distance)` of a sensor truth.
+pub(crate) type TruthArrays<'py> = (
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+    PyReadonlyArray1<'py, f64>,
+);
+
+pub(crate) fn truth_of(
+    specific_force: &PyReadonlyArray1<'_, f64>,
+    laser_distance: &PyReadonlyArray1<'_, f64>,
+    time: &PyReadonlyArray1<'_, f64>,
+    distance: &PyReadonlyArray1<'_, f64>,
+) -> PyResult<SensorTruth> {
+    let t = SensorTruth {
+        specific_force: vec1(specific_force),
+        laser_distance: vec1(laser_distance),
+        time: vec1(time),
+        distance: vec1(distance),
+    };
+    let n = t.specific_force.len();
+    if t.laser_distance.len() != n || t.time.len() != n || t.distance.len() != n {
+        return Err(PyValueError::new_err("laser_distance: truth arrays must all have the same length"));
+    }
+    Ok(t)
+}
+
+fn readings_dict<'py>(py: Python<'py>, r: Readings) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("acceleration", arr1(py, r.acceleration))?;
+    d.set_item("laser", arr1(py, r.laser))?;
+    d.set_item("time", arr1(py, r.time))?;
+    d.set_item("distance", arr1(py, r.distance))?;
+    d.set_item("acc_saturated", r.acc_saturated)?;
+    d.set_item("laser_out_of_range", r.laser_out_of_range)?;
+    Ok(d)
+}
+
+/// Sensor readings of run `run` of a study seeded `seed`, with the drawn
+/// terms: `(readings, draws)`.
+#[pyfunction]
+pub(crate) fn read_sensors<'py>(
+    py: Python<'py>,
+    truth: TruthArrays<'py>,
+    spec: &Bound<'py, PySensorSpec>,
+    seed: u64,
+    run: u64,
+) -> PyResult<(Bound<'py, PyDict>, Vec<f64>)> {
+    let truth = truth_of(&truth.0, &truth.1, &truth.2, &truth.3)?;
+    let spec = spec.get().0.clone();
+    let (r, drawn) = detached(py, move || {
+        let (sensors, readings) = draw_and_read(&spec, &truth, seed, run);
+        Ok((readings, sensors.drawn().to_vec()))
+    })?;
+    Ok((readings_dict(py, r)?, drawn))
+}
