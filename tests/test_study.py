@@ -16,7 +16,9 @@ import pytest
 import rpms
 from rpms.study import RoadSpec, Study, load_study, run_study, summarize
 
-SMALL = Study(draws=12, speeds_kmh=(20.0, 80.0), length=10.0)
+# Cut-offs no longer than the record: a longer one is refused (cutoff_wavelength).
+SHORT_CUTOFF = rpms.MeasuringAlgorithm(cutoff_wavelength=10.0)
+SMALL = Study(draws=12, speeds_kmh=(20.0, 80.0), length=10.0, algorithm=SHORT_CUTOFF)
 
 
 def test_runs_are_identical_for_any_threads_and_chunking():
@@ -69,8 +71,10 @@ def test_changed_study_is_refused_unless_new(tmp_path):
 
 KILLED_STUDY = textwrap.dedent("""
     import sys
+    from rpms import MeasuringAlgorithm
     from rpms.study import Study, run_study
-    study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0)
+    study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0,
+                  algorithm=MeasuringAlgorithm(cutoff_wavelength=10.0))
     run_study(study, sys.argv[1], chunk_size=97, threads=2, progress=False)
 """)
 
@@ -107,7 +111,7 @@ def test_kill_9_at_random_points_then_resume_gives_the_same_table(tmp_path):
     assert done.returncode == 0
     assert not list(out.glob(".*.tmp"))
     resumed = load_study(out)
-    study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0)
+    study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0, algorithm=SHORT_CUTOFF)
     clean = run_study(study, progress=False, threads=2)
     assert resumed.complete
     pd.testing.assert_frame_equal(resumed.runs, clean.runs)
@@ -151,20 +155,22 @@ def test_cli_study_runs_and_resumes(tmp_path, capsys):
     from rpms.cli import main
 
     f = tmp_path / "s.toml"
-    f.write_text("[study]\ndraws = 8\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    f.write_text("[study]\ndraws = 8\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
     out = tmp_path / "o"
     assert main(["study", str(f), "--out", str(out), "--threads", "2", "--chunk-size", "3", "--no-progress"]) == 0
     assert "8 of 8 runs" in capsys.readouterr().out
     assert (out / "summary.csv").exists()
-    f.write_text("[study]\ndraws = 9\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    f.write_text("[study]\ndraws = 9\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
     assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 2
     assert main(["study", str(f), "--out", str(out), "--no-progress", "--new"]) == 0
 
 
 MEMORY_STUDY = textwrap.dedent("""
     import resource, sys
+    from rpms import MeasuringAlgorithm
     from rpms.study import Study, run_study
-    study = Study(draws=250_000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=1.0)
+    study = Study(draws=250_000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=1.0,
+                  algorithm=MeasuringAlgorithm(cutoff_wavelength=1.0))
     res = run_study(study, sys.argv[1], chunk_size=50_000, threads=2, progress=False)
     assert res.complete and len(res.runs) == 1_000_000
     print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
@@ -187,7 +193,7 @@ def test_sensitivity_names_the_dominant_term():
     # +/-0.1 % accelerometer scale error and a bias the detrend removes.
     sensors = Sensors(accelerometer=Accelerometer(scale_error=Uniform(-0.001, 0.001), bias=Uniform(-0.5, 0.5)),
                       laser=LaserSensor(scale_error=Uniform(-0.03, 0.03)))
-    study = Study(draws=400, speeds_kmh=(60.0,), sensors=sensors, length=15.0)
+    study = Study(draws=400, speeds_kmh=(60.0,), sensors=sensors, length=15.0, algorithm=SHORT_CUTOFF)
     runs = run_study(study, progress=False).runs
     s = sensitivity(runs, "rms_error_mm").set_index("term")
     assert s.loc["laser_scale_error", "S1"] > 0.8
@@ -273,7 +279,7 @@ def test_sobol_plan_attributes_variance_and_is_reproducible(tmp_path):
     sensors = Sensors(accelerometer=Accelerometer(scale_error=Uniform(-0.001, 0.001), bias=Uniform(-0.5, 0.5),
                                                   noise_sd=0.0196),
                       laser=LaserSensor(scale_error=Uniform(-0.03, 0.03)))
-    study = Study(draws=128, speeds_kmh=(60.0,), sensors=sensors, length=15.0, plan="sobol")
+    study = Study(draws=128, speeds_kmh=(60.0,), sensors=sensors, length=15.0, plan="sobol", algorithm=SHORT_CUTOFF)
     assert study.draws_per_case == 128 * 5
     res = run_study(study, tmp_path / "sobol", chunk_size=100, progress=False)
     idx = sobol_indices(res).set_index("term")

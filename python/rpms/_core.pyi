@@ -1,17 +1,58 @@
-"""Type stubs of the private extension module (Rust, pyo3)."""
+"""Type stubs of the private extension module (Rust, pyo3), checked
+against the compiled module by ``python -m mypy.stubtest rpms._core``."""
 
-from typing import Any
+from types import ModuleType
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
 
+# pyo3 sets __all__ to every name the module adds; stubtest holds this list to it.
+__all__ = [
+    "Batch",
+    "Chain",
+    "FullCar",
+    "GRAVITY",
+    "HalfCar",
+    "QuarterCar",
+    "SensorSpec",
+    "__version__",
+    "_testing",
+    "body_force_response",
+    "chain_finish",
+    "chain_measure",
+    "compare",
+    "core_modes",
+    "detrend",
+    "double_integrate",
+    "iri",
+    "layout",
+    "linear_system",
+    "max_stable_step",
+    "measure_runs",
+    "metric_terms",
+    "read_sensors",
+    "second_order",
+    "sensor_terms",
+    "sensor_truth_of",
+    "simulate",
+    "simulate_states",
+    "simulate_time_stepped",
+    "sos_filter",
+    "step_map",
+]
+
 __version__: str
+#: Standard gravity, m/s^2 (rpms_core::model::GRAVITY).
+GRAVITY: float
 
 _F64 = npt.NDArray[np.float64]
 
+# ------------------------------------------------------------- vehicles
+@final
 class HalfCar:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         m1: float,
         m2: float,
@@ -27,12 +68,47 @@ class HalfCar:
         cr2: float,
         a: float,
         b: float,
-    ) -> None: ...
+    ) -> HalfCar: ...
 
+@final
 class QuarterCar:
-    def __init__(self, *, ms: float, mu: float, ks: float, cs: float, kt: float, ct: float) -> None: ...
+    def __new__(cls, *, ms: float, mu: float, ks: float, cs: float, kt: float, ct: float) -> QuarterCar: ...
 
-_Model = HalfCar | QuarterCar
+@final
+class FullCar:
+    def __new__(
+        cls,
+        *,
+        ms: float,
+        i_pitch: float,
+        i_roll: float,
+        a: float,
+        b: float,
+        track_front: float,
+        track_rear: float,
+        mu_front: float,
+        mu_rear: float,
+        kt_front: float,
+        ct_front: float,
+        kt_rear: float,
+        ct_rear: float,
+        ks_front: float,
+        cs_front: float,
+        ks_rear: float,
+        cs_rear: float,
+        arb_front: float,
+        arb_rear: float,
+        lift_off: bool,
+        bump_gap: float,
+        bump_stiffness: float,
+        rebound_gap: float,
+        rebound_stiffness: float,
+        damper_quadratic: float,
+    ) -> FullCar: ...
+    @property
+    def is_linear(self) -> bool: ...
+
+_Model = HalfCar | QuarterCar | FullCar
 
 def linear_system(vehicle: _Model) -> tuple[_F64, _F64, _F64]: ...
 def second_order(vehicle: _Model) -> tuple[_F64, _F64, _F64, _F64, _F64]: ...
@@ -40,67 +116,91 @@ def core_modes(vehicle: _Model) -> list[tuple[float, float, float]]: ...
 def max_stable_step(vehicle: _Model) -> float: ...
 def layout(vehicle: _Model) -> tuple[list[float], list[str]]: ...
 def step_map(vehicle: _Model, dt: float, method: str, substeps: int = 1) -> tuple[_F64, _F64, _F64]: ...
-def simulate(
-    vehicle: _Model, inputs: _F64, dt: float, method: str, substeps: int = 1
+def simulate(vehicle: _Model, inputs: _F64, dt: float, method: str, substeps: int = 1) -> dict[str, _F64]: ...
+def simulate_time_stepped(
+    vehicle: _Model,
+    inputs: _F64,
+    time: _F64,
+    longitudinal: _F64 | None = None,
+    cg_height: float = 0.0,
+    substeps: int = 1,
 ) -> dict[str, _F64]: ...
 def simulate_states(vehicle: _Model, inputs: _F64, dt: float, method: str) -> _F64: ...
+def body_force_response(vehicle: _Model, force: _F64, dt: float, offset: float) -> dict[str, _F64]: ...
+
+# -------------------------------------------------------------- sensors
 _Draw = tuple[str, float] | tuple[str, float, float] | tuple[str, float, float, float, float]
 
+def sensor_terms() -> list[dict[str, Any]]: ...
+@final
 class SensorSpec:
-    def __init__(
-        self,
-        *,
-        acc_scale_error: _Draw,
-        acc_bias: _Draw,
-        acc_noise_sd: _Draw,
-        acc_full_scale: float,
-        acc_resolution: float,
-        acc_bandwidth_hz: float,
-        laser_standoff: float,
-        laser_scale_error: _Draw,
-        laser_noise_sd: _Draw,
-        laser_resolution: float,
-        laser_range_min: float,
-        laser_range_max: float,
-        encoder_scale_error: _Draw,
-    ) -> None: ...
-    @staticmethod
-    def drawn_terms() -> list[str]: ...
-
-class Chain:
-    def __init__(
-        self, *, gravity: float, dx: float, detrend_degree: int, highpass: _F64, lowpass: _F64 | None, padlen: int
-    ) -> None: ...
+    def __new__(cls, terms: dict[str, float | _Draw]) -> SensorSpec: ...
 
 def sensor_truth_of(
-    vehicle: _Model, states: _F64, accelerations: _F64, offset: float, road_under_sensor: _F64,
-    standoff: float, gravity: float,
+    vehicle: _Model,
+    states: _F64,
+    accelerations: _F64,
+    offset: float,
+    road_under_sensor: _F64,
+    standoff: float,
+    gravity: float,
+    lateral: float = 0.0,
+    longitudinal: _F64 | None = None,
 ) -> tuple[_F64, _F64]: ...
+
 _Truth = tuple[_F64, _F64, _F64, _F64]  # specific_force, laser_distance, time, distance
 
 def read_sensors(truth: _Truth, spec: SensorSpec, seed: int, run: int) -> tuple[dict[str, Any], list[float]]: ...
-def measure_runs(truth: _Truth, spec: SensorSpec, chain: Chain, seed: int, runs: list[int]) -> dict[str, Any]: ...
 
+# ------------------------------------------------- measuring and metrics
+@final
+class Chain:
+    def __new__(
+        cls,
+        *,
+        gravity: float,
+        dx: float,
+        cutoff_wavelength: float,
+        detrend_degree: int,
+        highpass: _F64,
+        lowpass: _F64 | None,
+        padlen: int,
+    ) -> Chain: ...
+
+def measure_runs(truth: _Truth, spec: SensorSpec, chain: Chain, seed: int, runs: list[int]) -> dict[str, Any]: ...
+def chain_measure(chain: Chain, acceleration: _F64, laser: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
+def chain_finish(chain: Chain, raw: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
+def metric_terms() -> list[dict[str, str]]: ...
+def compare(measured: _F64, reference: _F64) -> dict[str, float]: ...
+
+# ------------------------------------------------------ profile tools
+def sos_filter(sos: _F64, x: _F64, padlen: int | None = None) -> _F64: ...
+def double_integrate(acc: _F64, time: _F64) -> _F64: ...
+def detrend(x: _F64, time: _F64, degree: int) -> _F64: ...
+def iri(elevation: _F64, dx: float, segment: int | None = None) -> tuple[float, _F64, list[tuple[int, int]], int]: ...
+
+# ---------------------------------------------------------- batches
+@final
 class Batch:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         cases: list[tuple[_F64, _F64, _F64, _F64, _F64, _F64]],
         spec: SensorSpec,
         chain: Chain,
         draws: int,
         seed: int,
         plan: _F64 | None = None,
-    ) -> None: ...
+    ) -> Batch: ...
     @property
     def n_runs(self) -> int: ...
     def run_range(self, start: int, end: int, threads: int = 0) -> dict[str, Any]: ...
-def chain_measure(chain: Chain, acceleration: _F64, laser: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
-def chain_finish(chain: Chain, raw: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
-def sos_filter(sos: _F64, x: _F64, padlen: int | None = None) -> _F64: ...
-def double_integrate(acc: _F64, time: _F64) -> _F64: ...
-def detrend(x: _F64, time: _F64, degree: int) -> _F64: ...
-def iri(
-    elevation: _F64, dx: float, segment: int | None = None
-) -> tuple[float, _F64, list[tuple[int, int]], int]: ...
-def body_force_response(vehicle: _Model, force: _F64, dt: float, offset: float) -> dict[str, _F64]: ...
-def _panic_for_test() -> Any: ...
+
+# --------------------------------------------------------- test only
+class _Testing(ModuleType):
+    """The submodule ``rpms._core._testing``."""
+
+    @staticmethod
+    def _panic_for_test() -> None:
+        """Raises a Rust panic inside the core call path (tests the guard)."""
+
+_testing: _Testing

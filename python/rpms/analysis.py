@@ -5,7 +5,9 @@ start and step; the shorter length). Definitions:
 
 - ``rms_error_mm``: root mean square of ``measured - reference``, mm.
 - ``max_error_mm``: largest ``|measured - reference|``, mm.
-- ``correlation_pct``: Pearson correlation coefficient of the two, in %.
+- ``correlation_pct``: Pearson correlation coefficient of the two, in %
+  (0 for a measured profile that is exactly constant, as in the core;
+  a constant reference is refused, since nothing correlates with it).
 - ``waveband_correlation_pct``: in the manner of profiler certification
   (Karamihas and Gillespie, UMTRI 2002; ASTM E950-22): both profiles are
   band-pass filtered to a waveband (zero-phase Butterworth, default 1 to
@@ -15,6 +17,10 @@ start and step; the shorter length). Definitions:
   Parseval's theorem, in mm) of the difference of the two amplitude
   spectra ``|FFT|``, i.e. the error that remains when phase is ignored.
   It is never larger than ``rms_error_mm``.
+
+``rms_error_mm``, ``max_error_mm``, ``correlation_pct`` and
+``reference_rms_mm`` are the batch engine's metrics (``rpms._core.compare``,
+the study's ``METRIC_COLUMNS``); a test holds the two to 1e-12.
 - ``spectral_correlation_pct``: Pearson correlation of the two amplitude
   spectra over the bins between the waveband limits, in %.
 """
@@ -54,6 +60,14 @@ def common(measured, reference):
     return reference.distance[:n], measured.elevation[:n], reference.elevation[:n]
 
 
+def _pearson(a: np.ndarray, b: np.ndarray) -> float:
+    """Pearson correlation of ``a`` with ``b`` (``b`` not constant): 0 when
+    ``a`` is exactly constant, which follows nothing of ``b``."""
+    if not np.any(a - a.mean()):
+        return 0.0
+    return float(np.corrcoef(a, b)[0, 1])
+
+
 def bandpass(x: np.ndarray, dx: float, band: tuple[float, float], order: int = 4) -> np.ndarray:
     """Zero-phase Butterworth band-pass between wavelengths ``band`` (m)."""
     short, long = band
@@ -72,7 +86,9 @@ def waveband_correlation(m, r, dx: float, band=(1.0, 10.0), max_lag_m: float = 0
     for lag in range(-max_lag, max_lag + 1):
         a = mb[max(lag, 0): mb.size + min(lag, 0)]
         b = rb[max(-lag, 0): rb.size + min(-lag, 0)]
-        best = max(best, float(np.dot(a, b) / np.sqrt(np.dot(a, a) * np.dot(b, b))))
+        norm = np.sqrt(np.dot(a, a) * np.dot(b, b))
+        # A band-passed profile that is exactly zero follows nothing: 0, not 0/0.
+        best = max(best, float(np.dot(a, b) / norm) if norm > 0 else 0.0)
     return 100.0 * best
 
 
@@ -80,6 +96,8 @@ def compare(measured, reference, *, band=(1.0, 10.0), max_lag_m: float = 0.5) ->
     """Distance-, frequency-domain and certification-style metrics of a
     measured profile against its reference (see the module docstring)."""
     s, m, r = common(measured, reference)
+    if np.all(r == r[0]):
+        raise ValueError("reference: is constant, so no correlation with it is defined; use a longer or rougher road")
     dx = float(s[1] - s[0])
     err = m - r
     n = m.size
@@ -92,13 +110,16 @@ def compare(measured, reference, *, band=(1.0, 10.0), max_lag_m: float = 0.5) ->
     spectral = np.sqrt(np.sum(w * (am - ar) ** 2) / n**2)
     freqs = np.fft.rfftfreq(n, d=dx)
     inband = (freqs >= 1.0 / band[1]) & (freqs <= 1.0 / band[0])
+    if np.count_nonzero(inband) < 2:
+        raise ValueError(f"band: a record of {n * dx:.3g} m has {np.count_nonzero(inband)} spectral line(s) between "
+                         f"{band[0]} and {band[1]} m wavelength; compare a longer record or a wider band")
     return Comparison(
         rms_error_mm=1e3 * float(np.sqrt(np.mean(err**2))),
         max_error_mm=1e3 * float(np.max(np.abs(err))),
-        correlation_pct=100.0 * float(np.corrcoef(m, r)[0, 1]),
+        correlation_pct=100.0 * _pearson(m, r),
         waveband_correlation_pct=waveband_correlation(m, r, dx, band, max_lag_m),
         spectral_error_mm=1e3 * float(spectral),
-        spectral_correlation_pct=100.0 * float(np.corrcoef(am[inband], ar[inband])[0, 1]),
+        spectral_correlation_pct=100.0 * _pearson(am[inband], ar[inband]) if np.ptp(ar[inband]) > 0 else 0.0,
         length_m=float(s[-1] - s[0]),
         reference_rms_mm=1e3 * float(np.sqrt(np.mean(r**2))),
     )

@@ -49,7 +49,7 @@ class PaperStudy:
     sensors: Sensors = field(default_factory=Sensors.paper)
     algorithm: MeasuringAlgorithm = field(default_factory=lambda: MeasuringAlgorithm(cutoff_wavelength=20.0))
     method: str = "rk4"
-    cutoff_sweep: tuple[float, ...] = (10.0, 20.0, 40.0)  #: extra cut-offs reported, m
+    cutoff_sweep: tuple[float, ...] = (10.0, 20.0)  #: extra cut-offs reported, m (none longer than the record)
 
     def __post_init__(self):
         if self.road_class not in ISO_8608_GD_N0:
