@@ -169,7 +169,7 @@ impl Limit {
                 name,
                 format!("values down to {low} reach -100 % or below, which leaves no reading; keep them above -1"),
             )),
-            Limit::NonNegative if !(low >= 0.0) => {
+            Limit::NonNegative if low < 0.0 => {
                 Err(invalid(name, format!("values down to {low} are negative; it must not be negative")))
             }
             Limit::Positive => check_positive(name, low),
