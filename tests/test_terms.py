@@ -54,8 +54,11 @@ def test_python_sensors_agree_with_the_core_table():
 
 
 def test_drawn_terms_keep_the_study_column_names_and_order():
-    assert Sensors.drawn_terms() == ("acc_scale_error", "acc_bias", "acc_noise_sd", "laser_scale_error",
-                                     "laser_noise_sd", "encoder_scale_error")
+    # Today's study columns come first, in today's order: a new term is
+    # appended, so existing tables and draws keep their meaning.
+    today = ("acc_scale_error", "acc_bias", "acc_noise_sd", "laser_scale_error", "laser_noise_sd",
+             "encoder_scale_error")
+    assert Sensors.drawn_terms()[:len(today)] == today
     assert Sensors.drawn_terms() == tuple(t["name"] for t in _core.sensor_terms() if t["drawn"])
 
 
