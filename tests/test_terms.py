@@ -19,8 +19,12 @@ from rpms.sensors import TERMS, Accelerometer, DistanceEncoder, LaserSensor, Nor
 from rpms.study import METRIC_COLUMNS, Study, run_study
 
 GROUPS = {"accelerometer": Accelerometer, "laser": LaserSensor, "encoder": DistanceEncoder}
-#: How a unit of the core table is spelled in the dataclass field comments.
-UNIT_WORDS = {"1": r"\bfraction\b", "m/s^2": r"\bm/s\^2\b", "m": r"(?<![/\w])m(?![/\w^])", "Hz": r"\bHz\b"}
+
+
+def _unit_pattern(unit: str) -> str:
+    """How a unit of the core table reads in a dataclass field comment:
+    fractions in words, other units as written, as a whole word."""
+    return r"\bfraction\b" if unit == "1" else r"(?<![\w/^])" + re.escape(unit) + r"(?![\w/^])"
 
 
 def _field_comments(cls) -> dict[str, str]:
@@ -45,7 +49,7 @@ def test_python_sensors_agree_with_the_core_table():
             default = 0.0
         assert default == pytest.approx(t["default"], rel=0, abs=0), f"{t['name']}: default {default} vs {t['default']}"
         comment = _field_comments(cls).get(t["field"], "")
-        assert re.search(UNIT_WORDS[t["unit"]], comment), f"{t['name']}: unit {t['unit']} not in '#: {comment}'"
+        assert re.search(_unit_pattern(t["unit"]), comment), f"{t['name']}: unit {t['unit']} not in '#: {comment}'"
         accepts_draws = fields[t["field"]].type == "Term"
         assert accepts_draws == t["drawn"], f"{t['name']}: drawn={t['drawn']} but the field is typed {fields[t['field']].type}"
     # ... and every Python field is a term (or one of a pair).
@@ -73,8 +77,8 @@ def test_term_accessor_reads_every_term_by_name():
     assert (s.term("laser_range_min"), s.term("laser_range_max")) == (0.05, 0.6)
     assert s.term("acc_bandwidth_hz") is None
     assert list(s.terms()) == [t["name"] for t in TERMS]
-    with pytest.raises(ValueError, match="^name: 'acc_drift' is not a sensor term"):
-        s.term("acc_drift")
+    with pytest.raises(ValueError, match="^name: 'no_such_term' is not a sensor term"):
+        s.term("no_such_term")
 
 
 def test_a_setting_cannot_be_drawn_and_bad_terms_are_named():
@@ -95,8 +99,8 @@ def test_core_spec_refuses_missing_and_unknown_terms():
     _core.SensorSpec(full)
     with pytest.raises(ValueError, match="^acc_bias: missing"):
         _core.SensorSpec({k: v for k, v in full.items() if k != "acc_bias"})
-    with pytest.raises(ValueError, match="^acc_drift: not a sensor term"):
-        _core.SensorSpec({**full, "acc_drift": 0.0})
+    with pytest.raises(ValueError, match="^no_such_term: not a sensor term"):
+        _core.SensorSpec({**full, "no_such_term": 0.0})
     with pytest.raises(TypeError, match="^acc_full_scale: a setting is one number"):
         _core.SensorSpec({**full, "acc_full_scale": ("uniform", 1.0, 2.0)})
 
@@ -117,7 +121,9 @@ def test_study_file_sections_keep_todays_keys_and_round_trip():
                                     full_scale=30.0, resolution=0.001, bandwidth_hz=80.0),
         laser=LaserSensor(standoff=0.25, scale_error=0.01, noise_sd=1e-4, resolution=1e-5, range=(0.05, 0.45)),
         encoder=DistanceEncoder(scale_error=Uniform(-0.002, 0.002)), position=1.1)
-    assert sensors_to_dict(s) == table
+    written = sensors_to_dict(s)  # today's keys (a term added later adds its own)
+    assert {group: {k: written[group][k] for k in keys} for group, keys in table.items()} == table
+    assert sensors_from(written) == s
     assert sensors_from(sensors_to_dict(Sensors.paper())) == Sensors.paper()
     assert "bandwidth_hz" not in sensors_to_dict(Sensors.paper())["accelerometer"]
     with pytest.raises(ValueError, match="^laser.range_m: expected a list of 2 numbers"):

@@ -51,7 +51,7 @@ fn terms_are_checked_against_their_limits_by_name() {
     assert!(err("laser_noise_sd", Draw::Fixed(-1e-4)).starts_with("laser_noise_sd: values down to -0.0001 are negative"));
     assert!(err("acc_full_scale", Draw::Uniform { low: 1.0, high: 2.0 }).starts_with("acc_full_scale: is a setting"));
     assert!(err("laser_range_max", Draw::Fixed(0.05)).starts_with("laser_range_min: must be below laser_range_max"));
-    assert!(SensorSpec::default().with("acc_drift", Draw::Fixed(0.0)).unwrap_err().to_string().starts_with("acc_drift: not a sensor term"));
+    assert!(SensorSpec::default().with("no_such_term", Draw::Fixed(0.0)).unwrap_err().to_string().starts_with("no_such_term: not a sensor term"));
     let mut row = [0.0; N_DRAWN];
     check_drawn(&row).unwrap();
     row[DRAWN_TERMS.iter().position(|n| *n == "laser_scale_error").unwrap()] = -1.0;
