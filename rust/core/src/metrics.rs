@@ -37,7 +37,7 @@ impl MetricInfo {
 }
 
 /// The metrics of every run, in column order.
-pub const METRICS: [MetricInfo; 4] = [
+pub const METRICS: &[MetricInfo] = &[
     MetricInfo {
         name: "rms_error_mm", unit: "mm", scale: 1e3,
         doc: "root mean square of measured minus reference",

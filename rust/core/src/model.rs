@@ -10,7 +10,7 @@ use nalgebra::{Complex, DMatrix};
 
 use crate::error::{Error, Result};
 
-/// Standard gravity, m/s^2.
+/// Standard gravity, m/s^2 (the conventional value of the 3rd CGPM, 1901).
 pub const GRAVITY: f64 = 9.80665;
 
 /// `x' = A x + B y + E y'` for linear models (SI units).

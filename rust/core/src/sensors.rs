@@ -213,7 +213,7 @@ pub const DEFAULT_FULL_SCALE: f64 = 2.0 * GRAVITY;
 /// Every term of a sensor specification, in draw order: drawn terms are
 /// drawn from a run's stream in this order, so appending a term leaves the
 /// draws of the others unchanged.
-pub const TERMS: [TermInfo; 13] = [
+pub const TERMS: &[TermInfo] = &[
     TermInfo {
         name: "acc_scale_error", group: "accelerometer", field: "scale_error", element: None, unit: "1",
         toml_key: "scale_error", default: 0.0, optional: false, kind: TermKind::Drawn, limit: Limit::ScaleError,
@@ -382,7 +382,7 @@ pub struct SensorSpec {
 impl Default for SensorSpec {
     /// Every term at its default (perfect sensors).
     fn default() -> Self {
-        SensorSpec { terms: TERMS.map(|t| Draw::Fixed(t.default)) }
+        SensorSpec { terms: std::array::from_fn(|k| Draw::Fixed(TERMS[k].default)) }
     }
 }
 
@@ -392,7 +392,10 @@ impl SensorSpec {
         let k = TERMS
             .iter()
             .position(|t| t.name == name)
-            .ok_or_else(|| invalid(name, format!("not a sensor term (terms: {})", TERMS.map(|t| t.name).join(", "))))?;
+            .ok_or_else(|| {
+                let names: Vec<&str> = TERMS.iter().map(|t| t.name).collect();
+                invalid(name, format!("not a sensor term (terms: {})", names.join(", ")))
+            })?;
         self.terms[k] = draw;
         Ok(self)
     }

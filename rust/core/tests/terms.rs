@@ -38,7 +38,7 @@ fn the_default_spec_is_the_tables_defaults_and_valid() {
     let spec = SensorSpec::default();
     spec.validate().unwrap();
     let sensors = spec.draw(&mut rpms_core::run_rng(0, 0));
-    for t in &TERMS {
+    for t in TERMS {
         assert_eq!((t.get)(&sensors), t.default, "{}", t.name);
     }
     assert_eq!(sensors.accelerometer.full_scale, 2.0 * GRAVITY);
@@ -62,7 +62,7 @@ fn terms_are_checked_against_their_limits_by_name() {
 fn metric_columns_are_named_with_their_unit() {
     let names: Vec<&str> = METRICS.iter().map(|m| m.name).collect();
     assert_eq!(names, ["rms_error_mm", "max_error_mm", "correlation_pct", "reference_rms_mm"]);
-    for m in &METRICS {
+    for m in METRICS {
         let suffix = match m.unit {
             "mm" => "_mm",
             "%" => "_pct",

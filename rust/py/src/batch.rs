@@ -75,7 +75,7 @@ impl PyBatch {
         d.set_item("run", results.iter().map(|r| r.run).collect::<Vec<u64>>().into_pyarray(py))?;
         d.set_item("case", results.iter().map(|r| r.case).collect::<Vec<u32>>().into_pyarray(py))?;
         d.set_item("drawn", rows(py, results.iter().map(|r| r.drawn).collect()))?;
-        for info in &METRICS {
+        for info in METRICS {
             d.set_item(info.name, arr1(py, results.iter().map(|r| info.value(&r.metrics)).collect()))?;
         }
         d.set_item("acc_saturated", results.iter().map(|r| r.acc_saturated).collect::<Vec<u32>>().into_pyarray(py))?;

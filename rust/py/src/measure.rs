@@ -156,7 +156,7 @@ pub(crate) fn compare<'py>(
     let (m, r) = (profile(&measured), profile(&reference));
     let metrics = detached(py, move || rpms_core::compare(&m, &r))?;
     let d = PyDict::new(py);
-    for info in &METRICS {
+    for info in METRICS {
         d.set_item(info.name, info.value(&metrics))?;
     }
     Ok(d)
