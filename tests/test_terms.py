@@ -90,6 +90,8 @@ def test_a_setting_cannot_be_drawn_and_bad_terms_are_named():
         Sensors(accelerometer=Accelerometer(noise_sd=Normal(0.01, 0.01)))
     with pytest.raises(ValueError, match="^acc_full_scale: must be positive"):
         Sensors(accelerometer=Accelerometer(full_scale=0.0))
+    with pytest.raises(ValueError, match="^acc_bandwidth_hz: must be positive"):
+        Sensors(accelerometer=Accelerometer(bandwidth_hz=0.0))  # None, not 0, means unlimited
     with pytest.raises(ValueError, match="^laser.range: expected a pair"):
         Sensors(laser=LaserSensor(range=(0.1,)))
 

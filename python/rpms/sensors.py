@@ -84,6 +84,9 @@ def _core_value(info: dict, value):
         if not info["drawn"]:
             raise TypeError(f"{name}: a setting of the sensor is one number, got {type(value).__name__}")
         return value._core()
+    if info["optional"]:
+        # None spells the core's 0 (off), so a value given must be positive.
+        return _checks.positive(name, value)
     return _checks.finite(name, value)
 
 
