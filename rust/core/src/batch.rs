@@ -129,7 +129,7 @@ impl Batch {
             run,
             case: case as u32,
             drawn: sensors.drawn(),
-            metrics,
+            metrics: metrics.defined(),
             acc_saturated: counts.0 as u32,
             laser_out_of_range: counts.1 as u32,
         }
@@ -157,6 +157,9 @@ impl Batch {
         }
         let prep = &self.prepared[case];
         let grid = prep.grid(encoder, self.chain.dx);
+        // A run's encoder scale error sets its record length (the prepared
+        // grid was checked with the spec's fixed encoder).
+        self.chain.check_record(grid.output_len(prep.len()))?;
         let (acc_noise, laser_noise) = scratch.noise(prep.len());
         // Unused lanes repeat the last run; their results are dropped.
         for (k, (rng, s)) in rngs.iter_mut().zip(&sensors).enumerate() {

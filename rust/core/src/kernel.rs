@@ -43,7 +43,7 @@ pub(crate) enum Resampling {
 
 impl Resampling {
     /// Samples on the output grid for `n` input samples.
-    fn output_len(&self, n: usize) -> usize {
+    pub(crate) fn output_len(&self, n: usize) -> usize {
         match self {
             Resampling::Identity => n,
             Resampling::Linear(plan) => plan.len(),
@@ -301,7 +301,6 @@ fn run_lanes_generic<const K: usize>(
     if profile.len() < 2 {
         return Err(Error::Shape { name: "distance".into(), reason: format!("covers less than one grid step of {} m", chain.dx) });
     }
-    chain.check_record(profile.len())?;
     let (pad, (hp_maps, lp_maps)) = if prep.edges.0 == chain.padlen.min(profile.len() - 1) {
         prep.edges.clone()
     } else {

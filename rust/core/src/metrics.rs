@@ -17,6 +17,19 @@ pub struct Metrics {
     pub reference_rms: f64,
 }
 
+impl Metrics {
+    /// These metrics with the correlation of an exactly constant measured
+    /// profile (0/0) set to 0: it follows nothing of the reference. Applied
+    /// to each run's result rather than inside the kernel's lane loop, where
+    /// a branch costs the batch about a tenth of its speed.
+    pub(crate) fn defined(mut self) -> Self {
+        if !self.correlation.is_finite() {
+            self.correlation = 0.0;
+        }
+        self
+    }
+}
+
 /// One metric as a study table holds it.
 #[derive(Debug, Clone, Copy)]
 pub struct MetricInfo {
@@ -74,7 +87,7 @@ pub fn compare(measured: &Profile, reference: &Profile) -> Result<Metrics> {
         }
     }
     check_reference(&reference.elevation[..n])?;
-    Ok(compare_lanes(measured.elevation.as_chunks::<1>().0, &reference.elevation)[0])
+    Ok(compare_lanes(measured.elevation.as_chunks::<1>().0, &reference.elevation)[0].defined())
 }
 
 /// A reference must vary: against a constant one the correlation is 0/0.
@@ -90,7 +103,8 @@ pub(crate) fn check_reference(r: &[f64]) -> Result<()> {
 
 /// [`compare`] for each lane of `m` against one reference `r` (at least 2
 /// shared samples, not constant): two passes (means, then centred sums),
-/// the same arithmetic for every lane.
+/// the same arithmetic for every lane. The correlation of a constant lane
+/// is left 0/0 here; see [`Metrics::defined`].
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 pub(crate) fn compare_lanes<const K: usize>(m: &[Lanes<K>], r: &[f64]) -> [Metrics; K] {
@@ -125,7 +139,7 @@ pub(crate) fn compare_lanes<const K: usize>(m: &[Lanes<K>], r: &[f64]) -> [Metri
     std::array::from_fn(|l| Metrics {
         rms_error: (se[l] / nf).sqrt(),
         max_error: max[l],
-        correlation: if smm[l] > 0.0 { smr[l] / (smm[l] * srr).sqrt() } else { 0.0 },
+        correlation: smr[l] / (smm[l] * srr).sqrt(),
         reference_rms: (sr2 / nf).sqrt(),
     })
 }
