@@ -18,7 +18,9 @@ from rpms.study import RANDOM_STREAMS, RoadSpec, Study, load_study, run_study
 from rpms.study import engine as study_engine
 from rpms.study.storage import staging_folder
 
-SMALL = Study(draws=12, speeds_kmh=(20.0, 80.0), length=10.0)
+#: A cut-off no longer than the 10 m records (a longer one is refused).
+TEN_M = rpms.MeasuringAlgorithm(cutoff_wavelength=10.0)
+SMALL = Study(draws=12, speeds_kmh=(20.0, 80.0), length=10.0, algorithm=TEN_M)
 
 
 def _snapshot(folder):
@@ -90,7 +92,7 @@ def test_a_failing_study_writes_no_manifest_so_the_corrected_one_runs(tmp_path, 
     f = tmp_path / "s.toml"
     out = tmp_path / "o"
     road = tmp_path / "r.csv"
-    f.write_text(f"[study]\ndraws = 4\nspeeds_kmh = [40]\nlength_m = 8.0\n[[roads]]\nname = 'r'\nfile = '{road}'\n")
+    f.write_text(f"[study]\ndraws = 4\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n[[roads]]\nname = 'r'\nfile = '{road}'\n")
     assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rpms: error: roads.r.file: cannot read")
@@ -132,7 +134,7 @@ def test_outputs_are_replaced_whole_or_not_at_all(tmp_path, monkeypatch, capsys)
     from matplotlib.figure import Figure
 
     f = tmp_path / "s.toml"
-    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
     out = tmp_path / "o"
     assert main(["study", str(f), "--out", str(out), "--no-progress"]) == 0
     png = (out / "bands_rms_error_mm.png").read_bytes()
@@ -180,7 +182,7 @@ def test_the_limit_is_settable_and_the_disk_is_checked(tmp_path, monkeypatch, ca
         run_study(SMALL, tmp_path / "s", progress=False)
     monkeypatch.undo()
     f = tmp_path / "s.toml"
-    f.write_text("[study]\ndraws = 100000\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    f.write_text("[study]\ndraws = 100000\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
     assert main(["study", str(f), "--out", str(tmp_path / "o"), "--memory-limit", "10MB", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("rpms: error: draws: needs about") and "10 MB" not in err[0]
@@ -192,7 +194,7 @@ def test_the_limit_is_settable_and_the_disk_is_checked(tmp_path, monkeypatch, ca
 def test_lift_off_and_saturation_shares_reach_the_summary_and_the_report(tmp_path, capsys):
     truck = rpms.QuarterCar.paper_front()
     sensors = Sensors(accelerometer=Accelerometer(full_scale=1.05 * G))
-    study = Study(draws=6, speeds_kmh=(40.0, 100.0), length=10.0, roads=(RoadSpec("C", "C"), RoadSpec("E", "E")),
+    study = Study(draws=6, speeds_kmh=(40.0, 100.0), length=10.0, algorithm=TEN_M, roads=(RoadSpec("C", "C"), RoadSpec("E", "E")),
                   vehicles=(("q", truck),), sensors=sensors)
     res = run_study(study, progress=False)
     for case in study.cases().itertuples():
@@ -212,7 +214,7 @@ def test_lift_off_and_saturation_shares_reach_the_summary_and_the_report(tmp_pat
     # The folder keeps the flag per case, and the command line warns.
     f = tmp_path / "s.toml"
     params = "\n".join(f"{k} = {float(v)!r}" for k, v in truck.parameters().items())
-    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40, 100]\nlength_m = 10.0\n"
+    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40, 100]\nlength_m = 10.0\n[algorithm]\ncutoff_wavelength_m = 10.0\n"
                  "[[roads]]\nname = 'C'\nclass = 'C'\n[[roads]]\nname = 'E'\nclass = 'E'\n"
                  f"[vehicles.q]\nmodel = 'quarter'\n{params}\n"
                  f"[accelerometer]\nfull_scale_m_s2 = {1.05 * G!r}\nscale_error = 0.0\nbias_m_s2 = 0.0\n"
@@ -232,7 +234,7 @@ def test_lift_off_and_saturation_shares_reach_the_summary_and_the_report(tmp_pat
 # ------------------------------------------------------------ sensitivity
 def test_sensitivity_is_sampled_quiet_and_never_redone_for_a_complete_study(tmp_path, monkeypatch, capfd):
     f = tmp_path / "s.toml"
-    f.write_text("[study]\ndraws = 600\nspeeds_kmh = [20, 80]\nlength_m = 10.0\n")
+    f.write_text("[study]\ndraws = 600\nspeeds_kmh = [20, 80]\nlength_m = 10.0\n[algorithm]\ncutoff_wavelength_m = 10.0\n")
     out = tmp_path / "o"
     assert main(["study", str(f), "--out", str(out), "--no-progress", "--no-sensitivity"]) == 0
     assert not (out / "sensitivity.csv").exists()
@@ -285,7 +287,7 @@ def test_sensitivity_runs_blas_on_one_thread_and_puts_the_global_state_back(monk
 # ------------------------------------------------------------------ Ctrl-C
 def test_ctrl_c_at_start_up_leaves_no_folder_and_says_one_line(tmp_path, monkeypatch, capsys):
     f = tmp_path / "s.toml"
-    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
 
     def ctrl_c(study):
         raise KeyboardInterrupt
@@ -300,7 +302,7 @@ def test_ctrl_c_while_writing_the_answers_keeps_the_runs(tmp_path, monkeypatch, 
     from rpms import plotting
 
     f = tmp_path / "s.toml"
-    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40]\nlength_m = 8.0\n")
+    f.write_text("[study]\ndraws = 6\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
     out = tmp_path / "o"
 
     def ctrl_c(*args, **kwargs):
@@ -402,7 +404,7 @@ def test_sobol_confidence_intervals_are_reproducible_for_seed_0():
     from rpms.sensors import LaserSensor, Uniform
 
     sensors = Sensors(laser=LaserSensor(scale_error=Uniform(-0.03, 0.03)))
-    res = run_study(Study(draws=32, speeds_kmh=(60.0,), sensors=sensors, length=10.0, plan="sobol"), progress=False)
+    res = run_study(Study(draws=32, speeds_kmh=(60.0,), sensors=sensors, length=10.0, algorithm=TEN_M, plan="sobol"), progress=False)
     np.random.seed(1)
     first = rpms.study.sobol_indices(res)
     np.random.seed(2)
