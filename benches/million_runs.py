@@ -13,7 +13,7 @@ import sys
 import time
 
 from rpms.study import Study, run_study, sensitivity
-from rpms.study.answers import STUDY_SENSITIVITY_SAMPLES
+from rpms.study.defaults import STUDY_SENSITIVITY_SAMPLES
 
 if __name__ == "__main__":
     threads = int(sys.argv[2]) if len(sys.argv) > 2 else 2

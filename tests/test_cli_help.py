@@ -76,7 +76,9 @@ def test_the_package_exports_every_public_name_lazily():
 
 
 def test_the_command_line_starts_without_the_analysis_stack():
-    code = "import sys, rpms.cli; print(sorted(m for m in ('pandas', 'matplotlib', 'rpms.paper') if m in sys.modules))"
+    # The parser too: a refusal of bad input should not wait for the engine.
+    heavy = ("pandas", "matplotlib", "scipy.signal", "rpms.paper", "rpms.study.engine")
+    code = f"import sys, rpms.cli; rpms.cli.build_parser(); print(sorted(m for m in {heavy!r} if m in sys.modules))"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "[]"
 

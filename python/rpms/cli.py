@@ -456,8 +456,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--no-progress", action="store_true", help="no progress bar")
     pp.set_defaults(func=cmd_paper)
 
-    from .study.answers import STUDY_SENSITIVITY_SAMPLES
-    from .study.storage import DEFAULT_CHUNK_SIZE
+    from .study.defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
 
     st = _command(sub, "study", "a Monte Carlo study from a TOML file, in Parquet chunks, resumable")
     st.add_argument("study", help="study file (see examples/study_*.toml)")

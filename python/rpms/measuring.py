@@ -25,7 +25,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.signal import butter
 
 from . import _checks, _core
 from .sensors import G
@@ -90,6 +89,8 @@ class MeasuringAlgorithm:
             raise ValueError(f"order: must be an integer from 1 to 10, got {self.order!r}")
         if not isinstance(self.detrend_degree, (int, np.integer)) or not 0 <= self.detrend_degree <= 3:
             raise ValueError(f"detrend_degree: must be 0 to 3, got {self.detrend_degree!r}")
+        from scipy.signal import butter  # here, so importing rpms loads no scipy.signal
+
         fs = 1.0 / dx
         hp = butter(self.order, 1.0 / cut, btype="highpass", fs=fs, output="sos")
         lp = None
@@ -116,6 +117,8 @@ class MeasuringAlgorithm:
 
     @property
     def highpass_sos(self) -> np.ndarray:
+        from scipy.signal import butter
+
         return butter(self.order, 1.0 / self.cutoff_wavelength, btype="highpass", fs=1.0 / self.dx, output="sos")
 
     def reference(self, elevation, time, distance, *, name: str = "reference") -> Profile:

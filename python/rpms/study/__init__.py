@@ -22,14 +22,39 @@ The package is split by concern:
 - :mod:`.answers`: percentiles, tolerance shares and sensitivity indices.
 """
 
-from .answers import sensitivity, sobol_indices, summarize
-from .description import METRIC_COLUMNS, RoadSpec, SpeedProfile, Study, sobol_problem
-from .engine import (RANDOM_STREAMS, SizeEstimate, StudyResult, build_batch, check_size, estimate_size, load_study,
-                     run_study)
-from .storage import FORMAT, MANIFEST
-from .toml import _study_dict
+import importlib
+
+from .defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
+
+#: The public names by the module that defines them, imported on first use
+#: (PEP 562): the command line reads the defaults above without loading the
+#: engine, pandas and scipy.
+_EXPORTS: dict[str, tuple[str, ...]] = {
+    "answers": ("sensitivity", "sobol_indices", "summarize"),
+    "description": ("METRIC_COLUMNS", "RoadSpec", "SpeedProfile", "Study", "sobol_problem"),
+    "engine": ("RANDOM_STREAMS", "SizeEstimate", "StudyResult", "build_batch", "check_size", "estimate_size",
+               "load_study", "run_study"),
+    "storage": ("FORMAT", "MANIFEST"),
+    "toml": ("_study_dict",),
+}
+_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
+
+
+def __getattr__(name: str):
+    if name not in _HOME:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{_HOME[name]}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
+    "DEFAULT_CHUNK_SIZE",
+    "STUDY_SENSITIVITY_SAMPLES",
     "FORMAT",
     "RANDOM_STREAMS",
     "SizeEstimate",

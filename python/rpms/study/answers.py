@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from ..sensors import Sensors
+from .defaults import STUDY_SENSITIVITY_SAMPLES
 from .description import sobol_problem
 
 
@@ -148,10 +149,6 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-#: Runs per case that ``rpms study`` samples for :func:`sensitivity`: on the
-#: 10^6-run paper study (10 cases) they cost 4 s beside the engine's 36 s
-#: (benches/million_runs.py, 2 threads on a shared 2-core machine).
-STUDY_SENSITIVITY_SAMPLES = 500
 
 
 def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples: int = 2000,

@@ -30,11 +30,10 @@ import pandas as pd
 from .._io import publish as _publish
 from .._io import replace_folder
 from ..sensors import Sensors
+from .defaults import DEFAULT_CHUNK_SIZE
 from .description import FORMAT, METRIC_COLUMNS, Study
 
 MANIFEST = "manifest.json"
-#: Runs per chunk file when neither the caller nor the folder says.
-DEFAULT_CHUNK_SIZE = 4096
 #: The per-run flags of the engine (counts of saturated / out-of-range
 #: samples); their shares go into the summary.
 FLAG_COLUMNS = ("acc_saturated", "laser_out_of_range")
