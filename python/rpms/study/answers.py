@@ -151,6 +151,14 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
 
 
 
+#: Bootstrap resamples behind the 95 % half-widths of the given-data
+#: indices. Borgonovo's delta costs a kernel density estimate per bin, term
+#: and resample, so the resamples, not the sample size, set the cost: 10 keep
+#: the sensitivity of the 10^6-run paper study under a fifth of its engine
+#: time (benches/million_runs.py).
+SENSITIVITY_RESAMPLES = 10
+
+
 def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples: int = 2000,
                 seed: int = 0, progress: bool = False) -> pd.DataFrame:
     """Variance-based sensitivity of ``metric`` to each drawn sensor-error
@@ -188,7 +196,7 @@ def _delta_per_case(runs, metric, terms, max_samples, seed, progress) -> pd.Data
         problem = {"num_vars": len(terms), "names": terms,
                    "bounds": [[float(c.min()), float(c.max())] for c in x.T]}
         with _quiet_salib(), _global_numpy_seeded(seed):
-            res = salib_delta.analyze(problem, x, g[metric].to_numpy(dtype=float), num_resamples=20,
+            res = salib_delta.analyze(problem, x, g[metric].to_numpy(dtype=float), num_resamples=SENSITIVITY_RESAMPLES,
                                       seed=seed, print_to_console=False)
         for i, t in enumerate(terms):
             rows.append({"vehicle": veh, "road": road, "speed_kmh": speed, "metric": metric, "term": t,

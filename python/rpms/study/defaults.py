@@ -6,6 +6,6 @@ DEFAULT_CHUNK_SIZE = 4096
 
 #: Runs per case that ``rpms study`` samples for
 #: :func:`rpms.study.sensitivity`: on the 10^6-run paper study (10 cases)
-#: they cost 4 s beside the engine's 36 s (benches/million_runs.py, 2
-#: threads on a shared 2-core machine).
+#: they cost 2.4 s beside the engine's 16.1 s on 2 threads
+#: (``python benches/million_runs.py out/million``, this 2-core machine idle).
 STUDY_SENSITIVITY_SAMPLES = 500
