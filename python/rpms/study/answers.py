@@ -166,15 +166,16 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
     (SALib's given-data estimators: first-order Sobol index ``S1`` and
     Borgonovo's moment-independent ``delta``, with 95 % bootstrap
     half-widths). Terms held fixed in the study are left out. At most
-    ``max_samples`` runs per case are used: the estimators' cost grows as
-    its square (about 0.4 s per case at 500, 8 s at 2000 on one core).
+    ``max_samples`` runs per case are used (about 0.25 s per case at 500 on
+    one core; most of it is the density estimates of ``delta``, one per bin,
+    term and bootstrap resample).
     ``progress`` shows a bar over the cases; SALib's notes are silenced
     (its half-widths already carry the small-sample uncertainty they note)."""
     if metric not in runs.columns:
         raise ValueError(f"metric: no column {metric!r} in the runs table")
     if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 50:
         raise ValueError(f"max_samples: must be an integer of 50 or more, got {max_samples!r}")
-    terms = [t for t in Sensors.drawn_terms() if runs[t].nunique() > 1]
+    terms = [t for t in Sensors.drawn_terms() if len(runs) and np.ptp(runs[t].to_numpy()) > 0]
     if not terms:
         raise ValueError("runs: no sensor-error term varies between runs; nothing to attribute")
     with _one_blas_thread():
