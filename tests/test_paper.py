@@ -101,7 +101,7 @@ def test_summary_reports_sensor_limits_and_tyre_lift_off(tmp_path, capsys):
     assert 0 < s.acc_saturated_share.max() <= 1 and 0 < s.laser_out_of_range_share.max() <= 1
     assert s.tyre_lift_off.tolist() == [False, True]
     text = limits_text(s)
-    assert "below zero (lift-off, not modelled) at 100 km/h" in text and "accelerometer saturated in at most" in text
+    assert "below zero (lift-off, not modelled) at 100 km/h" in text and "accelerometer saturated in up to" in text
     rpms.paper.write_outputs(result, tmp_path)
     report = (tmp_path / "report.md").read_text()
     assert "## Sensor limits and tyre contact" in report and "| 100 | " in report and "| yes |" in report

@@ -213,13 +213,17 @@ def limits_text(summary: pd.DataFrame) -> str:
     """One line on sensor limits and tyre contact over all speeds."""
     if summary.empty:
         return ""
-    worst = lambda col: (f"{100 * summary[col].max():.1f} % of runs"  # noqa: E731
-                         + (f" (at {summary.speed_kmh[summary[col].idxmax()]:g} km/h)" if summary[col].max() > 0 else ""))
+    def worst(col: str, what: str) -> str:
+        top = summary[col].max()
+        if top == 0:
+            return f"{what} in no run"
+        return f"{what} in up to {100 * top:.1f} % of runs (at {summary.speed_kmh[summary[col].idxmax()]:g} km/h)"
+
     lift = summary.speed_kmh[summary.tyre_lift_off]
     tyres = ("a tyre force goes below zero (lift-off, not modelled) at " + ", ".join(f"{v:g}" for v in lift) + " km/h"
              if len(lift) else "tyre forces stay above zero at every speed")
-    return (f"sensor limits: accelerometer saturated in at most {worst('acc_saturated_share')}, laser out of range "
-            f"in at most {worst('laser_out_of_range_share')}; {tyres}")
+    return (f"sensor limits: {worst('acc_saturated_share', 'accelerometer saturated')}, "
+            f"{worst('laser_out_of_range_share', 'laser out of range')}; {tyres}")
 
 
 SPECTRAL_DRAWS = 50  #: draws per speed whose spectral metrics are computed (in Python)
