@@ -93,7 +93,7 @@ def plot_response(result, fig=None):
     for i, (wheel, track) in enumerate(zip(result.wheel_names, result.vehicle.wheel_tracks)):
         axes[2].plot(s, result.tyre_forces[:, i] / 1e3, lw=0.8, ls="--" if track == "right" else "-",
                      label=f"{wheel} tyre")
-    axes[2].axhline(0.0, color="r", lw=0.8, ls="--")
+    axes[2].axhline(0.0, color="k", lw=0.6)  # below it a tyre would pull
     spans = result.lift_off
     for k, row in enumerate(spans.itertuples()):
         axes[2].axvspan(row.start_m, row.end_m, color="r", alpha=0.15,
