@@ -26,3 +26,15 @@ def test_check_memory_refuses_with_estimate_and_limit():
     _checks.check_memory("draws", 1e9, 2e9)  # within the limit: no error
     with pytest.raises(ValueError, match=r"^draws: needs about 6.82 TiB of memory, over the limit of 1.86 GiB"):
         _checks.check_memory("draws", 7.5e12, 2e9)
+
+
+@pytest.mark.parametrize("value, low", [(True, 0), (2.0, 0), ("3", 0), (-1, 0), (0, 1), (49, 50)])
+def test_count_refuses_what_is_not_a_whole_number_in_range(value, low):
+    with pytest.raises(ValueError, match="^draws: must be "):
+        _checks.count("draws", value, low)
+
+
+def test_count_takes_python_and_numpy_integers():
+    import numpy as np
+
+    assert _checks.count("draws", np.int64(7), 1) == 7 and type(_checks.count("seed", 0)) is int

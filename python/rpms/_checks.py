@@ -37,6 +37,15 @@ def non_negative(name: str, value: object) -> float:
     return v
 
 
+def count(name: str, value: object, low: int = 0) -> int:
+    """A whole number of at least ``low`` (bools refused): ValueError
+    naming ``name`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+        what = {0: "a non-negative integer", 1: "a positive integer"}.get(low, f"an integer of {low} or more")
+        raise ValueError(f"{name}: must be {what}, got {value!r}")
+    return int(value)
+
+
 def vector(name: str, value: object, *, min_len: int = 1) -> np.ndarray:
     """A finite 1-D float array (a new copy)."""
     try:

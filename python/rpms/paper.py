@@ -73,10 +73,9 @@ class PaperStudy:
             raise ValueError("speeds_kmh: needs at least one speed")
         for v in self.speeds_kmh:
             _checks.positive("speeds_kmh", v)
-        for nm in ("draws", "seed", "road_seed"):
-            v = getattr(self, nm)
-            if isinstance(v, bool) or not isinstance(v, int) or v < (1 if nm == "draws" else 0):
-                raise ValueError(f"{nm}: must be a {'positive' if nm == 'draws' else 'non-negative'} integer, got {v!r}")
+        _checks.count("draws", self.draws, 1)
+        for nm in ("seed", "road_seed"):
+            _checks.count(nm, getattr(self, nm))
         if self.method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")
         if not isinstance(self.vehicle, HalfCar):

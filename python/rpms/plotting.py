@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import _checks
 from .units import KMH_PER_MPS
 
 
@@ -243,8 +244,7 @@ def plot_study_bands(summary, metric: str = "rms_error_mm", ax=None, *, label: s
 def top_terms(indices, index: str = "S1", top: int = 6) -> list[str]:
     """The ``top`` sensor-error terms with the largest ``index`` in any case,
     largest first."""
-    if isinstance(top, bool) or not isinstance(top, (int, np.integer)) or top < 1:
-        raise ValueError(f"top: expected a positive integer, got {top!r}")
+    _checks.count("top", top, 1)
     if index not in indices.columns:
         raise ValueError(f"index: no column {index!r} in the indices table")
     peak = indices.groupby("term", sort=False)[index].max()

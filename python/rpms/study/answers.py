@@ -10,6 +10,7 @@ import warnings
 import numpy as np
 import pandas as pd
 
+from .. import _checks
 from ..sensors import Sensors
 from .defaults import STUDY_SENSITIVITY_SAMPLES
 from .description import sobol_problem
@@ -149,8 +150,6 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-
-
 #: Bootstrap resamples behind the 95 % half-widths of the given-data
 #: indices. Borgonovo's delta costs a kernel density estimate per bin, term
 #: and resample, so the resamples, not the sample size, set the cost: 10 keep
@@ -173,8 +172,7 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
     (its half-widths already carry the small-sample uncertainty they note)."""
     if metric not in runs.columns:
         raise ValueError(f"metric: no column {metric!r} in the runs table")
-    if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) or max_samples < 50:
-        raise ValueError(f"max_samples: must be an integer of 50 or more, got {max_samples!r}")
+    _checks.count("max_samples", max_samples, 50)
     terms = [t for t in Sensors.drawn_terms() if len(runs) and np.ptp(runs[t].to_numpy()) > 0]
     if not terms:
         raise ValueError("runs: no sensor-error term varies between runs; nothing to attribute")

@@ -167,10 +167,8 @@ class Study:
         if self.sensors.gyro is not None:
             raise ValueError("sensors.gyro: the study engine does not apply pitch correction; "
                              "use rpms.simulate_measurement for gyro-corrected runs")
-        for nm in ("draws", "seed"):
-            v = getattr(self, nm)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < (1 if nm == "draws" else 0):
-                raise ValueError(f"{nm}: must be a {'positive' if nm == 'draws' else 'non-negative'} integer, got {v!r}")
+        _checks.count("draws", self.draws, 1)
+        _checks.count("seed", self.seed)
         _checks.positive("length", self.length)
         if self.method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")

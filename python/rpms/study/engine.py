@@ -226,13 +226,6 @@ def _dask_client(client):
     return client, False
 
 
-def _count(name: str, value, low: int) -> int:
-    """An integer of at least ``low`` (bools refused)."""
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name}: must be {'a positive' if low == 1 else 'a non-negative'} integer, got {value!r}")
-    return int(value)
-
-
 def run_study(
     study: Study,
     out=None,
@@ -272,9 +265,9 @@ def run_study(
     """
     from tqdm.auto import tqdm
 
-    threads = _count("threads", threads, 0)
-    chunk_size = None if chunk_size is None else _count("chunk_size", chunk_size, 1)
-    max_chunks = None if max_chunks is None else _count("max_chunks", max_chunks, 0)
+    threads = _checks.count("threads", threads, 0)
+    chunk_size = None if chunk_size is None else _checks.count("chunk_size", chunk_size, 1)
+    max_chunks = None if max_chunks is None else _checks.count("max_chunks", max_chunks, 0)
     check_size(study, memory_limit, out=out, chunk_size=chunk_size or storage.DEFAULT_CHUNK_SIZE)
     folder = None if out is None else storage.open_folder(out, study, chunk_size, new, RANDOM_STREAMS)
     size = folder.chunk_size if folder else (chunk_size or storage.DEFAULT_CHUNK_SIZE)
