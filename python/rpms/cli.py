@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import check_memory, memory_limit_bytes, positive
+from ._checks import check_memory, count, memory_limit_bytes, positive
 from .road import GENERATOR_BYTES_PER_SAMPLE, ISO_8608_GD_N0, Road
 from .simulation import METHODS, lift_off_message, run_memory_bytes, simulate
 from .vehicles import MODELS
@@ -212,8 +212,7 @@ def cmd_study(args) -> int:
     from .study.answers import physics_warnings
 
     study = _read_study(args.study)
-    if args.sensitivity_samples < 50:  # checked before the run, not after it
-        raise ValueError(f"sensitivity_samples: must be 50 or more, got {args.sensitivity_samples}")
+    count("sensitivity_samples", args.sensitivity_samples, 50)  # before the run, not after it
     out = Path(args.out)
     # rpms study reads the whole table back for its summary: count it.
     check_size(study, args.memory_limit, out=out, table_in_memory=True)
@@ -312,10 +311,9 @@ def _resampled(profile, dx: float | None):
     """The profile on a grid of ``dx`` m (linear interpolation), or as is."""
     if dx is None:
         return profile
-    from . import _checks
     from .measuring import Profile
 
-    step = _checks.positive("dx", dx)
+    step = positive("dx", dx)
     grid = np.arange(profile.distance[0], profile.distance[-1] + 1e-9 * step, step)
     if grid.size < 2:
         raise ValueError(f"dx: {step:g} m leaves {grid.size} sample of the {profile.length:g} m profile")
