@@ -162,6 +162,7 @@ def _study_sensitivity(study, result, args):
     skipped. A random plan's are estimated on a sample of each case's runs
     (``--sensitivity-samples``, see STUDY_SENSITIVITY_SAMPLES)."""
     from .study import sensitivity, sobol_indices
+    from .study.answers import SENSITIVITY_RESAMPLES
 
     metric = "rms_error_mm"
     if not args.sensitivity:
@@ -172,7 +173,7 @@ def _study_sensitivity(study, result, args):
         return None
     samples = args.sensitivity_samples
     try:
-        table, _ = result.answer("sensitivity.csv", f"delta:{metric}:{samples}",
+        table, _ = result.answer("sensitivity.csv", f"delta:{metric}:{samples}:{SENSITIVITY_RESAMPLES}",
                                  lambda: sensitivity(result.runs, metric, max_samples=samples,
                                                      progress=not args.no_progress))
     except ValueError as exc:  # e.g. every term fixed
