@@ -44,84 +44,181 @@ fn median(buf: &mut [f64]) -> f64 {
     0.5 * (lower + upper)
 }
 
-/// The successive differences `x[k + 1] - x[k]` of a window `x[lo..=hi]`
-/// of valid samples, kept sorted (`f64::total_cmp`) as the window slides:
-/// the next sample's window shares all but one or two of them, so its
-/// slope costs an insertion and a removal instead of a selection over the
-/// whole window (the detector's dearest step on a road).
-struct SortedDiffs {
-    sorted: Vec<f64>,
-    /// The window `sorted` holds, if any.
-    span: Option<(usize, usize)>,
+/// Lanes of the detector's vector path: one block of consecutive samples
+/// judged together (a 512-bit vector of f64).
+const LANES: usize = 8;
+type Block = [f64; LANES];
+
+/// The comparators `(a, b)`, `a < b`, of K. E. Batcher's odd-even merge
+/// sort ("Sorting networks and their applications", AFIPS SJCC 1968, pp.
+/// 307-314) on `m` values, keeping only those that decide the values ending
+/// at `ranks` (0-based): a selection network. Applying each in order as
+/// `(v[a], v[b]) = (min, max)` leaves at every rank in `ranks` the value a
+/// full sort puts there.
+///
+/// The network is built for the next power of two and the comparators
+/// reaching past `m` dropped: they would meet the padding (+infinity, at
+/// the top ranks), which they leave where it is. Going backwards, a
+/// comparator is kept when it writes a rank still needed, and then both
+/// its inputs are needed.
+pub(crate) fn selection_network(m: usize, ranks: &[usize]) -> Vec<(usize, usize)> {
+    let n = m.next_power_of_two();
+    let mut all = Vec::new();
+    let mut p = 1;
+    while p < n {
+        let mut k = p;
+        while k >= 1 {
+            let mut j = k % p;
+            while j + k < n {
+                for i in 0..k.min(n - j - k) {
+                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
+                        all.push((i + j, i + j + k));
+                    }
+                }
+                j += 2 * k;
+            }
+            k /= 2;
+        }
+        p *= 2;
+    }
+    let mut needed = vec![false; m];
+    ranks.iter().for_each(|&r| needed[r] = true);
+    let mut kept: Vec<(usize, usize)> = all
+        .into_iter()
+        .rev()
+        .filter(|&(a, b)| b < m && (needed[a] || needed[b]) && {
+            (needed[a], needed[b]) = (true, true);
+            true
+        })
+        .collect();
+    kept.reverse();
+    kept
 }
 
-impl SortedDiffs {
-    fn with_capacity(width: usize) -> Self {
-        SortedDiffs { sorted: Vec::with_capacity(width), span: None }
+/// The per-call state of the detector: its settings, the window's buffers
+/// and, for the vector path, the successive differences of the whole
+/// record and the median-selection network on a full window's differences.
+struct Detector<'a> {
+    x: &'a [f64],
+    valid: &'a [bool],
+    half: usize,
+    floor: f64,
+    threshold_per_mad: f64,
+    window: Vec<usize>,
+    buf: Vec<f64>,
+}
+
+impl Detector<'_> {
+    /// Whether the valid sample `i` is a spike, on the window of valid
+    /// samples within `i +- half` (the plain detector: every step done).
+    fn judge_one(&mut self, i: usize) -> bool {
+        let (x, n) = (self.x, self.x.len());
+        let lo = i.saturating_sub(self.half);
+        let hi = i.saturating_add(self.half).min(n - 1);
+        self.window.clear();
+        self.window.extend((lo..=hi).filter(|&k| self.valid[k]));
+        self.buf.clear();
+        self.buf.extend(self.window.windows(2).map(|p| (x[p[1]] - x[p[0]]) / (p[1] - p[0]) as f64));
+        let slope = if self.buf.is_empty() { 0.0 } else { median(&mut self.buf) };
+        self.buf.clear();
+        self.buf.extend(self.window.iter().map(|&k| x[k] - slope * (k as f64 - i as f64)));
+        self.judge_residuals(x[i])
     }
 
-    /// The median of the differences of `x[lo..=hi]` (`None` for a single
-    /// sample): the value [`median`] selects, from the window held if
-    /// `lo..=hi` is it moved by at most one sample at each end, else from
-    /// the window sorted afresh.
-    fn slide_to(&mut self, x: &[f64], lo: usize, hi: usize) -> Option<f64> {
-        let diff = |k: usize| x[k + 1] - x[k];
-        match self.span {
-            Some((a, b)) if (a..=a + 1).contains(&lo) && (b..=b + 1).contains(&hi) && lo <= b => {
-                // The differences are computed the same way each time, so
-                // the one leaving is in the list bit for bit.
-                let gone = (lo > a).then(|| diff(a).to_bits());
-                let held = |sorted: &[f64], bits: u64| {
-                    sorted.iter().position(|v| v.to_bits() == bits).expect("the leaving difference is held")
-                };
-                match (gone, hi > b) {
-                    (Some(bits), true) => {
-                        let at = held(&self.sorted, bits);
-                        self.replace(at, diff(b));
-                    }
-                    (Some(bits), false) => {
-                        let at = held(&self.sorted, bits);
-                        self.sorted.remove(at);
-                    }
-                    (None, true) => self.insert(diff(b)),
-                    (None, false) => {}
-                }
+    /// Hampel's test of `xi` on the residuals in `buf` (which hold `xi`'s
+    /// own): whether it lies further than `max(n_sigma 1.4826 MAD, floor)`
+    /// from their median.
+    fn judge_residuals(&mut self, xi: f64) -> bool {
+        // The residuals' median lies between their extremes, so when all
+        // lie within the floor of xi it passes without a selection.
+        if self.buf.iter().all(|r| (r - xi).abs() <= self.floor) {
+            return false;
+        }
+        let centre = median(&mut self.buf);
+        let deviation = (xi - centre).abs();
+        if deviation <= self.floor {
+            return false;
+        }
+        self.buf.iter_mut().for_each(|v| *v = (*v - centre).abs());
+        deviation > self.threshold_per_mad * median(&mut self.buf)
+    }
+
+    /// The samples `i0 .. i0 + LANES`, whose windows are whole and valid
+    /// (so the slope is the median of `2 half` differences, an even count:
+    /// the mean of ranks `half - 1` and `half`), side by side: their slopes
+    /// by the selection `network` on `sorted` (scratch), then the floor
+    /// test on every residual; a lane failing it is judged in full
+    /// ([`Detector::judge_residuals`]). Sets `flags` and returns how many.
+    #[inline(always)]
+    fn judge_block(&mut self, i0: usize, diffs: &[f64], network: &[(usize, usize)], sorted: &mut [Block], flags: &mut [bool]) -> usize {
+        let (x, h) = (self.x, self.half);
+        for (t, v) in sorted.iter_mut().enumerate() {
+            v.copy_from_slice(&diffs[i0 - h + t..i0 - h + t + LANES]);
+        }
+        for &(a, b) in network {
+            let (va, vb) = (sorted[a], sorted[b]);
+            sorted[a] = std::array::from_fn(|l| if vb[l] < va[l] { vb[l] } else { va[l] });
+            sorted[b] = std::array::from_fn(|l| if vb[l] < va[l] { va[l] } else { vb[l] });
+        }
+        let slope: Block = std::array::from_fn(|l| 0.5 * (sorted[h - 1][l] + sorted[h][l]));
+        let centre: &Block = x[i0..i0 + LANES].try_into().expect("a block of samples");
+        let mut inside = [true; LANES];
+        for k in i0 - h..=i0 + h {
+            let offset = k as f64 - i0 as f64;
+            let w: &Block = x[k..k + LANES].try_into().expect("a block of samples");
+            for l in 0..LANES {
+                // (k + l) - (i0 + l) is offset exactly, as the plain test's
+                // `k as f64 - i as f64` is.
+                let r = w[l] - slope[l] * offset;
+                inside[l] &= (r - centre[l]).abs() <= self.floor;
             }
-            _ => {
-                self.sorted.clear();
-                self.sorted.extend((lo..hi).map(diff));
-                self.sorted.sort_unstable_by(f64::total_cmp);
+        }
+        let mut found = 0;
+        for l in (0..LANES).filter(|&l| !inside[l]) {
+            let i = i0 + l;
+            self.buf.clear();
+            self.buf.extend((i - h..=i + h).map(|k| x[k] - slope[l] * (k as f64 - i as f64)));
+            if self.judge_residuals(x[i]) {
+                flags[i] = true;
+                found += 1;
             }
         }
-        self.span = Some((lo, hi));
-        let (k, odd) = (self.sorted.len() / 2, self.sorted.len() % 2 == 1);
-        match (self.sorted.get(k), odd) {
-            (None, _) => None,
-            (Some(&upper), true) => Some(upper),
-            // As median does: the largest below by f64::max (not simply the
-            // previous entry: it skips a NaN there).
-            (Some(&upper), false) => Some(0.5 * (self.sorted[..k].iter().copied().fold(f64::NEG_INFINITY, f64::max) + upper)),
-        }
+        found
     }
 
-    /// Puts `d` in place of the entry at `at`, moving it to its rank: the
-    /// entries between shift by one, with no allocation or copy of the rest.
-    fn replace(&mut self, mut at: usize, d: f64) {
-        let v = &mut self.sorted;
-        while at > 0 && v[at - 1].total_cmp(&d).is_gt() {
-            v[at] = v[at - 1];
-            at -= 1;
+    /// The whole record: blocks of `LANES` samples with whole, valid
+    /// windows through the vector path, every other valid sample one at a
+    /// time.
+    #[inline(always)]
+    fn run(&mut self, flags: &mut [bool]) -> usize {
+        let (n, h) = (self.x.len(), self.half);
+        // invalid_before[k]: invalid samples in x[..k].
+        let mut invalid_before = Vec::with_capacity(n + 1);
+        invalid_before.push(0u32);
+        for &ok in self.valid {
+            invalid_before.push(invalid_before[invalid_before.len() - 1] + u32::from(!ok));
         }
-        while at + 1 < v.len() && v[at + 1].total_cmp(&d).is_lt() {
-            v[at] = v[at + 1];
-            at += 1;
+        // A record shorter than a block's windows has no whole block.
+        let blocks = n >= 2 * h + LANES;
+        let diffs: Vec<f64> = if blocks { self.x.windows(2).map(|p| p[1] - p[0]).collect() } else { Vec::new() };
+        let network = if blocks { selection_network(2 * h, &[h - 1, h]) } else { Vec::new() };
+        let mut sorted = vec![[0.0; LANES]; if blocks { 2 * h } else { 0 }];
+        let block_is_whole =
+            |i: usize| blocks && i >= h && i + LANES - 1 + h < n && invalid_before[i + LANES + h] == invalid_before[i - h];
+        let (mut i, mut found) = (0, 0);
+        while i < n {
+            if block_is_whole(i) {
+                found += self.judge_block(i, &diffs, &network, &mut sorted, flags);
+                i += LANES;
+                continue;
+            }
+            if self.valid[i] && self.judge_one(i) {
+                flags[i] = true;
+                found += 1;
+            }
+            i += 1;
         }
-        v[at] = d;
-    }
-
-    fn insert(&mut self, d: f64) {
-        let at = self.sorted.partition_point(|v| v.total_cmp(&d).is_lt());
-        self.sorted.insert(at, d);
+        found
     }
 }
 
@@ -144,72 +241,52 @@ impl SortedDiffs {
 /// spoils only the two differences at its edges; on level data the test is
 /// Hampel's.
 ///
+/// How: most windows are whole and valid, so blocks of 8 consecutive
+/// samples are judged side by side, their slopes by a selection network
+/// ([`selection_network`]: the same order statistics as a sort, so the same
+/// bits) and the floor test on all residuals at once; only a sample failing
+/// that test pays for the medians. Compiled for the widest vectors the
+/// processor has (the same operations, so the same flags).
+///
 /// `x`, `valid` and `flags` have one entry per sample (a length mismatch is
 /// a caller's bug and panics; the chain checks its inputs first).
 pub fn hampel(x: &[f64], valid: &[bool], half_window: usize, n_sigma: f64, floor: f64, flags: &mut [bool]) -> usize {
     let n = x.len();
     assert!(valid.len() == n && flags.len() == n, "hampel: x, valid and flags need one entry per sample");
     flags.fill(false);
-    if n_sigma == 0.0 {
+    if n_sigma == 0.0 || n == 0 {
         return 0;
     }
-    let threshold_per_mad = n_sigma * MAD_TO_SD;
-    // Invalid samples in x[entered_lo..entered_hi], kept up to date as the
-    // window's ends advance, so a window without any takes the fast path
-    // over the slice itself.
-    let (mut entered_lo, mut entered_hi, mut invalid_inside) = (0, 0, 0usize);
     let width = half_window.saturating_mul(2).saturating_add(1).min(n);
-    let (mut window, mut buf) = (Vec::with_capacity(width), Vec::with_capacity(width));
-    let mut slopes = SortedDiffs::with_capacity(width);
-    let mut found = 0;
-    for i in (0..n).filter(|&i| valid[i]) {
-        let lo = i.saturating_sub(half_window);
-        let hi = i.saturating_add(half_window).min(n - 1);
-        for &ok in &valid[entered_hi..=hi] {
-            invalid_inside += usize::from(!ok);
+    let mut detector = Detector {
+        x,
+        valid,
+        half: half_window.min(n),
+        floor,
+        threshold_per_mad: n_sigma * MAD_TO_SD,
+        window: Vec::with_capacity(width),
+        buf: Vec::with_capacity(width),
+    };
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn avx512(d: &mut Detector, flags: &mut [bool]) -> usize {
+            d.run(flags)
         }
-        for &ok in &valid[entered_lo..lo] {
-            invalid_inside -= usize::from(!ok);
+        #[target_feature(enable = "avx2")]
+        fn avx2(d: &mut Detector, flags: &mut [bool]) -> usize {
+            d.run(flags)
         }
-        (entered_lo, entered_hi) = (lo, hi + 1);
-        buf.clear();
-        if invalid_inside == 0 {
-            let w = &x[lo..=hi];
-            let slope = slopes.slide_to(x, lo, hi).unwrap_or(0.0);
-            let residual = |(v, k): (&f64, usize)| v - slope * (k as f64 - i as f64);
-            // The test below, first without storing the residuals: on a road
-            // most samples pass it.
-            if w.iter().zip(lo..).map(residual).fold(true, |inside, r| inside & ((r - x[i]).abs() <= floor)) {
-                continue;
-            }
-            buf.extend(w.iter().zip(lo..).map(residual));
-        } else {
-            window.clear();
-            window.extend((lo..=hi).filter(|&k| valid[k]));
-            buf.extend(window.windows(2).map(|p| (x[p[1]] - x[p[0]]) / (p[1] - p[0]) as f64));
-            let slope = if buf.is_empty() { 0.0 } else { median(&mut buf) };
-            buf.clear();
-            buf.extend(window.iter().map(|&k| x[k] - slope * (k as f64 - i as f64)));
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            return unsafe { avx512(&mut detector, flags) };
         }
-        // The residuals hold x[i] itself and their median lies between their
-        // extremes, so when all lie within the floor of x[i] the sample
-        // passes without another selection: on a road most do.
-        if buf.iter().all(|r| (r - x[i]).abs() <= floor) {
-            continue;
-        }
-        let centre = median(&mut buf);
-        let deviation = (x[i] - centre).abs();
-        if deviation <= floor {
-            continue;
-        }
-        buf.iter_mut().for_each(|v| *v = (*v - centre).abs());
-        let mad = median(&mut buf);
-        if deviation > threshold_per_mad * mad {
-            flags[i] = true;
-            found += 1;
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { avx2(&mut detector, flags) };
         }
     }
-    found
+    detector.run(flags)
 }
 
 /// Fills every sample of `x` where `valid` is false, in sample index (the
@@ -283,5 +360,47 @@ mod tests {
         assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
         assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
         assert_eq!(median(&mut [7.0]), 7.0);
+    }
+
+    /// Applies `network` to `v` as the detector does.
+    fn apply(network: &[(usize, usize)], v: &mut [f64]) {
+        for &(a, b) in network {
+            if v[b] < v[a] {
+                v.swap(a, b);
+            }
+        }
+    }
+
+    #[test]
+    fn the_network_of_every_rank_sorts_and_a_selection_network_selects() {
+        // A fixed sequence of pseudo-random values with ties (a multiplicative
+        // congruential walk folded to 0..40).
+        let mut state = 12345u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 33) % 40) as f64 - 20.0
+        };
+        for m in 1..=33 {
+            let all: Vec<usize> = (0..m).collect();
+            let sorting = selection_network(m, &all);
+            let middle = if m % 2 == 0 { vec![m / 2 - 1, m / 2] } else { vec![m / 2] };
+            let selecting = selection_network(m, &middle);
+            assert!(selecting.len() <= sorting.len());
+            for _ in 0..200 {
+                let v: Vec<f64> = (0..m).map(|_| next()).collect();
+                let mut expected = v.clone();
+                expected.sort_by(f64::total_cmp);
+                let mut sorted = v.clone();
+                apply(&sorting, &mut sorted);
+                assert_eq!(sorted, expected, "{m} values");
+                let mut selected = v.clone();
+                apply(&selecting, &mut selected);
+                for &r in &middle {
+                    assert_eq!(selected[r], expected[r], "{m} values, rank {r}");
+                }
+            }
+        }
+        // Ten differences (the default window): fewer comparators than a sort.
+        assert!(selection_network(10, &[4, 5]).len() < selection_network(10, &(0..10).collect::<Vec<_>>()).len());
     }
 }
