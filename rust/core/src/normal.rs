@@ -221,7 +221,11 @@ mod wide {
         let t = tables();
         let m = Multiplier::new();
         let mut words = [[0u64; K]; BLOCK];
-        let mut slow_cases: Vec<(usize, usize, u8)> = Vec::new();
+        // The block's slow cases, (sample, first lane of the group, the
+        // group's fast mask), in sample order: at most one per sample and
+        // group.
+        let mut slow_cases = [(0u16, 0u8, 0u8); BLOCK * GROUPS];
+        let mut n_slow;
         let (three, sign_bits, layer) = (_mm512_set1_pd(3.0), _mm512_set1_epi64(0x4000_0000_0000_0000), _mm512_set1_epi64(0xff));
         for chunk in out.chunks_mut(BLOCK) {
             let mut s: [States; GROUPS] = std::array::from_fn(|q| load(rngs, 8 * (q % (K / 8))));
@@ -234,7 +238,7 @@ mod wide {
             for (q, sq) in s.iter().enumerate().take(K / 8) {
                 store(sq, rngs, 8 * q);
             }
-            slow_cases.clear();
+            n_slow = 0;
             for (j, (o, w)) in chunk.iter_mut().zip(&words).enumerate() {
                 for g in (0..K).step_by(8) {
                     // SAFETY: 8 u64 loaded from and 8 f64 stored to lanes
@@ -247,17 +251,21 @@ mod wide {
                         let x = _mm512_mul_pd(u, _mm512_i64gather_pd::<8>(i, t.x.as_ptr()));
                         let fast = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), _mm512_i64gather_pd::<8>(i, t.x.as_ptr().add(1)));
                         _mm512_storeu_pd(o.as_mut_ptr().add(g), _mm512_mul_pd(_mm512_loadu_pd(scale.as_ptr().add(g)), x));
-                        if fast != 0xff {
-                            slow_cases.push((j, g, fast));
-                        }
+                        // Written always, kept when a lane is slow: a
+                        // branch here would be mispredicted for one group
+                        // in nine.
+                        slow_cases[n_slow] = (j as u16, g as u8, fast);
+                        n_slow += usize::from(fast != 0xff);
                     }
                 }
             }
             // After the block's words, as each generator alone draws them
             // (a lane's cases in sample order).
-            for &(j, g, fast) in &slow_cases {
-                for i in (0..8).filter(|i| fast >> i & 1 == 0) {
-                    let l = g + i;
+            for &(j, g, fast) in &slow_cases[..n_slow] {
+                let (j, mut slow_lanes) = (usize::from(j), !fast);
+                while slow_lanes != 0 {
+                    let l = usize::from(g) + slow_lanes.trailing_zeros() as usize;
+                    slow_lanes &= slow_lanes - 1;
                     let (layer, u, x) = layer_point(t, words[j][l]);
                     chunk[j][l] = scale[l] * slow(&mut rngs[l], t, layer, u, x);
                 }
