@@ -97,18 +97,31 @@ impl Sos {
     ) -> Vec<[Lanes<K>; 2]> {
         // A fixed section count keeps the states in registers instead of
         // memory, off the recurrence's critical path.
-        match self.sections.len() {
-            1 => self.filter_fixed::<K, 1>(x, zi),
-            2 => self.filter_fixed::<K, 2>(x, zi),
-            3 => self.filter_fixed::<K, 3>(x, zi),
-            4 => self.filter_fixed::<K, 4>(x, zi),
+        match (self.sections.len(), self.is_butterworth_shaped()) {
+            (1, false) => self.filter_fixed::<K, 1, false>(x, zi),
+            (2, false) => self.filter_fixed::<K, 2, false>(x, zi),
+            (3, false) => self.filter_fixed::<K, 3, false>(x, zi),
+            (4, false) => self.filter_fixed::<K, 4, false>(x, zi),
+            (1, true) => self.filter_fixed::<K, 1, true>(x, zi),
+            (2, true) => self.filter_fixed::<K, 2, true>(x, zi),
+            (3, true) => self.filter_fixed::<K, 3, true>(x, zi),
+            (4, true) => self.filter_fixed::<K, 4, true>(x, zi),
             _ => self.filter_any(x, zi),
         }
     }
 
+    /// Whether every section's numerator is symmetric (`b2` is `b0`, bit for
+    /// bit) and every section after the first has `b0 = 1`: the shape of a
+    /// Butterworth low- or high-pass from scipy's `butter(..., output="sos")`
+    /// (the gain in the first section), for which [`biquad_symmetric`]
+    /// saves a multiply per section and sample, or two.
+    fn is_butterworth_shaped(&self) -> bool {
+        self.sections.iter().all(|s| s[2].to_bits() == s[0].to_bits()) && self.sections[1..].iter().all(|s| s[0] == 1.0)
+    }
+
     #[inline(always)]
     #[allow(clippy::needless_range_loop)] // lane loops over fixed K vectorise best
-    fn filter_fixed<'a, const K: usize, const NS: usize>(
+    fn filter_fixed<'a, const K: usize, const NS: usize, const BUTTERWORTH: bool>(
         &self,
         x: impl Iterator<Item = &'a mut Lanes<K>>,
         zi: Option<&[[Lanes<K>; 2]]>,
@@ -117,8 +130,12 @@ impl Sos {
         let mut state: [[Lanes<K>; 2]; NS] = std::array::from_fn(|s| zi.map_or([[0.0; K]; 2], |z| z[s]));
         for v in x {
             let mut u = *v;
-            for (&[b0, b1, b2, _, a1, a2], z) in coef.iter().zip(state.iter_mut()) {
-                biquad(b0, b1, b2, a1, a2, z, &mut u);
+            for (s, (&[b0, b1, b2, _, a1, a2], z)) in coef.iter().zip(state.iter_mut()).enumerate() {
+                match (BUTTERWORTH, s) {
+                    (false, _) => biquad(b0, b1, b2, a1, a2, z, &mut u),
+                    (true, 0) => biquad_symmetric::<K, false>(b0, b1, a1, a2, z, &mut u),
+                    (true, _) => biquad_symmetric::<K, true>(b0, b1, a1, a2, z, &mut u),
+                }
             }
             *v = u;
         }
@@ -221,6 +238,21 @@ fn biquad<const K: usize>(b0: f64, b1: f64, b2: f64, a1: f64, a2: f64, z: &mut [
         let y = b0 * u[l] + z[0][l];
         z[0][l] = b1 * u[l] - a1 * y + z[1][l];
         z[1][l] = b2 * u[l] - a2 * y;
+        u[l] = y;
+    }
+}
+
+/// [`biquad`] for a section whose `b2` is `b0` (and, with `UNIT_B0`, `b0`
+/// is 1): `b0 u` is made once for both places, and `1 * u` is `u` exactly,
+/// so the result is bitwise [`biquad`]'s.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn biquad_symmetric<const K: usize, const UNIT_B0: bool>(b0: f64, b1: f64, a1: f64, a2: f64, z: &mut [Lanes<K>; 2], u: &mut Lanes<K>) {
+    for l in 0..K {
+        let t = if UNIT_B0 { u[l] } else { b0 * u[l] };
+        let y = t + z[0][l];
+        z[0][l] = b1 * u[l] - a1 * y + z[1][l];
+        z[1][l] = t - a2 * y;
         u[l] = y;
     }
 }

@@ -509,7 +509,7 @@ fn read_sample<const K: usize, const QUANTISED: bool, const ACC_NOISE: bool, con
         a[l] = if CORRECTED { (v - gains.acc_offset[l]) * gains.acc_correction[l] } else { v } - c.gravity;
         let w = gains.laser[l] * h + if LASER_NOISE { laser_noise[k][l] } else { 0.0 };
         oor[l] += if w < c.lmin || w > c.lmax { 1.0 } else { 0.0 };
-        let w = w.max(c.lmin).min(c.lmax);
+        let w = clamp_range(w, c.lmin, c.lmax);
         let w = if QUANTISED { quantise(w, c.lres) } else { w };
         r[l] = if CORRECTED { (w - gains.laser_offset[l]) * gains.laser_correction[l] } else { w };
     }
@@ -526,6 +526,20 @@ fn saturate(v: f64, fs: f64) -> f64 {
         v
     } else {
         fs
+    }
+}
+
+/// `w.max(lo).min(hi)` for `lo <= hi`, as two selects without `f64::max`'s
+/// NaN fix-ups (a NaN gives `lo` either way): bitwise the same for every
+/// `w` but a zero against a bound of the other zero's sign, where `f64::max`
+/// may return either.
+#[inline(always)]
+fn clamp_range(w: f64, lo: f64, hi: f64) -> f64 {
+    let w = if w > lo { w } else { lo };
+    if w < hi {
+        w
+    } else {
+        hi
     }
 }
 
@@ -670,6 +684,16 @@ mod tests {
         for fs in [19.6133, 1e-300, 1.0, f64::INFINITY] {
             for v in specials.iter().chain(&[fs, -fs, fs * (1.0 + 1e-16), -fs * (1.0 - 1e-16)]) {
                 assert_eq!(saturate(*v, fs).to_bits(), v.max(-fs).min(fs).to_bits(), "v {v}, fs {fs}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_laser_range_clamp_is_bitwise_max_then_min() {
+        let specials = [0.1, 0.3, 0.45, 1e-300, -1e-300, 1.0, -1.0, 1e300, f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 5e-324];
+        for (lo, hi) in [(0.1, 0.45), (1e-300, 1.0), (0.2, 0.2), (f64::NEG_INFINITY, f64::INFINITY), (-1.0, 5e-324)] {
+            for w in specials.iter().chain(&[lo, hi, lo * (1.0 + 1e-16), hi * (1.0 - 1e-16)]) {
+                assert_eq!(clamp_range(*w, lo, hi).to_bits(), w.max(lo).min(hi).to_bits(), "w {w}, range {lo}..{hi}");
             }
         }
     }
