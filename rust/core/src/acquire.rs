@@ -760,12 +760,12 @@ impl Acquisition {
         sc.bins.resize(slots, [0.0; 7]);
         let (a, t) = (&sc.acc[..na], &self.acc.time[..na]);
         let (r, ok) = (&sc.laser[..nl], &sc.valid[..nl]);
-        let sq = |m: usize| ok[m] * (r[m] - las.standoff) * (r[m] - las.standoff);
+        let (acc, laser) = (AccSums { a, t }, LaserSums { r, ok, standoff: las.standoff });
         if self.same_clock {
-            bin(&sc.acc_ids, &mut sc.bins, |j| [a[j], 1.0, t[j], ok[j] * r[j], ok[j], 1.0, sq(j)]);
+            bin(&sc.acc_ids, &mut sc.bins, BothSums(acc, laser));
         } else {
-            bin(&sc.acc_ids, &mut sc.bins, |j| [a[j], 1.0, t[j], 0.0, 0.0, 0.0, 0.0]);
-            bin(&sc.laser_ids, &mut sc.bins, |m| [0.0, 0.0, 0.0, ok[m] * r[m], ok[m], 1.0, sq(m)]);
+            bin(&sc.acc_ids, &mut sc.bins, acc);
+            bin(&sc.laser_ids, &mut sc.bins, laser);
         }
         let valid_total: f64 = sc.valid.iter().sum();
         self.finish(sc, out, las.standoff)?;
@@ -913,11 +913,60 @@ fn slot(s: f64, dx: f64, slots: usize) -> u32 {
     unsafe { k.to_int_unchecked::<i32>() as u32 }
 }
 
-/// Adds `value(j)` of each sample `j` into its slot `ids[j]`. Runs of
+/// What one sample adds to its slot's sums: accelerometer (sum, count,
+/// time sum), laser (valid sum, valid count, count, valid sum of squares
+/// about the standoff).
+trait SlotSums {
+    fn value(&self, j: usize) -> [f64; 7];
+}
+
+/// The accelerometer's readings `a` at times `t`.
+struct AccSums<'a> {
+    a: &'a [f64],
+    t: &'a [f64],
+}
+
+/// The laser's readings `r`, valid where `ok` is 1.
+struct LaserSums<'a> {
+    r: &'a [f64],
+    ok: &'a [f64],
+    standoff: f64,
+}
+
+/// Both sensors on one clock.
+struct BothSums<'a>(AccSums<'a>, LaserSums<'a>);
+
+// The sums are methods, not closures, so that they are always inlined into
+// the binning loop: as a closure the compiler called them, and every
+// sample's sums went through memory.
+impl SlotSums for AccSums<'_> {
+    #[inline(always)]
+    fn value(&self, j: usize) -> [f64; 7] {
+        [self.a[j], 1.0, self.t[j], 0.0, 0.0, 0.0, 0.0]
+    }
+}
+
+impl SlotSums for LaserSums<'_> {
+    #[inline(always)]
+    fn value(&self, m: usize) -> [f64; 7] {
+        let (r, ok) = (self.r[m], self.ok[m]);
+        [0.0, 0.0, 0.0, ok * r, ok, 1.0, ok * (r - self.standoff) * (r - self.standoff)]
+    }
+}
+
+impl SlotSums for BothSums<'_> {
+    #[inline(always)]
+    fn value(&self, j: usize) -> [f64; 7] {
+        let (a, l) = (self.0.value(j), self.1.value(j));
+        [a[0], a[1], a[2], l[3], l[4], l[5], l[6]]
+    }
+}
+
+/// Adds the sums of each sample `j` into its slot `ids[j]`. Runs of
 /// samples in one slot (reported distance rarely steps back, so a slot is
 /// usually one run) are summed in registers and added once.
 #[inline(always)]
-fn bin(ids: &[u32], bins: &mut [[f64; 7]], value: impl Fn(usize) -> [f64; 7]) {
+fn bin(ids: &[u32], bins: &mut [[f64; 7]], sums: impl SlotSums) {
     let Some(&first) = ids.first() else { return };
     let (mut current, mut run) = (first, [0.0; 7]);
     for (j, &k) in ids.iter().enumerate() {
@@ -926,7 +975,7 @@ fn bin(ids: &[u32], bins: &mut [[f64; 7]], value: impl Fn(usize) -> [f64; 7]) {
             (0..7).for_each(|c| b[c] += run[c]);
             (current, run) = (k, [0.0; 7]);
         }
-        let v = value(j);
+        let v = sums.value(j);
         (0..7).for_each(|c| run[c] += v[c]);
     }
     let b = &mut bins[current as usize];
