@@ -73,7 +73,7 @@ use rand_pcg::Pcg64Mcg;
 use crate::error::{check_positive, invalid, Error, Result};
 use crate::filter::Sos;
 use crate::measure::check_truth;
-use crate::normal::for_each_standard_normal;
+use crate::normal::{fill_standard_normals, for_each_standard_normal};
 use crate::sensors::{
     first_order_lag, noise_rng, run_rng, Accelerometer, Corrections, Intervals, Laser, RawReadings, SensorSpec, SensorTruth, Sensors,
 };
@@ -1010,7 +1010,7 @@ fn term_rng(rng: &ChaCha8Rng, base: u128, slot: u128) -> Pcg64Mcg {
 /// kernel's draws.
 fn white_noise(sd: f64, rng: &mut ChaCha8Rng, out: &mut [f64]) {
     if sd > 0.0 {
-        for_each_standard_normal(&mut noise_rng(rng), out.len(), |k, w| out[k] = sd * w);
+        fill_standard_normals(&mut noise_rng(rng), sd, out);
     } else {
         out.fill(0.0);
     }

@@ -70,6 +70,21 @@ pub(crate) fn for_each_standard_normal<R: Rng>(rng: &mut R, n: usize, mut put: i
     }
 }
 
+/// `out[k] = scale * w_k`, `w_k` the deviates [`for_each_standard_normal`]
+/// gives for `rng`, bit for bit, and `rng` left where it leaves it. With
+/// AVX-512 the generator's words are made sixteen at a time: word `k` of a
+/// PCG is the output of its state times `M^(k+1)` (`M` its multiplier, mod
+/// 2^128, exact), so sixteen states `M^1 .. M^16` ahead, each stepped by
+/// `M^16`, give the words in order.
+pub(crate) fn fill_standard_normals(rng: &mut Pcg64Mcg, scale: f64, out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512dq") {
+        // SAFETY: the processor has AVX-512F and DQ, checked just above.
+        return unsafe { wide::fill_standard_normals(rng, scale, out) };
+    }
+    for_each_standard_normal(rng, out.len(), |k, w| out[k] = scale * w);
+}
+
 /// `out[k][l] = scale[l] * w`, `w` deviate `k` of generator `l`: what
 /// [`for_each_standard_normal`] gives for each generator, the `K` of them in
 /// lock-step.
@@ -122,7 +137,7 @@ mod wide {
     use rand::Rng;
     use rand_pcg::Pcg64Mcg;
 
-    use super::{layer_point, slow, tables, BLOCK};
+    use super::{for_each_standard_normal, layer_point, slow, tables, BLOCK};
 
     /// Eight 128-bit states, low and high words.
     struct States {
@@ -139,13 +154,22 @@ mod wide {
         lo1: __m512i,
     }
 
+    /// The PCG's multiplier: its state after one step from 1.
+    fn pcg_multiplier() -> u128 {
+        let mut g = Pcg64Mcg::new(1);
+        g.next_u64();
+        g.state()
+    }
+
     impl Multiplier {
         #[target_feature(enable = "avx512f")]
         fn new() -> Self {
-            // The state after one step from 1 is the multiplier itself.
-            let mut g = Pcg64Mcg::new(1);
-            g.next_u64();
-            let m = g.state();
+            Self::of(pcg_multiplier())
+        }
+
+        /// Multiplying by `m` instead (a power of the PCG's multiplier).
+        #[target_feature(enable = "avx512f")]
+        fn of(m: u128) -> Self {
             let (lo, hi) = (m as u64, (m >> 64) as u64);
             Multiplier {
                 lo: _mm512_set1_epi64(lo as i64),
@@ -182,31 +206,50 @@ mod wide {
             _mm512_add_epi64(_mm512_mullo_epi64(s.lo, m.hi), _mm512_mullo_epi64(s.hi, m.lo)),
         );
         *s = States { lo, hi };
-        // xsl rr: (hi ^ lo) rotated right by the top 6 bits of the state.
-        _mm512_rorv_epi64(_mm512_xor_si512(hi, lo), _mm512_srli_epi64::<58>(hi))
+        output(s)
     }
 
-    /// Lanes `g..g + 8` of `rngs` into and out of vectors.
+    /// The PCG's output of each state (`xsl rr`): (hi ^ lo) rotated right
+    /// by the top 6 bits of the state.
+    #[inline]
     #[target_feature(enable = "avx512f")]
-    fn load(rngs: &[Pcg64Mcg], g: usize) -> States {
-        let st: [u128; 8] = std::array::from_fn(|i| rngs[g + i].state());
-        let lo: [u64; 8] = st.map(|v| v as u64);
-        let hi: [u64; 8] = st.map(|v| (v >> 64) as u64);
+    fn output(s: &States) -> __m512i {
+        _mm512_rorv_epi64(_mm512_xor_si512(s.hi, s.lo), _mm512_srli_epi64::<58>(s.hi))
+    }
+
+    /// Eight 128-bit states into vectors.
+    #[target_feature(enable = "avx512f")]
+    fn from_states(st: &[u128]) -> States {
+        let lo: [u64; 8] = std::array::from_fn(|i| st[i] as u64);
+        let hi: [u64; 8] = std::array::from_fn(|i| (st[i] >> 64) as u64);
         // SAFETY: 8 u64 each, unaligned loads.
         unsafe { States { lo: _mm512_loadu_si512(lo.as_ptr().cast()), hi: _mm512_loadu_si512(hi.as_ptr().cast()) } }
     }
 
+    /// The state in lane `i` of `s`.
     #[target_feature(enable = "avx512f")]
-    fn store(s: &States, rngs: &mut [Pcg64Mcg], g: usize) {
+    fn state_of(s: &States, i: usize) -> u128 {
         let (mut lo, mut hi) = ([0u64; 8], [0u64; 8]);
         // SAFETY: 8 u64 each, unaligned stores.
         unsafe {
             _mm512_storeu_si512(lo.as_mut_ptr().cast(), s.lo);
             _mm512_storeu_si512(hi.as_mut_ptr().cast(), s.hi);
         }
+        (u128::from(hi[i]) << 64) | u128::from(lo[i])
+    }
+
+    /// Lanes `g..g + 8` of `rngs` into and out of vectors.
+    #[target_feature(enable = "avx512f")]
+    fn load(rngs: &[Pcg64Mcg], g: usize) -> States {
+        let st: [u128; 8] = std::array::from_fn(|i| rngs[g + i].state());
+        from_states(&st)
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn store(s: &States, rngs: &mut [Pcg64Mcg], g: usize) {
         for i in 0..8 {
             // An MCG's state is always odd, so `new` (which sets bit 0) restores it.
-            rngs[g + i] = Pcg64Mcg::new((u128::from(hi[i]) << 64) | u128::from(lo[i]));
+            rngs[g + i] = Pcg64Mcg::new(state_of(s, i));
         }
     }
 
@@ -272,6 +315,73 @@ mod wide {
             }
         }
     }
+
+    /// Words of one generator made at once: two vectors of eight states.
+    const AHEAD: usize = 16;
+
+    /// See [`super::fill_standard_normals`].
+    #[target_feature(enable = "avx512f,avx512dq")]
+    pub(super) fn fill_standard_normals(rng: &mut Pcg64Mcg, scale: f64, out: &mut [f64]) {
+        let t = tables();
+        let m = pcg_multiplier();
+        // powers[l] = M^(l + 1).
+        let mut powers = [m; AHEAD];
+        for l in 1..AHEAD {
+            powers[l] = powers[l - 1].wrapping_mul(m);
+        }
+        let jump = Multiplier::of(powers[AHEAD - 1]);
+        let mut words = [0u64; BLOCK];
+        let mut slow_cases = [(0u8, 0u8); BLOCK / 8];
+        let (three, sign_bits, layer) = (_mm512_set1_pd(3.0), _mm512_set1_epi64(0x4000_0000_0000_0000), _mm512_set1_epi64(0xff));
+        let full = out.len() - out.len() % BLOCK;
+        let (blocks, rest) = out.split_at_mut(full);
+        for chunk in blocks.chunks_exact_mut(BLOCK) {
+            // Word 16 r + 8 q + i of the block from lane i of vector q: its
+            // state is the generator's times M^(8 q + i + 1 + 16 r).
+            let s0 = rng.state();
+            let ahead: [u128; AHEAD] = std::array::from_fn(|l| s0.wrapping_mul(powers[l]));
+            let mut s = [from_states(&ahead[..8]), from_states(&ahead[8..])];
+            for (r, row) in words.chunks_exact_mut(AHEAD).enumerate() {
+                for (q, sq) in s.iter_mut().enumerate() {
+                    let bits = if r == 0 { output(sq) } else { step(sq, &jump) };
+                    // SAFETY: 8 u64 into row[8 q..8 q + 8], unaligned store.
+                    unsafe { _mm512_storeu_si512(row.as_mut_ptr().add(8 * q).cast(), bits) };
+                }
+            }
+            // The last word's state: the generator's after the block.
+            *rng = Pcg64Mcg::new(state_of(&s[1], 7));
+            let mut n_slow = 0;
+            for (v, (o, w)) in chunk.chunks_exact_mut(8).zip(words.chunks_exact(8)).enumerate() {
+                // SAFETY: 8 u64 loaded from w and 8 f64 stored to o; gather
+                // indices are 0..=255 (and 1..=256 for the next edge) of the
+                // 257 edges.
+                unsafe {
+                    let bits = _mm512_loadu_si512(w.as_ptr().cast());
+                    let i = _mm512_and_si512(bits, layer);
+                    let u = _mm512_sub_pd(_mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(bits), sign_bits)), three);
+                    let x = _mm512_mul_pd(u, _mm512_i64gather_pd::<8>(i, t.x.as_ptr()));
+                    let fast = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), _mm512_i64gather_pd::<8>(i, t.x.as_ptr().add(1)));
+                    _mm512_storeu_pd(o.as_mut_ptr(), _mm512_mul_pd(_mm512_set1_pd(scale), x));
+                    slow_cases[n_slow] = (v as u8, fast);
+                    n_slow += usize::from(fast != 0xff);
+                }
+            }
+            // After the block's words, in sample order, as the generator
+            // alone draws them.
+            for &(v, fast) in &slow_cases[..n_slow] {
+                let mut slow_lanes = !fast;
+                while slow_lanes != 0 {
+                    let k = 8 * usize::from(v) + slow_lanes.trailing_zeros() as usize;
+                    slow_lanes &= slow_lanes - 1;
+                    let (layer, u, x) = layer_point(t, words[k]);
+                    chunk[k] = scale * slow(rng, t, layer, u, x);
+                }
+            }
+        }
+        // The last, partial block as the generator alone draws it.
+        for_each_standard_normal(rng, rest.len(), |k, w| rest[k] = scale * w);
+    }
+
 }
 
 /// The layer (low 8 bits), a uniform on [-1, 1) (high 52 bits as a
@@ -406,6 +516,21 @@ mod tests {
         check_lanes::<5>();
         check_lanes::<8>();
         check_lanes::<16>();
+    }
+
+    #[test]
+    fn one_generator_filled_at_once_is_bitwise_its_deviates_one_by_one() {
+        for n in [0, 1, 15, 255, 256, 257, 1000, 3 * BLOCK + 77, 20 * BLOCK] {
+            for seed in [1u128, u128::MAX, 0x9e37_79b9_7f4a_7c15_f39c_c060_5ced_c834] {
+                let (mut filled, mut alone) = (Pcg64Mcg::new(seed), Pcg64Mcg::new(seed));
+                let mut v = vec![f64::NAN; n];
+                fill_standard_normals(&mut filled, 0.25, &mut v);
+                let mut w = vec![f64::NAN; n];
+                for_each_standard_normal(&mut alone, n, |k, x| w[k] = 0.25 * x);
+                assert!(v.iter().zip(&w).all(|(a, b)| a.to_bits() == b.to_bits()), "{n} deviates, seed {seed}");
+                assert_eq!(filled.next_u64(), alone.next_u64(), "{n} deviates, seed {seed}: the generator is left where it would be");
+            }
+        }
     }
 
     #[test]

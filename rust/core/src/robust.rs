@@ -95,6 +95,88 @@ pub(crate) fn selection_network(m: usize, ranks: &[usize]) -> Vec<(usize, usize)
     kept
 }
 
+/// Comparators a network on at most 16 values can have (Batcher's on 16
+/// has 63).
+const MAX_COMPARATORS: usize = 64;
+
+/// [`selection_network`] of the two middle ranks of `M <= 16` values (an
+/// even count: a whole window's differences), made at compile time: `.1`
+/// comparators at the front of `.0`. A loop over a constant network
+/// unrolls, and the window's differences stay in registers.
+const fn median_network<const M: usize>() -> ([(usize, usize); MAX_COMPARATORS], usize) {
+    assert!(M >= 2 && M <= 16 && M.is_multiple_of(2));
+    let n = M.next_power_of_two();
+    let mut all = [(0usize, 0usize); MAX_COMPARATORS];
+    let mut count = 0;
+    let mut p = 1;
+    while p < n {
+        let mut k = p;
+        while k >= 1 {
+            let mut j = k % p;
+            while j + k < n {
+                let mut i = 0;
+                while i < k && i < n - j - k {
+                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
+                        all[count] = (i + j, i + j + k);
+                        count += 1;
+                    }
+                    i += 1;
+                }
+                j += 2 * k;
+            }
+            k /= 2;
+        }
+        p *= 2;
+    }
+    let mut needed = [false; 16];
+    needed[M / 2 - 1] = true;
+    needed[M / 2] = true;
+    let mut kept = [(0usize, 0usize); MAX_COMPARATORS];
+    let mut kept_count = 0;
+    let mut c = count;
+    while c > 0 {
+        c -= 1;
+        let (a, b) = all[c];
+        if b < M && (needed[a] || needed[b]) {
+            needed[a] = true;
+            needed[b] = true;
+            kept[kept_count] = (a, b);
+            kept_count += 1;
+        }
+    }
+    // Back into forward order.
+    let mut i = 0;
+    while i < kept_count / 2 {
+        let tmp = kept[i];
+        kept[i] = kept[kept_count - 1 - i];
+        kept[kept_count - 1 - i] = tmp;
+        i += 1;
+    }
+    (kept, kept_count)
+}
+
+/// The slopes of a block's lanes: the median of each lane's `M`
+/// differences, `sorted` holding them rank by rank (reordered).
+#[inline(always)]
+fn block_slopes<const M: usize>(sorted: &mut [Block; M]) -> Block {
+    let (network, count) = const { median_network::<M>() };
+    // Unrolled by hand (each step's indices are then constants, so the
+    // compiler keeps `sorted` in registers; as a loop it did not).
+    macro_rules! unrolled {
+        ($($c:literal)*) => {$(
+            if $c < count {
+                let (a, b) = network[$c];
+                let (va, vb) = (sorted[a], sorted[b]);
+                sorted[a] = std::array::from_fn(|l| if vb[l] < va[l] { vb[l] } else { va[l] });
+                sorted[b] = std::array::from_fn(|l| if vb[l] < va[l] { va[l] } else { vb[l] });
+            }
+        )*};
+    }
+    unrolled!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31
+              32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63);
+    std::array::from_fn(|l| 0.5 * (sorted[M / 2 - 1][l] + sorted[M / 2][l]))
+}
+
 /// The per-call state of the detector: its settings, the window's buffers
 /// and, for the vector path, the successive differences of the whole
 /// record and the median-selection network on a full window's differences.
@@ -152,15 +234,28 @@ impl Detector<'_> {
     #[inline(always)]
     fn judge_block(&mut self, i0: usize, diffs: &[f64], network: &[(usize, usize)], sorted: &mut [Block], flags: &mut [bool]) -> usize {
         let (x, h) = (self.x, self.half);
-        for (t, v) in sorted.iter_mut().enumerate() {
-            v.copy_from_slice(&diffs[i0 - h + t..i0 - h + t + LANES]);
+        let lane_diffs = |t: usize| -> Block { diffs[i0 - h + t..i0 - h + t + LANES].try_into().expect("a block of differences") };
+        // Half windows up to 8 by a network fixed at compile time, wider
+        // ones by the same network made at run time.
+        macro_rules! fixed {
+            ($($half:literal),*) => {
+                match h {
+                    $($half => block_slopes::<{ 2 * $half }>(&mut std::array::from_fn(lane_diffs)),)*
+                    _ => {
+                        for (t, v) in sorted.iter_mut().enumerate() {
+                            *v = lane_diffs(t);
+                        }
+                        for &(a, b) in network {
+                            let (va, vb) = (sorted[a], sorted[b]);
+                            sorted[a] = std::array::from_fn(|l| if vb[l] < va[l] { vb[l] } else { va[l] });
+                            sorted[b] = std::array::from_fn(|l| if vb[l] < va[l] { va[l] } else { vb[l] });
+                        }
+                        std::array::from_fn(|l| 0.5 * (sorted[h - 1][l] + sorted[h][l]))
+                    }
+                }
+            };
         }
-        for &(a, b) in network {
-            let (va, vb) = (sorted[a], sorted[b]);
-            sorted[a] = std::array::from_fn(|l| if vb[l] < va[l] { vb[l] } else { va[l] });
-            sorted[b] = std::array::from_fn(|l| if vb[l] < va[l] { va[l] } else { vb[l] });
-        }
-        let slope: Block = std::array::from_fn(|l| 0.5 * (sorted[h - 1][l] + sorted[h][l]));
+        let slope: Block = fixed!(1, 2, 3, 4, 5, 6, 7, 8);
         let centre: &Block = x[i0..i0 + LANES].try_into().expect("a block of samples");
         let mut inside = [true; LANES];
         for k in i0 - h..=i0 + h {
@@ -201,8 +296,10 @@ impl Detector<'_> {
         // A record shorter than a block's windows has no whole block.
         let blocks = n >= 2 * h + LANES;
         let diffs: Vec<f64> = if blocks { self.x.windows(2).map(|p| p[1] - p[0]).collect() } else { Vec::new() };
-        let network = if blocks { selection_network(2 * h, &[h - 1, h]) } else { Vec::new() };
-        let mut sorted = vec![[0.0; LANES]; if blocks { 2 * h } else { 0 }];
+        // Wider windows than judge_block's fixed networks take this one.
+        let wide = blocks && h > 8;
+        let network = if wide { selection_network(2 * h, &[h - 1, h]) } else { Vec::new() };
+        let mut sorted = vec![[0.0; LANES]; if wide { 2 * h } else { 0 }];
         let block_is_whole =
             |i: usize| blocks && i >= h && i + LANES - 1 + h < n && invalid_before[i + LANES + h] == invalid_before[i - h];
         let (mut i, mut found) = (0, 0);
@@ -400,6 +497,19 @@ mod tests {
                 }
             }
         }
+        // The compile-time networks are the run-time ones.
+        fn same<const M: usize>() {
+            let (network, count) = median_network::<M>();
+            assert_eq!(&network[..count], &selection_network(M, &[M / 2 - 1, M / 2])[..], "{M} values");
+        }
+        same::<2>();
+        same::<4>();
+        same::<6>();
+        same::<8>();
+        same::<10>();
+        same::<12>();
+        same::<14>();
+        same::<16>();
         // Ten differences (the default window): fewer comparators than a sort.
         assert!(selection_network(10, &[4, 5]).len() < selection_network(10, &(0..10).collect::<Vec<_>>()).len());
     }

@@ -14,7 +14,7 @@ use rand_pcg::Pcg64Mcg;
 
 use crate::error::{check_positive, invalid, Result};
 use crate::model::GRAVITY;
-use crate::normal::for_each_standard_normal;
+use crate::normal::{fill_standard_normals, for_each_standard_normal};
 
 /// The generator of run `run` of a study seeded with `seed`: ChaCha8 keyed by
 /// the seed, on the stream numbered by the run.
@@ -890,7 +890,7 @@ pub(crate) fn noise_rng(rng: &mut ChaCha8Rng) -> Pcg64Mcg {
 /// of the other untouched).
 fn noise_into(sd: f64, rng: &mut ChaCha8Rng, out: &mut [f64]) {
     if sd > 0.0 {
-        for_each_standard_normal(&mut noise_rng(rng), out.len(), |k, w| out[k] = sd * w);
+        fill_standard_normals(&mut noise_rng(rng), sd, out);
     } else {
         out.fill(0.0);
     }
