@@ -1007,7 +1007,9 @@ pub(crate) fn first_order_lag(f: &[f64], time: &[f64], bandwidth_hz: f64) -> Vec
 /// one sample per slot, exactly as [`read_signals`] draws it (nothing drawn
 /// when `sd` is 0).
 pub(crate) fn fill_noise<const K: usize>(sd: f64, rng: &mut ChaCha8Rng, buf: &mut [[f64; K]], lane: usize) {
-    if sd > 0.0 {
+    if sd > 0.0 && K == 1 {
+        fill_standard_normals(&mut noise_rng(rng), sd, buf.as_flattened_mut());
+    } else if sd > 0.0 {
         for_each_standard_normal(&mut noise_rng(rng), buf.len(), |k, w| buf[k][lane] = sd * w);
     } else {
         buf.iter_mut().for_each(|v| v[lane] = 0.0);
