@@ -138,11 +138,13 @@ fn hampel_flags_what_the_plain_detector_flags() {
     }
 }
 
-/// The detector slides its window's sorted differences from sample to
-/// sample; a raw profile as the chain sees it (a class C road on a drift of
-/// metres, read in 10 um steps so that many differences tie, spikes 1 to 6
-/// samples wide, drop-outs in bursts that break the sliding) gives the
-/// flags of the plain detector, whatever the window.
+/// The detector judges blocks of whole, valid windows by a selection
+/// network and the rest one by one; a raw profile as the chain sees it (a
+/// class C road on a drift of metres, read in 10 um steps so that many
+/// differences tie, spikes 1 to 6 samples wide, drop-outs in bursts that
+/// break the blocks) gives the flags of the plain detector, whatever the
+/// window (fixed networks up to a half window of 8, the run-time one
+/// beyond).
 #[test]
 fn hampel_flags_what_the_plain_detector_flags_on_a_quantised_drifting_profile() {
     let n = 12_001;
@@ -174,7 +176,7 @@ fn hampel_flags_what_the_plain_detector_flags_on_a_quantised_drifting_profile() 
         k += 1;
     }
     let mut flags = vec![false; n];
-    for (half, n_sigma, floor) in [(5, 3.0, 0.003), (5, 3.0, 0.0), (1, 3.0, 0.003), (3, 2.5, 0.002), (12, 3.0, 0.003)] {
+    for (half, n_sigma, floor) in [(5, 3.0, 0.003), (5, 3.0, 0.0), (1, 3.0, 0.003), (3, 2.5, 0.002), (8, 3.0, 0.003), (12, 3.0, 0.003)] {
         let found = hampel(&x, &valid, half, n_sigma, floor, &mut flags);
         let plain = plain_hampel(&x, &valid, half, n_sigma, floor);
         assert_eq!(flags, plain, "half window {half}, {n_sigma} sigmas, floor {floor} m");
