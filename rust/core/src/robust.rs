@@ -63,50 +63,19 @@ type Block = [f64; LANES];
 /// its inputs are needed.
 pub(crate) fn selection_network(m: usize, ranks: &[usize]) -> Vec<(usize, usize)> {
     let n = m.next_power_of_two();
-    let mut all = Vec::new();
-    let mut p = 1;
-    while p < n {
-        let mut k = p;
-        while k >= 1 {
-            let mut j = k % p;
-            while j + k < n {
-                for i in 0..k.min(n - j - k) {
-                    if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
-                        all.push((i + j, i + j + k));
-                    }
-                }
-                j += 2 * k;
-            }
-            k /= 2;
-        }
-        p *= 2;
-    }
+    let mut network = vec![(0, 0); batcher(n, &mut [])];
+    let count = batcher(n, &mut network);
     let mut needed = vec![false; m];
     ranks.iter().for_each(|&r| needed[r] = true);
-    let mut kept: Vec<(usize, usize)> = all
-        .into_iter()
-        .rev()
-        .filter(|&(a, b)| b < m && (needed[a] || needed[b]) && {
-            (needed[a], needed[b]) = (true, true);
-            true
-        })
-        .collect();
-    kept.reverse();
-    kept
+    let kept = keep_deciding(&mut network, count, m, &mut needed);
+    network.truncate(kept);
+    network
 }
 
-/// Comparators a network on at most 16 values can have (Batcher's on 16
-/// has 63).
-const MAX_COMPARATORS: usize = 64;
-
-/// [`selection_network`] of the two middle ranks of `M <= 16` values (an
-/// even count: a whole window's differences), made at compile time: `.1`
-/// comparators at the front of `.0`. A loop over a constant network
-/// unrolls, and the window's differences stay in registers.
-const fn median_network<const M: usize>() -> ([(usize, usize); MAX_COMPARATORS], usize) {
-    assert!(M >= 2 && M <= 16 && M.is_multiple_of(2));
-    let n = M.next_power_of_two();
-    let mut all = [(0usize, 0usize); MAX_COMPARATORS];
+/// Writes the comparators of Batcher's odd-even merge sort on `n` values
+/// (a power of two) into `out`, as many as fit, and returns how many there
+/// are (so an empty `out` counts them).
+const fn batcher(n: usize, out: &mut [(usize, usize)]) -> usize {
     let mut count = 0;
     let mut p = 1;
     while p < n {
@@ -117,7 +86,9 @@ const fn median_network<const M: usize>() -> ([(usize, usize); MAX_COMPARATORS],
                 let mut i = 0;
                 while i < k && i < n - j - k {
                     if (i + j) / (2 * p) == (i + j + k) / (2 * p) {
-                        all[count] = (i + j, i + j + k);
+                        if count < out.len() {
+                            out[count] = (i + j, i + j + k);
+                        }
                         count += 1;
                     }
                     i += 1;
@@ -128,31 +99,52 @@ const fn median_network<const M: usize>() -> ([(usize, usize); MAX_COMPARATORS],
         }
         p *= 2;
     }
+    count
+}
+
+/// Keeps, in order at the front of `network`, those of its first `count`
+/// comparators that decide a rank marked in `needed` (of `m` values;
+/// marking their inputs as they are kept, from the last comparator back),
+/// and returns how many.
+const fn keep_deciding(network: &mut [(usize, usize)], count: usize, m: usize, needed: &mut [bool]) -> usize {
+    // Kept ones are written from the back: the write index never falls
+    // below the one read.
+    let (mut read, mut write) = (count, count);
+    while read > 0 {
+        read -= 1;
+        let (a, b) = network[read];
+        if b < m && (needed[a] || needed[b]) {
+            needed[a] = true;
+            needed[b] = true;
+            write -= 1;
+            network[write] = (a, b);
+        }
+    }
+    let kept = count - write;
+    let mut i = 0;
+    while i < kept {
+        network[i] = network[write + i];
+        i += 1;
+    }
+    kept
+}
+
+/// Comparators a network on at most 16 values can have (Batcher's on 16
+/// has 63).
+const MAX_COMPARATORS: usize = 64;
+
+/// [`selection_network`] of the two middle ranks of `M <= 16` values (an
+/// even count: a whole window's differences), made at compile time: `.1`
+/// comparators at the front of `.0`.
+const fn median_network<const M: usize>() -> ([(usize, usize); MAX_COMPARATORS], usize) {
+    assert!(M >= 2 && M <= 16 && M.is_multiple_of(2));
+    let mut network = [(0, 0); MAX_COMPARATORS];
+    let count = batcher(M.next_power_of_two(), &mut network);
     let mut needed = [false; 16];
     needed[M / 2 - 1] = true;
     needed[M / 2] = true;
-    let mut kept = [(0usize, 0usize); MAX_COMPARATORS];
-    let mut kept_count = 0;
-    let mut c = count;
-    while c > 0 {
-        c -= 1;
-        let (a, b) = all[c];
-        if b < M && (needed[a] || needed[b]) {
-            needed[a] = true;
-            needed[b] = true;
-            kept[kept_count] = (a, b);
-            kept_count += 1;
-        }
-    }
-    // Back into forward order.
-    let mut i = 0;
-    while i < kept_count / 2 {
-        let tmp = kept[i];
-        kept[i] = kept[kept_count - 1 - i];
-        kept[kept_count - 1 - i] = tmp;
-        i += 1;
-    }
-    (kept, kept_count)
+    let kept = keep_deciding(&mut network, count, M, &mut needed);
+    (network, kept)
 }
 
 /// The slopes of a block's lanes: the median of each lane's `M`
