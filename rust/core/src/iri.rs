@@ -175,13 +175,18 @@ impl Golden {
         for l in 0..K {
             s[l] = (hi[l] - lo[l]) * scale;
         }
-        let mut next = [[0.0; K]; 4];
-        for r in 0..4 {
-            for l in 0..K {
-                next[r][l] = phi[r][0] * x[0][l] + phi[r][1] * x[1][l] + phi[r][2] * x[2][l] + phi[r][3] * x[3][l] + gamma[r] * s[l];
+        // Row by row over whole lane arrays, so the compiler vectorises
+        // across the lanes (left to itself it grouped the four rows of one
+        // lane, and the lanes went one at a time).
+        let row = |r: usize| -> Lanes<K> {
+            let (p, g) = (phi[r], gamma[r]);
+            let mut out = [0.0; K];
+            for (l, o) in out.iter_mut().enumerate() {
+                *o = p[0] * x[0][l] + p[1] * x[1][l] + p[2] * x[2][l] + p[3] * x[3][l] + g * s[l];
             }
-        }
-        *x = next;
+            out
+        };
+        *x = [row(0), row(1), row(2), row(3)];
         let mut rate = [0.0; K];
         for l in 0..K {
             rate[l] = x[0][l] - x[2][l];
