@@ -269,7 +269,6 @@ mod wide {
         // group.
         let mut slow_cases = [(0u16, 0u8, 0u8); BLOCK * GROUPS];
         let mut n_slow;
-        let (three, sign_bits, layer) = (_mm512_set1_pd(3.0), _mm512_set1_epi64(0x4000_0000_0000_0000), _mm512_set1_epi64(0xff));
         for chunk in out.chunks_mut(BLOCK) {
             let mut s: [States; GROUPS] = std::array::from_fn(|q| load(rngs, 8 * (q % (K / 8))));
             for w in &mut words[..chunk.len()] {
@@ -285,14 +284,9 @@ mod wide {
             for (j, (o, w)) in chunk.iter_mut().zip(&words).enumerate() {
                 for g in (0..K).step_by(8) {
                     // SAFETY: 8 u64 loaded from and 8 f64 stored to lanes
-                    // g..g + 8 of K; gather indices are 0..=255 (and 1..=256
-                    // for the next edge) of the 257 edges.
+                    // g..g + 8 of K.
                     unsafe {
-                        let bits = _mm512_loadu_si512(w.as_ptr().add(g).cast());
-                        let i = _mm512_and_si512(bits, layer);
-                        let u = _mm512_sub_pd(_mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(bits), sign_bits)), three);
-                        let x = _mm512_mul_pd(u, _mm512_i64gather_pd::<8>(i, t.x.as_ptr()));
-                        let fast = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), _mm512_i64gather_pd::<8>(i, t.x.as_ptr().add(1)));
+                        let (x, fast) = candidates(t, _mm512_loadu_si512(w.as_ptr().add(g).cast()));
                         _mm512_storeu_pd(o.as_mut_ptr().add(g), _mm512_mul_pd(_mm512_loadu_pd(scale.as_ptr().add(g)), x));
                         // Written always, kept when a lane is slow: a
                         // branch here would be mispredicted for one group
@@ -316,6 +310,27 @@ mod wide {
         }
     }
 
+    /// The ziggurat's common case for eight words (as [`layer_point`] and
+    /// the test of [`super::for_each_standard_normal`]): the candidate
+    /// deviates, and the mask of those that are final (below their layer's
+    /// next edge).
+    #[inline]
+    #[target_feature(enable = "avx512f,avx512dq")]
+    fn candidates(t: &super::Tables, bits: __m512i) -> (__m512d, u8) {
+        let u = _mm512_sub_pd(
+            _mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(bits), _mm512_set1_epi64(0x4000_0000_0000_0000))),
+            _mm512_set1_pd(3.0),
+        );
+        let i = _mm512_and_si512(bits, _mm512_set1_epi64(0xff));
+        // SAFETY: the gather indices are 0..=255 (and 1..=256 for the next
+        // edge) of the 257 edges.
+        let (x, fast) = unsafe {
+            let x = _mm512_mul_pd(u, _mm512_i64gather_pd::<8>(i, t.x.as_ptr()));
+            (x, _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), _mm512_i64gather_pd::<8>(i, t.x.as_ptr().add(1))))
+        };
+        (x, fast)
+    }
+
     /// Words of one generator made at once: two vectors of eight states.
     const AHEAD: usize = 16;
 
@@ -332,7 +347,6 @@ mod wide {
         let jump = Multiplier::of(powers[AHEAD - 1]);
         let mut words = [0u64; BLOCK];
         let mut slow_cases = [(0u8, 0u8); BLOCK / 8];
-        let (three, sign_bits, layer) = (_mm512_set1_pd(3.0), _mm512_set1_epi64(0x4000_0000_0000_0000), _mm512_set1_epi64(0xff));
         let full = out.len() - out.len() % BLOCK;
         let (blocks, rest) = out.split_at_mut(full);
         for chunk in blocks.chunks_exact_mut(BLOCK) {
@@ -352,15 +366,9 @@ mod wide {
             *rng = Pcg64Mcg::new(state_of(&s[1], 7));
             let mut n_slow = 0;
             for (v, (o, w)) in chunk.chunks_exact_mut(8).zip(words.chunks_exact(8)).enumerate() {
-                // SAFETY: 8 u64 loaded from w and 8 f64 stored to o; gather
-                // indices are 0..=255 (and 1..=256 for the next edge) of the
-                // 257 edges.
+                // SAFETY: 8 u64 loaded from w and 8 f64 stored to o.
                 unsafe {
-                    let bits = _mm512_loadu_si512(w.as_ptr().cast());
-                    let i = _mm512_and_si512(bits, layer);
-                    let u = _mm512_sub_pd(_mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(bits), sign_bits)), three);
-                    let x = _mm512_mul_pd(u, _mm512_i64gather_pd::<8>(i, t.x.as_ptr()));
-                    let fast = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(x), _mm512_i64gather_pd::<8>(i, t.x.as_ptr().add(1)));
+                    let (x, fast) = candidates(t, _mm512_loadu_si512(w.as_ptr().cast()));
                     _mm512_storeu_pd(o.as_mut_ptr(), _mm512_mul_pd(_mm512_set1_pd(scale), x));
                     slow_cases[n_slow] = (v as u8, fast);
                     n_slow += usize::from(fast != 0xff);

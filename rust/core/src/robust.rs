@@ -147,6 +147,23 @@ const fn median_network<const M: usize>() -> ([(usize, usize); MAX_COMPARATORS],
     (network, kept)
 }
 
+/// One comparator of a network on the lanes of `sorted`: the smaller of
+/// `sorted[a]` and `sorted[b]` to `a`, the larger to `b`, lane by lane.
+#[inline(always)]
+fn compare_exchange(sorted: &mut [Block], a: usize, b: usize) {
+    let (va, vb) = (sorted[a], sorted[b]);
+    sorted[a] = std::array::from_fn(|l| if vb[l] < va[l] { vb[l] } else { va[l] });
+    sorted[b] = std::array::from_fn(|l| if vb[l] < va[l] { va[l] } else { vb[l] });
+}
+
+/// The mean of the two middle ranks of `sorted` (an even count), lane by
+/// lane: the median once a network has put those ranks in place.
+#[inline(always)]
+fn middle_mean(sorted: &[Block]) -> Block {
+    let h = sorted.len() / 2;
+    std::array::from_fn(|l| 0.5 * (sorted[h - 1][l] + sorted[h][l]))
+}
+
 /// The slopes of a block's lanes: the median of each lane's `M`
 /// differences, `sorted` holding them rank by rank (reordered).
 #[inline(always)]
@@ -157,21 +174,17 @@ fn block_slopes<const M: usize>(sorted: &mut [Block; M]) -> Block {
     macro_rules! unrolled {
         ($($c:literal)*) => {$(
             if $c < count {
-                let (a, b) = network[$c];
-                let (va, vb) = (sorted[a], sorted[b]);
-                sorted[a] = std::array::from_fn(|l| if vb[l] < va[l] { vb[l] } else { va[l] });
-                sorted[b] = std::array::from_fn(|l| if vb[l] < va[l] { va[l] } else { vb[l] });
+                compare_exchange(sorted, network[$c].0, network[$c].1);
             }
         )*};
     }
     unrolled!(0 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31
               32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63);
-    std::array::from_fn(|l| 0.5 * (sorted[M / 2 - 1][l] + sorted[M / 2][l]))
+    middle_mean(sorted)
 }
 
-/// The per-call state of the detector: its settings, the window's buffers
-/// and, for the vector path, the successive differences of the whole
-/// record and the median-selection network on a full window's differences.
+/// The per-call state of the detector: the record, its settings and the
+/// buffers of a window judged one sample at a time.
 struct Detector<'a> {
     x: &'a [f64],
     valid: &'a [bool],
@@ -237,12 +250,8 @@ impl Detector<'_> {
                         for (t, v) in sorted.iter_mut().enumerate() {
                             *v = lane_diffs(t);
                         }
-                        for &(a, b) in network {
-                            let (va, vb) = (sorted[a], sorted[b]);
-                            sorted[a] = std::array::from_fn(|l| if vb[l] < va[l] { vb[l] } else { va[l] });
-                            sorted[b] = std::array::from_fn(|l| if vb[l] < va[l] { va[l] } else { vb[l] });
-                        }
-                        std::array::from_fn(|l| 0.5 * (sorted[h - 1][l] + sorted[h][l]))
+                        network.iter().for_each(|&(a, b)| compare_exchange(sorted, a, b));
+                        middle_mean(sorted)
                     }
                 }
             };
