@@ -55,11 +55,10 @@ use crate::acquire::Acquisition;
 use crate::batch::{thread_pool, Case};
 use crate::calibration::{calibration_rng, Calibration, CalibrationReport};
 use crate::error::{invalid, Error, Result};
-use crate::iri::iri;
 use crate::measure::{check_truth, Chain, Profile};
 use crate::metrics::check_reference;
 use crate::sensors::{read, Intervals, SensorSpec, SensorTruth, Sensors, N_DRAWN, TERMS};
-use crate::standards::{filtered_correlation, iri_filter};
+use crate::standards::{filtered_correlation, iri_filter, iri_of_filtered};
 
 /// Default repeatability threshold, fraction: AASHTO R 56 as commonly
 /// quoted (92 %; not verified against the standard's text).
@@ -378,7 +377,9 @@ impl Certification {
             filtered.iter().map(|f| correlate(f, &section.reference_filtered, self.max_lag)).collect::<Result<_>>()?;
         let accuracy = accuracies.iter().sum::<f64>() / accuracies.len() as f64;
         let accuracy_min = accuracies.iter().copied().fold(f64::INFINITY, f64::min);
-        let iris: Vec<f64> = runs.iter().map(|m| Ok(iri(&m.profile.elevation, dx, None)?.total)).collect::<Result<_>>()?;
+        // The IRI of each run from its filtered profile: the same bits as
+        // `iri`, without running the golden car again.
+        let iris: Vec<f64> = filtered.iter().map(|f| iri_of_filtered(f)).collect();
         let n = iris.len() as f64;
         let mean = iris.iter().sum::<f64>() / n;
         if mean <= 0.0 {
@@ -421,11 +422,12 @@ impl Section {
 
     /// Makes `reference` (on the grid of `dx` m) the profile runs are judged by.
     fn judge_by(&mut self, reference: Profile, dx: f64) -> Result<()> {
-        let iri_ref = iri(&reference.elevation, dx, None)?.total;
+        let filtered = iri_filter(&reference.elevation, dx)?;
+        let iri_ref = iri_of_filtered(&filtered);
         if iri_ref <= 0.0 {
             return Err(invalid("reference", "has an IRI of 0, so no IRI bias is defined against it; use a rougher road"));
         }
-        self.reference_filtered = iri_filter(&reference.elevation, dx)?;
+        self.reference_filtered = filtered;
         self.reference_iri = iri_ref;
         self.reference = reference;
         Ok(())

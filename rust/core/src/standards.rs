@@ -598,10 +598,16 @@ pub(crate) struct StandardReference {
     centred: Vec<f64>,
 }
 
+/// The IRI (m/km) of a series [`iri_filter`] gave: the mean of its
+/// absolute rates, summed as [`crate::iri::iri`] sums them (so the same
+/// bits), per 1000.
+pub(crate) fn iri_of_filtered(r: &[f64]) -> f64 {
+    1000.0 * r.iter().fold(0.0, |t, v| t + v.abs()) / r.len() as f64
+}
+
 /// The IRI (m/km) of a filtered series, and the series centred.
 fn iri_and_centred(r: &[f64]) -> (f64, Vec<f64>) {
-    let iri = 1000.0 * r.iter().fold(0.0, |t, v| t + v.abs()) / r.len() as f64;
-    (iri, centred(r).into_iter().map(|[v]| v).collect())
+    (iri_of_filtered(r), centred(r).into_iter().map(|[v]| v).collect())
 }
 
 impl StandardReference {
@@ -678,6 +684,15 @@ mod lag_search_tests {
             let x = k as f64 * 0.01;
             waves.iter().map(|(l, a, p)| a * (std::f64::consts::TAU * x / l + p).sin()).sum()
         }).collect()
+    }
+
+    #[test]
+    fn the_iri_of_the_filtered_series_is_the_iri_bit_for_bit() {
+        for seed in 0..4 {
+            let z = road(16_101, seed);
+            let total = crate::iri::iri(&z, 0.01, None).unwrap().total;
+            assert_eq!(iri_of_filtered(&iri_filter(&z, 0.01).unwrap()).to_bits(), total.to_bits(), "seed {seed}");
+        }
     }
 
     /// Skipping lags gives the full search's scores bit for bit, on IRI
