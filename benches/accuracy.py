@@ -12,10 +12,10 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.signal import lsim
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import rpms  # noqa: E402
-from test_simulate import DESIGN_A, DESIGN_B, DESIGN_E, sampled_sine_response  # noqa: E402
+from tests.vehicles.test_simulation import DESIGN_A, DESIGN_B, DESIGN_E, sampled_sine_response  # noqa: E402
 
 CAR = rpms.HalfCar.paper()
 

@@ -1,4 +1,4 @@
-"""The calibrated-paper-sensor targets of issue 12, measured.
+"""The calibrated-paper-sensor targets, measured.
 
 - RMS error as a share of the profile's RMS (%), mean and 95th percentile
   over ``DRAWS`` runs per case, for the paper's sensors calibrated
@@ -28,12 +28,12 @@ import pandas as pd
 
 import rpms
 from rpms import _core
-from rpms.calibration import Calibration, calibrate
-from rpms.measurement import sensor_truth
-from rpms.measuring import MeasuringAlgorithm
-from rpms.simulation import simulate
+from rpms.protocols.calibration import Calibration, calibrate
+from rpms.measuring.system import sensor_truth
+from rpms.measuring.algorithm import MeasuringAlgorithm
+from rpms.vehicles.simulation import simulate
 from rpms.study import RoadSpec, Study, run_study
-from rpms.vehicles import HalfCar
+from rpms.vehicles.models import HalfCar
 
 SPEEDS_KMH = (10.0, 20.0, 40.0, 60.0, 90.0, 130.0)
 CLASSES = "BCDE"

@@ -5,7 +5,8 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 
-use rpms_core::sensors::{read, run_rng};
+use rpms_core::sensors::reading::read;
+use rpms_core::streams::run_rng;
 use rpms_core::{
     sensor_truth, Acquisition, Intervals, Batch, Case, Chain, Draw, HalfCar, Method, Mount, Response, SensorSpec, Simulator, Sos, GRAVITY,
 };
@@ -133,7 +134,7 @@ fn bench_iri(c: &mut Criterion) {
     let mut group = c.benchmark_group("iri_1km_1cm");
     group.throughput(Throughput::Elements(y.len() as u64));
     group.bench_function("whole_and_100m_segments", |b| {
-        b.iter(|| rpms_core::iri::iri(black_box(&y), 0.01, Some(10_000)).unwrap())
+        b.iter(|| rpms_core::metrics::iri::iri(black_box(&y), 0.01, Some(10_000)).unwrap())
     });
     group.finish();
 }

@@ -1,4 +1,4 @@
-"""Benchmark of the certification engine (issue 12: "a certification of 1000
+"""Benchmark of the certification engine ("a certification of 1000
 devices x 5 runs x 3 speeds on a 161 m section in under a minute on 2
 cores").
 

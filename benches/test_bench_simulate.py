@@ -28,7 +28,7 @@ import pytest
 
 import rpms
 import rpms._core
-from rpms.simulation import wheel_inputs
+from rpms.vehicles.simulation import wheel_inputs
 
 SPEED_KMH = 60.0
 DX = 0.01  # m, one sample per centimetre of travel

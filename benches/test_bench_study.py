@@ -39,7 +39,7 @@ import pytest
 from scipy.signal import sosfiltfilt
 
 import rpms
-import rpms.measurement
+import rpms.measuring.system
 import rpms.study
 
 SPEED_KMH = 60.0
@@ -81,7 +81,7 @@ def case_of(study: rpms.study.Study) -> Case:
     vehicle = study.vehicles[0][1]
     road = study.roads[0].build(study.length + vehicle.wheelbase + 0.05)
     sim = rpms.simulate(vehicle, road, study.speeds_kmh[0], method=study.method, distance=study.length)
-    truth = rpms.measurement.sensor_truth(sim, study.sensors)
+    truth = rpms.measuring.system.sensor_truth(sim, study.sensors)
     # The encoder has no error and the samples sit exactly on the 1 cm grid
     # (distance == k * 0.01 bitwise), so the chain's resampling is the
     # identity and the numpy pipeline leaves it out.

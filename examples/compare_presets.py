@@ -1,7 +1,7 @@
-"""The seed paper's sensors against each datasheet sensor set (issue 11,
-item 8): an `rpms paper`-style comparison at 10 to 130 km/h.
+"""The seed paper's sensors against each datasheet sensor set: an `rpms paper`-style
+comparison at 10 to 130 km/h.
 
-For every sensor set of ``rpms.datasheets.PRESETS`` and every speed, the
+For every sensor set of ``rpms.sensors.datasheets.PRESETS`` and every speed, the
 paper's half car drives the same ISO 8608 class C road; each of ``--draws``
 sensor draws is measured and judged against the true profile through the
 same chain. Reported per speed and sensor set (Markdown, to stdout or
@@ -28,8 +28,8 @@ so the engine's metrics and the IRI of a draw come from the same sensors.
 Run:  python examples/compare_presets.py [--quick] [--out FILE]
 (default: 200 m, 50 draws, 10/30/60/100/130 km/h, about 5 minutes on 2
 cores; --quick: 100 m, 10 draws, 10/60/130 km/h, about a minute). Add
-``--surface`` to put every laser over the issue's difficult surface (5 %
-drop-outs, 20 mm spikes at 1 per 10 m: ``rpms.datasheets.on_surface``).
+``--surface`` to put every laser over a difficult surface (5 %
+drop-outs, 20 mm spikes at 1 per 10 m: ``rpms.sensors.datasheets.on_surface``).
 """
 
 from __future__ import annotations
@@ -42,8 +42,8 @@ import time
 import numpy as np
 
 import rpms
-from rpms import datasheets
-from rpms.sensors import TERMS, Sensors
+import rpms.sensors.datasheets as datasheets
+from rpms.sensors.models import TERMS, Sensors
 from rpms.study import RoadSpec, Study, run_study
 
 #: Terms that define how the sensors sample rather than what error they
@@ -70,7 +70,7 @@ def _off(info: dict):
 
 
 def with_term(sensors: Sensors, info: dict, value) -> Sensors:
-    """``sensors`` with the term ``info`` (a row of ``rpms.sensors.TERMS``) set to ``value``."""
+    """``sensors`` with the term ``info`` (a row of ``rpms.sensors.models.TERMS``) set to ``value``."""
     part = getattr(sensors, info["group"])
     if info["element"] is not None:
         pair = list(getattr(part, info["field"]))
@@ -174,9 +174,9 @@ def markdown(args, rows: list[dict], budgets: dict) -> str:
         f"The paper's half car on an ISO 8608 class C road (road seed {args.road_seed}), {args.length:g} m measured "
         f"at each speed; {args.draws} sensor draws per speed and sensor set (seed {args.seed}; draw i is run i at "
         f"every speed); chain: quadratic detrend, 1 cm grid, zero-phase Butterworth high-pass at {CUTOFF_M:g} m, "
-        "the same on the true profile. Sensor sets: `rpms.datasheets.PRESETS` (figures and their sources in "
-        "`python/rpms/datasheets.py`)"
-        + ("; every laser over the issue's difficult surface (`rpms.datasheets.on_surface`)." if args.surface
+        "the same on the true profile. Sensor sets: `rpms.sensors.datasheets.PRESETS` (figures and their sources in "
+        "`python/rpms/sensors/datasheets.py`)"
+        + ("; every laser over a difficult surface (`rpms.sensors.datasheets.on_surface`)." if args.surface
            else "."),
         "",
         "## Accuracy by speed",
@@ -261,7 +261,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     p.add_argument("--seed", type=_count(0), default=0, help="seeds the sensor draws")
     p.add_argument("--road-seed", type=_count(0), default=0, help="seeds the road")
     p.add_argument("--threads", type=_count(0), default=2, help="engine threads (0: all cores)")
-    p.add_argument("--surface", action="store_true", help="every laser over the issue's difficult surface")
+    p.add_argument("--surface", action="store_true", help="every laser over a difficult surface")
     p.add_argument("--out", default=None, help="write the Markdown here (atomically) instead of stdout")
     args = p.parse_args(argv)
     base = QUICK if args.quick else DEFAULTS
@@ -278,7 +278,7 @@ def main(argv=None) -> int:
     if args.out is None:
         sys.stdout.write(text)
     else:
-        from rpms._io import atomic_text
+        from rpms.io.files import atomic_text
 
         with atomic_text(args.out) as fh:
             fh.write(text)

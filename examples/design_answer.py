@@ -1,8 +1,8 @@
-"""The design answer (issue 12): which accelerometer and laser pass AASHTO R 56
+"""The design answer: which accelerometer and laser pass AASHTO R 56
 certification with 95 % probability at 30, 60 and 90 km/h on ISO 8608 class
 B to D test sections, calibrated as operators do it and not?
 
-For every sensor set of :data:`rpms.datasheets.PRESETS` (the paper's
+For every sensor set of :data:`rpms.sensors.datasheets.PRESETS` (the paper's
 idealised sensors and the three datasheet sets), every road class and both
 calibration states, ``rpms.certify`` draws ``--devices`` devices from the
 set's specification, drives each 5 repeat runs over a 161 m section at each
@@ -31,10 +31,10 @@ from pathlib import Path
 
 import pandas as pd
 
-from rpms._io import atomic_text
-from rpms.calibration import Calibration
-from rpms.certify import Certification, certify
-from rpms.datasheets import PRESETS, on_surface, preset
+from rpms.io.files import atomic_text
+from rpms.protocols.calibration import Calibration
+from rpms.protocols.certification import Certification, certify
+from rpms.sensors.datasheets import PRESETS, on_surface, preset
 
 SPEEDS_KMH = (30.0, 60.0, 90.0)
 CLASSES = ("B", "C", "D")
@@ -44,7 +44,7 @@ TARGET = 0.95
 
 def sensors_of(name: str, surface: bool):
     """The preset, or with ``surface`` its laser over the difficult surface
-    of :func:`rpms.datasheets.on_surface` (drop-outs and spikes)."""
+    of :func:`rpms.sensors.datasheets.on_surface` (drop-outs and spikes)."""
     sensors = preset(name)
     return sensors.replace(laser=on_surface(sensors.laser)) if surface else sensors
 

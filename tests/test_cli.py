@@ -63,7 +63,7 @@ def test_paper_study_end_to_end_on_a_reduced_setting(tmp_path, capsys):
 
 
 def test_paper_study_reads_toml_and_refuses_unknown_keys(tmp_path):
-    from rpms.paper import PaperStudy
+    from rpms.study.paper import PaperStudy
 
     study = PaperStudy.from_toml("examples/paper_study.toml")
     assert study == PaperStudy().replace(sensors=study.sensors)  # the file spells out the defaults
@@ -85,7 +85,7 @@ def test_paper_study_reads_toml_and_refuses_unknown_keys(tmp_path):
 
 
 def test_interrupted_paper_study_keeps_finished_speeds(tmp_path, monkeypatch, capsys):
-    import rpms.paper as paper
+    import rpms.study.paper as paper
 
     real = paper.run_study
 

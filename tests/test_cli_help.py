@@ -69,7 +69,7 @@ def test_the_package_exports_every_public_name_lazily():
 
     for name in rpms.__all__:
         assert getattr(rpms, name) is not None
-    assert rpms.PhysicsWarning is importlib.import_module("rpms.simulation").PhysicsWarning
+    assert rpms.PhysicsWarning is importlib.import_module("rpms.vehicles.simulation").PhysicsWarning
     assert rpms.plotting.plot_psd  # a submodule after a bare import rpms
     with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
         rpms.nonsense
@@ -77,7 +77,7 @@ def test_the_package_exports_every_public_name_lazily():
 
 def test_the_command_line_starts_without_the_analysis_stack():
     # The parser too: a refusal of bad input should not wait for the engine.
-    heavy = ("pandas", "matplotlib", "scipy.signal", "rpms.paper", "rpms.study.engine")
+    heavy = ("pandas", "matplotlib", "scipy.signal", "rpms.study.paper", "rpms.study.engine")
     code = f"import sys, rpms.cli; rpms.cli.build_parser(); print(sorted(m for m in {heavy!r} if m in sys.modules))"
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == "[]"
@@ -85,6 +85,6 @@ def test_the_command_line_starts_without_the_analysis_stack():
 
 def test_a_function_named_as_its_module_stays_the_function():
     import rpms
-    import rpms.iri  # noqa: F401  (binds the submodule on the package)
+    import rpms.metrics.roughness  # noqa: F401  (binds the submodule on the package)
 
-    assert callable(rpms.iri) and rpms.iri.__module__ == "rpms.iri"
+    assert callable(rpms.iri) and rpms.iri.__module__ == "rpms.metrics.roughness"

@@ -9,7 +9,7 @@ import pytest
 
 import rpms
 from rpms import plotting
-from rpms.analysis import profile_psd, transfer_function
+from rpms.metrics.comparison import profile_psd, transfer_function
 
 ROAD = rpms.Road.iso8608("C", length=25.0 + rpms.HalfCar.paper().wheelbase + 0.05, seed=0)
 

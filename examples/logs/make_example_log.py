@@ -18,8 +18,8 @@ from pathlib import Path
 import numpy as np
 
 import rpms
-from rpms.measurement import sensor_truth
-from rpms.sensors import G, Accelerometer, DistanceEncoder, LaserSensor, Sensors
+from rpms.measuring.system import sensor_truth
+from rpms.sensors.models import G, Accelerometer, DistanceEncoder, LaserSensor, Sensors
 
 HERE = Path(__file__).resolve().parent
 LENGTH_M = 150.0

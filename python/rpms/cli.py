@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import check_memory, count, memory_limit_bytes, positive
-from .datasheets import PRESETS
-from .road import GENERATOR_BYTES_PER_SAMPLE, ISO_8608_GD_N0, Road
-from .simulation import METHODS, lift_off_message, run_memory_bytes, simulate
-from .vehicles import MODELS
+from rpms._validation import check_memory, count, memory_limit_bytes, positive
+from rpms.sensors.datasheets import PRESETS
+from rpms.roads.road import GENERATOR_BYTES_PER_SAMPLE, ISO_8608_GD_N0, Road
+from rpms.vehicles.simulation import METHODS, lift_off_message, run_memory_bytes, simulate
+from rpms.vehicles.models import MODELS
 
 
 def _vehicle(name: str):
@@ -85,7 +85,7 @@ def cmd_simulate(args) -> int:
     print(_modes_table(vehicle))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    from .plotting import plot_response
+    from rpms.plotting import plot_response
 
     fig = plot_response(res)
     fig.savefig(out / "simulation.png", dpi=110)
@@ -97,7 +97,7 @@ def cmd_simulate(args) -> int:
 def _paper_study(args):
     import dataclasses
 
-    from .paper import PaperStudy
+    from rpms.study.paper import PaperStudy
 
     study = PaperStudy.from_toml(args.config) if args.config else PaperStudy()
     changes = {}
@@ -113,14 +113,14 @@ def _paper_study(args):
     if args.cutoff is not None:  # only the cut-off: the file's other algorithm settings stay
         changes["algorithm"] = dataclasses.replace(study.algorithm, cutoff_wavelength=args.cutoff)
     if args.sensors is not None:
-        from .datasheets import preset
+        from rpms.sensors.datasheets import preset
 
         changes["sensors"] = preset(args.sensors)
     return study.replace(**changes) if changes else study
 
 
 def cmd_paper(args) -> int:
-    from .paper import limits_text, run_paper_study, write_outputs
+    from rpms.study.paper import limits_text, run_paper_study, write_outputs
 
     study = _paper_study(args)
     result = run_paper_study(study, progress=not args.no_progress, threads=args.threads)
@@ -140,7 +140,7 @@ def cmd_paper(args) -> int:
 def _read_study(path):
     import tomllib
 
-    from .study import Study
+    from rpms.study import Study
 
     try:
         return Study.from_toml(path)
@@ -153,7 +153,7 @@ def _read_study(path):
 def _save_figure(fig, path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    from ._io import publish
+    from rpms.io.files import publish
 
     try:
         publish(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
@@ -166,8 +166,8 @@ def _study_sensitivity(study, result, args):
     to plot, reused from the folder when computed there already; None when
     skipped. A random plan's are estimated on a sample of each case's runs
     (``--sensitivity-samples``, see STUDY_SENSITIVITY_SAMPLES)."""
-    from .study import sensitivity, sobol_indices
-    from .study.answers import SENSITIVITY_RESAMPLES
+    from rpms.study import sensitivity, sobol_indices
+    from rpms.study.answers import SENSITIVITY_RESAMPLES
 
     metric = "rms_error_mm"
     if not args.sensitivity:
@@ -190,9 +190,9 @@ def _study_sensitivity(study, result, args):
 def _study_outputs(study, result, args) -> tuple[list[Path], pd.DataFrame]:
     """summary.csv, the band figures, the sensitivity table and figure, and
     report.md, each published whole."""
-    from . import plotting
-    from ._io import atomic_text, publish
-    from .study.answers import study_report
+    from rpms import plotting
+    from rpms.io.files import atomic_text, publish
+    from rpms.study.answers import study_report
 
     out = result.out
     summary = result.summary()
@@ -214,8 +214,8 @@ def _study_outputs(study, result, args) -> tuple[list[Path], pd.DataFrame]:
 
 
 def cmd_study(args) -> int:
-    from .study import check_size, run_study
-    from .study.answers import physics_warnings
+    from rpms.study import check_size, run_study
+    from rpms.study.answers import physics_warnings
 
     study = _read_study(args.study)
     count("sensitivity_samples", args.sensitivity_samples, 50)  # before the run, not after it
@@ -250,7 +250,7 @@ def cmd_certify(args) -> int:
     import dataclasses
     import tomllib
 
-    from .certify import Certification, certify
+    from rpms.protocols.certification import Certification, certify
 
     try:
         config = Certification.from_toml(args.config)
@@ -276,8 +276,8 @@ SENSOR_PRESETS = {"perfect": "perfect", "paper": "paper", "limits": "paper_limit
 
 
 def cmd_checks(args) -> int:
-    from .checks import block_test, bounce_test
-    from .sensors import Sensors
+    from rpms.protocols.checks import block_test, bounce_test
+    from rpms.sensors.models import Sensors
 
     sensors = getattr(Sensors, SENSOR_PRESETS[args.sensors])()
     b = bounce_test(_vehicle(args.vehicle), sensors, force_n=args.force, speed_kmh=args.speed,
@@ -291,7 +291,7 @@ def cmd_checks(args) -> int:
 
 
 def _log_columns(args):
-    from .logs import COLUMNS, LogColumns
+    from rpms.measuring.logs import COLUMNS, LogColumns
 
     changes = {}
     for q in COLUMNS:
@@ -306,7 +306,7 @@ def _log_columns(args):
 
 
 def _log_checks(args):
-    from .logs import LogChecks
+    from rpms.measuring.logs import LogChecks
 
     changes = {k: v for k, v in (("speed_kmh", args.speed_range), ("laser_max_slope", args.laser_max_slope),
                                  ("laser_max_jump_share", args.laser_max_jump_share)) if v is not None}
@@ -318,8 +318,8 @@ def _log_warning(message: str) -> None:
 
 
 def cmd_measure(args) -> int:
-    from .logs import IRI_CUTOFF_M, process_log
-    from .measuring import MeasuringAlgorithm
+    from rpms.measuring.logs import IRI_CUTOFF_M, process_log
+    from rpms.measuring.algorithm import MeasuringAlgorithm
 
     alg = MeasuringAlgorithm(cutoff_wavelength=args.cutoff if args.cutoff is not None else IRI_CUTOFF_M)
     res = process_log(args.log, args.out, columns=_log_columns(args), algorithm=alg, checks=_log_checks(args),
@@ -330,7 +330,7 @@ def cmd_measure(args) -> int:
 
 
 def _one_channel(path, channel: str | None):
-    from .profile_io import read_profile
+    from rpms.io.profiles import read_profile
 
     profiles = read_profile(path)
     names = list(profiles.channels)
@@ -345,7 +345,7 @@ def _resampled(profile, dx: float | None):
     """The profile on a grid of ``dx`` m (linear interpolation), or as is."""
     if dx is None:
         return profile
-    from .measuring import Profile
+    from rpms.measuring.algorithm import Profile
 
     step = positive("dx", dx)
     grid = np.arange(profile.distance[0], profile.distance[-1] + 1e-9 * step, step)
@@ -355,7 +355,7 @@ def _resampled(profile, dx: float | None):
 
 
 def cmd_iri(args) -> int:
-    from .iri import iri
+    from rpms.metrics.roughness import iri
 
     # Every channel is computed before any is printed: no partial answer.
     results = [(name, prof, iri(_resampled(prof, args.dx), dx=args.dx, segment=args.segment, name=name))
@@ -368,7 +368,7 @@ def cmd_iri(args) -> int:
 
 
 def cmd_classify(args) -> int:
-    from .iso8608 import classify
+    from rpms.roads.iso8608 import classify
 
     channels = _one_channel(args.file, args.channel)
     results = [(name, classify(prof)) for name, prof in channels]
@@ -389,7 +389,7 @@ def cmd_classify(args) -> int:
 
 
 def cmd_convert(args) -> int:
-    from .profile_io import read_profile, write_profile
+    from rpms.io.profiles import read_profile, write_profile
 
     profiles = read_profile(args.input)
     options = {"width": args.width} if Path(args.output).suffix.lower() == ".crg" else {}
@@ -439,7 +439,7 @@ def _command(sub, name: str, help: str, description: str | None = None) -> argpa
 
 
 def _version() -> str:
-    from . import __version__
+    from rpms import __version__
 
     return f"rpms {__version__}"
 
@@ -487,13 +487,13 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--cutoff", type=float, help="high-pass cut-off wavelength, m (default 20)")
     pp.add_argument("--method", choices=METHODS, help="integrator: rk4 or exact (default rk4)")
     pp.add_argument("--sensors", choices=sorted(PRESETS),
-                    help="sensor set of rpms.datasheets, in place of the paper's: " + ", ".join(sorted(PRESETS))
-                         + " (default paper; the figures and their sources are in rpms.datasheets)")
+                    help="sensor set of rpms.sensors.datasheets, in place of the paper's: " + ", ".join(sorted(PRESETS))
+                         + " (default paper; the figures and their sources are in rpms.sensors.datasheets)")
     pp.add_argument("--threads", type=int, default=0, help="worker threads (default 0: all cores)")
     pp.add_argument("--no-progress", action="store_true", help="no progress bar")
     pp.set_defaults(func=cmd_paper)
 
-    from .study.defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
+    from rpms.study.defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
 
     st = _command(sub, "study", "a Monte Carlo study from a TOML file, in Parquet chunks, resumable")
     st.add_argument("study", help="study file (see examples/study_*.toml)")
@@ -548,14 +548,14 @@ def build_parser() -> argparse.ArgumentParser:
                               "profile.erd/.csv/.crg, iri.csv, three plots and summary.txt into OUT, replacing "
                               "OUT whole only when everything is written.")
     me.add_argument("log", help="CSV log with a header row (default columns time_s, distance_m, speed_kmh, "
-                                "acc_mps2, laser_mm: see rpms.logs.LogColumns)")
+                                "acc_mps2, laser_mm: see rpms.measuring.logs.LogColumns)")
     me.add_argument("--out", required=True, help="output folder, new or holding an earlier run's outputs only")
     me.add_argument("--cutoff", type=float, help="high-pass cut-off wavelength, m (default 91.44, i.e. 300 ft)")
     me.add_argument("--segment", type=float, default=100.0, help="IRI segment length, m (default 100)")
     me.add_argument("--crg-width", dest="crg_width", type=float, default=3.0,
                     help="width of the CRG road, m (default 3)")
-    from .logs import COLUMNS, LogChecks, LogColumns, option
-    from .units import names
+    from rpms.measuring.logs import COLUMNS, LogChecks, LogColumns, option
+    from rpms.units import names
 
     defaults, bounds = LogColumns(), LogChecks()
     for q, (kind, _) in COLUMNS.items():
@@ -581,7 +581,7 @@ def build_parser() -> argparse.ArgumentParser:
                   description="International Roughness Index (ASTM E1926) of each channel, m/km.")
     ir.add_argument("file", help="profile file: .erd, .csv or .crg (with rpms track lines)")
     ir.add_argument("--segment", type=float, help="also report per segment of this length, m")
-    from .iri import MAX_DX
+    from rpms.metrics.roughness import MAX_DX
 
     ir.add_argument("--dx", type=float, help=f"resample to this sample interval first, m (at most {MAX_DX:.2f})")
     ir.add_argument("--channel", help="only this channel (default: every channel)")

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _checks
-from .units import KMH_PER_MPS
+from rpms import _validation
+from rpms.units import KMH_PER_MPS
 
 
 def _axes(ax, figsize=(9, 4)):
@@ -142,7 +142,7 @@ def plot_profiles(measurements, ax=None, *, x: str = "distance"):
 
 def plot_error(measurements, ax=None):
     """Measured minus reference (mm) over distance (m): the seed's Figure 10."""
-    from .analysis import common
+    from rpms.metrics.comparison import common
 
     fig, ax = _axes(ax)
     for m in measurements:
@@ -157,7 +157,7 @@ def plot_error(measurements, ax=None):
 def plot_psd(measurement, ax=None):
     """Displacement PSD (m^3, Welch) of measured and reference against
     wavelength (m): the frequency-domain view of the seed's Figure 11."""
-    from .analysis import profile_psd
+    from rpms.metrics.comparison import profile_psd
 
     fig, ax = _axes(ax)
     n, ref = profile_psd(measurement.reference)
@@ -183,7 +183,7 @@ def plot_transfer(measurement, fig=None):
     wavelength (m). Returns the figure."""
     import matplotlib.pyplot as plt
 
-    from .analysis import transfer_function
+    from rpms.metrics.comparison import transfer_function
 
     if fig is None:
         fig = plt.figure(figsize=(9, 7), layout="constrained")
@@ -244,7 +244,7 @@ def plot_study_bands(summary, metric: str = "rms_error_mm", ax=None, *, label: s
 def top_terms(indices, index: str = "S1", top: int = 6) -> list[str]:
     """The ``top`` sensor-error terms with the largest ``index`` in any case,
     largest first."""
-    _checks.count("top", top, 1)
+    _validation.count("top", top, 1)
     if index not in indices.columns:
         raise ValueError(f"index: no column {index!r} in the indices table")
     peak = indices.groupby("term", sort=False)[index].max()
@@ -280,7 +280,7 @@ def plot_sensitivity(indices, ax=None, *, index: str = "S1", top: int = 6):
 
 def plot_iri(result, ax=None, *, reference=None):
     """IRI per segment (m/km) as steps over distance (m), with the whole
-    profile's value; ``reference`` (another :class:`rpms.iri.IriResult`, e.g.
+    profile's value; ``reference`` (another :class:`rpms.metrics.roughness.IriResult`, e.g.
     of the true road) is drawn beside it."""
     fig, ax = _axes(ax)
     for r, style in ((result, "-"), (reference, "--")):

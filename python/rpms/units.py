@@ -2,18 +2,21 @@
 quantity, each unit's factor to SI (s, m, m/s, m/s^2), with the spelled-out
 names some profiler software writes.
 
-Used by sensor logs (:mod:`rpms.logs`), profile files
-(:mod:`rpms.profile_io`) and road files (:meth:`rpms.Road.from_csv`).
+Used by sensor logs (:mod:`rpms.measuring.logs`), profile files
+(:mod:`rpms.io.profiles`) and road files (:meth:`rpms.Road.from_csv`).
 Unit names are matched without regard to case and surrounding spaces.
 
 Sources: the inch (0.0254 m), foot (0.3048 m) and mile (1609.344 m) are
 exact by the international yard and pound agreement of 1959; the mph
-(0.44704 m/s) follows; g is standard gravity (:data:`rpms.sensors.G`).
+(0.44704 m/s) follows; g is standard gravity (:data:`G`).
 """
 
 from __future__ import annotations
 
-from .sensors import G
+from rpms import _core
+
+#: Standard gravity, m/s^2 (3rd CGPM, 1901), the core's constant.
+G: float = _core.GRAVITY
 
 #: km/h in one m/s (exact: 3600 s/h over 1000 m/km). Speeds are given in
 #: km/h and computed in m/s; divide by this, so every module gets the same bits.

@@ -22,13 +22,12 @@ The package is split by concern:
 - :mod:`.answers`: percentiles, tolerance shares and sensitivity indices.
 """
 
-import importlib
-
-from .defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
+from rpms._lazy import lazy_exports
+from rpms.study.defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
 
 #: The public names by the module that defines them, imported on first use
-#: (PEP 562): the command line reads the defaults above without loading the
-#: engine, pandas and scipy.
+#: (:mod:`rpms._lazy`): the command line reads the defaults above without
+#: loading the engine, pandas and scipy.
 _EXPORTS: dict[str, tuple[str, ...]] = {
     "answers": ("sensitivity", "sobol_indices", "summarize"),
     "description": ("METRIC_COLUMNS", "RoadSpec", "SpeedProfile", "Study", "sobol_problem"),
@@ -37,40 +36,5 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "storage": ("FORMAT", "MANIFEST"),
     "toml": ("_study_dict",),
 }
-_HOME = {name: module for module, names in _EXPORTS.items() for name in names}
-
-
-def __getattr__(name: str):
-    if name not in _HOME:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{_HOME[name]}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
-
-
-__all__ = [
-    "DEFAULT_CHUNK_SIZE",
-    "STUDY_SENSITIVITY_SAMPLES",
-    "FORMAT",
-    "RANDOM_STREAMS",
-    "SizeEstimate",
-    "MANIFEST",
-    "METRIC_COLUMNS",
-    "RoadSpec",
-    "SpeedProfile",
-    "Study",
-    "StudyResult",
-    "build_batch",
-    "check_size",
-    "estimate_size",
-    "load_study",
-    "run_study",
-    "sensitivity",
-    "sobol_indices",
-    "sobol_problem",
-    "summarize",
-]
+_names, __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
+__all__ = ["DEFAULT_CHUNK_SIZE", "STUDY_SENSITIVITY_SAMPLES"] + [n for n in _names if not n.startswith("_")]

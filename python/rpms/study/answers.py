@@ -10,9 +10,9 @@ import warnings
 import numpy as np
 import pandas as pd
 
-from .. import _checks
-from ..sensors import Sensors
-from .description import sobol_problem
+from rpms import _validation
+from rpms.sensors.models import Sensors
+from rpms.study.description import sobol_problem
 
 
 #: Per-run flags whose share of runs the summary gives, with what the share
@@ -24,11 +24,11 @@ PHYSICS_SHARES = {"lift_off": "share_lift_off", "acc_saturated": "share_acc_satu
 
 
 #: The metrics whose 5th, 50th and 95th percentiles the summary gives; the
-#: standard ones (certification correlation, IRI error: rpms.standards)
+#: standard ones (certification correlation, IRI error: rpms.metrics.correlation)
 #: where the table has them.
 SUMMARY_METRICS = ("rms_error_mm", "max_error_mm", "correlation_pct", "certification_pct", "iri_error_pct")
 #: The IRI error (%) within which a run counts as agreeing on the IRI (the
-#: issue's target: within 1 % in 95 % of runs).
+#: usual target: within 1 % in 95 % of runs).
 IRI_ERROR_TOLERANCE_PCT = 1.0
 
 
@@ -186,7 +186,7 @@ def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples
     (its half-widths already carry the small-sample uncertainty they note)."""
     if metric not in runs.columns:
         raise ValueError(f"metric: no column {metric!r} in the runs table")
-    _checks.count("max_samples", max_samples, 50)
+    _validation.count("max_samples", max_samples, 50)
     terms = [t for t in Sensors.drawn_terms() if len(runs) and np.ptp(runs[t].to_numpy()) > 0]
     if not terms:
         raise ValueError("runs: no sensor-error term varies between runs; nothing to attribute")
@@ -264,7 +264,7 @@ def study_report(study, summary: pd.DataFrame, indices: pd.DataFrame | None = No
              "## Errors per case", "",
              "Percentiles over the runs (p5, p50, p95) and the share of runs whose maximum error stays within "
              "each tolerance; beside Pearson, the certification cross-correlation of the IRI-filtered profiles "
-             "and the IRI error (rpms.standards), with the share of runs whose IRI error is within 1 %.", ""]
+             "and the IRI error (rpms.metrics.correlation), with the share of runs whose IRI error is within 1 %.", ""]
     cols = ["vehicle", "road", "speed_kmh", "speed_profile", "runs", "rms_error_mm_p50", "rms_error_mm_p95",
             "max_error_mm_p95", "correlation_pct_p50", "certification_pct_p5", "certification_pct_p50",
             "iri_error_pct_p5", "iri_error_pct_p95"] + [c for c in summary.columns if c.startswith("share_max")

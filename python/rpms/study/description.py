@@ -13,14 +13,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import _checks, _core
-from ..measuring import MeasuringAlgorithm
-from ..road import ISO_8608_GD_N0, Road
-from ..calibration import Calibration
-from ..sensors import Sensors
-from ..simulation import METHODS
-from ..two_track import TwoTrackRoad
-from ..vehicles import MODELS, FullCar, HalfCar, QuarterCar
+from rpms import _validation
+from rpms import _core
+from rpms.measuring.algorithm import MeasuringAlgorithm
+from rpms.roads.road import ISO_8608_GD_N0, Road
+from rpms.protocols.calibration import Calibration
+from rpms.sensors.models import Sensors
+from rpms.vehicles.simulation import METHODS
+from rpms.roads.two_track import TwoTrackRoad
+from rpms.vehicles.models import MODELS, FullCar, HalfCar, QuarterCar
 
 FORMAT = 2  #: configuration layout version (part of the study's identity; 2: the whole study file)
 #: The per-run metric columns, from the core's metric table (name, unit).
@@ -52,7 +53,7 @@ class RoadSpec:
 
     def __post_init__(self):
         if self.texture_mpd_m is not None:
-            _checks.positive("texture_mpd_m", self.texture_mpd_m)
+            _validation.positive("texture_mpd_m", self.texture_mpd_m)
         name, cls = self.name, self.road_class
         if name is not None and not (isinstance(name, str) and name):
             raise TypeError(f"name: expected a non-empty string, got {name!r}")
@@ -83,11 +84,11 @@ class RoadSpec:
         return road.with_texture(self.texture())
 
     def texture(self):
-        """The surface macrotexture of this road (:func:`rpms.texture.macrotexture`
+        """The surface macrotexture of this road (:func:`rpms.roads.texture.macrotexture`
         of ``texture_mpd_m`` from the road's seed), or None for a smooth one."""
         if self.texture_mpd_m is None:
             return None
-        from ..texture import macrotexture
+        from rpms.roads.texture import macrotexture
 
         return macrotexture(self.texture_mpd_m, seed=self.seed)
 
@@ -176,7 +177,7 @@ class Study:
     #: function of the planned terms (plan ``acc_noise_sd`` to study noise).
     plan: str = "random"
     #: The checks each run's device goes through before it is measured (see
-    #: :mod:`rpms.calibration`; run ``r`` calibrates from its own calibration
+    #: :mod:`rpms.protocols.calibration`; run ``r`` calibrates from its own calibration
     #: stream, so its sensor and noise draws stay those of the uncalibrated
     #: study). None: uncalibrated devices.
     calibration: Calibration | None = None
@@ -197,9 +198,9 @@ class Study:
         if self.sensors.gyro is not None:
             raise ValueError("sensors.gyro: the study engine does not apply pitch correction; "
                              "use rpms.simulate_measurement for gyro-corrected runs")
-        _checks.count("draws", self.draws, 1)
-        _checks.count("seed", self.seed)
-        _checks.positive("length", self.length)
+        _validation.count("draws", self.draws, 1)
+        _validation.count("seed", self.seed)
+        _validation.positive("length", self.length)
         if self.method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")
         if self.plan not in ("random", "sobol"):
@@ -228,7 +229,7 @@ class Study:
         v = (v,) if isinstance(v, numbers.Real) and not isinstance(v, bool) else v
         if not isinstance(v, (tuple, list, np.ndarray)):
             raise TypeError(f"speeds_kmh: expected a number or a tuple of numbers (km/h), got {v!r}")
-        object.__setattr__(self, "speeds_kmh", tuple(_checks.positive("speeds_kmh", x) for x in v))
+        object.__setattr__(self, "speeds_kmh", tuple(_validation.positive("speeds_kmh", x) for x in v))
         v = self.vehicles
         if not isinstance(v, (tuple, list)) or not all(_is_vehicle_pair(x) for x in v):
             raise TypeError(f'vehicles: expected (name, vehicle) pairs, e.g. (("paper", HalfCar()),), got {v!r}')
@@ -237,7 +238,7 @@ class Study:
             if not isinstance(getattr(self, nm), cls):
                 raise TypeError(f"{nm}: expected a {cls.__name__}, got {getattr(self, nm)!r}")
         if self.calibration is not None and not isinstance(self.calibration, Calibration):
-            raise TypeError(f"calibration: expected a rpms.calibration.Calibration or None, got {self.calibration!r}")
+            raise TypeError(f"calibration: expected a rpms.protocols.calibration.Calibration or None, got {self.calibration!r}")
 
     def replace(self, **changes) -> Study:
         return dataclasses.replace(self, **changes)
@@ -312,33 +313,33 @@ class Study:
     @classmethod
     def from_toml(cls, path) -> Study:
         """Reads a study file (see ``examples/*.toml`` and :mod:`rpms.study.toml`)."""
-        from .toml import read_toml
+        from rpms.study.toml import read_toml
 
         return read_toml(path)
 
     def to_toml(self, path) -> None:
         """Writes the study file that :meth:`from_toml` reads back as this
         study, with the same hash (published atomically)."""
-        from .toml import write_toml
+        from rpms.study.toml import write_toml
 
         write_toml(self, path)
 
     @classmethod
     def from_dict(cls, data: dict) -> Study:
         """The study of a TOML-shaped dict (see :mod:`rpms.study.toml`)."""
-        from .toml import study_from_dict
+        from rpms.study.toml import study_from_dict
 
         return study_from_dict(data)
 
     def to_dict(self) -> dict:
         """The study as a TOML-shaped dict: ``Study.from_dict(s.to_dict()) == s``."""
-        from .toml import _study_dict
+        from rpms.study.toml import _study_dict
 
         return _study_dict(self)
 
 
 def _fixed_terms(sensors: Sensors) -> np.ndarray:
-    from ..sensors import Normal, Uniform
+    from rpms.sensors.models import Normal, Uniform
 
     return np.array([0.0 if isinstance(t, (Uniform, Normal)) else float(t)
                      for t in (sensors.term(n) for n in Sensors.drawn_terms())])
@@ -347,7 +348,7 @@ def _fixed_terms(sensors: Sensors) -> np.ndarray:
 def sobol_problem(sensors: Sensors) -> dict:
     """The SALib problem of the terms given as distributions: uniform, or
     truncated normal (SALib's ``truncnorm``: low, high, mean, sd)."""
-    from ..sensors import Normal, Uniform
+    from rpms.sensors.models import Normal, Uniform
 
     names, bounds, dists = [], [], []
     for name in Sensors.drawn_terms():

@@ -10,17 +10,18 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .. import _checks, _core
-from ..measurement import sensor_truth
-from ..sensors import Sensors
-from ..units import KMH_PER_MPS
-from ..simulation import simulate
-from ..standards import MIN_LENGTH_M
-from . import storage
-from .answers import summarize
-from .description import Study
-from .storage import MANIFEST, _chunk_table, _empty_out, _read_json, _Store
-from .toml import _study_dict
+from rpms import _validation
+from rpms import _core
+from rpms.measuring.system import sensor_truth
+from rpms.sensors.models import Sensors
+from rpms.units import KMH_PER_MPS
+from rpms.vehicles.simulation import simulate
+from rpms.metrics.correlation import MIN_LENGTH_M
+from rpms.study import storage
+from rpms.study.answers import summarize
+from rpms.study.description import Study
+from rpms.study.storage import MANIFEST, _chunk_table, _empty_out, _read_json, _Store
+from rpms.study.toml import _study_dict
 
 #: Version of the engine's per-run random streams and per-run results. A
 #: study folder records it, and chunks of another version are never mixed
@@ -121,18 +122,18 @@ def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bo
     :func:`estimate_size`."""
     import shutil
 
-    limit = _checks.memory_limit_bytes(memory_limit)
+    limit = _validation.memory_limit_bytes(memory_limit)
     est = estimate_size(study, out=out, table_in_memory=table_in_memory, chunk_size=chunk_size)
     name = "draws" if est.of_runs >= est.memory - est.of_runs else "length"
-    _checks.check_memory(name, est.memory, limit)
+    _validation.check_memory(name, est.memory, limit)
     if out is not None:
         root = Path(out).absolute()
         have = sum(p.stat().st_size for p in root.glob("chunk-*.parquet")) if root.is_dir() else 0
         probe = next(p for p in (root, *root.parents) if p.exists())
         free = shutil.disk_usage(probe).free
         if est.disk - have > free:
-            raise ValueError(f"draws: the study's chunk files need about {_checks.format_bytes(est.disk)} on disk, "
-                             f"only {_checks.format_bytes(free)} is free in {probe}; reduce it or use another folder")
+            raise ValueError(f"draws: the study's chunk files need about {_validation.format_bytes(est.disk)} on disk, "
+                             f"only {_validation.format_bytes(free)} is free in {probe}; reduce it or use another folder")
     return est
 
 
@@ -193,7 +194,7 @@ def prepare(study: Study, *, standard_metrics: bool | None = None) -> Prepared:
 def _standard_metrics(cases: list) -> bool:
     """Whether a study's batch computes the standard metrics: always, unless
     a case's reference is shorter than the IRI needs
-    (:data:`rpms.standards.MIN_LENGTH_M`); its table then has no
+    (:data:`rpms.metrics.correlation.MIN_LENGTH_M`); its table then has no
     ``certification_pct`` and ``iri_error_pct`` columns."""
     return all(d[-1] - d[0] >= MIN_LENGTH_M for _, d, _ in cases)
 
@@ -314,9 +315,9 @@ def run_study(
     """
     from tqdm.auto import tqdm
 
-    threads = _checks.count("threads", threads, 0)
-    chunk_size = None if chunk_size is None else _checks.count("chunk_size", chunk_size, 1)
-    max_chunks = None if max_chunks is None else _checks.count("max_chunks", max_chunks, 0)
+    threads = _validation.count("threads", threads, 0)
+    chunk_size = None if chunk_size is None else _validation.count("chunk_size", chunk_size, 1)
+    max_chunks = None if max_chunks is None else _validation.count("max_chunks", max_chunks, 0)
     check_size(study, memory_limit, out=out, chunk_size=chunk_size or storage.DEFAULT_CHUNK_SIZE)
     folder = None if out is None else storage.open_folder(out, study, chunk_size, new, RANDOM_STREAMS)
     size = folder.chunk_size if folder else (chunk_size or storage.DEFAULT_CHUNK_SIZE)

@@ -27,11 +27,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .._io import publish as _publish
-from .._io import replace_folder
-from ..sensors import Sensors
-from .defaults import DEFAULT_CHUNK_SIZE
-from .description import FORMAT, METRIC_COLUMNS, Study
+from rpms.io.files import publish as _publish
+from rpms.io.files import replace_folder
+from rpms.sensors.models import Sensors
+from rpms.study.defaults import DEFAULT_CHUNK_SIZE
+from rpms.study.description import FORMAT, METRIC_COLUMNS, Study
 
 MANIFEST = "manifest.json"
 #: The per-run flags of the engine (counts of saturated / out-of-range
@@ -65,7 +65,7 @@ class _Store:
     def create(cls, root: Path, study: Study, chunk_size: int, streams: int, lift_off) -> _Store:
         """A fresh manifest in ``root`` (chunk files not listed in it are
         ignored and overwritten); call only once the study is validated."""
-        from .. import __version__
+        from rpms import __version__
 
         root.mkdir(parents=True, exist_ok=True)
         manifest = {

@@ -1,18 +1,18 @@
 """The study file (TOML): read with every unknown key refused by name, and
 written back so that reading it gives the same study (and hash).
 
-Both directions iterate the dataclass fields (:func:`rpms.config.table_of`,
-:func:`rpms.config.fields_from`); :data:`KEYS` holds the only TOML keys
+Both directions iterate the dataclass fields (:func:`rpms.io.config.table_of`,
+:func:`rpms.io.config.fields_from`); :data:`KEYS` holds the only TOML keys
 that differ from their field names. Layout::
 
     [study]                draws, seed, speeds_kmh, length_m, method, plan
     [[roads]]              name, class | gd_n0 (+ waviness), seed; or file
     [[speed_profiles]]     name, distance_m, speed_kmh
     [vehicles.NAME]        model = "half" | "quarter" | "full", and any of its parameters
-    [algorithm]            see rpms.config.algorithm_from
-    [accelerometer], [laser], [encoder], [sensors]   see rpms.config.sensors_from
+    [algorithm]            see rpms.io.config.algorithm_from
+    [accelerometer], [laser], [encoder], [sensors]   see rpms.io.config.sensors_from
     [calibration.laser], [calibration.accelerometer], [calibration.encoder], [calibration.bounce]
-                           the checks run on each device (rpms.calibration); none: uncalibrated
+                           the checks run on each device (rpms.protocols.calibration); none: uncalibrated
 """
 
 from __future__ import annotations
@@ -23,18 +23,18 @@ import numbers
 import re
 import tomllib
 
-from ..calibration import Calibration
-from ..config import (algorithm_from, algorithm_to_dict, fields_from, refuse_unknown, sensors_from,
+from rpms.protocols.calibration import Calibration
+from rpms.io.config import (algorithm_from, algorithm_to_dict, fields_from, refuse_unknown, sensors_from,
                       sensors_to_dict, table_of)
-from ..vehicles import MODELS
-from .description import RoadSpec, SpeedProfile, Study
+from rpms.vehicles.models import MODELS
+from rpms.study.description import RoadSpec, SpeedProfile, Study
 
 #: TOML key of each field whose key differs from its name (units in the key).
 KEYS: dict[type, dict[str, str]] = {Study: {"length": "length_m"}, RoadSpec: {"road_class": "class"},
                                     SpeedProfile: {}}
 #: Study fields written as sections of their own (the others go in [study]).
 SECTIONS = ("roads", "speed_profiles", "vehicles", "algorithm", "sensors", "calibration")
-#: The sensor sections (rpms.config.sensors_from / sensors_to_dict).
+#: The sensor sections (rpms.io.config.sensors_from / sensors_to_dict).
 SENSOR_SECTIONS = ("accelerometer", "laser", "encoder", "sensors")
 #: [study] keys that must be TOML integers (a float seed is a typo, not a seed).
 _INTEGER_KEYS = ("draws", "seed")
@@ -72,7 +72,7 @@ def read_toml(path) -> Study:
 def write_toml(study: Study, path) -> None:
     """Writes the study file that :func:`read_toml` reads back as ``study``
     (published atomically: a reader never sees half a file)."""
-    from .._io import publish
+    from rpms.io.files import publish
 
     text = dumps(_study_dict(study))
     publish(path, lambda tmp: tmp.write_text(text))

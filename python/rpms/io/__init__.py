@@ -1,0 +1,8 @@
+"""Files: road-profile formats (ERD, CSV, OpenCRG), configuration tables and atomic writes.
+"""
+
+from rpms._lazy import lazy_exports
+
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "profiles": ('ProfileSet', 'read_profile', 'write_profile'),
+}, globals())

@@ -1,0 +1,147 @@
+"""Reading study settings from TOML tables: every unknown key is refused by
+name, units are in the key names, error terms are a number or a
+distribution table."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from rpms.measuring.algorithm import MeasuringAlgorithm
+from rpms.sensors.models import TERMS, Normal, Sensors, Uniform
+
+#: TOML key of each MeasuringAlgorithm field whose key differs from the field
+#: name (units in the key names); the other fields keep their names.
+ALGORITHM_KEYS = {"cutoff_wavelength": "cutoff_wavelength_m", "lowpass_wavelength": "lowpass_wavelength_m",
+                  "dx": "dx_m", "gravity": "gravity_m_s2"}
+
+
+def table_of(obj, keys: dict[str, str] | None = None, skip: tuple[str, ...] = ()) -> dict:
+    """The dataclass ``obj`` as a TOML table: one key per init field (named
+    by ``keys``, field -> key, where it differs), tuples as lists. None is
+    left out, since TOML has no null: every field that may be None reads
+    back as None when absent (its default, or a value derived from the
+    others)."""
+    keys = keys or {}
+    out = {}
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if f.init and f.name not in skip and value is not None:
+            out[keys.get(f.name, f.name)] = _plain(value)
+    return out
+
+
+def fields_from(prefix: str, table, cls, keys: dict[str, str] | None = None,
+                skip: tuple[str, ...] = ()) -> dict:
+    """Keyword arguments of ``cls`` from a TOML table written by
+    :func:`table_of` (the same ``keys``): unknown keys refused by name,
+    lists as tuples."""
+    keys = keys or {}
+    field_of = {keys.get(f.name, f.name): f.name for f in dataclasses.fields(cls) if f.init and f.name not in skip}
+    refuse_unknown(prefix, table, set(field_of))
+    return {field_of[k]: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()}
+
+
+def _plain(value):
+    if isinstance(value, (tuple, list)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def algorithm_from(table: dict) -> MeasuringAlgorithm:
+    """``[algorithm]``: cutoff_wavelength_m (default 20), order, lowpass_wavelength_m, dx_m,
+    detrend_degree, padlen (samples), gravity_m_s2, and the spike detector's hampel_half_window
+    (samples), hampel_sigmas (robust standard deviations) and hampel_floor_m."""
+    return MeasuringAlgorithm(**fields_from("algorithm.", table, MeasuringAlgorithm, ALGORITHM_KEYS))
+
+
+def algorithm_to_dict(algorithm: MeasuringAlgorithm) -> dict:
+    """``[algorithm]`` as the study file spells it (the inverse of algorithm_from)."""
+    return table_of(algorithm, ALGORITHM_KEYS)
+
+
+def refuse_unknown(prefix: str, table, known: set) -> None:
+    if not isinstance(table, dict):
+        raise TypeError(f"{prefix.rstrip('.') or 'study file'}: expected a table")
+    for k in table:
+        if k not in known:
+            raise ValueError(f"{prefix}{k}: unknown key (known: {', '.join(sorted(known))})")
+
+
+def term_from(name: str, v):
+    if isinstance(v, dict):
+        if "uniform" in v:
+            refuse_unknown(name + ".", v, {"uniform"})
+            lo, hi = v["uniform"]
+            return Uniform(lo, hi)
+        if "normal" in v:
+            refuse_unknown(name + ".", v, {"normal", "low", "high"})
+            mean, sd = v["normal"]
+            return Normal(mean, sd, v.get("low", -math.inf), v.get("high", math.inf))
+        raise ValueError(f"{name}: expected a number, {{uniform = [low, high]}} or {{normal = [mean, sd]}}")
+    return v
+
+
+def _sections() -> dict[str, dict[str, list[dict]]]:
+    """The sensor terms by study-file section and key: a key holding a
+    pair (``range_m``) lists its terms in element order."""
+    out: dict[str, dict[str, list[dict]]] = {}
+    for t in TERMS:
+        out.setdefault(t["group"], {}).setdefault(t["toml_key"], []).append(t)
+    return out
+
+
+def sensors_from(data: dict, base: Sensors | None = None) -> Sensors:
+    """The sensor sections of a study file (keys of the core's term table;
+    unset terms keep the values of ``base``, by default :meth:`Sensors.paper`)."""
+    base = Sensors.paper() if base is None else base
+    changes = {}
+    for group, keys in _sections().items():
+        table = data.get(group, {})
+        refuse_unknown(f"{group}.", table, set(keys))
+        fields = {}
+        for key, v in table.items():
+            terms = keys[key]
+            if terms[0]["element"] is not None:
+                if not isinstance(v, (list, tuple)) or len(v) != len(terms):
+                    raise ValueError(f"{group}.{key}: expected a list of {len(terms)} numbers, got {v!r}")
+                fields[terms[0]["field"]] = tuple(v)
+            else:
+                fields[terms[0]["field"]] = term_from(f"{group}.{key}", v)
+        changes[group] = dataclasses.replace(getattr(base, group), **fields)
+    sen = data.get("sensors", {})
+    refuse_unknown("sensors.", sen, {"position_m", "lateral_m"})
+    lateral = sen.get("lateral_m")  # [left, right] m from the CG, left positive
+    return Sensors(**changes, position=sen.get("position_m"), lateral=None if lateral is None else tuple(lateral))
+
+
+def term_to_toml(v):
+    """An error term as the study file spells it (the inverse of term_from)."""
+    if isinstance(v, Uniform):
+        return {"uniform": [v.low, v.high]}
+    if isinstance(v, Normal):
+        out = {"normal": [v.mean, v.sd]}
+        if math.isfinite(v.low):
+            out["low"] = v.low
+        if math.isfinite(v.high):
+            out["high"] = v.high
+        return out
+    return v
+
+
+def sensors_to_dict(s: Sensors) -> dict:
+    """The sensor sections of a study file (the inverse of sensors_from);
+    an optional setting left at None is left out."""
+    out = {}
+    for group, keys in _sections().items():
+        sensor, table = getattr(s, group), {}
+        for key, terms in keys.items():
+            v = getattr(sensor, terms[0]["field"])
+            if v is not None:
+                table[key] = list(v) if terms[0]["element"] is not None else term_to_toml(v)
+        out[group] = table
+    if s.position is not None:
+        out["sensors"] = {"position_m": s.position}
+    if s.lateral is not None:
+        out.setdefault("sensors", {})["lateral_m"] = list(s.lateral)
+    return out

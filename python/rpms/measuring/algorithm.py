@@ -1,0 +1,297 @@
+"""The profile-measuring algorithm and the profiles it produces.
+
+``rpms.measure`` turns accelerometer and laser readings into a road profile
+on a 1 cm grid; the steps (run in the Rust core) are
+
+1. gravity removal, ``a = reading - g``;
+2. double integration of ``a`` in time (first-order hold, from rest);
+3. subtraction of the laser height, ``raw = z - h``;
+4. removal of the least-squares quadratic in time, which takes out exactly
+   the unknown initial position and velocity and a constant accelerometer
+   bias (``b t^2 / 2``) at constant speed;
+5. resampling onto a uniform grid of reported distance;
+6. a zero-phase Butterworth high-pass in the distance domain (cut-off given
+   as a wavelength, designed here with scipy, run in Rust as second-order
+   sections forwards and backwards with odd extension), optionally a
+   low-pass.
+
+The result does not depend on speed: every filter acts on distance. Steps 4
+to 6 applied to the true road give the reference a measurement is compared
+with (:meth:`MeasuringAlgorithm.reference`).
+
+:func:`measure_valid` (used for real logs) adds a robust step between 3 and
+4, for a laser that may miss readings (drop-outs) or read spikes (cracks,
+joints): a Hampel detector on the raw profile (median and median absolute
+deviation over ``hampel_half_window`` samples each side, after the window's
+local slope; Hampel 1974, Pearson et al. 2016 "Generalized Hampel filters")
+marks spikes, and every sample without a valid reading is filled by linear
+interpolation of the raw profile between its valid neighbours (the body's
+motion, from the accelerometer, is kept). It returns the validity mask with
+the profile; the profile never holds a NaN.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rpms import _validation
+from rpms import _core
+from rpms.units import G
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A profile on a uniform distance grid: ``distance`` (m) and
+    ``elevation`` (m)."""
+
+    distance: np.ndarray
+    elevation: np.ndarray
+    name: str = "profile"
+    #: per sample, whether the laser gave a valid reading there (False where
+    #: a drop-out or a spike was filled by the robust chain); None: all valid
+    valid: np.ndarray | None = None
+
+    @property
+    def valid_share(self) -> float:
+        """Share of the samples with a valid laser reading, fraction."""
+        return 1.0 if self.valid is None else float(np.mean(self.valid))
+
+    @property
+    def dx(self) -> float:
+        return float(self.distance[1] - self.distance[0])
+
+    @property
+    def length(self) -> float:
+        return float(self.distance[-1] - self.distance[0])
+
+    def to_road(self):
+        """As an :class:`rpms.Road` (e.g. to drive another model over it)."""
+        from rpms.roads.road import Road
+
+        return Road(self.distance, self.elevation, name=self.name)
+
+    def to_pandas(self):
+        import pandas as pd
+
+        cols = {"distance_m": self.distance, "elevation_m": self.elevation}
+        if self.valid is not None:
+            cols["valid"] = self.valid
+        return pd.DataFrame(cols)
+
+
+@dataclass(frozen=True)
+class MeasuringAlgorithm:
+    """Settings of the measuring algorithm (see the module docstring).
+
+    ``cutoff_wavelength`` (m): high-pass cut-off, applied identically to
+    the true profile for comparisons. ``order``: Butterworth order of each
+    pass (the zero-phase result has twice the roll-off). ``padlen``: odd
+    extension at each end, samples (None: one cut-off wavelength). The
+    ``hampel_*`` fields set the spike detector of :func:`measure_valid`
+    (see the module docstring); :func:`measure` does not use them.
+    """
+
+    cutoff_wavelength: float = 20.0
+    order: int = 4
+    lowpass_wavelength: float | None = None
+    dx: float = 0.01
+    detrend_degree: int = 2
+    padlen: int | None = None
+    gravity: float = G
+    #: spike detector's half window, samples each side (5: 11 cm at 1 cm, so a
+    #: crack up to 5 cm wide covers less than half of it)
+    hampel_half_window: int = 5
+    #: spike threshold, robust standard deviations (1.4826 MAD); 0 turns the detector off
+    hampel_sigmas: float = 3.0
+    #: least deviation from the local median called a spike, m
+    hampel_floor_m: float = 0.003
+    _chain: object = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        dx = _validation.positive("dx", self.dx)
+        cut = _validation.positive("cutoff_wavelength", self.cutoff_wavelength)
+        if cut <= 2 * dx:
+            raise ValueError(
+                f"cutoff_wavelength: {cut} m is at or beyond the Nyquist limit (2 dx = {2 * dx} m)"
+            )
+        if isinstance(self.order, bool) or not isinstance(self.order, (int, np.integer)) or not 1 <= self.order <= 10:
+            raise ValueError(f"order: must be an integer from 1 to 10, got {self.order!r}")
+        if not isinstance(self.detrend_degree, (int, np.integer)) or not 0 <= self.detrend_degree <= 3:
+            raise ValueError(f"detrend_degree: must be 0 to 3, got {self.detrend_degree!r}")
+        from scipy.signal import butter  # here, so importing rpms loads no scipy.signal
+
+        fs = 1.0 / dx
+        hp = butter(self.order, 1.0 / cut, btype="highpass", fs=fs, output="sos")
+        lp = None
+        if self.lowpass_wavelength is not None:
+            lw = _validation.positive("lowpass_wavelength", self.lowpass_wavelength)
+            if lw <= 2 * dx:
+                raise ValueError(f"lowpass_wavelength: {lw} m is at or beyond the Nyquist limit (2 dx = {2 * dx} m)")
+            if lw >= cut:
+                raise ValueError(f"lowpass_wavelength: {lw} m must be shorter than cutoff_wavelength {cut} m")
+            lp = butter(self.order, 1.0 / lw, btype="lowpass", fs=fs, output="sos")
+        pad = int(round(cut / dx)) if self.padlen is None else self.padlen
+        if isinstance(pad, bool) or pad < 0:
+            raise ValueError(f"padlen: must be a non-negative integer, got {self.padlen!r}")
+        chain = _core.Chain(
+            gravity=_validation.positive("gravity", self.gravity),
+            dx=dx,
+            cutoff_wavelength=cut,
+            detrend_degree=int(self.detrend_degree),
+            highpass=np.ascontiguousarray(hp),
+            lowpass=None if lp is None else np.ascontiguousarray(lp),
+            padlen=int(pad),
+            hampel_half_window=_validation.count("hampel_half_window", self.hampel_half_window, low=1),
+            hampel_sigmas=_validation.non_negative("hampel_sigmas", self.hampel_sigmas),
+            hampel_floor_m=_validation.non_negative("hampel_floor_m", self.hampel_floor_m),
+        )
+        object.__setattr__(self, "_chain", chain)
+
+    @property
+    def highpass_sos(self) -> np.ndarray:
+        from scipy.signal import butter
+
+        return butter(self.order, 1.0 / self.cutoff_wavelength, btype="highpass", fs=1.0 / self.dx, output="sos")
+
+    def reference(self, elevation, time, distance, *, name: str = "reference") -> Profile:
+        """Steps 4 to 6 applied to the true road ``elevation`` (m) under the
+        sensor at each sample's ``time`` (s) and true ``distance`` (m).
+        A record shorter than ``cutoff_wavelength`` is refused (so is one in
+        :func:`measure`): it holds less than one period of the longest
+        wavelength the filter keeps."""
+        d, z = _core.chain_finish(self._chain, _arr("elevation", elevation), _arr("time", time),
+                                  _arr("distance", distance))
+        return Profile(d, z, name=name)
+
+
+def _arr(name: str, v) -> np.ndarray:
+    return _validation.vector(name, v, min_len=2)
+
+
+def _cumulative(y: np.ndarray, x: np.ndarray) -> np.ndarray:
+    from scipy.integrate import cumulative_trapezoid
+
+    return cumulative_trapezoid(y, x, initial=0.0)
+
+
+def measure(
+    acceleration,
+    laser_height,
+    *,
+    distance=None,
+    time=None,
+    speed_mps=None,
+    algorithm: MeasuringAlgorithm | None = None,
+    name: str = "measured",
+    pitch_rate=None,
+) -> Profile:
+    """The measured profile on a uniform grid (``algorithm.dx``, 1 cm) from
+    logged readings.
+
+    ``acceleration``: accelerometer output, m/s^2 (specific force, gravity
+    included). ``laser_height``: laser output, m. Sampling: give any two of
+    ``distance`` (m), ``time`` (s) and ``speed_mps`` (m/s, a number or one
+    value per sample); the third follows.
+
+    ``pitch_rate`` (rad/s per sample, from a pitch-rate gyro; optional)
+    turns on pitch correction, for runs at varying speed: see
+    :func:`pitch_corrected`.
+    """
+    alg = algorithm or MeasuringAlgorithm()
+    h = _arr("laser_height", laser_height)
+    acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, pitch_rate)
+    d, z = _core.chain_measure(alg._chain, acc, h, t, s)
+    return Profile(d, z, name=name)
+
+
+def measure_valid(
+    acceleration,
+    laser_height,
+    laser_valid=None,
+    *,
+    distance=None,
+    time=None,
+    speed_mps=None,
+    algorithm: MeasuringAlgorithm | None = None,
+    name: str = "measured",
+    pitch_rate=None,
+) -> tuple[Profile, np.ndarray]:
+    """:func:`measure` with the robust step (module docstring), for a laser
+    that may have no reading at some samples: those where ``laser_height``
+    is not finite (NaN: a drop-out) or ``laser_valid`` (booleans per
+    sample, optional) is False. Returns the profile and, per input sample,
+    whether its laser reading was used (False where dropped or a spike,
+    and filled). A record without any valid reading is refused."""
+    alg = algorithm or MeasuringAlgorithm()
+    h = _laser(laser_height)
+    valid = np.isfinite(h)
+    if laser_valid is not None:
+        given = np.asarray(laser_valid)
+        if given.dtype != bool or given.shape != h.shape:
+            raise ValueError(f"laser_valid: expected {h.size} booleans, got {given.dtype} of shape {given.shape}")
+        valid &= given
+    acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, pitch_rate)
+    d, z, used = _core.chain_measure_valid(alg._chain, acc, h, valid, t, s)
+    return Profile(d, z, name=name), used
+
+
+def _laser(laser_height) -> np.ndarray:
+    """The laser readings as a 1-D float array, NaN allowed (a drop-out)."""
+    return _validation.vector("laser_height", laser_height, min_len=2, finite=False)
+
+
+def _sampling(acceleration, n_laser: int, distance, time, speed_mps, pitch_rate):
+    """``(acceleration m/s^2, time s, distance m)`` per sample, checked: any
+    two of distance, time and speed give the third; the acceleration
+    pitch-corrected when ``pitch_rate`` is given."""
+    acc = _arr("acceleration", acceleration)
+    n = acc.size
+    if n_laser != n:
+        raise ValueError(f"laser_height: has {n_laser} samples, acceleration has {n}")
+    given = [v is not None for v in (distance, time, speed_mps)]
+    if sum(given) < 2:
+        raise ValueError("distance: give two of distance (m), time (s) and speed_mps (m/s)")
+    speed = None
+    if speed_mps is not None:
+        speed = np.broadcast_to(np.asarray(speed_mps, dtype=float), (n,)).copy()
+        if not np.all(np.isfinite(speed)) or np.any(speed <= 0):
+            raise ValueError("speed_mps: must be finite and positive")
+    t = None if time is None else _arr("time", time)
+    s = None if distance is None else _arr("distance", distance)
+    for nm, v in (("time", t), ("distance", s)):
+        if v is not None and v.size != n:
+            raise ValueError(f"{nm}: has {v.size} samples, acceleration has {n}")
+    if t is None:
+        t = _cumulative(1.0 / speed, s)
+    if s is None:
+        s = _cumulative(speed, t)
+    if pitch_rate is not None:
+        acc = pitch_corrected(acc, _arr("pitch_rate", pitch_rate), t, s)
+    return acc, t, s
+
+
+def pitch_corrected(acceleration, pitch_rate, time, distance) -> np.ndarray:
+    """The accelerometer reading (m/s^2) as if the body had not pitched.
+
+    A body-fixed accelerometer reads ``f = (z'' + g) cos(theta) - a_x
+    sin(theta)``: when the speed varies, pitch ``theta`` projects the
+    longitudinal acceleration ``a_x`` onto it (braking at 0.4 g with a few
+    milliradians of road-induced pitch puts about 0.5 mm into a 20 m
+    profile; only a pitch measurement separates it). With ``theta`` from the
+    time integral of a pitch-rate gyro (rad/s, starting level) and ``a_x``
+    from the encoder (the time derivative of the speed ``ds/dt``), this
+    returns ``(f + a_x sin(theta)) / cos(theta)``. An unknown constant
+    initial pitch leaves ``a_x`` times a constant, which the detrending
+    removes at constant deceleration.
+    """
+    from scipy.integrate import cumulative_trapezoid
+
+    f = _arr("acceleration", acceleration)
+    q, t, s = (_arr(n, v) for n, v in (("pitch_rate", pitch_rate), ("time", time), ("distance", distance)))
+    if not (q.size == t.size == s.size == f.size):
+        raise ValueError(f"pitch_rate: needs one value per sample ({f.size}), got {q.size}")
+    theta = cumulative_trapezoid(q, t, initial=0.0)
+    ax = np.gradient(np.gradient(s, t), t)
+    return (f + ax * np.sin(theta)) / np.cos(theta)

@@ -1,0 +1,91 @@
+"""The comparison metrics of profiler certification (AASHTO R 56 with
+ASTM E950-22), computed in the Rust core (``rpms_core::standards``).
+
+**IRI filter** (ASTM E1926; Sayers 1995, TRR 1501): the profile's slope over
+a 250 mm moving average drives the golden quarter car (per unit sprung
+mass: tyre 653 s^-2, suspension 63.3 s^-2, damping 6.0 s^-1, mass ratio
+0.15) at 80 km/h, started from the mean slope of the first 11 m; the output,
+one value per slope sample, is the suspension's relative rate over the
+speed ``(z_s' - z_u') / v`` (m/m). Its mean absolute value, times 1000, is
+the IRI (m/km) that :func:`rpms.iri` reports, bit for bit.
+
+**Certification correlation** (Karamihas, "Development of cross correlation
+for objective comparison of profiles", UMTRI 2002; Int. J. Vehicle Design
+36 (2/3), 2004; the method of ProVAL and of AASHTO R 56 / ASTM E950-22):
+both profiles are IRI-filtered; at every lag ``k`` within ``+-max_lag_m``
+the overlapping samples (``n - |k|`` pairs) give
+
+    rho(k) = S_ab / sqrt(S_aa S_bb)               (Pearson over the overlap)
+    c(k)   = rho(k) min(s_a, s_b) / max(s_a, s_b) = S_ab / max(S_aa, S_bb)
+
+with ``S_ab`` the sum of the products of the deviations from the overlap's
+means and ``s`` the overlap's standard deviations; the score is the largest
+``c(k)``, in %. The amplitude penalty makes a profile 0.7 times the road
+score 70 % (Pearson: 100 %). Confirmed from the literature we could reach:
+the IRI pre-filter, the lag search and the smaller-over-larger standard
+deviation penalty. Not verified against the primary text: means removed per
+overlap (here, as Pearson does) and the penalty taken per lag (here) rather
+than at the lag of the largest ``rho`` (the two differ well below 0.1 % for
+lags of decimetres). The default lag search, :data:`DEFAULT_MAX_LAG_M`
+(0.5 m), is our choice (the order of a photocell-started run's offset; not
+ProVAL's documented default).
+
+**IRI error**: ``100 (IRI_measured - IRI_reference) / IRI_reference`` (%).
+
+The certification thresholds commonly quoted for R 56 (92 % repeatability,
+90 % accuracy) are applied by :mod:`rpms.certify`, not here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rpms import _validation
+from rpms import _core
+from rpms.metrics.roughness import BASE_LENGTH, INIT_LENGTH
+
+#: Default lag search of the certification correlation, m (the core's
+#: ``rpms_core::standards::DEFAULT_MAX_LAG_M``; our choice, see above).
+DEFAULT_MAX_LAG_M: float = float(_core.DEFAULT_MAX_LAG_M)
+#: Shortest compared record (m) on which the standard metrics are defined:
+#: the IRI's 11 m initialisation and one moving-average base. Shorter
+#: records have none (:func:`rpms.metrics.comparison.compare` gives None, studies
+#: leave the columns out).
+MIN_LENGTH_M: float = INIT_LENGTH + BASE_LENGTH
+
+
+def _elevation(name: str, value) -> np.ndarray:
+    return np.ascontiguousarray(_validation.vector(name, value, min_len=2), dtype=np.float64)
+
+
+def iri_filter(elevation, dx: float) -> np.ndarray:
+    """The IRI-filtered profile (m/m) of ``elevation`` (m, every ``dx`` m):
+    one value per slope sample (``len(elevation) - base``, base = the 250 mm
+    moving average in samples). Raises ValueError naming ``elevation`` or
+    ``dx`` for a profile shorter than 11 m, non-finite values or ``dx <= 0``."""
+    z = _elevation("elevation", elevation)
+    return np.asarray(_core.iri_filter(z, _validation.positive("dx", dx)))
+
+
+def certification_correlation(measured, reference, dx: float, *, max_lag_m: float = DEFAULT_MAX_LAG_M) -> float:
+    """Certification cross-correlation (%) of ``measured`` with ``reference``
+    (elevations, m, on one grid of ``dx`` m, equal lengths, longer than
+    11 m): see the module docstring. Symmetric; 100 for identical profiles.
+    Raises ValueError naming the bad argument (NaN, too short, unequal
+    lengths, a constant profile, ``dx <= 0``, a negative ``max_lag_m`` or one
+    that leaves less than half of the record overlapping)."""
+    m, r = _elevation("measured", measured), _elevation("reference", reference)
+    lag = _validation.non_negative("max_lag_m", max_lag_m)
+    return 100.0 * float(_core.certification_correlation(m, r, _validation.positive("dx", dx), lag))
+
+
+def iri_error_pct(measured, reference, dx: float) -> float:
+    """IRI error (%): ``100 (IRI_measured - IRI_reference) / IRI_reference``
+    of two profiles (m) every ``dx`` m (ASTM E1926 IRI, :func:`rpms.iri`)."""
+    from rpms.metrics.roughness import iri
+
+    im = iri(_elevation("measured", measured), dx=dx).iri
+    ir = iri(_elevation("reference", reference), dx=dx).iri
+    if ir == 0.0:
+        raise ValueError("reference: has an IRI of 0 (a flat or inclined plane), so no IRI error is defined against it")
+    return 100.0 * (im - ir) / ir

@@ -1,0 +1,180 @@
+"""International Roughness Index after ASTM E1926.
+
+The index is the response of Sayers' golden quarter car (per unit sprung
+mass: tyre 653 s^-2, suspension 63.3 s^-2, damping 6.0 s^-1, mass ratio
+0.15) driven at 80 km/h over the profile smoothed by a 250 mm moving
+average, started from the profile's mean slope over its first 11 m: the
+mean absolute suspension rate divided by the speed, reported in m/km
+(mm/m). The per-sample loop runs in the Rust core (``rpms_core::iri``).
+
+Use :func:`iri` for one track, per segment if asked, and :func:`mri` for
+the mean of a left and a right track.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rpms import _validation
+from rpms import _core
+from rpms.units import KMH_PER_MPS
+
+#: Golden car parameters, per unit sprung mass (ASTM E1926).
+K1, K2, C, MU = 653.0, 63.3, 6.0, 0.15
+#: Simulation speed, m/s.
+SPEED = 80.0 / KMH_PER_MPS
+#: Moving-average base length and initialisation length, m.
+BASE_LENGTH, INIT_LENGTH = 0.25, 11.0
+#: The golden car's wheel-hop frequency, rad/s: tyre and suspension
+#: stiffness over the unsprung mass, sqrt((K1 + K2) / MU), 69 rad/s (11 Hz),
+#: the fastest response the index weighs.
+WHEEL_HOP = float(np.sqrt((K1 + K2) / MU))
+#: Coarsest sample interval, m: half the wavelength that excites the wheel
+#: hop at 80 km/h (2.0 m), the Nyquist limit of the car's response. Coarser
+#: samples alias it away (a 20 m step gives 0.08 m/km on a 9 m/km road).
+MAX_DX = float(np.pi * SPEED / WHEEL_HOP)
+
+
+def uniform_profile(profile, dx: float | None = None, name: str = "profile") -> tuple[np.ndarray, np.ndarray]:
+    """``(distance, elevation)`` (m) of a :class:`rpms.Road`, a
+    :class:`rpms.measuring.algorithm.Profile`, a ``(distance, elevation)`` pair, or an
+    elevation array with ``dx`` (m); the grid must be uniform."""
+    if hasattr(profile, "distance") and hasattr(profile, "elevation"):
+        d, z = profile.distance, profile.elevation
+    elif isinstance(profile, tuple) and len(profile) == 2:
+        d, z = profile
+    else:
+        z = _validation.vector(name, profile, min_len=2)
+        if dx is None:
+            raise ValueError(f"dx: needed when {name} is an elevation array")
+        d = np.arange(z.size) * _validation.positive("dx", dx)
+    d = _validation.vector(f"{name} distance", d, min_len=2)
+    z = _validation.vector(f"{name} elevation", z, min_len=2)
+    if d.size != z.size:
+        raise ValueError(f"{name}: distance has {d.size} samples, elevation {z.size}")
+    step = np.diff(d)
+    if np.any(step <= 0):
+        raise ValueError(f"{name}: distance must be strictly increasing")
+    if np.ptp(step) > 1e-6 * step.mean():
+        raise ValueError(
+            f"{name}: needs a uniform grid; steps range from {step.min():.6g} to {step.max():.6g} m "
+            "(resample it first, e.g. with numpy.interp)"
+        )
+    if dx is not None and abs(_validation.positive("dx", dx) - step.mean()) > 1e-6 * dx:
+        raise ValueError(f"dx: {dx} m does not match the profile's grid step {step.mean():.6g} m")
+    return d, z
+
+
+@dataclass(frozen=True)
+class IriResult:
+    """IRI of one track, m/km: over the whole profile (``iri``) and per
+    segment (``segment_iri``, with each segment's ``segment_start`` and
+    ``segment_end`` in m; the last segment may be shorter and ends at the
+    profile's end). The whole-profile value is the sample-weighted mean of
+    the segments'."""
+
+    iri: float
+    segment_start: np.ndarray
+    segment_end: np.ndarray
+    segment_iri: np.ndarray
+    #: Number of smoothed-slope samples averaged in each segment.
+    segment_samples: np.ndarray
+    dx: float
+    base_length: float
+    name: str = "profile"
+
+    def to_pandas(self):
+        """One row per segment: start_m, end_m, length_m, samples,
+        iri_m_per_km."""
+        import pandas as pd
+
+        return pd.DataFrame(
+            {
+                "start_m": self.segment_start,
+                "end_m": self.segment_end,
+                "length_m": self.segment_end - self.segment_start,
+                "samples": self.segment_samples,
+                "iri_m_per_km": self.segment_iri,
+            }
+        )
+
+    def plot(self, ax=None):
+        from rpms.plotting import plot_iri
+
+        return plot_iri(self, ax=ax)
+
+
+def iri(profile, *, dx: float | None = None, segment: float | None = None, name: str | None = None) -> IriResult:
+    """IRI (m/km) of a profile sampled every ``dx`` m, and per segment of
+    ``segment`` m if given (segments start at the profile's first sample).
+
+    ``profile``: a :class:`rpms.Road`, :class:`rpms.measuring.algorithm.Profile`,
+    ``(distance, elevation)`` arrays in m, or an elevation array with
+    ``dx``. The profile must be longer than the 11 m initialisation, and
+    sampled at most :data:`MAX_DX` (1.0 m) apart; above 0.25 m no moving
+    average is applied (the base is one sample), as ASTM E1926 prescribes.
+    Raises ValueError (naming ``dx`` or the profile) for a profile too
+    short or too coarse, so the result is never NaN.
+    """
+    d, z = uniform_profile(profile, dx)
+    step = float(d[1] - d[0])
+    if step > MAX_DX * (1 + 1e-9):
+        raise ValueError(
+            f"{'dx' if dx is not None else 'profile'}: a sample interval of {step:g} m is too coarse for "
+            f"IRI: the golden car's wheel hop ({WHEEL_HOP / (2 * np.pi):.1f} Hz at 80 km/h) responds to "
+            f"wavelengths down to {2 * MAX_DX:.2f} m, which need samples at most {MAX_DX:.2f} m apart"
+        )
+    seg = None
+    if segment is not None:
+        seg = int(round(_validation.positive("segment", segment) / step))
+        if seg < 1:
+            raise ValueError(f"segment: {segment} m is shorter than one sample ({step} m)")
+    total, values, bounds, base = _core.iri(np.ascontiguousarray(z), step, seg)
+    if not (np.isfinite(total) and np.all(np.isfinite(values))):
+        # Only elevations far beyond any road's overflow the golden car.
+        raise ValueError(f"profile: the IRI overflows (elevations up to {np.max(np.abs(z)):.3g} m)")
+    b = np.asarray(bounds, dtype=np.int64).reshape(-1, 2)
+    # Segments split the slope series; the last one runs to the profile's
+    # end, where its last slope's base ends.
+    end = d[0] + b[:, 1] * step
+    end[-1] = d[-1]
+    return IriResult(
+        iri=float(total),
+        segment_start=d[0] + b[:, 0] * step,
+        segment_end=end,
+        segment_iri=np.asarray(values),
+        segment_samples=b[:, 1] - b[:, 0],
+        dx=step,
+        base_length=base * step,
+        name=name or getattr(profile, "name", "profile"),
+    )
+
+
+@dataclass(frozen=True)
+class MriResult:
+    """Mean roughness index of two tracks, m/km, with each track's IRI."""
+
+    mri: float
+    left: IriResult
+    right: IriResult
+
+    def to_pandas(self):
+        """Per segment: start_m, end_m, left, right and mean IRI (m/km)."""
+        df = self.left.to_pandas().rename(columns={"iri_m_per_km": "left_iri_m_per_km"})
+        df["right_iri_m_per_km"] = self.right.segment_iri
+        df["mri_m_per_km"] = 0.5 * (self.left.segment_iri + self.right.segment_iri)
+        return df
+
+
+def mri(left, right, *, dx: float | None = None, segment: float | None = None) -> MriResult:
+    """Mean roughness index: the mean of the left and right tracks' IRI
+    (m/km), which must share one grid."""
+    dl, zl = uniform_profile(left, dx, "left")
+    dr, zr = uniform_profile(right, dx, "right")
+    if dl.size != dr.size or not np.allclose(dl, dr, rtol=0.0, atol=1e-9 * max(1.0, abs(dl[-1]))):
+        raise ValueError(f"right: must be sampled on the grid of left ({dl.size} samples from {dl[0]} to {dl[-1]} m)")
+    a = iri((dl, zl), segment=segment, name="left")
+    b = iri((dr, zr), segment=segment, name="right")
+    return MriResult(mri=0.5 * (a.iri + b.iri), left=a, right=b)

@@ -1,0 +1,10 @@
+"""Operator protocols: calibration (block, flip, distance and bounce checks) and certification (AASHTO R 56 style).
+"""
+
+from rpms._lazy import lazy_exports
+
+__all__, __getattr__, __dir__ = lazy_exports(__name__, {
+    "calibration": ('Calibration', 'calibrate'),
+    "checks": ('block_test', 'bounce_test'),
+    "certification": ('Certification', 'CertificationResult', 'certify'),
+}, globals())

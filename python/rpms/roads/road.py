@@ -1,0 +1,395 @@
+"""Road inputs: longitudinal elevation profiles sampled along distance.
+
+A :class:`Road` is elevation (m) at strictly increasing distances (m); the
+vehicle sees it by linear interpolation between samples. Discontinuous
+events (steps, rectangular obstacles) are therefore a one-sample ramp on the
+grid they are built on: use a fine ``dx`` where the edge matters.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from rpms import _validation
+from rpms import units
+
+#: ISO 8608 class geometric means of Gd(n0) at n0 = 0.1 cycles/m, m^3. Class
+#: limits are half and double these values (not the values themselves).
+ISO_8608_GD_N0: dict[str, float] = {
+    "A": 16e-6,
+    "B": 64e-6,
+    "C": 256e-6,
+    "D": 1024e-6,
+    "E": 4096e-6,
+    "F": 16384e-6,
+    "G": 65536e-6,
+    "H": 262144e-6,
+}
+#: ISO 8608 reference spatial frequency, cycles/m.
+ISO_8608_N0 = 0.1
+
+
+def iso8608_psd(n, gd_n0: float, waviness: float = 2.0) -> np.ndarray:
+    """Target displacement PSD ``Gd(n) = Gd(n0) (n/n0)^-w``, m^3, at spatial
+    frequencies ``n`` (cycles/m)."""
+    return gd_n0 * (np.asarray(n, dtype=float) / ISO_8608_N0) ** (-waviness)
+
+
+#: Peak memory of a road generator per sample, bytes: about eight float64
+#: arrays of the grid's size (grid, spectrum, phases, profile, Road's copies).
+GENERATOR_BYTES_PER_SAMPLE = 64
+
+
+def _grid(length: float, dx: float) -> np.ndarray:
+    length = _validation.positive("length", length)
+    dx = _validation.positive("dx", dx)
+    n = int(np.floor(length / dx + 1e-9))
+    if n < 1:
+        raise ValueError(f"dx: step {dx} m is longer than the road ({length} m)")
+    _validation.check_memory("length", GENERATOR_BYTES_PER_SAMPLE * (n + 1.0), _validation.memory_limit_bytes())
+    return np.arange(n + 1) * dx
+
+
+class Iso8608Plan:
+    """The spectrum of an ISO 8608 road before its random phases: the grid
+    ``s`` (m), the harmonics ``freqs`` (cycles/m) of a generation length of
+    ``n_gen`` samples, each harmonic's cosine amplitude ``amp`` (m; zero
+    outside the band), the class ``label``, and the seeded generator
+    ``rng`` that draws the phases (shared so that several tracks draw from
+    one stream in a fixed order)."""
+
+    def __init__(self, s, freqs, amp, n_gen, gd, waviness, label, rng):
+        self.s, self.freqs, self.amp, self.n_gen = s, freqs, amp, n_gen
+        self.gd, self.waviness, self.label, self.rng = gd, waviness, label, rng
+
+    @property
+    def in_band(self) -> np.ndarray:
+        return self.amp > 0
+
+    def spectrum(self, phases: np.ndarray) -> np.ndarray:
+        """The irfft input for ``phases``: irfft(X)[m] = (1/N) sum_k X_k
+        e^{2 pi i k m / N} (Hermitian), so X_k = N A_k e^{i phi_k} / 2 gives
+        sum_k A_k cos(2 pi n_k s + phi_k)."""
+        return 0.5 * self.n_gen * self.amp * np.exp(1j * phases)
+
+    def synthesise(self, phases=None, spectrum=None) -> np.ndarray:
+        """The profile (m) on ``s`` from ``phases`` or a ready ``spectrum``."""
+        x = self.spectrum(phases) if spectrum is None else spectrum
+        return np.fft.irfft(x, n=self.n_gen)[: self.s.size]
+
+
+def iso8608_plan(road_class, *, length, dx, seed, gd_n0=None, waviness=2.0, band=None) -> Iso8608Plan:
+    """Checks the arguments of :meth:`Road.iso8608` and builds its spectrum."""
+    if gd_n0 is None:
+        if road_class not in ISO_8608_GD_N0:
+            raise ValueError(
+                f"road_class: expected one of {''.join(ISO_8608_GD_N0)}, got {road_class!r}"
+            )
+        gd = ISO_8608_GD_N0[road_class]
+    else:
+        gd = _validation.positive("gd_n0", gd_n0)
+    w = _validation.finite("waviness", waviness)
+    if not 0.0 < w < 5.0:
+        raise ValueError(f"waviness: must lie in (0, 5), got {w}")
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise TypeError(f"seed: expected a non-negative integer, got {seed!r}")
+    s = _grid(length, dx)
+    nyquist = 0.5 / dx
+    if band is None:
+        band = (0.01, min(10.0, nyquist))
+    n_lo, n_hi = (_validation.positive("band", v) for v in band)
+    if not n_lo < n_hi:
+        raise ValueError(f"band: lower limit {n_lo} must be below upper limit {n_hi}")
+    if n_hi > nyquist:
+        raise ValueError(
+            f"band: upper limit {n_hi} cycles/m is above the Nyquist frequency "
+            f"{nyquist} cycles/m of dx = {dx} m"
+        )
+    # Generate over a period long enough to resolve the lowest band edge,
+    # then keep the first `length` metres.
+    n_gen = max(s.size, int(np.ceil(10.0 / n_lo / dx)))
+    n_gen += n_gen % 2
+    freqs = np.fft.rfftfreq(n_gen, d=dx)
+    dn = freqs[1]
+    in_band = (freqs >= n_lo) & (freqs <= n_hi)
+    rng = np.random.default_rng(seed)
+    amp = np.zeros_like(freqs)
+    amp[in_band] = np.sqrt(2.0 * iso8608_psd(freqs[in_band], gd, w) * dn)
+    label = road_class if gd_n0 is None else f"Gd(n0)={gd:.3g}"
+    return Iso8608Plan(s, freqs, amp, n_gen, gd, w, label, rng)
+
+
+def _checked_texture(texture):
+    """``texture`` if it is None or a texture tile (``dx`` in m and finite
+    ``heights`` in m), else TypeError."""
+    if texture is None:
+        return None
+    if not (hasattr(texture, "dx") and hasattr(texture, "heights")):
+        raise TypeError(f"texture: expected an rpms.roads.texture.Texture (dx, heights) or None, got {type(texture).__name__}")
+    _validation.positive("texture.dx", texture.dx)
+    _validation.vector("texture.heights", texture.heights, min_len=2)
+    return texture
+
+
+class Road:
+    """Elevation profile (m) over distance (m), strictly increasing.
+
+    Build one with :meth:`from_arrays`, :meth:`from_csv` or a generator
+    (:meth:`iso8608`, :meth:`half_sine_bump`, :meth:`step`, :meth:`ramp`,
+    :meth:`rectangular_obstacle`, :meth:`sine`, :meth:`flat`).
+    """
+
+    __slots__ = ("_distance", "_elevation", "name", "texture")
+
+    def __init__(self, distance_m, elevation_m, *, name: str = "road", texture=None) -> None:
+        d = _validation.vector("distance_m", distance_m, min_len=2)
+        z = _validation.vector("elevation_m", elevation_m, min_len=2)
+        if d.shape != z.shape:
+            raise ValueError(
+                f"elevation_m: length {z.size} does not match distance_m length {d.size}"
+            )
+        steps = np.diff(d)
+        if np.any(steps <= 0):
+            k = int(np.flatnonzero(steps <= 0)[0])
+            raise ValueError(
+                f"distance_m: must be strictly increasing; sample {k + 1} ({d[k + 1]} m) "
+                f"does not follow sample {k} ({d[k]} m)"
+            )
+        self._distance = _validation.frozen(d)
+        self._elevation = _validation.frozen(z)
+        self.name = str(name)
+        #: Surface macrotexture under the laser (:class:`rpms.roads.texture.Texture`,
+        #: a periodic tile; None: smooth). Tyres bridge it, so the vehicle and
+        #: the reference profile never see it; only the laser does.
+        self.texture = _checked_texture(texture)
+
+    def with_texture(self, texture) -> Road:
+        """This road with the surface macrotexture ``texture`` (None: smooth)."""
+        return Road(self._distance, self._elevation, name=self.name, texture=texture)
+
+    # ---------------------------------------------------------------- basics
+    @property
+    def distance(self) -> np.ndarray:
+        """Sample distances, m (read-only)."""
+        return self._distance
+
+    @property
+    def elevation(self) -> np.ndarray:
+        """Elevation at each sample, m (read-only)."""
+        return self._elevation
+
+    @property
+    def start(self) -> float:
+        return float(self._distance[0])
+
+    @property
+    def end(self) -> float:
+        return float(self._distance[-1])
+
+    @property
+    def length(self) -> float:
+        """end - start, m."""
+        return self.end - self.start
+
+    def __len__(self) -> int:
+        return self._distance.size
+
+    def __repr__(self) -> str:
+        return (
+            f"Road(name={self.name!r}, length={self.length:.3f} m, samples={len(self)}, "
+            f"rms={np.std(self._elevation) * 1e3:.3f} mm)"
+        )
+
+    def elevation_at(self, s) -> np.ndarray:
+        """Elevation (m) at distances ``s`` (m) by linear interpolation."""
+        s = np.asarray(s, dtype=float)
+        tol = 1e-9 * max(1.0, abs(self.end))
+        if np.any(~np.isfinite(s)) or np.any(s < self.start - tol) or np.any(s > self.end + tol):
+            raise ValueError(
+                f"s: distances must lie on the road [{self.start}, {self.end}] m"
+            )
+        return np.interp(s, self._distance, self._elevation)
+
+    # ----------------------------------------------------------- from data
+    @classmethod
+    def from_arrays(cls, distance_m, elevation_m, *, name: str = "user profile") -> Road:
+        """A road from distance (m) and elevation (m) arrays."""
+        return cls(distance_m, elevation_m, name=name)
+
+    @classmethod
+    def from_csv(
+        cls,
+        path,
+        *,
+        distance_column: str | int = 0,
+        elevation_column: str | int = 1,
+        distance_unit: str = "m",
+        elevation_unit: str = "m",
+        delimiter: str = ",",
+    ) -> Road:
+        """A road from a CSV file with a header row.
+
+        Columns are chosen by header name or 0-based index; units are those
+        of :data:`rpms.units.UNITS`: ``"m"``, ``"mm"``, ``"in"`` or ``"ft"``
+        (distance also ``"km"``, ``"mi"``).
+        """
+        path = Path(path)
+        distance_scale = units.to_si("distance_unit", "distance", distance_unit)
+        elevation_scale = units.to_si("elevation_unit", "elevation", elevation_unit)
+        with path.open(newline="") as fh:
+            rows = list(csv.reader(fh, delimiter=delimiter))
+        if len(rows) < 3:
+            raise ValueError(f"{path}: needs a header line and at least two data lines")
+        header = [h.strip() for h in rows[0]]
+
+        def index(pname: str, col: str | int) -> int:
+            if isinstance(col, int) and not isinstance(col, bool):
+                if not 0 <= col < len(header):
+                    raise ValueError(f"{pname}: column {col} not in {len(header)} columns")
+                return col
+            if col not in header:
+                raise ValueError(f"{pname}: no column {col!r} in header {header}")
+            return header.index(col)
+
+        i_d = index("distance_column", distance_column)
+        i_z = index("elevation_column", elevation_column)
+        d, z = [], []
+        for line_no, row in enumerate(rows[1:], start=2):
+            if not row or all(not c.strip() for c in row):
+                continue
+            try:
+                d.append(float(row[i_d]))
+                z.append(float(row[i_z]))
+            except (ValueError, IndexError):
+                raise ValueError(
+                    f"{path}:{line_no}: expected numbers in columns {header[i_d]!r} and "
+                    f"{header[i_z]!r}, got {row}"
+                ) from None
+        return cls(
+            np.array(d) * distance_scale,
+            np.array(z) * elevation_scale,
+            name=path.stem,
+        )
+
+    def to_csv(self, path) -> None:
+        """Writes ``distance_m,elevation_m`` with a header."""
+        np.savetxt(
+            path,
+            np.column_stack([self._distance, self._elevation]),
+            delimiter=",",
+            header="distance_m,elevation_m",
+            comments="",
+            fmt="%.9g",
+        )
+
+    # ----------------------------------------------------------- generators
+    @classmethod
+    def flat(cls, length: float, *, dx: float = 0.01, height: float = 0.0) -> Road:
+        """A level road at ``height`` m."""
+        s = _grid(length, dx)
+        return cls(s, np.full_like(s, _validation.finite("height", height)), name="flat")
+
+    @classmethod
+    def iso8608(
+        cls,
+        road_class: str | None = "C",
+        *,
+        length: float = 100.0,
+        dx: float = 0.01,
+        seed: int = 0,
+        gd_n0: float | None = None,
+        waviness: float = 2.0,
+        band: tuple[float, float] | None = None,
+    ) -> Road:
+        """A random road after ISO 8608, reproducible from ``seed``.
+
+        The displacement PSD is ``Gd(n) = Gd(n0) (n/n0)^-w`` (m^3) over the
+        spatial-frequency ``band`` (cycles/m; default 0.01 to 10, i.e.
+        wavelengths 100 m to 0.1 m, capped at the Nyquist frequency), with ``Gd(n0)`` the class's
+        geometric mean (``ISO_8608_GD_N0``) or given as ``gd_n0``. The profile
+        is a sum of cosines at harmonics of a generation length of at least
+        ``10 / band[0]``, each with the amplitude its PSD share gives
+        (``sqrt(2 Gd(n) dn)``) and a uniformly random phase: a Gaussian road
+        whose one-sided PSD matches the target.
+        """
+        plan = iso8608_plan(road_class, length=length, dx=dx, seed=seed, gd_n0=gd_n0, waviness=waviness, band=band)
+        z = plan.synthesise(plan.rng.uniform(0.0, 2.0 * np.pi, size=plan.freqs.size))
+        return cls(plan.s, z, name=f"ISO 8608 {plan.label} (seed {seed})")
+
+    @classmethod
+    def sine(
+        cls, wavelength: float, amplitude: float, *, length: float, dx: float = 0.01, phase: float = 0.0
+    ) -> Road:
+        """``amplitude * sin(2 pi s / wavelength + phase)``, m."""
+        lam = _validation.positive("wavelength", wavelength)
+        amp = _validation.finite("amplitude", amplitude)
+        s = _grid(length, dx)
+        z = amp * np.sin(2 * np.pi * s / lam + _validation.finite("phase", phase))
+        return cls(s, z, name=f"sine {lam:g} m")
+
+    @classmethod
+    def half_sine_bump(
+        cls, height: float, width: float, *, position: float, length: float, dx: float = 0.01
+    ) -> Road:
+        """A half-sine bump of ``height`` (m) and base ``width`` (m) starting at
+        ``position`` (m) on a flat road."""
+        h = _validation.finite("height", height)
+        w = _validation.positive("width", width)
+        p = _validation.non_negative("position", position)
+        s = _grid(length, dx)
+        inside = (s >= p) & (s <= p + w)
+        z = np.where(inside, h * np.sin(np.pi * np.clip((s - p) / w, 0.0, 1.0)), 0.0)
+        return cls(s, z, name=f"half-sine bump {h * 1e3:g} mm x {w:g} m")
+
+    @classmethod
+    def step(cls, height: float, *, position: float, length: float, dx: float = 0.01) -> Road:
+        """Level at 0 before ``position`` (m) and at ``height`` (m) from it on."""
+        h = _validation.finite("height", height)
+        p = _validation.non_negative("position", position)
+        s = _grid(length, dx)
+        return cls(s, np.where(s >= p, h, 0.0), name=f"step {h * 1e3:g} mm")
+
+    @classmethod
+    def ramp(
+        cls, height: float, *, position: float, ramp_length: float, length: float, dx: float = 0.01
+    ) -> Road:
+        """A linear rise of ``height`` (m) over ``ramp_length`` (m) from ``position``."""
+        h = _validation.finite("height", height)
+        p = _validation.non_negative("position", position)
+        r = _validation.positive("ramp_length", ramp_length)
+        s = _grid(length, dx)
+        return cls(s, h * np.clip((s - p) / r, 0.0, 1.0), name=f"ramp {h * 1e3:g} mm / {r:g} m")
+
+    @classmethod
+    def rectangular_obstacle(
+        cls, height: float, width: float, *, position: float, length: float, dx: float = 0.01
+    ) -> Road:
+        """A rectangular cleat of ``height`` (m) and ``width`` (m) from ``position``
+        (the seed's "metallic obstacle")."""
+        h = _validation.finite("height", height)
+        w = _validation.positive("width", width)
+        p = _validation.non_negative("position", position)
+        s = _grid(length, dx)
+        z = np.where((s >= p) & (s < p + w), h, 0.0)
+        return cls(s, z, name=f"obstacle {h * 1e3:g} mm x {w:g} m")
+
+    # -------------------------------------------------------------- analysis
+    def psd(self, *, nperseg: int | None = None):
+        """One-sided displacement PSD by Welch's method: ``(n, Gd)`` in
+        cycles/m and m^3. Needs a uniform grid."""
+        from scipy.signal import welch
+
+        dx = np.diff(self._distance)
+        if not np.allclose(dx, dx[0], rtol=1e-6, atol=0.0):
+            raise ValueError("psd: needs uniformly spaced samples")
+        n = nperseg or min(len(self), 2**14)
+        return welch(self._elevation, fs=1.0 / dx[0], nperseg=n, detrend="linear")
+
+    def plot(self, ax=None):
+        """Elevation (mm) over distance (m). Returns the figure."""
+        from rpms.plotting import plot_road
+
+        return plot_road(self, ax=ax)

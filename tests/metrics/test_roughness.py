@@ -1,0 +1,135 @@
+"""IRI (ASTM E1926) against the golden car's frequency response and an
+independent scipy simulation."""
+
+import numpy as np
+import pytest
+from scipy import signal
+
+import rpms
+
+V = 80 / 3.6
+
+
+def golden_car_ss():
+    """Sayers' golden car per unit sprung mass, slope in, suspension rate /
+    speed out (typed from ASTM E1926, not taken from rpms)."""
+    k1, k2, c, mu = 653.0, 63.3, 6.0, 0.15
+    a = np.array([[0, 1, 0, 0], [-k2, -c, k2, c], [0, 0, 0, 1], [k2 / mu, c / mu, -(k1 + k2) / mu, -c / mu]])
+    b = np.array([[0], [0], [0], [k1 / mu]])
+    return signal.StateSpace(a, b, np.array([[1.0, 0, -1.0, 0]]), np.zeros((1, 1)))
+
+
+def analytic_sine_iri(wavelength, amplitude, base):
+    """Mean |output| of the steady sine response, m/km: slope amplitude
+    2 pi A / lambda, the moving average's sinc, the car's gain, and the mean
+    of |sin| = 2 / pi."""
+    _, h = signal.freqresp(golden_car_ss(), [2 * np.pi * V / wavelength])
+    slope = 2 * np.pi * amplitude / wavelength * abs(np.sinc(base / wavelength))
+    return 1000 * 2 / np.pi * abs(h[0]) * slope
+
+
+# Below about 40 samples per wavelength the held slope and the sampled |sin|
+# differ from the continuous response by over 1 %, so those are left out.
+SINE_CASES = [(dx, lam) for dx in (0.01, 0.025, 0.1, 0.3) for lam in (0.5, 1.0, 2.0, 5.0, 12.0, 30.0) if lam >= 40 * dx]
+
+
+@pytest.mark.parametrize(("dx", "wavelength"), SINE_CASES)
+def test_sine_iri_equals_the_frequency_response(dx, wavelength):
+    periods = max(1, int(round(60.0 / wavelength)))
+    seg = periods * wavelength
+    road = rpms.Road.sine(wavelength, 0.004, length=6 * seg + 20, dx=dx)
+    r = rpms.iri(road, segment=seg)
+    base = max(1, round(0.25 / dx)) * dx
+    expected = analytic_sine_iri(wavelength, 0.004, base)
+    # Skip the start-up transient (two segments, >= 120 m) and a partial end.
+    steady = r.segment_iri[2:5]
+    assert np.all(np.abs(steady / expected - 1) < 0.01), (steady, expected)
+
+
+def test_flat_profile_has_zero_iri_and_iri_is_linear_in_amplitude():
+    assert rpms.iri(rpms.Road.flat(100.0)).iri == 0.0
+    road = rpms.Road.iso8608("C", length=200.0, seed=3)
+    one = rpms.iri(road).iri
+    three = rpms.iri((road.distance, 3 * road.elevation)).iri
+    assert one > 0.5 and three == pytest.approx(3 * one, rel=1e-12)
+
+
+def test_core_loop_equals_a_scipy_simulation_of_the_golden_car():
+    # The same procedure written out with scipy's zero-order-hold
+    # discretisation: moving-average slope, initial slope over 11 m, state
+    # advanced by each slope, then the suspension rate rectified.
+    dx = 0.05
+    road = rpms.Road.iso8608("D", length=300.0, dx=dx, seed=8)
+    z = road.elevation
+    base = round(0.25 / dx)
+    slope = (z[base:] - z[:-base]) / (base * dx)
+    k11 = round(11 / dx)
+    s0 = (z[k11] - z[0]) / (k11 * dx)
+    ss = golden_car_ss()
+    phi, gamma, *_ = signal.cont2discrete((ss.A, ss.B, ss.C, ss.D), dx / V, method="zoh")
+    x = np.array([s0, 0.0, s0, 0.0])
+    rectified = np.empty(slope.size)
+    for k, u in enumerate(slope):
+        x = phi @ x + gamma[:, 0] * u
+        rectified[k] = abs(x[0] - x[2])
+    assert rpms.iri(road).iri == pytest.approx(1000 * rectified.mean(), rel=1e-9)
+
+
+def test_segments_and_mri():
+    left = rpms.Road.iso8608("C", length=250.0, seed=1)
+    right = rpms.Road.iso8608("C", length=250.0, seed=2)
+    r = rpms.iri(left, segment=100.0)
+    df = r.to_pandas()
+    assert list(df.start_m) == [0.0, 100.0, 200.0] and df.end_m.iloc[-1] == pytest.approx(250.0)
+    assert list(df.samples) == [10000, 10000, 25001 - 25 - 20000]
+    assert np.average(df.iri_m_per_km, weights=df.samples) == pytest.approx(r.iri, rel=1e-12)
+    m = rpms.mri(left, right, segment=100.0)
+    assert m.mri == pytest.approx(0.5 * (rpms.iri(left).iri + rpms.iri(right).iri), rel=1e-12)
+    assert list(m.to_pandas().columns) == [
+        "start_m", "end_m", "length_m", "samples", "left_iri_m_per_km", "right_iri_m_per_km", "mri_m_per_km"
+    ]
+    fig = r.plot()
+    assert fig.axes[0].get_ylabel() == "IRI (m/km)"
+
+
+def test_iri_input_checks():
+    with pytest.raises(ValueError, match="11 m"):
+        rpms.iri(rpms.Road.flat(5.0))
+    with pytest.raises(ValueError, match="uniform"):
+        rpms.iri((np.array([0, 1, 3.0] + list(range(4, 40))), np.zeros(39)))
+    with pytest.raises(ValueError, match="dx"):
+        rpms.iri(np.zeros(5000))
+    with pytest.raises(ValueError, match="segment"):
+        rpms.iri(rpms.Road.flat(50.0), segment=-1.0)
+    z = np.zeros(5000)
+    z[7] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        rpms.iri(z, dx=0.01)
+    with pytest.raises(ValueError, match="right"):
+        rpms.mri(rpms.Road.flat(50.0), rpms.Road.flat(60.0))
+
+
+def test_iri_refuses_a_sample_interval_too_coarse_for_the_wheel_hop():
+    from rpms.metrics.roughness import K1, K2, MAX_DX, MU, SPEED
+
+    # Half the wavelength of the wheel hop (sqrt((K1 + K2) / MU) rad/s) at 80 km/h.
+    assert MAX_DX == pytest.approx(np.pi * SPEED / np.sqrt((K1 + K2) / MU))
+    assert 1.0 < MAX_DX < 1.02
+    road = rpms.Road.iso8608("C", length=300.0, dx=0.01, seed=2)
+    fine = rpms.iri(road).iri
+    # At the limit the index still holds; at 20 m (which used to give 0.08
+    # m/km here) and 100 m (which gave NaN) it is refused.
+    k = int(MAX_DX / 0.01)
+    assert rpms.iri((road.distance[::k], road.elevation[::k])).iri == pytest.approx(fine, rel=0.35)
+    for step in (2.0, 20.0, 100.0):
+        k = int(round(step / 0.01))
+        with pytest.raises(ValueError, match=rf"^profile: a sample interval of {step:g} m is too coarse"):
+            rpms.iri((road.distance[::k], road.elevation[::k]))
+        with pytest.raises(ValueError, match=r"^dx: a sample interval"):
+            rpms.iri(road.elevation[::k], dx=step)
+
+
+def test_iri_refuses_elevations_that_overflow_it():
+    d = np.arange(0.0, 100.0, 0.1)
+    with pytest.raises(ValueError, match=r"^profile: the IRI overflows"):
+        rpms.iri((d, 1e305 * np.sin(d)))
