@@ -138,16 +138,15 @@ def cmd_paper(args) -> int:
 
 
 def _read_study(path):
-    import tomllib
-
+    from rpms.io.toml import TomlError
     from rpms.study import Study
 
     try:
         return Study.from_toml(path)
     except OSError as exc:
         raise ValueError(f"study: cannot read {path}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"study: {path} is not valid TOML: {exc}") from None
+    except TomlError as exc:
+        raise ValueError(f"study: {exc}") from None
 
 
 def _save_figure(fig, path: Path) -> None:
@@ -248,16 +247,16 @@ def cmd_study(args) -> int:
 
 def cmd_certify(args) -> int:
     import dataclasses
-    import tomllib
 
+    from rpms.io.toml import TomlError
     from rpms.protocols.certification import Certification, certify
 
     try:
         config = Certification.from_toml(args.config)
     except OSError as exc:
         raise ValueError(f"config: cannot read {args.config}: {exc.strerror or exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"config: {args.config} is not valid TOML: {exc}") from None
+    except TomlError as exc:
+        raise ValueError(f"config: {exc}") from None
     if args.devices is not None:
         config = dataclasses.replace(config, devices=args.devices)
     result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress)

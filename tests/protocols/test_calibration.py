@@ -18,7 +18,7 @@ from rpms.measuring.algorithm import MeasuringAlgorithm
 from rpms.sensors.models import Accelerometer, DistanceEncoder, LaserSensor, Sensors
 from rpms.vehicles.simulation import simulate
 from rpms.study import RoadSpec, Study, run_study
-from rpms.study.toml import dumps, read_toml
+from rpms.io.toml import dumps
 from rpms.vehicles.models import HalfCar
 from tests.study.test_description import random_calibration
 
@@ -194,7 +194,7 @@ def test_calibration_round_trips_through_the_study_file_and_is_part_of_its_ident
         study = base.replace(calibration=random_calibration(rng))
         path = tmp_path / f"s{k}.toml"
         study.to_toml(path)
-        back = read_toml(path)
+        back = Study.from_toml(path)
         assert back == study and back.config_hash() == study.config_hash()
         seen.add(study.config_hash())
         # Every single field changes the hash.
@@ -215,7 +215,7 @@ def test_calibration_round_trips_through_the_study_file_and_is_part_of_its_ident
 
 
 def test_the_example_study_file_reads():
-    study = read_toml("examples/study_calibrated.toml")
+    study = Study.from_toml("examples/study_calibrated.toml")
     assert study.calibration == Calibration(laser=BlockCheck(), accelerometer=FlipCheck(), encoder=EncoderCheck(),
                                             bounce=dataclasses.replace(BounceCheck(), limit_m_per_km=0.1263))
 

@@ -14,7 +14,7 @@ from rpms.measuring.algorithm import MeasuringAlgorithm
 from rpms.sensors.models import TERMS, Accelerometer, DistanceEncoder, LaserSensor, Normal, Sensors, Uniform
 from rpms.vehicles.simulation import METHODS
 from rpms.study import RoadSpec, SpeedProfile, Study, run_study
-from rpms.study.toml import dumps, read_toml, write_toml
+from rpms.io.toml import dumps
 from rpms.vehicles.models import MODELS, FullCar, HalfCar, QuarterCar
 
 # Names that stress the TOML writer: quotes, backslashes, spaces, dots, unicode.
@@ -329,8 +329,8 @@ def test_changing_any_single_field_changes_the_hash(road_files):
 def test_study_file_written_and_read_gives_the_same_study(tmp_path, road_files):
     study = random_study(np.random.default_rng(3), road_files)
     path = tmp_path / "study.toml"
-    write_toml(study, path)
-    back = read_toml(path)
+    study.to_toml(path)
+    back = Study.from_toml(path)
     assert back == study and back.config_hash() == study.config_hash()
     lateral = Study(vehicles=(("full", FullCar(lift_off=True)),), sensors=Sensors.paper().replace(lateral=(0.6, -0.6)))
     lateral.to_toml(path)

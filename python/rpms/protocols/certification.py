@@ -45,7 +45,6 @@ from __future__ import annotations
 
 import dataclasses
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -193,13 +192,14 @@ class Certification:
     @classmethod
     def from_toml(cls, path) -> Certification:
         """Reads a configuration file (see ``examples/certify.toml``)."""
-        with open(path, "rb") as fh:
-            return cls.from_dict(tomllib.load(fh))
+        from rpms.io.toml import load
+
+        return cls.from_dict(load(path))
 
     def to_toml(self, path) -> None:
         """Writes the file :meth:`from_toml` reads back as this certification (atomically)."""
         from rpms.io.files import publish
-        from rpms.study.toml import dumps
+        from rpms.io.toml import dumps
 
         text = dumps(self.to_dict())
         publish(path, lambda tmp: tmp.write_text(text))
@@ -283,7 +283,7 @@ class CertificationResult:
         replaced whole only once everything is written. Refuses an
         incomplete result."""
         from rpms.io import files as _io
-        from rpms.study.toml import dumps
+        from rpms.io.toml import dumps
 
         if not self.complete:
             raise ValueError(f"out: the certification stopped after {self.done} of {self.config.devices} devices; "

@@ -30,11 +30,10 @@ from rpms.study.defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
 #: loading the engine, pandas and scipy.
 _EXPORTS: dict[str, tuple[str, ...]] = {
     "answers": ("sensitivity", "sobol_indices", "summarize"),
-    "description": ("METRIC_COLUMNS", "RoadSpec", "SpeedProfile", "Study", "sobol_problem"),
     "engine": ("RANDOM_STREAMS", "SizeEstimate", "StudyResult", "build_batch", "check_size", "estimate_size",
                "load_study", "run_study"),
     "storage": ("FORMAT", "MANIFEST"),
-    "toml": ("_study_dict",),
+    "description": ("METRIC_COLUMNS", "RoadSpec", "SpeedProfile", "Study", "sobol_problem", "_study_dict"),
 }
 _names, __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 __all__ = ["DEFAULT_CHUNK_SIZE", "STUDY_SENSITIVITY_SAMPLES"] + [n for n in _names if not n.startswith("_")]

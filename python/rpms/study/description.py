@@ -1,5 +1,22 @@
 """What a study is: its roads, vehicles, speeds, sensors and algorithm, and
-the sampling plan of its sensor-error terms (units: m, km/h)."""
+the sampling plan of its sensor-error terms (units: m, km/h); and the study
+file (TOML) it is read from and written to.
+
+The study file is read with every unknown key refused by name, and written
+back so that reading it gives the same study (and hash). Both directions
+iterate the dataclass fields (:func:`rpms.io.config.table_of`,
+:func:`rpms.io.config.fields_from`); :data:`KEYS` holds the only TOML keys
+that differ from their field names. Layout::
+
+    [study]                draws, seed, speeds_kmh, length_m, method, plan
+    [[roads]]              name, class | gd_n0 (+ waviness), seed; or file
+    [[speed_profiles]]     name, distance_m, speed_kmh
+    [vehicles.NAME]        model = "half" | "quarter" | "full", and any of its parameters
+    [algorithm]            see rpms.io.config.algorithm_from
+    [accelerometer], [laser], [encoder], [sensors]   see rpms.io.config.sensors_from
+    [calibration.laser], [calibration.accelerometer], [calibration.encoder], [calibration.bounce]
+                           the checks run on each device (rpms.protocols.calibration); none: uncalibrated
+"""
 
 from __future__ import annotations
 
@@ -15,6 +32,9 @@ import pandas as pd
 
 from rpms import _validation
 from rpms import _core
+from rpms.io import toml
+from rpms.io.config import (algorithm_from, algorithm_to_dict, fields_from, refuse_unknown, sensors_from,
+                            sensors_to_dict, table_of)
 from rpms.measuring.algorithm import MeasuringAlgorithm
 from rpms.roads.road import ISO_8608_GD_N0, Road
 from rpms.protocols.calibration import Calibration
@@ -312,29 +332,21 @@ class Study:
     # -------------------------------------------------------------- TOML
     @classmethod
     def from_toml(cls, path) -> Study:
-        """Reads a study file (see ``examples/*.toml`` and :mod:`rpms.study.toml`)."""
-        from rpms.study.toml import read_toml
-
-        return read_toml(path)
+        """Reads a study file (see ``examples/*.toml`` and this module's docstring)."""
+        return study_from_dict(toml.load(path))
 
     def to_toml(self, path) -> None:
         """Writes the study file that :meth:`from_toml` reads back as this
         study, with the same hash (published atomically)."""
-        from rpms.study.toml import write_toml
-
-        write_toml(self, path)
+        toml.write(path, _study_dict(self))
 
     @classmethod
     def from_dict(cls, data: dict) -> Study:
-        """The study of a TOML-shaped dict (see :mod:`rpms.study.toml`)."""
-        from rpms.study.toml import study_from_dict
-
+        """The study of a TOML-shaped dict (the study file's layout, in this module's docstring)."""
         return study_from_dict(data)
 
     def to_dict(self) -> dict:
         """The study as a TOML-shaped dict: ``Study.from_dict(s.to_dict()) == s``."""
-        from rpms.study.toml import _study_dict
-
         return _study_dict(self)
 
 
@@ -402,3 +414,68 @@ def _file_sha256(road: RoadSpec) -> str:
 def _track_labels(vehicle, road: str) -> list[str]:
     return [road if t is None else f"{road}/{t}" for t in vehicle.tracks]
 
+
+# ------------------------------------------------------------ study file
+#: TOML key of each field whose key differs from its name (units in the key).
+KEYS: dict[type, dict[str, str]] = {Study: {"length": "length_m"}, RoadSpec: {"road_class": "class"},
+                                    SpeedProfile: {}}
+#: Study fields written as sections of their own (the others go in [study]).
+SECTIONS = ("roads", "speed_profiles", "vehicles", "algorithm", "sensors", "calibration")
+#: The sensor sections (rpms.io.config.sensors_from / sensors_to_dict).
+SENSOR_SECTIONS = ("accelerometer", "laser", "encoder", "sensors")
+#: [study] keys that must be TOML integers (a float seed is a typo, not a seed).
+_INTEGER_KEYS = ("draws", "seed")
+
+
+def _vehicle_from(name: str, table: dict):
+    table = dict(table)
+    kind = table.pop("model", "half")
+    if kind not in MODELS:
+        raise ValueError(f"vehicles.{name}.model: expected one of {', '.join(map(repr, MODELS))}, got {kind!r}")
+    return MODELS[kind](**fields_from(f"vehicles.{name}.", table, MODELS[kind]))
+
+
+def _study_dict(study: Study) -> dict:
+    """The study as a TOML-shaped dict (round-trips through study_from_dict)."""
+    out = {"study": table_of(study, KEYS[Study], skip=SECTIONS),
+           "roads": [table_of(r, KEYS[RoadSpec]) for r in study.roads]}
+    if study.speed_profiles:
+        out["speed_profiles"] = [table_of(p, KEYS[SpeedProfile]) for p in study.speed_profiles]
+    out["vehicles"] = {n: {"model": v.model_kind, **table_of(v)} for n, v in study.vehicles}
+    out["algorithm"] = algorithm_to_dict(study.algorithm)
+    out.update(sensors_to_dict(study.sensors))
+    if study.calibration is not None:
+        # Left out when None, so an uncalibrated study keeps its hash.
+        out["calibration"] = study.calibration.to_dict()
+    return out
+
+
+def _tables(name: str, value) -> list:
+    if not isinstance(value, list):
+        raise TypeError(f"{name}: expected an array of tables ([[{name}]])")
+    return value
+
+
+def study_from_dict(data: dict) -> Study:
+    """The study of a TOML-shaped dict; unknown keys are refused by name."""
+    refuse_unknown("", data, {"study", "roads", "speed_profiles", "vehicles", "algorithm", "calibration", *SENSOR_SECTIONS})
+    table = data.get("study", {})
+    kw = fields_from("study.", table, Study, KEYS[Study], skip=SECTIONS)
+    for k in _INTEGER_KEYS:
+        if k in table and (isinstance(table[k], bool) or not isinstance(table[k], int)):
+            raise TypeError(f"study.{k}: expected an integer, got {type(table[k]).__name__}")
+    for nm, cls in (("roads", RoadSpec), ("speed_profiles", SpeedProfile)):
+        if nm in data:
+            kw[nm] = tuple(cls(**fields_from(f"{nm}[{i}].", t, cls, KEYS[cls]))
+                           for i, t in enumerate(_tables(nm, data[nm])))
+    if "vehicles" in data:
+        if not isinstance(data["vehicles"], dict):
+            raise TypeError("vehicles: expected tables [vehicles.NAME]")
+        kw["vehicles"] = tuple((n, _vehicle_from(n, t)) for n, t in data["vehicles"].items())
+    if "algorithm" in data:
+        kw["algorithm"] = algorithm_from(data["algorithm"])
+    if any(k in data for k in SENSOR_SECTIONS):
+        kw["sensors"] = sensors_from(data)
+    if "calibration" in data:
+        kw["calibration"] = Calibration.from_dict(data["calibration"])
+    return Study(**kw)

@@ -21,7 +21,7 @@ from rpms.study import storage
 from rpms.study.answers import summarize
 from rpms.study.description import Study
 from rpms.study.storage import MANIFEST, _chunk_table, _empty_out, _read_json, _Store
-from rpms.study.toml import _study_dict
+from rpms.study.description import _study_dict
 
 #: Version of the engine's per-run random streams and per-run results. A
 #: study folder records it, and chunks of another version are never mixed

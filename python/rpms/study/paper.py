@@ -9,7 +9,6 @@ index ``i`` at every speed (the same sensor unit driven at each speed).
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -48,7 +47,7 @@ _MOVED = {"study.road_class": "[[roads]] class", "study.road_seed": "[[roads]] s
 class PaperStudy:
     """Settings of the study; every field has the paper's default.
 
-    On file it is a study file (:mod:`rpms.study.toml`: one ``[[roads]]``
+    On file it is a study file (:mod:`rpms.study.description`: one ``[[roads]]``
     class road, one half car in ``[vehicles.NAME]``, no speed profiles)
     plus a ``[paper]`` table for what only the report needs
     (``cutoff_sweep_m``). Keys a file leaves out take the paper's defaults.
@@ -126,7 +125,7 @@ class PaperStudy:
     def to_toml(self, path) -> None:
         """Writes the study file that :meth:`from_toml` reads back as this study."""
         from rpms.io.files import publish
-        from rpms.study.toml import dumps
+        from rpms.io.toml import dumps
 
         text = dumps(self.to_dict())
         publish(path, lambda tmp: tmp.write_text(text))
@@ -135,13 +134,13 @@ class PaperStudy:
     def from_toml(cls, path) -> PaperStudy:
         """Reads a study file (see the class docstring and
         ``examples/paper_study.toml``); unknown keys are refused by name."""
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-        return cls.from_dict(data)
+        from rpms.io.toml import load
+
+        return cls.from_dict(load(path))
 
     @classmethod
     def from_dict(cls, data: dict) -> PaperStudy:
-        from rpms.study.toml import SENSOR_SECTIONS, study_from_dict
+        from rpms.study.description import SENSOR_SECTIONS, study_from_dict
 
         refuse_unknown("", data, {"study", "roads", "speed_profiles", "vehicles", "algorithm", "paper",
                                   *SENSOR_SECTIONS, "vehicle"})
