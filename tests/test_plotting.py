@@ -9,7 +9,7 @@ import pytest
 
 import rpms
 from rpms import plotting
-from rpms.metrics.comparison import profile_psd, transfer_function
+from rpms.metrics.comparison import transfer_function
 
 ROAD = rpms.Road.iso8608("C", length=25.0 + rpms.HalfCar.paper().wheelbase + 0.05, seed=0)
 
@@ -31,8 +31,8 @@ def legend_labels(ax) -> set[str]:
 
 def test_psd_axes_span_the_band_with_content_not_round_off(measurements):
     m = measurements[1]
-    ax = plotting.plot_psd(m).axes[0]
-    n, ref = profile_psd(m.reference)
+    n, ref, meas = m.psd()
+    ax = plotting.plot_psd(n, ref, meas).axes[0]
     band = (n > 0) & (ref > 10.0 ** -plotting.CONTENT_DECADES * ref.max())
     lo, hi = ax.get_ylim()
     assert ref[band].min() / 10 <= lo and hi <= 2.5 * ref[band].max()
@@ -47,7 +47,7 @@ def test_coherence_axis_reads_zero_to_one(measurements):
     tf = transfer_function(m.measured, m.reference)
     drawn = tf.coherence[(tf.frequency > 0) & (tf.reference_psd > 1e-6 * tf.reference_psd.max())]
     assert drawn.min() > 0.99  # an automatic axis would read "1e-6+9.9999e-1"
-    coherence = plotting.plot_transfer(m).axes[2]
+    coherence = plotting.plot_transfer(tf).axes[2]
     assert coherence.get_ylim() == (0.0, 1.05)
 
 

@@ -34,11 +34,11 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "measuring.algorithm": ("MeasuringAlgorithm", "Profile", "measure"),
     "measuring.system": ("Measurement", "TwoTrackMeasurement", "measure_draws", "simulate_measurement"),
     "measuring.logs": ("LogColumns", "SensorLog", "measure_log", "read_log"),
-    "protocols.calibration": ("Calibration", "calibrate"),
-    "protocols.checks": ("block_test", "bounce_test"),
+    "protocols.calibration": ("Calibration", "block_test", "bounce_test", "calibrate"),
     "protocols.certification": ("Certification", "CertificationResult", "certify"),
     "study.paper": ("PaperStudy", "run_paper_study"),
-    "io.profiles": ("ProfileSet", "read_profile", "write_profile"),
+    "io.profile_set": ("ProfileSet",),
+    "io.profiles": ("read_profile", "write_profile"),
 }
 _names, __getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, globals())
 __all__ = _names + ["__version__"]

@@ -16,6 +16,13 @@ __all__ = [
     "Chain",
     "DEFAULT_MAX_LAG_M",
     "FullCar",
+    "GOLDEN_CAR_BASE_LENGTH",
+    "GOLDEN_CAR_C",
+    "GOLDEN_CAR_INIT_LENGTH",
+    "GOLDEN_CAR_K1",
+    "GOLDEN_CAR_K2",
+    "GOLDEN_CAR_MU",
+    "GOLDEN_CAR_SPEED",
     "GRAVITY",
     "HalfCar",
     "QuarterCar",
@@ -30,9 +37,6 @@ __all__ = [
     "chain_measure",
     "chain_measure_valid",
     "compare",
-    "core_modes",
-    "detrend",
-    "double_integrate",
     "iri",
     "iri_filter",
     "layout",
@@ -45,21 +49,29 @@ __all__ = [
     "sensor_terms",
     "sensor_truth_of",
     "simulate",
-    "simulate_states",
     "simulate_time_stepped",
-    "sos_filter",
-    "step_map",
     "validate_calibration",
 ]
 
 __version__: str
-#: Standard gravity, m/s^2 (rpms_core::model::GRAVITY).
+#: Standard gravity, m/s^2 (rpms_core::vehicle::model::GRAVITY).
 GRAVITY: float
-#: Default certification thresholds, fractions (rpms_core::certify: AASHTO R 56 as commonly quoted).
+#: Default certification thresholds, fractions (rpms_core::protocols::certify: AASHTO R 56 as commonly quoted).
 CERTIFY_REPEATABILITY: float
 CERTIFY_ACCURACY: float
-#: Default lag search of the certification correlation, m (rpms_core::standards).
+#: Default lag search of the certification correlation, m (rpms_core::metrics::standards).
 DEFAULT_MAX_LAG_M: float
+#: ASTM E1926's golden quarter car as the core runs it (rpms_core::metrics::iri), per unit
+#: sprung mass: tyre stiffness k1 and suspension stiffness k2 (s^-2), damping c (s^-1), mass
+#: ratio mu (unsprung / sprung), speed (m/s, 80 km/h), moving-average base length (m) and the
+#: length whose mean slope starts the car (m).
+GOLDEN_CAR_K1: float
+GOLDEN_CAR_K2: float
+GOLDEN_CAR_C: float
+GOLDEN_CAR_MU: float
+GOLDEN_CAR_SPEED: float
+GOLDEN_CAR_BASE_LENGTH: float
+GOLDEN_CAR_INIT_LENGTH: float
 
 _F64 = npt.NDArray[np.float64]
 
@@ -127,10 +139,8 @@ _Model = HalfCar | QuarterCar | FullCar
 
 def linear_system(vehicle: _Model) -> tuple[_F64, _F64, _F64]: ...
 def second_order(vehicle: _Model) -> tuple[_F64, _F64, _F64, _F64, _F64]: ...
-def core_modes(vehicle: _Model) -> list[tuple[float, float, float]]: ...
 def max_stable_step(vehicle: _Model) -> float: ...
 def layout(vehicle: _Model) -> tuple[list[float], list[str]]: ...
-def step_map(vehicle: _Model, dt: float, method: str, substeps: int = 1) -> tuple[_F64, _F64, _F64]: ...
 def simulate(vehicle: _Model, inputs: _F64, dt: float, method: str, substeps: int = 1) -> dict[str, _F64]: ...
 def simulate_time_stepped(
     vehicle: _Model,
@@ -140,7 +150,6 @@ def simulate_time_stepped(
     cg_height: float = 0.0,
     substeps: int = 1,
 ) -> dict[str, _F64]: ...
-def simulate_states(vehicle: _Model, inputs: _F64, dt: float, method: str) -> _F64: ...
 def body_force_response(vehicle: _Model, force: _F64, dt: float, offset: float) -> dict[str, _F64]: ...
 
 # -------------------------------------------------------------- sensors
@@ -213,10 +222,7 @@ def chain_finish(chain: Chain, raw: _F64, time: _F64, distance: _F64) -> tuple[_
 def metric_terms() -> list[dict[str, Any]]: ...
 def compare(measured: _F64, reference: _F64) -> dict[str, float]: ...
 
-# ------------------------------------------------------ profile tools
-def sos_filter(sos: _F64, x: _F64, padlen: int | None = None) -> _F64: ...
-def double_integrate(acc: _F64, time: _F64) -> _F64: ...
-def detrend(x: _F64, time: _F64, degree: int) -> _F64: ...
+# ------------------------------------------------------------ metrics
 def iri(elevation: _F64, dx: float, segment: int | None = None) -> tuple[float, _F64, list[tuple[int, int]], int]: ...
 
 # ------------------------------------------------- standard metrics
@@ -276,5 +282,17 @@ class _Testing(ModuleType):
     @staticmethod
     def _panic_for_test() -> None:
         """Raises a Rust panic inside the core call path (tests the guard)."""
+    @staticmethod
+    def core_modes(vehicle: _Model) -> list[tuple[float, float, float]]: ...
+    @staticmethod
+    def step_map(vehicle: _Model, dt: float, method: str, substeps: int = 1) -> tuple[_F64, _F64, _F64]: ...
+    @staticmethod
+    def simulate_states(vehicle: _Model, inputs: _F64, dt: float, method: str) -> _F64: ...
+    @staticmethod
+    def sos_filter(sos: _F64, x: _F64, padlen: int | None = None) -> _F64: ...
+    @staticmethod
+    def double_integrate(acc: _F64, time: _F64) -> _F64: ...
+    @staticmethod
+    def detrend(x: _F64, time: _F64, degree: int) -> _F64: ...
 
 _testing: _Testing

@@ -275,7 +275,7 @@ SENSOR_PRESETS = {"perfect": "perfect", "paper": "paper", "limits": "paper_limit
 
 
 def cmd_checks(args) -> int:
-    from rpms.protocols.checks import block_test, bounce_test
+    from rpms.protocols.calibration import block_test, bounce_test
     from rpms.sensors.models import Sensors
 
     sensors = getattr(Sensors, SENSOR_PRESETS[args.sensors])()
@@ -443,6 +443,12 @@ def _version() -> str:
     return f"rpms {__version__}"
 
 
+def _engine_options(parser) -> None:
+    """The options of every command that runs the batch engine."""
+    parser.add_argument("--threads", type=int, default=0, metavar="N", help="worker threads (default 0: all cores)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="rpms", description="Road profile measuring system simulation: vehicle over road, sensors, "
@@ -488,8 +494,7 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--sensors", choices=sorted(PRESETS),
                     help="sensor set of rpms.sensors.datasheets, in place of the paper's: " + ", ".join(sorted(PRESETS))
                          + " (default paper; the figures and their sources are in rpms.sensors.datasheets)")
-    pp.add_argument("--threads", type=int, default=0, help="worker threads (default 0: all cores)")
-    pp.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _engine_options(pp)
     pp.set_defaults(func=cmd_paper)
 
     from rpms.study.defaults import DEFAULT_CHUNK_SIZE, STUDY_SENSITIVITY_SAMPLES
@@ -497,7 +502,6 @@ def build_parser() -> argparse.ArgumentParser:
     st = _command(sub, "study", "a Monte Carlo study from a TOML file, in Parquet chunks, resumable")
     st.add_argument("study", help="study file (see examples/study_*.toml)")
     st.add_argument("--out", required=True, help="study folder: chunks, manifest, summary")
-    st.add_argument("--threads", type=int, default=0, help="worker threads (default: all cores)")
     st.add_argument("--chunk-size", dest="chunk_size", type=int,
                     help=f"runs per chunk file (default {DEFAULT_CHUNK_SIZE}; a resumed study keeps its own)")
     st.add_argument("--new", action="store_true",
@@ -511,7 +515,7 @@ def build_parser() -> argparse.ArgumentParser:
                     default=STUDY_SENSITIVITY_SAMPLES,
                     help="runs sampled per case for the sensitivity indices of a random plan (default "
                          f"{STUDY_SENSITIVITY_SAMPLES}, about 0.5 s per case; the cost grows as its square)")
-    st.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _engine_options(st)
     st.set_defaults(func=cmd_study)
 
     ce = _command(sub, "certify", "probability that a profiler design passes certification (AASHTO R 56), per speed",
@@ -523,9 +527,8 @@ def build_parser() -> argparse.ArgumentParser:
     ce.add_argument("config", metavar="CONFIG.toml", help="certification file: [certification] and the study file's sensor sections "
                                    "(see examples/certify.toml)")
     ce.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    ce.add_argument("--threads", type=int, default=0, metavar="N", help="worker threads (default: all cores)")
     ce.add_argument("--devices", type=int, metavar="M", help="number of devices, in place of the file's")
-    ce.add_argument("--no-progress", action="store_true", help="no progress bar")
+    _engine_options(ce)
     ce.set_defaults(func=cmd_certify)
 
     c = _command(sub, "checks", "bounce and block tests of a sensor set")

@@ -140,36 +140,64 @@ def plot_profiles(measurements, ax=None, *, x: str = "distance"):
     return fig
 
 
-def plot_error(measurements, ax=None):
-    """Measured minus reference (mm) over distance (m): the seed's Figure 10."""
-    from rpms.metrics.comparison import common
+def plot_error(curves, ax=None):
+    """Measured minus reference profile over distance: the seed's Figure 10.
 
+    Parameters
+    ----------
+    curves : iterable of (str, array_like, array_like)
+        ``(label, distance m, error m)`` per curve, e.g. from
+        :meth:`rpms.Measurement.error` with the run's speed as label.
+    ax : matplotlib.axes.Axes, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Error (mm) over distance (m), one labelled line per curve.
+    """
     fig, ax = _axes(ax)
-    for m in measurements:
-        s, a, b = common(m.measured, m.reference)
-        ax.plot(s, (a - b) * 1e3, lw=0.8, label=f"{m.speed_kmh:g} km/h")
+    for label, distance, error in curves:
+        ax.plot(distance, np.asarray(error) * 1e3, lw=0.8, label=label)
     ax.axhline(0.0, color="k", lw=0.6)
     ax.set_ylabel("error (mm)")
     _mm(ax, "distance (m)")
     return fig
 
 
-def plot_psd(measurement, ax=None):
-    """Displacement PSD (m^3, Welch) of measured and reference against
-    wavelength (m): the frequency-domain view of the seed's Figure 11."""
-    from rpms.metrics.comparison import profile_psd
+def plot_psd(frequency, reference_psd, measured_psd, ax=None, *, label: str | None = None):
+    """Displacement PSD of measured and reference against wavelength: the
+    frequency-domain view of the seed's Figure 11.
 
+    Parameters
+    ----------
+    frequency : array_like
+        Spatial frequency, cycles/m, of both PSDs (e.g.
+        :meth:`rpms.Measurement.psd`, :func:`rpms.metrics.spectrum.psd`).
+    reference_psd, measured_psd : array_like
+        Displacement PSDs, m^3.
+    ax : matplotlib.axes.Axes, optional
+    label : str, optional
+        Appended to each legend entry (e.g. the speed).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Both PSDs (m^3/(cycle/m)) over wavelength (m), drawn over the band
+        where the reference has content (:data:`CONTENT_DECADES`): beyond it
+        both are round-off (19 decades of it on a band-limited road).
+    """
+    n = np.asarray(frequency, dtype=float)
+    ref, meas = np.asarray(reference_psd, dtype=float), np.asarray(measured_psd, dtype=float)
+    if not n.shape == ref.shape == meas.shape:
+        raise ValueError(f"measured_psd: frequency, reference_psd and measured_psd must have one shape, "
+                         f"got {n.shape}, {ref.shape} and {meas.shape}")
     fig, ax = _axes(ax)
-    n, ref = profile_psd(measurement.reference)
-    n_m, meas = profile_psd(measurement.measured)
     keep = _content(ref, n)
-    # Drawn over the band where the road has content; beyond it both PSDs are
-    # round-off (19 decades of it on a band-limited road).
     lo, hi = n[keep].min(), n[keep].max()
-    keep_m = (n_m >= lo) & (n_m <= hi)
-    for f, g, label, style in ((n[keep], ref[keep], "reference", "-"), (n_m[keep_m], meas[keep_m], "measured", "--")):
-        ax.loglog(1.0 / f, g, ls=style, label=f"{label}, {measurement.speed_kmh:g} km/h")
-    drawn = np.concatenate([ref[keep], meas[keep_m]])
+    suffix = f", {label}" if label else ""
+    for g, name, style in ((ref, "reference", "-"), (meas, "measured", "--")):
+        ax.loglog(1.0 / n[keep], g[keep], ls=style, label=f"{name}{suffix}")
+    drawn = np.concatenate([ref[keep], meas[keep]])
     drawn = drawn[drawn > 0]
     ax.set_ylim(drawn.min() / 2, drawn.max() * 2)
     ax.set_xlim(1.0 / lo, 1.0 / hi)
@@ -178,29 +206,42 @@ def plot_psd(measurement, ax=None):
     return fig
 
 
-def plot_transfer(measurement, fig=None):
-    """Gain, phase and coherence of measured over reference against
-    wavelength (m). Returns the figure."""
-    import matplotlib.pyplot as plt
+def plot_transfer(tf, fig=None, *, title: str | None = None):
+    """Gain, phase and coherence of a transfer function against wavelength.
 
-    from rpms.metrics.comparison import transfer_function
+    Parameters
+    ----------
+    tf : rpms.metrics.comparison.TransferFunction
+        Its ``frequency`` (cycles/m), ``gain``, ``phase_deg``, ``coherence``
+        and ``reference_psd`` (m^3, which says where the road has content),
+        e.g. from :meth:`rpms.Measurement.transfer_function`.
+    fig : matplotlib.figure.Figure, optional
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Three panels over wavelength (m): gain (-), phase (deg) and
+        coherence (-, on 0 to 1).
+    """
+    import matplotlib.pyplot as plt
 
     if fig is None:
         fig = plt.figure(figsize=(9, 7), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
-    tf = transfer_function(measurement.measured, measurement.reference)
-    keep = _content(tf.reference_psd, tf.frequency)
-    lam = tf.wavelength[keep]
-    axes[0].semilogx(lam, tf.gain[keep])
-    axes[0].set_ylabel("gain (-)")
-    axes[1].semilogx(lam, tf.phase_deg[keep])
-    axes[1].set_ylabel("phase (deg)")
-    axes[2].semilogx(lam, tf.coherence[keep])
-    axes[2].set_ylabel("coherence (-)")
+    frequency = np.asarray(tf.frequency, dtype=float)
+    keep = _content(np.asarray(tf.reference_psd, dtype=float), frequency)
+    lam = 1.0 / frequency[keep]
+    for a, values, name, label in ((axes[0], tf.gain, "gain", "gain (-)"),
+                                   (axes[1], tf.phase_deg, "phase", "phase (deg)"),
+                                   (axes[2], tf.coherence, "coherence", "coherence (-)")):
+        a.semilogx(lam, np.asarray(values)[keep], label=name)
+        a.set_ylabel(label)
+        a.legend(loc="best", fontsize="small")
     # 0 to 1 whatever the values: near 1 an automatic axis reads "1e-6+9.9999e-1".
     axes[2].set_ylim(0.0, 1.05)
     axes[2].set_xlabel("wavelength (m)")
-    axes[0].set_title(f"measured / reference at {measurement.speed_kmh:g} km/h")
+    axes[0].set_title(title or "measured / reference")
     for a in axes:
         a.grid(True, which="both", alpha=0.3)
     axes[2].invert_xaxis()

@@ -3,7 +3,7 @@ quantity, each unit's factor to SI (s, m, m/s, m/s^2), with the spelled-out
 names some profiler software writes.
 
 Used by sensor logs (:mod:`rpms.measuring.logs`), profile files
-(:mod:`rpms.io.profiles`) and road files (:meth:`rpms.Road.from_csv`).
+(:mod:`rpms.io.table`, :mod:`rpms.io.erd`) and road files (:meth:`rpms.Road.from_csv`).
 Unit names are matched without regard to case and surrounding spaces.
 
 Sources: the inch (0.0254 m), foot (0.3048 m) and mile (1609.344 m) are

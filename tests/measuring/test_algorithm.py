@@ -7,7 +7,6 @@ from scipy import signal
 
 import rpms
 from rpms import _core
-from rpms.protocols.checks import block_test, bounce_test
 from rpms.measuring.system import measure_draws, sensor_truth, simulate_measurement
 from rpms.measuring.algorithm import MeasuringAlgorithm, Profile, measure
 from rpms.sensors.models import Accelerometer, LaserSensor, Sensors
@@ -342,27 +341,6 @@ def test_sensor_settings_are_checked():
         Sensors(accelerometer=Accelerometer(bias="big"))
 
 
-# -------------------------------------------------------- profiler checks
-def test_bounce_test_stays_flat_with_perfect_sensors():
-    b = bounce_test(sensors=Sensors.perfect())
-    assert b.body_motion_mm > 30.0  # the body really moves
-    assert b.passed(0.1), b.max_abs_mm
-    q = bounce_test(rpms.QuarterCar.paper_front(), sensors=Sensors.perfect())
-    assert q.max_abs_mm < 0.01  # no pitch, no gravity projection
-    # Opposite scale errors do not cancel and show up in the test.
-    bad = bounce_test(sensors=Sensors(accelerometer=Accelerometer(scale_error=0.02),
-                                      laser=LaserSensor(scale_error=-0.03)))
-    assert bad.max_abs_mm > 10 * b.max_abs_mm
-
-
-def test_block_test_reads_the_block_heights():
-    perfect = block_test(Sensors.perfect())
-    np.testing.assert_allclose(perfect["error_mm"], 0.0, atol=1e-9)
-    scaled = block_test(Sensors(laser=LaserSensor(scale_error=0.03, noise_sd=2e-4)), samples=2000)
-    np.testing.assert_allclose(scaled["measured_mm"], 1.03 * scaled["block_mm"], atol=4 * 0.2 / np.sqrt(2000) * 1.5)
-    assert scaled["reading_sd_mm"].to_numpy() == pytest.approx(0.2, rel=0.1)
-
-
 # ---------------------------------------------------------------- metrics
 def test_metrics_match_their_definitions():
     s = np.arange(2000) * 0.01
@@ -383,13 +361,6 @@ def test_metrics_match_their_definitions():
     band = tf.reference_psd > 1e-3 * tf.reference_psd.max()
     np.testing.assert_allclose(tf.gain[band], 1.1, rtol=1e-6)
     np.testing.assert_allclose(tf.coherence[band], 1.0, atol=1e-6)
-
-
-def test_bounce_and_block_tests_refuse_negative_runs_naming_them():
-    with pytest.raises(ValueError, match="^run: expected a non-negative integer"):
-        rpms.bounce_test(run=-1)
-    with pytest.raises(ValueError, match="^seed: expected a non-negative integer"):
-        rpms.block_test(seed=-3)
 
 
 # ------------------------------------------------- physics leaves the model

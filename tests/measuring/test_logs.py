@@ -91,7 +91,8 @@ def test_bad_logs_are_refused_with_the_line_or_column(tmp_path, capsys):
 
 def test_iri_classify_and_convert_commands(tmp_path, capsys):
     road = rpms.Road.iso8608("D", length=300.0, dx=0.05, seed=4)
-    from rpms.io.profiles import ProfileSet, read_profile, write_profile
+    from rpms.io.profile_set import ProfileSet
+    from rpms.io.profiles import read_profile, write_profile
 
     ps = ProfileSet.from_profiles(rpms.Profile(road.distance, road.elevation, name="left"), names=["left"])
     src = tmp_path / "road.csv"
@@ -151,7 +152,7 @@ def test_a_failing_measure_leaves_the_earlier_run_byte_identical(first_run, tmp_
 
 def test_a_failure_mid_write_leaves_the_earlier_run_byte_identical(first_run, monkeypatch, capsys):
     out, before = first_run
-    import rpms.io.profiles as profile_io
+    import rpms.io.crg as profile_io
 
     def disk_full(path, *args, **kw):
         Path(path).write_text("half a CRG")
@@ -195,7 +196,8 @@ def test_measure_refuses_a_folder_holding_other_files(tmp_path, capsys):
 # ------------------------------------------------- no NaN from the toolkit
 @pytest.fixture
 def profile_file(tmp_path):
-    from rpms.io.profiles import ProfileSet, write_profile
+    from rpms.io.profile_set import ProfileSet
+    from rpms.io.profiles import write_profile
 
     road = rpms.Road.iso8608("C", length=150.0, dx=0.01, seed=3)
     path = tmp_path / "road.csv"
@@ -216,7 +218,8 @@ def test_iri_refuses_a_resampling_that_leaves_no_iri(profile_file, capsys, args,
 
 
 def test_iri_refuses_a_profile_shorter_than_its_initialisation(tmp_path, capsys):
-    from rpms.io.profiles import ProfileSet, write_profile
+    from rpms.io.profile_set import ProfileSet
+    from rpms.io.profiles import write_profile
 
     road = rpms.Road.iso8608("C", length=8.0, dx=0.01, seed=3)
     path = tmp_path / "short.erd"
@@ -226,7 +229,8 @@ def test_iri_refuses_a_profile_shorter_than_its_initialisation(tmp_path, capsys)
 
 
 def test_classify_refuses_a_flat_profile(tmp_path, capsys):
-    from rpms.io.profiles import ProfileSet, write_profile
+    from rpms.io.profile_set import ProfileSet
+    from rpms.io.profiles import write_profile
 
     d = np.arange(0.0, 300.0, 0.05)
     path = tmp_path / "level.csv"

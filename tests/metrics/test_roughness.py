@@ -6,6 +6,8 @@ import pytest
 from scipy import signal
 
 import rpms
+from rpms.metrics.roughness import iri_filter
+from tests.metrics.test_correlation import DX, SPEED, golden_car, road, scipy_iri_filter
 
 V = 80 / 3.6
 
@@ -133,3 +135,44 @@ def test_iri_refuses_elevations_that_overflow_it():
     d = np.arange(0.0, 100.0, 0.1)
     with pytest.raises(ValueError, match=r"^profile: the IRI overflows"):
         rpms.iri((d, 1e305 * np.sin(d)))
+
+
+# ------------------------------------------------------------ IRI filter
+def test_iri_filter_is_the_series_whose_mean_absolute_value_is_the_iri():
+    z = road(1)
+    f = iri_filter(z, DX)
+    assert f.size == z.size - 5
+    assert 1000.0 * np.mean(np.abs(f)) == pytest.approx(rpms.iri(z, dx=DX).iri, rel=1e-12)
+
+
+def test_iri_filter_equals_an_independent_scipy_simulation():
+    for seed, dx in ((2, DX), (3, 0.01), (4, 0.25)):
+        z = road(seed, dx=dx)
+        ours, theirs = iri_filter(z, dx), scipy_iri_filter(z, dx)
+        assert np.max(np.abs(ours - theirs)) <= 1e-9 * np.max(np.abs(theirs)), f"dx = {dx}"
+
+
+@pytest.mark.parametrize("wavelength", [1.0, 2.4, 5.0, 10.0, 20.0, 30.0])
+def test_iri_filter_frequency_response_is_the_golden_cars(wavelength):
+    """A sine profile in steady state: the filter's amplitude is |H(j w)| at
+    w = 2 pi v / L of the golden car (slope in, suspension rate over speed
+    out) times the slope's amplitude and the moving average's sinc."""
+    dx, amp = 0.01, 0.003
+    x = np.arange(0.0, 400.0 + dx / 2, dx)
+    f = iri_filter(amp * np.sin(2 * np.pi * x / wavelength), dx)
+    # Fit over an integer number of periods after 200 m (the transient of the
+    # 11 m initialisation has died away: the body mode decays in ~10 m).
+    s = x[: f.size]
+    keep = s >= 200.0
+    periods = int((s[keep][-1] - 200.0) // wavelength)
+    keep &= s < 200.0 + periods * wavelength
+    basis = np.column_stack([np.sin(2 * np.pi * s[keep] / wavelength), np.cos(2 * np.pi * s[keep] / wavelength)])
+    coef, *_ = np.linalg.lstsq(basis, f[keep], rcond=None)
+    measured = float(np.hypot(*coef))
+    a, b, c, d = golden_car()
+    w = 2 * np.pi * SPEED / wavelength
+    h = c @ np.linalg.solve(1j * w * np.eye(4) - a, b) + d  # C (j w I - A)^-1 B + D
+    base = 0.25 / dx * dx
+    sinc = np.sinc(base / wavelength)  # numpy's sinc is sin(pi x) / (pi x)
+    expected = abs(h[0, 0]) * amp * 2 * np.pi / wavelength * abs(sinc)
+    assert measured == pytest.approx(expected, rel=0.01)

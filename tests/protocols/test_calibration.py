@@ -12,7 +12,8 @@ import pytest
 
 import rpms
 from rpms import _core
-from rpms.protocols.calibration import BlockCheck, BounceCheck, Calibration, EncoderCheck, FlipCheck, calibrate
+from rpms.protocols.calibration import (BlockCheck, BounceCheck, Calibration, EncoderCheck, FlipCheck, block_test,
+                                        bounce_test, calibrate)
 from rpms.measuring.system import sensor_truth
 from rpms.measuring.algorithm import MeasuringAlgorithm
 from rpms.sensors.models import Accelerometer, DistanceEncoder, LaserSensor, Sensors
@@ -303,3 +304,55 @@ def test_a_calibrated_study_meets_the_iri_target_in_the_batch_engine():
     for road_class, speeds in IRI_CASES:
         for speed in speeds:
             assert share[(road_class, speed)] >= 0.95, (road_class, speed, share[(road_class, speed)])
+
+
+# ------------------------------------------- the bounce and block tests as diagnostics
+def test_bounce_test_stays_flat_with_perfect_sensors():
+    b = bounce_test(sensors=Sensors.perfect())
+    assert b.body_motion_mm > 30.0  # the body really moves
+    assert b.passed(0.1), b.max_abs_mm
+    q = bounce_test(rpms.QuarterCar.paper_front(), sensors=Sensors.perfect())
+    assert q.max_abs_mm < 0.01  # no pitch, no gravity projection
+    # Opposite scale errors do not cancel and show up in the test.
+    bad = bounce_test(sensors=Sensors(accelerometer=Accelerometer(scale_error=0.02),
+                                      laser=LaserSensor(scale_error=-0.03)))
+    assert bad.max_abs_mm > 10 * b.max_abs_mm
+
+
+def test_block_test_reads_the_block_heights():
+    perfect = block_test(Sensors.perfect())
+    np.testing.assert_allclose(perfect["error_mm"], 0.0, atol=1e-9)
+    scaled = block_test(Sensors(laser=LaserSensor(scale_error=0.03, noise_sd=2e-4)), samples=2000)
+    np.testing.assert_allclose(scaled["measured_mm"], 1.03 * scaled["block_mm"], atol=4 * 0.2 / np.sqrt(2000) * 1.5)
+    assert scaled["reading_sd_mm"].to_numpy() == pytest.approx(0.2, rel=0.1)
+
+
+def test_bounce_and_block_tests_refuse_negative_runs_naming_them():
+    with pytest.raises(ValueError, match="^run: expected a non-negative integer"):
+        rpms.bounce_test(run=-1)
+    with pytest.raises(ValueError, match="^seed: expected a non-negative integer"):
+        rpms.block_test(seed=-3)
+
+def test_bounce_test_judges_the_iri_by_the_bounce_checks_limit():
+    b = bounce_test(sensors=Sensors.perfect())
+    assert b.limit_m_per_km == BounceCheck().limit_m_per_km == pytest.approx(8 * 0.0254 / 1.609344)
+    assert b.iri_m_per_km == rpms.iri(b.profile).iri  # the IRI of the measured profile
+    assert b.passed() == (b.iri_m_per_km <= b.limit_m_per_km)
+    bad = bounce_test(sensors=Sensors(accelerometer=Accelerometer(scale_error=0.02),
+                                      laser=LaserSensor(scale_error=-0.03)))
+    assert bad.iri_m_per_km > b.iri_m_per_km and not bad.passed()
+    short = bounce_test(sensors=Sensors.perfect(), algorithm=MeasuringAlgorithm(cutoff_wavelength=2.0), length=5.0)
+    assert short.iri_m_per_km is None and short.passed(0.1)
+    with pytest.raises(ValueError, match="^tolerance_mm:"):
+        short.passed()
+
+
+def test_block_test_takes_its_blocks_and_readings_from_the_block_check():
+    table = block_test(Sensors.perfect())
+    np.testing.assert_allclose(table["block_mm"], [6.35, 12.7, 25.4, 50.8], rtol=1e-12)
+    np.testing.assert_allclose(table["block_mm"], np.array(BlockCheck().heights_m[1:]) * 1e3, rtol=0, atol=0)
+    few = block_test(Sensors(laser=LaserSensor(noise_sd=1e-3)), BlockCheck(heights_m=(0.0, 0.01), readings=4))
+    assert list(few["block_mm"]) == [10.0]
+    with pytest.raises(TypeError, match="^check:"):
+        block_test(Sensors.perfect(), check=BounceCheck())
+

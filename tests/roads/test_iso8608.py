@@ -12,9 +12,9 @@ from rpms.roads.iso8608 import (
     class_limits,
     class_of,
     classify,
-    default_nperseg,
     plot_classification,
 )
+from rpms.metrics.spectrum import default_nperseg
 from rpms.measuring.algorithm import Profile
 from rpms.roads.road import ISO_8608_GD_N0, Road
 

@@ -121,18 +121,48 @@ def test_csv_round_trip_and_units(tmp_path):
 def test_malformed_csv_names_the_line(tmp_path):
     bad = tmp_path / "bad.csv"
     bad.write_text("distance_m,elevation_m\n0,0\n0.01,oops\n0.02,0\n")
-    with pytest.raises(ValueError, match=r"bad\.csv:3: expected numbers"):
+    with pytest.raises(ValueError, match=r"bad\.csv:3: column 'elevation_m': expected a number, got 'oops'"):
         Road.from_csv(bad)
-    with pytest.raises(ValueError, match="^distance_column: no column 'dist'"):
+    with pytest.raises(ValueError, match=r"bad\.csv:1: distance_column: no column 'dist'"):
         Road.from_csv(bad, distance_column="dist")
     with pytest.raises(ValueError, match="^elevation_unit:"):
         Road.from_csv(bad, elevation_unit="furlong")
 
 
+def test_from_csv_reads_the_units_of_the_header(tmp_path):
+    path = tmp_path / "mm.csv"
+    path.write_text("distance_m,elevation_mm\n0,1\n0.5,-2\n1.5,4\n")
+    r = Road.from_csv(path)
+    np.testing.assert_array_equal(r.elevation, [1e-3, -2e-3, 4e-3])
+    np.testing.assert_array_equal(r.distance, [0.0, 0.5, 1.5])  # not snapped to a uniform grid
+    assert Road.from_csv(path, elevation_unit="millimetres").elevation[1] == -2e-3  # agreeing is fine
+    with pytest.raises(ValueError, match=r"mm\.csv:1: elevation_unit: 'm' contradicts the header, whose column "
+                                         r"'elevation_mm' is in 'mm'"):
+        Road.from_csv(path, elevation_unit="m")
+    plain = tmp_path / "plain.csv"
+    plain.write_text("distance,elevation\n0,1\n1,2\n")
+    with pytest.raises(ValueError, match=r"column 'distance': no unit.*pass distance_unit"):
+        Road.from_csv(plain)
+    np.testing.assert_array_equal(Road.from_csv(plain, distance_unit="ft", elevation_unit="in").elevation,
+                                  [0.0254, 0.0508])
+
+
+def test_from_csv_and_read_profile_give_the_same_example_road():
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[2] / "examples" / "logs" / "example_road.csv"
+    assert path.read_text().startswith("distance_m,elevation_mm\n")
+    road = Road.from_csv(path)
+    channel = rpms.read_profile(path).channel("elevation")
+    np.testing.assert_array_equal(road.elevation, channel.elevation)
+    np.testing.assert_allclose(road.distance, channel.distance, rtol=0, atol=1e-12)
+    assert 1e-3 < np.abs(road.elevation).max() < 0.1  # millimetres, not metres
+
+
 def test_from_csv_reads_units_from_the_one_unit_table(tmp_path):
     from rpms import units
     import rpms.measuring.logs as logs
-    import rpms.io.profiles as profile_io
+    from rpms.io import table as profile_io
     from rpms.sensors.models import G
 
     path = tmp_path / "imperial.csv"

@@ -4,5 +4,6 @@
 from rpms._lazy import lazy_exports
 
 __all__, __getattr__, __dir__ = lazy_exports(__name__, {
-    "profiles": ('ProfileSet', 'read_profile', 'write_profile'),
+    "profile_set": ('ProfileSet',),
+    "profiles": ('read_profile', 'write_profile'),
 }, globals())

@@ -603,7 +603,8 @@ def process_log(
     import matplotlib.pyplot as plt
 
     from rpms.roads import iso8608
-    from rpms.io import profiles as profile_io
+    from rpms.io import crg, erd, table
+    from rpms.io.profile_set import ProfileSet
     from rpms.io.files import staged_folder
     from rpms.metrics.roughness import iri
     from rpms.plotting import plot_iri, plot_road
@@ -632,7 +633,7 @@ def process_log(
     else:
         cls_note = (f"ISO 8608 class {cls.road_class}: Gd(n0) = {cls.gd_n0 * 1e6:.1f}e-6 m^3, "
                     f"waviness {cls.waviness:.2f}")
-    profiles = profile_io.ProfileSet.from_profiles(profile, names=["measured"])
+    profiles = ProfileSet.from_profiles(profile, names=["measured"])
     lines = [
         f"log          {Path(path)} ({log.n} samples)",
         *stats.summary_lines(),
@@ -645,11 +646,11 @@ def process_log(
         *(f"WARNING      {note}" for note in notes),
     ]
     writers = {
-        "profile.erd": lambda p: profile_io.write_erd(p, profiles),
-        "profile.csv": lambda p: profile_io.write_csv(p, profiles),
+        "profile.erd": lambda p: erd.write_erd(p, profiles),
+        "profile.csv": lambda p: table.write_csv(p, profiles),
         # One track is level across the road, so a coarse lateral step suffices.
-        "profile.crg": lambda p: profile_io.write_crg(p, profiles, width=crg_width, dv=crg_width / 12,
-                                                      comment=f"rpms measure {Path(path).name}"),
+        "profile.crg": lambda p: crg.write_crg(p, profiles, width=crg_width, dv=crg_width / 12,
+                                               comment=f"rpms measure {Path(path).name}"),
         "iri.csv": lambda p: roughness.to_pandas().to_csv(p, index=False),
     }
     figures = {"profile.png": lambda: plot_road(profile.to_road()), "iri.png": lambda: plot_iri(roughness)}

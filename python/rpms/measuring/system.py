@@ -10,7 +10,7 @@ import numpy as np
 
 from rpms import _core
 from rpms.units import G
-from rpms.metrics.comparison import Comparison, compare
+from rpms.metrics.comparison import Comparison, TransferFunction, common, compare, transfer_function
 from rpms.measuring.algorithm import MeasuringAlgorithm, Profile, pitch_corrected
 from rpms.sensors.models import Sensors
 from rpms.vehicles.simulation import PhysicsWarning, SimulationResult, lift_off_message, simulate, wheel_tracks
@@ -126,7 +126,7 @@ def _road_across(vehicle, road, lateral: float) -> tuple[np.ndarray, np.ndarray]
     """``(distance, elevation)`` of the road at ``lateral`` m from the car's
     centre line: the left and right tracks are the profiles under the front
     wheels' paths (+-track/2), linear across between them and constant
-    beyond (as rpms.io.profiles.write_crg builds a surface)."""
+    beyond (as rpms.io.crg.write_crg builds a surface)."""
     tracks = wheel_tracks(vehicle, road)
     if len(vehicle.tracks) == 1:
         return tracks[0].distance, tracks[0].elevation
@@ -214,6 +214,47 @@ class Measurement:
     def compare(self, **kwargs) -> Comparison:
         """Metrics of measured against reference (see :func:`rpms.compare`)."""
         return compare(self.measured, self.reference, **kwargs)
+
+    def error(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(distance m, measured - reference m)`` over the samples the two
+        profiles share (:func:`rpms.metrics.comparison.common`)."""
+        s, m, r = common(self.measured, self.reference)
+        return s, m - r
+
+    def psd(self, *, nperseg: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(n cycles/m, reference PSD m^3, measured PSD m^3)`` of the shared
+        samples, both by :func:`rpms.metrics.spectrum.psd` with one segment
+        length (``nperseg``, by default that function's), so on one grid."""
+        from rpms.metrics.spectrum import default_nperseg, psd
+
+        s, m, r = common(self.measured, self.reference)
+        dx = float(s[1] - s[0])
+        seg = default_nperseg(r.size, dx) if nperseg is None else nperseg
+        n, ref = psd(r, dx, nperseg=seg)
+        return n, ref, psd(m, dx, nperseg=seg)[1]
+
+    def transfer_function(self, *, nperseg: int | None = None) -> TransferFunction:
+        """Measured over reference (:func:`rpms.transfer_function`)."""
+        return transfer_function(self.measured, self.reference, nperseg=nperseg)
+
+    def plot_error(self, ax=None):
+        """Measured minus reference (mm) over distance (m); returns the figure."""
+        from rpms.plotting import plot_error
+
+        return plot_error([(f"{self.speed_kmh:g} km/h", *self.error())], ax=ax)
+
+    def plot_psd(self, ax=None, *, nperseg: int | None = None):
+        """Reference and measured PSDs (:meth:`psd`) over wavelength; returns the figure."""
+        from rpms.plotting import plot_psd
+
+        return plot_psd(*self.psd(nperseg=nperseg), ax=ax, label=f"{self.speed_kmh:g} km/h")
+
+    def plot_transfer(self, fig=None, *, nperseg: int | None = None):
+        """Gain, phase and coherence of :meth:`transfer_function`; returns the figure."""
+        from rpms.plotting import plot_transfer
+
+        return plot_transfer(self.transfer_function(nperseg=nperseg), fig=fig,
+                             title=f"measured / reference at {self.speed_kmh:g} km/h")
 
 
 def _span(distances: np.ndarray) -> str:

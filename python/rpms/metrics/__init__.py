@@ -5,6 +5,6 @@ from rpms._lazy import lazy_exports
 
 __all__, __getattr__, __dir__ = lazy_exports(__name__, {
     "comparison": ('Comparison', 'compare', 'transfer_function'),
-    "roughness": ('IriResult', 'MriResult', 'iri', 'mri'),
-    "correlation": ('certification_correlation', 'iri_filter'),
+    "roughness": ('IriResult', 'MriResult', 'iri', 'iri_filter', 'mri'),
+    "correlation": ('certification_correlation',),
 }, globals())

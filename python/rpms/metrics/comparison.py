@@ -45,7 +45,7 @@ import numpy as np
 from scipy import signal
 
 from rpms.metrics import correlation as standards
-from rpms.metrics.correlation import DEFAULT_MAX_LAG_M, certification_correlation, iri_filter  # noqa: F401 (rpms.metrics.comparison.iri_filter)
+from rpms.metrics.correlation import DEFAULT_MAX_LAG_M, certification_correlation
 
 
 @dataclass(frozen=True)
@@ -164,10 +164,9 @@ def _valid_pct(measured, n: int) -> float:
     return 100.0 if valid is None else 100.0 * float(np.mean(np.asarray(valid, dtype=bool)[:n]))
 
 
-def profile_psd(profile, *, nperseg: int | None = None):
-    """One-sided displacement PSD (Welch): ``(n cycles/m, G m^3)``."""
-    n = nperseg or min(profile.elevation.size, 1024)
-    return signal.welch(profile.elevation, fs=1.0 / profile.dx, nperseg=n)
+#: Default Welch segment of :func:`transfer_function`, samples: 5.12 m at
+#: 1 cm, so a 25 m record averages 8 half-overlapping segments.
+TRANSFER_NPERSEG = 512
 
 
 @dataclass(frozen=True)
@@ -187,14 +186,35 @@ class TransferFunction:
 
 
 def transfer_function(measured, reference, *, nperseg: int | None = None) -> TransferFunction:
-    """``H = P_rm / P_rr`` (Welch cross- over auto-spectrum) and the
-    magnitude-squared coherence of measured with reference."""
+    """Transfer function of measured over reference profile, by Welch.
+
+    Parameters
+    ----------
+    measured, reference : Profile
+        Profiles on one grid (their shared samples are used, see :func:`common`).
+    nperseg : int, optional
+        Samples per Welch segment; by default :data:`TRANSFER_NPERSEG` or the
+        record, if shorter. The segments are those of
+        :func:`rpms.metrics.spectrum.psd` (Hann, 50 % overlap, linear
+        detrend), but shorter than its default: a coherence needs several
+        segments averaged (over one it is 1 whatever the profiles).
+
+    Returns
+    -------
+    TransferFunction
+        ``H = P_rm / P_rr`` (the cross-spectrum of reference and measured
+        over the reference's PSD), its gain and phase, the magnitude-squared
+        coherence, and the reference's PSD (m^3), against spatial frequency
+        (cycles/m).
+    """
+    from rpms.metrics.spectrum import checked_nperseg, psd, welch_options
+
     s, m, r = common(measured, reference)
-    fs = 1.0 / (s[1] - s[0])
-    n = nperseg or min(m.size, 512)
-    f, p_rr = signal.welch(r, fs=fs, nperseg=n)
-    _, p_rm = signal.csd(r, m, fs=fs, nperseg=n)
-    _, coh = signal.coherence(r, m, fs=fs, nperseg=n)
+    dx = float(s[1] - s[0])
+    n = min(m.size, TRANSFER_NPERSEG) if nperseg is None else checked_nperseg(nperseg, m.size)
+    f, p_rr = psd(r, dx, nperseg=n)
+    _, p_rm = signal.csd(r, m, fs=1.0 / dx, **welch_options(n))
+    _, coh = signal.coherence(r, m, fs=1.0 / dx, **welch_options(n))
     with np.errstate(divide="ignore", invalid="ignore"):
         h = p_rm / p_rr
     return TransferFunction(f, np.abs(h), np.degrees(np.angle(h)), coh, p_rr)

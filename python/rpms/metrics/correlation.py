@@ -1,13 +1,9 @@
 """The comparison metrics of profiler certification (AASHTO R 56 with
 ASTM E950-22), computed in the Rust core (``rpms_core::standards``).
 
-**IRI filter** (ASTM E1926; Sayers 1995, TRR 1501): the profile's slope over
-a 250 mm moving average drives the golden quarter car (per unit sprung
-mass: tyre 653 s^-2, suspension 63.3 s^-2, damping 6.0 s^-1, mass ratio
-0.15) at 80 km/h, started from the mean slope of the first 11 m; the output,
-one value per slope sample, is the suspension's relative rate over the
-speed ``(z_s' - z_u') / v`` (m/m). Its mean absolute value, times 1000, is
-the IRI (m/km) that :func:`rpms.iri` reports, bit for bit.
+**IRI filter** (:func:`rpms.metrics.roughness.iri_filter`; ASTM E1926): the
+golden quarter car's output series, whose mean absolute value times 1000
+is the IRI (m/km) that :func:`rpms.iri` reports, bit for bit.
 
 **Certification correlation** (Karamihas, "Development of cross correlation
 for objective comparison of profiles", UMTRI 2002; Int. J. Vehicle Design
@@ -56,15 +52,6 @@ MIN_LENGTH_M: float = INIT_LENGTH + BASE_LENGTH
 
 def _elevation(name: str, value) -> np.ndarray:
     return np.ascontiguousarray(_validation.vector(name, value, min_len=2), dtype=np.float64)
-
-
-def iri_filter(elevation, dx: float) -> np.ndarray:
-    """The IRI-filtered profile (m/m) of ``elevation`` (m, every ``dx`` m):
-    one value per slope sample (``len(elevation) - base``, base = the 250 mm
-    moving average in samples). Raises ValueError naming ``elevation`` or
-    ``dx`` for a profile shorter than 11 m, non-finite values or ``dx <= 0``."""
-    z = _elevation("elevation", elevation)
-    return np.asarray(_core.iri_filter(z, _validation.positive("dx", dx)))
 
 
 def certification_correlation(measured, reference, dx: float, *, max_lag_m: float = DEFAULT_MAX_LAG_M) -> float:

@@ -7,8 +7,9 @@ average, started from the profile's mean slope over its first 11 m: the
 mean absolute suspension rate divided by the speed, reported in m/km
 (mm/m). The per-sample loop runs in the Rust core (``rpms_core::iri``).
 
-Use :func:`iri` for one track, per segment if asked, and :func:`mri` for
-the mean of a left and a right track.
+Use :func:`iri` for one track, per segment if asked, :func:`mri` for the
+mean of a left and a right track, and :func:`iri_filter` for the golden
+car's output series itself (what the certification correlation compares).
 """
 
 from __future__ import annotations
@@ -21,7 +22,10 @@ from rpms import _validation
 from rpms import _core
 from rpms.units import KMH_PER_MPS
 
-#: Golden car parameters, per unit sprung mass (ASTM E1926).
+#: Golden car parameters, per unit sprung mass (ASTM E1926; Sayers 1995,
+#: TRR 1501): tyre and suspension stiffness, s^-2, suspension damping, s^-1,
+#: unsprung over sprung mass. The core (``rpms_core::metrics::iri``) holds
+#: the same figures; this is Python's only copy.
 K1, K2, C, MU = 653.0, 63.3, 6.0, 0.15
 #: Simulation speed, m/s.
 SPEED = 80.0 / KMH_PER_MPS
@@ -35,6 +39,38 @@ WHEEL_HOP = float(np.sqrt((K1 + K2) / MU))
 #: hop at 80 km/h (2.0 m), the Nyquist limit of the car's response. Coarser
 #: samples alias it away (a 20 m step gives 0.08 m/km on a 9 m/km road).
 MAX_DX = float(np.pi * SPEED / WHEEL_HOP)
+
+
+def iri_filter(elevation, dx: float) -> np.ndarray:
+    """The IRI-filtered profile: the golden car's output series.
+
+    Parameters
+    ----------
+    elevation : array_like
+        Elevation, m, every ``dx`` m; longer than the 11 m initialisation.
+    dx : float
+        Sample interval, m.
+
+    Returns
+    -------
+    numpy.ndarray
+        The suspension's relative rate over the speed, ``(z_s' - z_u') / v``
+        (m/m), one value per slope sample: ``len(elevation) - base`` values,
+        with ``base`` the 250 mm moving average in samples. Its mean absolute
+        value times 1000 is :func:`iri`, bit for bit.
+
+    Raises ValueError naming ``elevation`` or ``dx`` for a profile shorter
+    than 11 m, non-finite values or ``dx <= 0``.
+
+    References
+    ----------
+    ASTM E1926-08, Standard practice for computing International Roughness
+    Index of roads from longitudinal profile measurements. Sayers, M. W.
+    (1995), On the calculation of International Roughness Index from
+    longitudinal road profile, Transportation Research Record 1501, 1-12.
+    """
+    z = np.ascontiguousarray(_validation.vector("elevation", elevation, min_len=2), dtype=np.float64)
+    return np.asarray(_core.iri_filter(z, _validation.positive("dx", dx)))
 
 
 def uniform_profile(profile, dx: float | None = None, name: str = "profile") -> tuple[np.ndarray, np.ndarray]:

@@ -4,7 +4,6 @@
 from rpms._lazy import lazy_exports
 
 __all__, __getattr__, __dir__ = lazy_exports(__name__, {
-    "calibration": ('Calibration', 'calibrate'),
-    "checks": ('block_test', 'bounce_test'),
+    "calibration": ('Calibration', 'block_test', 'bounce_test', 'calibrate'),
     "certification": ('Certification', 'CertificationResult', 'certify'),
 }, globals())

@@ -20,6 +20,13 @@ software applies to every reading.
   the IRI of the result (m/km) must stay at most ``limit_m_per_km``. It sets
   no correction: a residual scale mismatch of the two sensors shows here.
 
+The same two tests run as diagnostics of one simulated device, outside a
+calibration, with what they measured: :func:`bounce_test` (a vehicle
+model's body bounced by a force over a flat road; the measured profile, its
+IRI judged by the bounce limit, and its deviation from flat in mm) and
+:func:`block_test` (the laser read on the base and on each block; the
+height change read in mm).
+
 Corrections (``corrected = (reading - offset) * gain``, distance times
 ``distance_gain``) are applied after the sensor, after saturation and
 quantisation, by every reading path. Estimates come with predicted
@@ -37,7 +44,11 @@ import math
 import numbers
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from rpms import _core
+from rpms import _validation
+from rpms.units import G, KMH_PER_MPS
 
 #: The core's defaults of every check: the one home of these numbers.
 _DEFAULTS: dict = _core.calibration_defaults()
@@ -227,7 +238,6 @@ def calibrate(sensors, calibration: Calibration, seed: int = 0, run: int = 0) ->
     device drawn from ``sensors`` as the study engine draws it, its checks'
     noise from the run's calibration stream (as ``Study(calibration=...)``
     calibrates that run)."""
-    from rpms import _validation
     from rpms.sensors.models import Sensors
 
     if not isinstance(sensors, Sensors):
@@ -239,3 +249,185 @@ def calibrate(sensors, calibration: Calibration, seed: int = 0, run: int = 0) ->
     report, corrections, drawn = _core.calibrate(sensors._spec(), calibration.to_dict(), int(seed), int(run))
     return CalibrationResult(**report, corrections=Corrections(**corrections),
                              drawn=dict(zip(Sensors.drawn_terms(), drawn)))
+
+
+# ------------------------------------------------ the tests as diagnostics
+@dataclass(frozen=True, eq=False)
+class BounceResult:
+    """What :func:`bounce_test` measured."""
+
+    profile: object  #: the measured profile (:class:`rpms.Profile`), m; it should be flat
+    max_abs_mm: float  #: largest deviation from flat, mm
+    rms_mm: float  #: RMS deviation from flat, mm
+    body_motion_mm: float  #: peak-to-peak motion of the sensor point, mm
+    #: IRI of the measured profile, m/km (None for a record too short for the index)
+    iri_m_per_km: float | None
+    limit_m_per_km: float  #: the bounce test's pass limit on the IRI, m/km
+    draws: dict[str, float]
+
+    def passed(self, tolerance_mm: float | None = None) -> bool:
+        """The bounce test's verdict: the IRI at most :attr:`limit_m_per_km`
+        (as :class:`BounceCheck` judges it) or, with ``tolerance_mm``, the
+        largest deviation from flat at most that many mm."""
+        if tolerance_mm is not None:
+            return self.max_abs_mm <= _validation.non_negative("tolerance_mm", tolerance_mm)
+        if self.iri_m_per_km is None:
+            raise ValueError("tolerance_mm: the record is too short for an IRI; judge it by its deviation in mm")
+        return self.iri_m_per_km <= self.limit_m_per_km
+
+
+def bounce_test(
+    vehicle=None,
+    sensors=None,
+    algorithm=None,
+    *,
+    force_n: float = 300.0,
+    frequency_hz: float = 1.0,
+    cycles: int = 5,
+    speed_kmh: float = 10.0,
+    length: float = 25.0,
+    limit_m_per_km: float = BounceCheck.limit_m_per_km,
+    seed: int = 0,
+    run: int = 0,
+) -> BounceResult:
+    """The bounce test on a vehicle model: the body bounced while the car
+    stands, or rolls, on a flat road, and the profile it measures.
+
+    Parameters
+    ----------
+    vehicle : Vehicle, optional
+        Default :meth:`rpms.HalfCar.paper`.
+    sensors : Sensors, optional
+        Default :meth:`rpms.Sensors.perfect`; drawn once (``seed``, ``run``).
+    algorithm : MeasuringAlgorithm, optional
+    force_n : float
+        Amplitude of the vertical force ``force_n sin(2 pi f t)`` at the
+        sensors, N, applied for ``cycles`` periods, after which the body rings out.
+    frequency_hz : float
+        ``f``, Hz.
+    cycles : int
+    speed_kmh : float
+        The encoder's speed, km/h (for a linear model on a flat road standing
+        and rolling are one motion).
+    length : float
+        Length of the measured profile, m.
+    limit_m_per_km : float
+        Pass limit on the profile's IRI, m/km; by default
+        :class:`BounceCheck`'s (8 in/mi).
+
+    Returns
+    -------
+    BounceResult
+        The measured profile and its deviation from flat; whatever it shows
+        is error.
+
+    Even perfect sensors do not read exactly flat on a half car: the
+    accelerometer tilts with the body and reads ``(z'' + g) cos(theta)``,
+    and removing a constant ``g`` leaves ``g (1 - cos theta)``. With the
+    default 300 N (about 43 mm of peak-to-peak motion at the sensor) that
+    leaves 0.065 mm at 10 km/h; the error grows with the square of the
+    bounce and as the encoder speed falls (0.35 mm at 5 km/h). A quarter car
+    (no pitch) reads flat within 0.001 mm.
+
+    References
+    ----------
+    AASHTO R 57, Operating inertial profiling systems (the bounce test and
+    its limit as commonly quoted; the standard's text was not verified).
+    """
+    from rpms.measuring.algorithm import MeasuringAlgorithm, Profile
+    from rpms.measuring.system import Readings, check_seed, sensor_offset
+    from rpms.metrics.roughness import BASE_LENGTH, INIT_LENGTH, iri
+    from rpms.sensors.models import Sensors
+    from rpms.vehicles.models import HalfCar
+
+    check_seed(seed, run)
+    vehicle = vehicle or HalfCar.paper()
+    sensors = sensors or Sensors.perfect()
+    algorithm = algorithm or MeasuringAlgorithm()
+    f0 = _validation.finite("force_n", force_n)
+    freq = _validation.positive("frequency_hz", frequency_hz)
+    v = _validation.positive("speed_kmh", speed_kmh) / KMH_PER_MPS
+    limit = _validation.non_negative("limit_m_per_km", limit_m_per_km)
+    n = int(np.floor(_validation.positive("length", length) / algorithm.dx + 1e-9)) + 1
+    dt = algorithm.dx / v
+    t = np.arange(n) * dt
+    force = np.where(t < cycles / freq, f0 * np.sin(2 * np.pi * freq * t), 0.0)
+    offset = sensor_offset(vehicle, sensors)
+    out = _core.body_force_response(vehicle._core_model, force, dt, offset)
+    flat = np.zeros(n)
+    f, h, _, _ = _core.sensor_truth_of(vehicle._core_model, out["states"], out["accelerations"], offset, flat,
+                                       sensors.laser.standoff, G)
+    raw, drawn = _core.read_sensors((f, h, t, t * v), sensors._spec(), seed, run)
+    r = Readings(**raw)
+    d, z = _core.chain_measure(algorithm._chain, r.acceleration, r.laser, r.time, r.distance)
+    body = h - sensors.laser.standoff
+    profile = Profile(d, z, name="bounce test")
+    return BounceResult(
+        profile=profile,
+        max_abs_mm=1e3 * float(np.max(np.abs(z))),
+        rms_mm=1e3 * float(np.sqrt(np.mean(z**2))),
+        body_motion_mm=1e3 * float(body.max() - body.min()),
+        iri_m_per_km=iri(profile).iri if profile.length > INIT_LENGTH + BASE_LENGTH else None,
+        limit_m_per_km=limit,
+        draws=dict(zip(Sensors.drawn_terms(), drawn)),
+    )
+
+
+def block_test(sensors=None, check: BlockCheck | None = None, *, heights_m=None, samples: int | None = None,
+               seed: int = 0, run: int = 0):
+    """The block test on a bench: the laser read on its base and raised by
+    each block, one unit drawn once (``seed``, ``run``) for the whole test.
+
+    Parameters
+    ----------
+    sensors : Sensors, optional
+        Default :meth:`rpms.Sensors.perfect`.
+    check : BlockCheck, optional
+        The blocks and readings; by default :class:`BlockCheck`'s (0.25, 0.5,
+        1 and 2 in, 100 readings each).
+    heights_m : sequence of float, optional
+        Block heights above the base, m, instead of the check's.
+    samples : int, optional
+        Readings per position, at least 2, instead of the check's.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per block: ``block_mm``, the change of the mean reading
+        from the base ``measured_mm`` and its ``error_mm``, the readings'
+        standard deviation ``reading_sd_mm`` (mm), and the unit's drawn
+        ``laser_scale_error``.
+    """
+    import pandas as pd
+
+    from rpms.measuring.system import check_seed
+    from rpms.sensors.models import Sensors
+
+    check_seed(seed, run)
+    sensors = sensors or Sensors.perfect()
+    check = check or BlockCheck()
+    if not isinstance(check, BlockCheck):
+        raise TypeError(f"check: expected a BlockCheck or None, got {check!r}")
+    base_plate = check.heights_m[0]
+    heights = _validation.vector("heights_m", [h - base_plate for h in check.heights_m[1:]]
+                                 if heights_m is None else heights_m)
+    samples = check.readings if samples is None else samples
+    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
+        raise ValueError(f"samples: must be an integer of at least 2, got {samples!r}")
+    base = sensors.laser.standoff
+    levels = np.concatenate([[0.0], heights])
+    truth_h = np.repeat(base + levels, samples)
+    k = truth_h.size
+    t = np.arange(k) * 1e-3
+    raw, drawn = _core.read_sensors((np.full(k, G), truth_h, t, t), sensors._spec(), seed, run)
+    reading = raw["laser"].reshape(levels.size, samples)
+    mean = reading.mean(axis=1)
+    change = mean[1:] - mean[0]
+    return pd.DataFrame({
+        "block_mm": heights * 1e3,
+        "measured_mm": change * 1e3,
+        "error_mm": (change - heights) * 1e3,
+        "reading_sd_mm": reading[1:].std(axis=1, ddof=1) * 1e3,
+        "laser_scale_error": drawn[Sensors.drawn_terms().index("laser_scale_error")],
+    })
+

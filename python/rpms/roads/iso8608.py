@@ -1,7 +1,8 @@
 """ISO 8608 road classification from a measured or generated profile.
 
 :func:`classify` estimates the one-sided displacement PSD ``Gd(n)`` (m^3,
-``n`` in cycles/m) of a profile by Welch's method, fits the ISO 8608 power
+``n`` in cycles/m) of a profile by Welch's method
+(:func:`rpms.metrics.spectrum.psd`), fits the ISO 8608 power
 law ``Gd(n) = Gd(n0) (n/n0)^-w`` (``n0 = 0.1`` cycles/m) over a
 spatial-frequency band, and reads the class letter A to H off the fitted
 ``Gd(n0)``.
@@ -25,20 +26,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from rpms import _validation
+from rpms.metrics.spectrum import (LOWEST_FREQUENCY, SEGMENT_CYCLES, WINDOW, checked_nperseg, default_nperseg, psd,
+                                   uniform_step, welch_options)
 from rpms.roads.road import ISO_8608_GD_N0, ISO_8608_N0
 
 #: Fitting methods: bands per octave for the averaged ones, None for "raw".
 METHODS: dict[str, int | None] = {"octave": 1, "third-octave": 3, "raw": None}
 #: The lowest fitted frequency is at least this many Welch bins (on a
 #: w = 2 road the 2nd and 3rd bins read about 30 % and 10 % high from the
-#: window's leakage, the 1st half low from the linear detrend; the 4th 5 %).
-MIN_BINS = 4
+#: window's leakage, the 1st half low from the linear detrend; the 4th 5 %):
+#: where the default segment puts the band's low end.
+MIN_BINS = SEGMENT_CYCLES
 #: The highest fitted frequency is at most this fraction of the Nyquist
 #: frequency (above it the grid's interpolation and aliasing colour the PSD).
 NYQUIST_FRACTION = 0.5
-#: The default Welch segment spans at least this many cycles of the band's
-#: lowest frequency, so that frequency is at least ``MIN_BINS`` bins up.
-SEGMENT_CYCLES = 4
 #: Fewest fitted points accepted.
 MIN_POINTS = 3
 #: A profile departing from its mean line by less than this fraction of its
@@ -120,20 +121,6 @@ class Classification:
 
 
 # ------------------------------------------------------------------ inputs
-def _uniform_step(distance: np.ndarray) -> float:
-    steps = np.diff(distance)
-    if np.any(steps <= 0):
-        k = int(np.flatnonzero(steps <= 0)[0])
-        raise ValueError(f"distance: must be strictly increasing (sample {k + 1} does not follow sample {k})")
-    dx = float(np.mean(steps))
-    if not np.allclose(steps, dx, rtol=1e-6, atol=0.0):
-        raise ValueError(
-            f"distance: samples must be uniformly spaced for the PSD; steps range from "
-            f"{steps.min():.6g} to {steps.max():.6g} m (resample onto a uniform grid first)"
-        )
-    return dx
-
-
 def _samples(profile, dx) -> tuple[np.ndarray, float, str]:
     """``(elevation m, dx m, name)`` from any accepted input."""
     from rpms.measuring.algorithm import Profile
@@ -153,7 +140,7 @@ def _samples(profile, dx) -> tuple[np.ndarray, float, str]:
         z = _validation.vector("elevation", z, min_len=2)
         if d.shape != z.shape:
             raise ValueError(f"elevation: length {z.size} does not match distance length {d.size}")
-        return z, _uniform_step(d), str(name)
+        return z, uniform_step(d), str(name)
     if isinstance(profile, (str, bytes, dict)) or profile is None:
         raise TypeError(
             "profile: expected a Road, a Profile, a (distance, elevation) tuple or an "
@@ -195,37 +182,6 @@ def _fixed_waviness(waviness) -> float | None:
     if not 0.0 < w < 5.0:
         raise ValueError(f"waviness: must lie in (0, 5), got {w}")
     return w
-
-
-# -------------------------------------------------------------------- PSD
-def default_nperseg(samples: int, dx: float, band_low: float) -> int:
-    """Default Welch segment, samples: the smallest power of two spanning
-    ``SEGMENT_CYCLES / band_low`` metres (so the band's lowest frequency
-    lies ``SEGMENT_CYCLES`` bins up), but no more than the largest power of
-    two not above ``samples``. A short profile therefore gets one segment
-    as long as it allows; a long one gets several, averaged."""
-    largest = 1 << (int(samples).bit_length() - 1)
-    wanted = 1 << max(0, math.ceil(math.log2(SEGMENT_CYCLES / band_low / dx)))
-    return max(min(wanted, largest), 1)
-
-
-def _nperseg(nperseg, samples: int, dx: float, band_low: float) -> int:
-    if nperseg is None:
-        return default_nperseg(samples, dx, band_low)
-    if isinstance(nperseg, bool) or not isinstance(nperseg, (int, np.integer)):
-        raise TypeError(f"nperseg: expected an integer, got {type(nperseg).__name__}")
-    if not 8 <= nperseg <= samples:
-        raise ValueError(f"nperseg: must lie from 8 to the {samples} samples of the profile, got {nperseg}")
-    return int(nperseg)
-
-
-def welch_psd(elevation: np.ndarray, dx: float, nperseg: int) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided displacement PSD ``(n cycles/m, Gd m^3)``: Welch, Hann
-    window, 50 % overlap, linear detrend of each segment."""
-    from scipy.signal import welch
-
-    return welch(elevation, fs=1.0 / dx, window="hann", nperseg=nperseg,
-                 noverlap=nperseg // 2, detrend="linear", scaling="density")
 
 
 # -------------------------------------------------------------------- fit
@@ -286,8 +242,8 @@ def _welch_correlation(nperseg: int, segments: int, max_lag_bins: int) -> np.nda
     flat spectrum), ``|sum w[t] w[t + jD] e^(-2 pi i l t / N)|^2 / (sum w^2)^2``."""
     from scipy.signal import get_window
 
-    win = get_window("hann", nperseg)
-    step = nperseg - nperseg // 2
+    win = get_window(WINDOW, nperseg)
+    step = nperseg - welch_options(nperseg)["noverlap"]
     lags = min(segments, -(-nperseg // step))
     c = np.zeros((lags, max_lag_bins + 1))
     for j in range(lags):
@@ -373,7 +329,7 @@ def classify(
     profile,
     *,
     dx: float | None = None,
-    band: tuple[float, float] = (0.011, 2.83),
+    band: tuple[float, float] = (LOWEST_FREQUENCY, 2.83),
     waviness: float | None = None,
     method: str = "octave",
     nperseg: int | None = None,
@@ -384,9 +340,11 @@ def classify(
     a ``(distance, elevation)`` tuple of arrays (m, uniform grid) or an
     elevation array (m) with its sample spacing ``dx`` (m).
 
-    The one-sided displacement PSD (m^3 against cycles/m) comes from
-    Welch's method (Hann, 50 % overlap, linear detrend per segment) with
-    ``nperseg`` samples per segment; by default (:func:`default_nperseg`)
+    The one-sided displacement PSD (m^3 against cycles/m) is
+    :func:`rpms.metrics.spectrum.psd` (Welch: Hann, 50 % overlap, linear
+    detrend per segment, the PSD every rpms figure shows) with ``nperseg``
+    samples per segment; by default
+    (:func:`rpms.metrics.spectrum.default_nperseg`)
     the smallest power of two spanning ``4 / band[0]`` metres, capped at
     the largest power of two in the profile, so the band's low end is 4
     bins up whenever the profile allows. ``log10 Gd = log10 Gd(n0) -
@@ -416,21 +374,21 @@ def classify(
     lo_hi = _band(band, step)
     per_octave = _method(method)
     w_fixed = _fixed_waviness(waviness)
-    seg = _nperseg(nperseg, z.size, step, lo_hi[0])
-    n, psd = welch_psd(z, step, seg)
+    seg = default_nperseg(z.size, step, lo_hi[0]) if nperseg is None else checked_nperseg(nperseg, z.size)
+    n, density = psd(z, step, nperseg=seg)
     groups = _band_groups(n, _usable(n, step, seg, lo_hi[1]), lo_hi, per_octave)
     if len(groups) < MIN_POINTS:
         raise _too_few(len(groups), lo_hi, step, z.size, seg)
-    if any(np.any(psd[g] <= 0) for g in groups):
+    if any(np.any(density[g] <= 0) for g in groups):
         raise ValueError("profile: the PSD is zero in the band (a flat or band-free profile has no class)")
     segments = (z.size - seg // 2) // (seg - seg // 2)
     bias = _log_bias(np.array([g.size for g in groups]), seg, segments)
-    gd, w, fit_n, fit_psd, r2 = _fit(n, psd, groups, w_fixed, bias)
+    gd, w, fit_n, fit_psd, r2 = _fit(n, density, groups, w_fixed, bias)
     if not all(np.isfinite(v) for v in (gd, w, r2)):
         raise ValueError(f"profile: the PSD fit is not finite (elevations up to {np.max(np.abs(z)):.3g} m)")
     return Classification(
         road_class=class_of(gd), gd_n0=float(gd), waviness=float(w),
-        n=_validation.frozen(n), psd=_validation.frozen(psd),
+        n=_validation.frozen(n), psd=_validation.frozen(density),
         fit_n=_validation.frozen(fit_n), fit_psd=_validation.frozen(fit_psd), band=lo_hi, r_squared=float(r2), method=method,
         waviness_fixed=w_fixed is not None, nperseg=seg, dx=step, name=name,
     )

@@ -8,7 +8,6 @@ grid they are built on: use a fine ``dx`` where the edge matters.
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -226,53 +225,40 @@ class Road:
         *,
         distance_column: str | int = 0,
         elevation_column: str | int = 1,
-        distance_unit: str = "m",
-        elevation_unit: str = "m",
+        distance_unit: str | None = None,
+        elevation_unit: str | None = None,
         delimiter: str = ",",
     ) -> Road:
-        """A road from a CSV file with a header row.
+        """A road from a CSV file with a header row, read by the one CSV
+        reader of profiles (:func:`rpms.io.csv_columns.read_columns`).
 
-        Columns are chosen by header name or 0-based index; units are those
-        of :data:`rpms.units.UNITS`: ``"m"``, ``"mm"``, ``"in"`` or ``"ft"``
-        (distance also ``"km"``, ``"mi"``).
+        Parameters
+        ----------
+        path : str or Path
+        distance_column, elevation_column : str or int
+            Header cell, name or 0-based index.
+        distance_unit, elevation_unit : str, optional
+            Units (:data:`rpms.units.UNITS`: ``"m"``, ``"mm"``, ``"in"``,
+            ``"ft"``; distance also ``"km"``, ``"mi"``) of a column whose
+            header names none. The header's unit (``elevation_mm``,
+            ``elevation [mm]``, ``elevation (mm)``) is used otherwise; a
+            unit given that contradicts it is refused, naming both.
+        delimiter : str
+
+        Returns
+        -------
+        Road
+            Distance and elevation in m, named after the file.
         """
-        path = Path(path)
-        distance_scale = units.to_si("distance_unit", "distance", distance_unit)
-        elevation_scale = units.to_si("elevation_unit", "elevation", elevation_unit)
-        with path.open(newline="") as fh:
-            rows = list(csv.reader(fh, delimiter=delimiter))
-        if len(rows) < 3:
-            raise ValueError(f"{path}: needs a header line and at least two data lines")
-        header = [h.strip() for h in rows[0]]
+        from rpms.io.csv_columns import read_columns
 
-        def index(pname: str, col: str | int) -> int:
-            if isinstance(col, int) and not isinstance(col, bool):
-                if not 0 <= col < len(header):
-                    raise ValueError(f"{pname}: column {col} not in {len(header)} columns")
-                return col
-            if col not in header:
-                raise ValueError(f"{pname}: no column {col!r} in header {header}")
-            return header.index(col)
-
-        i_d = index("distance_column", distance_column)
-        i_z = index("elevation_column", elevation_column)
-        d, z = [], []
-        for line_no, row in enumerate(rows[1:], start=2):
-            if not row or all(not c.strip() for c in row):
-                continue
-            try:
-                d.append(float(row[i_d]))
-                z.append(float(row[i_z]))
-            except (ValueError, IndexError):
-                raise ValueError(
-                    f"{path}:{line_no}: expected numbers in columns {header[i_d]!r} and "
-                    f"{header[i_z]!r}, got {row}"
-                ) from None
-        return cls(
-            np.array(d) * distance_scale,
-            np.array(z) * elevation_scale,
-            name=path.stem,
-        )
+        for name, quantity, unit in (("distance_unit", "distance", distance_unit),
+                                     ("elevation_unit", "elevation", elevation_unit)):
+            if unit is not None:
+                units.to_si(name, quantity, unit)
+        d, z = read_columns(path, distance_column=distance_column, elevation_column=elevation_column,
+                            distance_unit=distance_unit, elevation_unit=elevation_unit, delimiter=delimiter)
+        return cls(d, z, name=Path(path).stem)
 
     def to_csv(self, path) -> None:
         """Writes ``distance_m,elevation_m`` with a header."""
@@ -377,16 +363,28 @@ class Road:
         return cls(s, z, name=f"obstacle {h * 1e3:g} mm x {w:g} m")
 
     # -------------------------------------------------------------- analysis
-    def psd(self, *, nperseg: int | None = None):
-        """One-sided displacement PSD by Welch's method: ``(n, Gd)`` in
-        cycles/m and m^3. Needs a uniform grid."""
-        from scipy.signal import welch
+    def psd(self, *, nperseg: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """One-sided displacement PSD, :func:`rpms.metrics.spectrum.psd`.
 
-        dx = np.diff(self._distance)
-        if not np.allclose(dx, dx[0], rtol=1e-6, atol=0.0):
-            raise ValueError("psd: needs uniformly spaced samples")
-        n = nperseg or min(len(self), 2**14)
-        return welch(self._elevation, fs=1.0 / dx[0], nperseg=n, detrend="linear")
+        Parameters
+        ----------
+        nperseg : int, optional
+            Samples per Welch segment; by default
+            :func:`rpms.metrics.spectrum.default_nperseg`.
+
+        Returns
+        -------
+        n : numpy.ndarray
+            Spatial frequency, cycles/m.
+        gd : numpy.ndarray
+            Displacement PSD, m^3; the same numbers :func:`rpms.classify`
+            fits for this road and ``nperseg``.
+
+        Raises ValueError for a non-uniform grid.
+        """
+        from rpms.metrics.spectrum import psd, uniform_step
+
+        return psd(self._elevation, uniform_step(self._distance), nperseg=nperseg)
 
     def plot(self, ax=None):
         """Elevation (mm) over distance (m). Returns the figure."""

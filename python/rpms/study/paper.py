@@ -328,9 +328,9 @@ def write_outputs(result: PaperResult, out_dir) -> list[Path]:
     figures = {
         "profiles_distance.png": lambda: plotting.plot_profiles(picks),
         "profiles_time.png": lambda: plotting.plot_profiles(picks, x="time"),
-        "error_distance.png": lambda: plotting.plot_error(picks),
-        "psd.png": lambda: plotting.plot_psd(picks[len(picks) // 2]),
-        "transfer_function.png": lambda: plotting.plot_transfer(picks[len(picks) // 2]),
+        "error_distance.png": lambda: plotting.plot_error([(f"{m.speed_kmh:g} km/h", *m.error()) for m in picks]),
+        "psd.png": lambda: picks[len(picks) // 2].plot_psd(),
+        "transfer_function.png": lambda: picks[len(picks) // 2].plot_transfer(),
         "speed_vs_error.png": lambda: plotting.plot_speed_metric(
             result.summary, "rms_error_mm", label="RMS error (mm)", paper={k: v[0] for k, v in PAPER_TABLE_4.items()}),
         "speed_vs_correlation.png": lambda: plotting.plot_speed_metric(

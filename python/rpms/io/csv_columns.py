@@ -1,0 +1,187 @@
+"""The columns of a CSV road-profile file: a header naming each column with
+its unit (``left_mm``, ``left [mm]`` or ``left (mm)``), a distance column
+and elevation columns. The one parser of such files, beneath
+:func:`rpms.io.table.read_csv` (a :class:`~rpms.io.profile_set.ProfileSet`)
+and :meth:`rpms.Road.from_csv` (one column, :func:`read_columns`): both
+read the units from the header.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from rpms.io.text import file_error, known_units, parse_number, read_lines, unit_scale
+
+__all__ = ["read_columns"]
+
+_BRACKETED_UNIT = re.compile(r"(.*?)\s*(?:\[\s*([^\]]*?)\s*\]|\(\s*([^)]*?)\s*\))")
+_SUFFIX_UNIT = re.compile(r"(.+)_([A-Za-z]+)")
+_DISTANCE_NAMES = ("distance", "station", "x")
+
+
+def split_column_unit(cell: str) -> tuple[str, str | None, bool]:
+    """(name, unit, whether the unit was bracketed) of a header cell;
+    ``name_unit`` only counts when ``unit`` is a known unit."""
+    m = _BRACKETED_UNIT.fullmatch(cell)
+    if m:
+        return m.group(1), m.group(2) if m.group(2) is not None else m.group(3), True
+    m = _SUFFIX_UNIT.fullmatch(cell)
+    if m and unit_scale(m.group(2), distance=True) is not None:
+        return m.group(1), m.group(2), False
+    return cell, None, False
+
+
+def _safe_name(name: str, k: int) -> str:
+    return re.sub(r"[^0-9A-Za-z]+", "_", name).strip("_") or f"ch{k + 1}"
+
+
+def csv_column_names(names: Sequence[str]) -> list[str]:
+    """``<name>_m`` headers with names reduced to letters, digits and ``_``
+    and made distinct from each other and from ``distance``."""
+    taken = {"distance"}
+    out = []
+    for k, name in enumerate(names):
+        base = candidate = _safe_name(name, k)
+        i = 2
+        while candidate.lower() in taken:
+            candidate, i = f"{base}_{i}", i + 1
+        taken.add(candidate.lower())
+        out.append(f"{candidate}_m")
+    return out
+
+
+@dataclass(frozen=True)
+class CsvTable:
+    path: Path
+    header: list[str]
+    header_line: int
+    rows: list[tuple[int, list[str]]]  # (line number, cells)
+
+    def error(self, line_no: int, message: str) -> ValueError:
+        return file_error(self.path, line_no, message)
+
+
+def read_table(path: Path, delimiter: str = ",") -> CsvTable:
+    text = "\n".join(read_lines(path))
+    reader = csv.reader(io.StringIO(text), delimiter=delimiter)
+    header = None
+    header_line = 0
+    rows = []
+    for row in reader:
+        if not row or all(not c.strip() for c in row) or row[0].lstrip().startswith("#"):
+            continue
+        if header is None:
+            header, header_line = [c.strip() for c in row], reader.line_num
+            continue
+        while len(row) > len(header) and not row[-1].strip():
+            row = row[:-1]  # trailing delimiters
+        if len(row) != len(header):
+            raise file_error(
+                path, reader.line_num,
+                f"expected {len(header)} cells as in the header (line {header_line}), got {len(row)}",
+            )
+        rows.append((reader.line_num, row))
+    if header is None:
+        raise file_error(path, 1, "expected a header line naming the columns, the file is empty")
+    if len(rows) < 2:
+        raise file_error(path, header_line, "expected at least two data lines after the header")
+    return CsvTable(path, header, header_line, rows)
+
+
+def _column_index(table: CsvTable, names: list[str], column, arg: str) -> int:
+    """The index of ``column`` (0-based index, header cell or name) given as ``arg``."""
+    header = table.header
+    if isinstance(column, int) and not isinstance(column, bool):
+        if not 0 <= column < len(header):
+            raise ValueError(f"{arg}: column {column} not in {len(header)} columns")
+        return column
+    for j, (cell, name) in enumerate(zip(header, names)):
+        if column in (cell, name):
+            return j
+    raise table.error(table.header_line, f"{arg}: no column {column!r} in {header}")
+
+
+def distance_column_index(table: CsvTable, names: list[str], distance_column) -> int:
+    if distance_column is not None:
+        return _column_index(table, names, distance_column, "distance_column")
+    for j, name in enumerate(names):
+        if name.strip().lower().startswith(_DISTANCE_NAMES):
+            return j
+    raise table.error(
+        table.header_line,
+        f"expected a distance column (named distance*, station* or x*) in {table.header}; pass distance_column=",
+    )
+
+
+def column_scale(table: CsvTable, j: int, given: str | None, arg: str, *, distance: bool) -> float:
+    """Metres per unit of column ``j``: the header's unit, or ``given`` (the
+    argument ``arg``) if the header names none. A given unit that
+    contradicts the header's is refused, naming both."""
+    cell = table.header[j]
+    header_unit = split_column_unit(cell)[1]
+    known = known_units(distance)
+    keyword = arg.split("[")[0].rstrip("=") + "="
+    unit = header_unit if header_unit is not None else given
+    if unit is None:
+        raise table.error(
+            table.header_line,
+            f"column {cell!r}: no unit; write it as name_m, name [m] or name (m) with a unit of {known}, or pass {keyword}",
+        )
+    scale = unit_scale(unit, distance=distance)
+    if scale is None:
+        raise table.error(table.header_line, f"column {cell!r}: unknown unit {unit!r}, expected one of {known}")
+    if given is not None and header_unit is not None and unit_scale(given, distance=distance) != scale:
+        raise table.error(
+            table.header_line,
+            f"{arg}: {given!r} contradicts the header, whose column {cell!r} is in {header_unit!r}; "
+            f"drop {keyword} or correct the header",
+        )
+    return scale
+
+
+def column_values(table: CsvTable, j: int) -> np.ndarray:
+    values = np.empty(len(table.rows))
+    for k, (line_no, row) in enumerate(table.rows):
+        v = parse_number(row[j])
+        if v is None:
+            raise table.error(line_no, f"column {table.header[j]!r}: expected a number, got {row[j]!r}")
+        values[k] = v
+    return values
+
+
+def read_columns(path, *, distance_column: str | int | None = None, elevation_column: str | int = 1,
+                 distance_unit: str | None = None, elevation_unit: str | None = None,
+                 delimiter: str = ",") -> tuple[np.ndarray, np.ndarray]:
+    """One elevation column of a CSV file against its distance column, as
+    :func:`read_csv` reads them, without requiring a uniform grid.
+
+    Parameters
+    ----------
+    path : str or Path
+    distance_column, elevation_column : str or int
+        Header cell, name or 0-based index (distance by default as in
+        :func:`read_csv`).
+    distance_unit, elevation_unit : str, optional
+        Units of columns whose header names none; one that contradicts the
+        header is refused (ValueError naming both).
+    delimiter : str
+
+    Returns
+    -------
+    distance, elevation : numpy.ndarray
+        In m, as written (not snapped to a grid).
+    """
+    table = read_table(Path(path), delimiter)
+    names = [split_column_unit(cell)[0] for cell in table.header]
+    j_d = distance_column_index(table, names, distance_column)
+    j_z = _column_index(table, names, elevation_column, "elevation_column")
+    d = column_values(table, j_d) * column_scale(table, j_d, distance_unit, "distance_unit", distance=True)
+    z = column_values(table, j_z) * column_scale(table, j_z, elevation_unit, "elevation_unit", distance=False)
+    return d, z

@@ -1,0 +1,111 @@
+"""Text of road-profile files: lines, numbers, units, grids and the
+errors that name a file's line, shared by the ERD, CSV and OpenCRG readers.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from rpms import units as _units
+
+
+# ===================================================================== units
+def unit_scale(text: str, *, distance: bool) -> float | None:
+    """Metres per ``text`` unit (:data:`rpms.units.UNITS`: elevations m, mm,
+    in, ft; distances also km, mi), or None if it is not a known unit."""
+    return _units.factor("distance" if distance else "elevation", text)
+
+
+def known_units(distance: bool) -> str:
+    return ", ".join(_units.names("distance" if distance else "elevation"))
+
+
+# =================================================================== numbers
+# Stricter than float(): no "nan", "inf" or "1_000", which float() accepts
+# and which are never elevations. D exponents come from Fortran writers.
+_NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eEdD][+-]?\d+)?")
+SEPARATORS = re.compile(r"[,\s]+")
+
+
+def parse_number(token: str) -> float | None:
+    token = token.strip()
+    if not _NUMBER.fullmatch(token):
+        return None
+    return float(token.replace("d", "e").replace("D", "e"))
+
+
+def file_error(path: Path, line_no: int, message: str) -> ValueError:
+    return ValueError(f"{path}:{line_no}: {message}")
+
+
+def read_lines(path: Path) -> list[str]:
+    """The file's lines without line ends; line ``k`` (1-based) is ``[k - 1]``."""
+    raw = path.read_bytes()
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        # Older profiler software writes titles in a Windows code page.
+        text = raw.decode("latin-1")
+    lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines
+
+
+# ==================================================================== grids
+# Samples may sit this fraction of a step off the uniform grid: far above
+# the rounding of distances printed with 12 significant digits, far below
+# a missing or doubled sample.
+_GRID_RTOL = 1e-3
+
+
+def grid_problem(d: np.ndarray) -> tuple[int, str] | None:
+    """Why ``d`` (m) is not a strictly increasing uniform grid, as the index
+    of the first offending sample and a message; None if it is one."""
+    steps = np.diff(d)
+    bad = np.flatnonzero(~(steps > 0))
+    if bad.size:
+        k = int(bad[0]) + 1
+        return k, (
+            f"must be strictly increasing; sample {k} ({d[k]} m) does not follow "
+            f"sample {k - 1} ({d[k - 1]} m)"
+        )
+    typical = float(np.median(steps))
+    bad = np.flatnonzero(np.abs(steps - typical) > _GRID_RTOL * typical)
+    if bad.size:
+        k = int(bad[0]) + 1
+        return k, (
+            f"must be uniformly spaced; sample {k} ({d[k]} m) is {steps[k - 1]:.6g} m after "
+            f"sample {k - 1}, the spacing elsewhere is {typical:.6g} m"
+        )
+    dx = (d[-1] - d[0]) / (d.size - 1)
+    off = np.abs(d - (d[0] + dx * np.arange(d.size)))
+    bad = np.flatnonzero(off > _GRID_RTOL * dx)
+    if bad.size:
+        k = int(bad[0])
+        return k, (
+            f"must be uniformly spaced; sample {k} ({d[k]} m) is {off[k]:.3g} m off the grid "
+            f"{d[0]} m + k * {dx:.6g} m"
+        )
+    return None
+
+
+def uniform_grid(d: np.ndarray) -> np.ndarray:
+    """The exact grid through the first and last of the nearly uniform ``d``."""
+    return d[0] + (d[-1] - d[0]) / (d.size - 1) * np.arange(d.size)
+
+
+def unique_names(raw: Sequence[str]) -> list[str]:
+    """Blank names become ``ch<k>``; repeats get ``_2``, ``_3``, ..."""
+    out: list[str] = []
+    for i, name in enumerate(raw):
+        base = name.strip() or f"ch{i + 1}"
+        candidate, k = base, 2
+        while candidate in out:
+            candidate, k = f"{base}_{k}", k + 1
+        out.append(candidate)
+    return out
