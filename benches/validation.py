@@ -18,7 +18,7 @@ in ``docs/validation.md``::
     <!-- /validation:NAME -->
 
 and the ``run`` section records the machine and the time taken. The whole
-run takes about two minutes on a 2-core machine.
+run takes under a minute on a 2-core machine.
 """
 
 from __future__ import annotations
@@ -345,10 +345,13 @@ SECTIONS = {"modes": modes, "solvers": solvers, "iri": iri, "iso": iso, "chain":
 
 
 def replace(text: str, name: str, body: str) -> str:
-    pattern = re.compile(rf"(<!-- validation:{name} -->\n).*?(\n<!-- /validation:{name} -->)", re.S)
+    """``text`` with what lies between the markers of section ``name``
+    replaced by ``body``, set off by blank lines (so that a table ends
+    before the closing marker)."""
+    pattern = re.compile(rf"(<!-- validation:{name} -->\n).*?(<!-- /validation:{name} -->)", re.S)
     if not pattern.search(text):
         raise SystemExit(f"{DOC}: no markers for section {name!r}")
-    return pattern.sub(lambda m: m.group(1) + body + m.group(2), text)
+    return pattern.sub(lambda m: m.group(1) + "\n" + body + "\n\n" + m.group(2), text)
 
 
 def main(argv: list[str] | None = None) -> None:

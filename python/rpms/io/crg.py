@@ -178,7 +178,7 @@ def write_crg(
     the v grid, so that the file reproduces every track exactly.
 
     Values are written in 10-character fields, 8 to a line, with 6
-    decimals below 10 m and fewer above (|z| must stay below 1e6 m).
+    decimals below 10 m and fewer above (``|z|`` must stay below 1e6 m).
     ``comment`` (text, default: the header's COMMENT or TITLE, else the
     name) goes to the ``$CT`` block, followed by one ``rpms track`` line
     per channel that :func:`crg_tracks` reads back.
