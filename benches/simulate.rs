@@ -139,7 +139,7 @@ fn bench_iri(c: &mut Criterion) {
     group.finish();
 }
 
-/// The paper's case measured with datasheet sensors (issue 11): a MEMS-class
+/// The paper's case measured with datasheet sensors: a MEMS-class
 /// accelerometer at 10 kHz (noise density 25 ug/sqrt(Hz), bias instability
 /// 10 ug, rate random walk, drift, misalignment, 4th-order anti-alias at
 /// 2 kHz, 16-bit ADC over +-2 g), a point laser at 10 kHz (1 mm spot on a

@@ -59,7 +59,7 @@ def case() -> Case:
     assert inputs.shape == (2501, 2)
     A, B, E = car.state_space()
     x0 = np.linalg.solve(A, -B @ inputs[0])
-    reference = rpms._core.simulate_states(car._core_model, inputs, DT, "rk4")
+    reference = rpms._core._testing.simulate_states(car._core_model, inputs, DT, "rk4")
     return Case(car, road, inputs, A, B, E, x0, reference)
 
 
@@ -128,14 +128,14 @@ def numpy_map_loop(phi, g0, g1, inputs, x0):
 
 @bench
 def test_rust_rk4_states(benchmark, case):
-    states = benchmark(rpms._core.simulate_states, case.car._core_model, case.inputs, DT, "rk4")
+    states = benchmark(rpms._core._testing.simulate_states, case.car._core_model, case.inputs, DT, "rk4")
     assert states.shape == (len(case.inputs), 8)
     np.testing.assert_allclose(states[0], case.x0, rtol=1e-12, atol=1e-15)
 
 
 @bench
 def test_rust_exact_states(benchmark, case):
-    states = benchmark(rpms._core.simulate_states, case.car._core_model, case.inputs, DT, "exact")
+    states = benchmark(rpms._core._testing.simulate_states, case.car._core_model, case.inputs, DT, "exact")
     # Exact is not RK4; at h|lambda|max = 0.03 they differ by about 1e-8 of
     # each state's range.
     assert_states_match(states, case.reference, rtol=1e-6)

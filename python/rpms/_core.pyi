@@ -50,6 +50,7 @@ __all__ = [
     "sensor_truth_of",
     "simulate",
     "simulate_time_stepped",
+    "standard_metrics",
     "validate_calibration",
 ]
 
@@ -228,6 +229,7 @@ def iri(elevation: _F64, dx: float, segment: int | None = None) -> tuple[float, 
 # ------------------------------------------------- standard metrics
 def iri_filter(elevation: _F64, dx: float) -> _F64: ...
 def certification_correlation(measured: _F64, reference: _F64, dx: float, max_lag_m: float = ...) -> float: ...
+def standard_metrics(measured: _F64, reference: _F64, dx: float, max_lag_m: float = ...) -> tuple[float, float, float]: ...
 
 # ---------------------------------------------------------- batches
 @final

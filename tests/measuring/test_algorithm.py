@@ -30,33 +30,33 @@ def test_core_filters_equal_scipy(btype, order, wn):
     rng = np.random.default_rng(1)
     x = np.cumsum(rng.normal(size=3000)) * 1e-3 + rng.normal(size=3000) * 1e-4
     sos = signal.butter(order, wn, btype=btype, fs=100.0, output="sos")
-    y = _core.sos_filter(sos, x)
+    y = _core._testing.sos_filter(sos, x)
     want = signal.sosfilt(sos, x)
     assert np.abs(y - want).max() <= 1e-10 * np.abs(want).max()
     for padlen in (None, 0, 57, 2000):
         want = signal.sosfiltfilt(sos, x) if padlen is None else signal.sosfiltfilt(sos, x, padlen=padlen)
         pad = 3 * (2 * sos.shape[0] + 1 - min((sos[:, 2] == 0).sum(), (sos[:, 5] == 0).sum())) if padlen is None else padlen
-        y = _core.sos_filter(sos, x, pad)
+        y = _core._testing.sos_filter(sos, x, pad)
         assert np.abs(y - want).max() <= 1e-10 * np.abs(want).max(), padlen
 
 
 def test_filter_arguments_are_checked():
     sos = signal.butter(2, 0.1, btype="highpass", fs=1.0, output="sos")
     with pytest.raises(ValueError, match="^padlen:"):
-        _core.sos_filter(sos, np.zeros(10), 10)
+        _core._testing.sos_filter(sos, np.zeros(10), 10)
     with pytest.raises(ValueError, match="^sos:"):
-        _core.sos_filter(np.zeros((2, 5)), np.zeros(10))
+        _core._testing.sos_filter(np.zeros((2, 5)), np.zeros(10))
     bad = sos.copy()
     bad[0, 3] = 0.0
     with pytest.raises(ValueError, match="^sos: section 0 has a0 = 0"):
-        _core.sos_filter(bad, np.zeros(10))
+        _core._testing.sos_filter(bad, np.zeros(10))
 
 
 def test_double_integration_is_exact_on_a_linear_acceleration():
     t = np.cumsum(np.random.default_rng(2).uniform(0.5e-3, 2e-3, size=2000))
     t -= t[0]
     a0, a1 = 0.7, -0.3  # m/s^2 and m/s^3
-    z = _core.double_integrate(a0 + a1 * t, t)
+    z = _core._testing.double_integrate(a0 + a1 * t, t)
     want = a0 * t**2 / 2 + a1 * t**3 / 6
     assert np.abs(z - want).max() < 1e-12 * np.abs(want).max()
 
@@ -66,7 +66,7 @@ def test_double_integration_is_second_order_on_a_sine():
     for n in (500, 1000, 2000):
         t = np.linspace(0, 2.0, n + 1)
         w = 2 * np.pi * 1.5
-        z = _core.double_integrate(-np.sin(w * t) * w**2, t)
+        z = _core._testing.double_integrate(-np.sin(w * t) * w**2, t)
         errs.append(np.abs(z - (np.sin(w * t) - w * t)).max())
     assert np.allclose(np.log2(np.array(errs[:-1]) / np.array(errs[1:])), 2.0, atol=0.1)
 
@@ -76,7 +76,7 @@ def test_detrend_equals_polyfit_residual():
     x = np.sin(t) + 0.3 * t**2 - t
     for deg in (0, 1, 2, 3):
         want = x - np.polyval(np.polyfit(t, x, deg), t)
-        np.testing.assert_allclose(_core.detrend(x, t, deg), want, atol=1e-10)
+        np.testing.assert_allclose(_core._testing.detrend(x, t, deg), want, atol=1e-10)
 
 
 # ---------------------------------------------- perfect sensors, speeds
@@ -106,7 +106,7 @@ def test_perfect_sensors_measure_the_filtered_true_profile(speed_kmh, cutoff):
             sim = m.simulation
             a = sim.accelerations[:, 2] + CAR.a * sim.accelerations[:, 3]
             g = 9.80665
-            drift = _core.double_integrate((a + g) * np.cos(sim.state("theta")) - g - a, sim.t)
+            drift = _core._testing.double_integrate((a + g) * np.cos(sim.state("theta")) - g - a, sim.t)
             term = alg.reference(drift, sim.t, sim.distance).elevation
             err = m.measured.elevation - m.reference.elevation
             assert np.sqrt(np.mean((err - term) ** 2)) < 0.01 * np.sqrt(np.mean(err**2)) + 1e-6

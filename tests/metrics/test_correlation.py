@@ -10,7 +10,8 @@ from scipy import signal
 
 import rpms
 from rpms.metrics.roughness import iri_filter
-from rpms.metrics.correlation import DEFAULT_MAX_LAG_M, MIN_LENGTH_M, certification_correlation
+from rpms.metrics.correlation import (DEFAULT_MAX_LAG_M, MIN_LENGTH_M, certification_correlation, iri_error_pct,
+                                     standard_metrics)
 from rpms.study import Study, run_study, summarize
 
 DX = 0.05
@@ -142,6 +143,27 @@ def test_bad_input_is_refused_by_name(call, name):
 LONG = Study(draws=8, speeds_kmh=(30.0, 90.0), length=40.0)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_one_pass_of_the_golden_car_gives_the_separate_metrics_bits(seed):
+    rng = np.random.default_rng(seed)
+    r = road(seed, length=60.0, dx=0.01)
+    m = (1 + 0.05 * rng.standard_normal()) * np.roll(r, seed) + 1e-4 * rng.standard_normal(r.size)
+    for lag in (0.0, 0.1, DEFAULT_MAX_LAG_M):
+        cert, iri_err = standard_metrics(m, r, 0.01, max_lag_m=lag)
+        assert cert == certification_correlation(m, r, 0.01, max_lag_m=lag)
+        assert iri_err == iri_error_pct(m, r, 0.01)
+
+
+def test_one_pass_refuses_what_the_separate_metrics_refuse():
+    r = road(0, length=30.0, dx=0.01)
+    with pytest.raises(ValueError, match="^max_lag_m"):
+        standard_metrics(r, r, 0.01, max_lag_m=-1.0)
+    with pytest.raises(ValueError, match="^reference"):
+        standard_metrics(r, np.zeros_like(r), 0.01)
+    with pytest.raises(ValueError, match="^reference"):
+        standard_metrics(r, r[:-1], 0.01)
+
+
 def test_the_batch_columns_equal_analysis_compare_on_the_runs_profile():
     runs = run_study(LONG, progress=False).runs
     assert {"certification_pct", "iri_error_pct"} <= set(runs.columns)
@@ -157,8 +179,7 @@ def test_the_batch_columns_equal_analysis_compare_on_the_runs_profile():
         n = min(m.measured.elevation.size, m.reference.elevation.size)
         mz, rz = m.measured.elevation[:n], m.reference.elevation[:n]
         assert c.certification_pct == certification_correlation(mz, rz, m.reference.dx)
-        ir = rpms.iri(rz, dx=m.reference.dx).iri
-        assert c.iri_error_pct == pytest.approx(100.0 * (rpms.iri(mz, dx=m.reference.dx).iri - ir) / ir, rel=1e-12)
+        assert c.iri_error_pct == iri_error_pct(mz, rz, m.reference.dx)
     # The paper's sensors: scale errors of a few % cost the certification
     # score what Pearson does not see.
     assert runs.certification_pct.min() < runs.correlation_pct.min()

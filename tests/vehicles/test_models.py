@@ -55,7 +55,7 @@ def test_paper_car_modes_match_design_table():
 
 def test_core_eigen_solver_agrees_with_numpy():
     car = rpms.HalfCar.paper()
-    core = np.array(_core.core_modes(car._core_model))
+    core = np.array(_core._testing.core_modes(car._core_model))
     modes = car.natural_frequencies()
     np.testing.assert_allclose(core[:, 0], modes.frequency_hz, rtol=1e-10)
     np.testing.assert_allclose(core[:, 1], modes.damping_ratio, rtol=1e-10)

@@ -147,7 +147,7 @@ def test_free_response_order_against_matrix_exponential():
         x0[2], x0[3] = 0.02, 0.01
         from rpms import _core
 
-        phi = _core.step_map(CAR._core_model, dt, "rk4")[0]
+        phi = _core._testing.step_map(CAR._core_model, dt, "rk4")[0]
         x = x0.copy()
         n = int(round(1.0 / dt))
         for _ in range(n):

@@ -44,8 +44,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy import signal
 
-from rpms.metrics import correlation as standards
-from rpms.metrics.correlation import DEFAULT_MAX_LAG_M, certification_correlation
+from rpms.metrics import correlation
+from rpms.metrics.correlation import DEFAULT_MAX_LAG_M
 
 
 @dataclass(frozen=True)
@@ -151,10 +151,10 @@ def compare(measured, reference, *, band=(1.0, 10.0), max_lag_m: float = DEFAULT
 def _standard_metrics(m: np.ndarray, r: np.ndarray, dx: float, max_lag_m: float) -> dict[str, float | None]:
     """``certification_pct`` and ``iri_error_pct`` of the shared samples, or
     None for both on a record shorter than :data:`rpms.metrics.correlation.MIN_LENGTH_M`."""
-    if (m.size - 1) * dx < standards.MIN_LENGTH_M:
+    if (m.size - 1) * dx < correlation.MIN_LENGTH_M:
         return {"certification_pct": None, "iri_error_pct": None}
-    return {"certification_pct": certification_correlation(m, r, dx, max_lag_m=max_lag_m),
-            "iri_error_pct": standards.iri_error_pct(m, r, dx)}
+    certification_pct, iri_error_pct = correlation.standard_metrics(m, r, dx, max_lag_m=max_lag_m)
+    return {"certification_pct": certification_pct, "iri_error_pct": iri_error_pct}
 
 
 def _valid_pct(measured, n: int) -> float:

@@ -66,6 +66,24 @@ def certification_correlation(measured, reference, dx: float, *, max_lag_m: floa
     return 100.0 * float(_core.certification_correlation(m, r, _validation.positive("dx", dx), lag))
 
 
+def standard_metrics(measured, reference, dx: float, *, max_lag_m: float = DEFAULT_MAX_LAG_M) -> tuple[float, float]:
+    """``(certification_pct, iri_error_pct)`` of ``measured`` against
+    ``reference`` (m, one grid of ``dx`` m, equal lengths, longer than
+    11.25 m), each profile through the golden car once: the bits of
+    :func:`certification_correlation` and :func:`iri_error_pct`, for half
+    the work. Raises ValueError as they do."""
+    m, r = _elevation("measured", measured), _elevation("reference", reference)
+    lag = _validation.non_negative("max_lag_m", max_lag_m)
+    certification, im, ir = _core.standard_metrics(m, r, _validation.positive("dx", dx), lag)
+    return 100.0 * float(certification), _iri_error_pct(im, ir)
+
+
+def _iri_error_pct(im: float, ir: float) -> float:
+    if ir == 0.0:
+        raise ValueError("reference: has an IRI of 0 (a flat or inclined plane), so no IRI error is defined against it")
+    return 100.0 * (im - ir) / ir
+
+
 def iri_error_pct(measured, reference, dx: float) -> float:
     """IRI error (%): ``100 (IRI_measured - IRI_reference) / IRI_reference``
     of two profiles (m) every ``dx`` m (ASTM E1926 IRI, :func:`rpms.iri`)."""
@@ -73,6 +91,4 @@ def iri_error_pct(measured, reference, dx: float) -> float:
 
     im = iri(_elevation("measured", measured), dx=dx).iri
     ir = iri(_elevation("reference", reference), dx=dx).iri
-    if ir == 0.0:
-        raise ValueError("reference: has an IRI of 0 (a flat or inclined plane), so no IRI error is defined against it")
-    return 100.0 * (im - ir) / ir
+    return _iri_error_pct(im, ir)

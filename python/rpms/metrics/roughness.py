@@ -20,17 +20,16 @@ import numpy as np
 
 from rpms import _validation
 from rpms import _core
-from rpms.units import KMH_PER_MPS
 
 #: Golden car parameters, per unit sprung mass (ASTM E1926; Sayers 1995,
 #: TRR 1501): tyre and suspension stiffness, s^-2, suspension damping, s^-1,
-#: unsprung over sprung mass. The core (``rpms_core::metrics::iri``) holds
-#: the same figures; this is Python's only copy.
-K1, K2, C, MU = 653.0, 63.3, 6.0, 0.15
-#: Simulation speed, m/s.
-SPEED = 80.0 / KMH_PER_MPS
+#: unsprung over sprung mass; read from the core
+#: (``rpms_core::metrics::iri``), their one home.
+K1, K2, C, MU = _core.GOLDEN_CAR_K1, _core.GOLDEN_CAR_K2, _core.GOLDEN_CAR_C, _core.GOLDEN_CAR_MU
+#: Simulation speed, m/s (80 km/h).
+SPEED = _core.GOLDEN_CAR_SPEED
 #: Moving-average base length and initialisation length, m.
-BASE_LENGTH, INIT_LENGTH = 0.25, 11.0
+BASE_LENGTH, INIT_LENGTH = _core.GOLDEN_CAR_BASE_LENGTH, _core.GOLDEN_CAR_INIT_LENGTH
 #: The golden car's wheel-hop frequency, rad/s: tyre and suspension
 #: stiffness over the unsprung mass, sqrt((K1 + K2) / MU), 69 rad/s (11 Hz),
 #: the fastest response the index weighs.

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from rpms import _validation
-from rpms.metrics import correlation as standards
+from rpms.metrics import correlation
 from rpms.io.config import fields_from, refuse_unknown, table_of
 from rpms.measuring.system import measure_draws, simulate_measurement
 from rpms.measuring.algorithm import MeasuringAlgorithm
@@ -390,7 +390,7 @@ def report_markdown(result: PaperResult) -> str:
         "(certification = the cross-correlation of the IRI-filtered profiles with the amplitude penalty of "
         "AASHTO R 56 / ASTM E950, Karamihas 2004, which Pearson lacks: a profile read 0.7 times too small "
         "scores 70 %, not 100 %; IRI error = 100 (IRI measured - IRI reference) / IRI reference; both need "
-        f"more than {standards.MIN_LENGTH_M:g} m). Medians over the draws, "
+        f"more than {correlation.MIN_LENGTH_M:g} m). Medians over the draws, "
         "5th and 95th percentiles in brackets. RMS, maximum, correlation, certification and IRI error come "
         "from the batch engine "
         f"for all {st.draws} draws per speed; the frequency-domain metrics from the first "

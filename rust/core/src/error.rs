@@ -51,25 +51,3 @@ pub type Result<T> = std::result::Result<T, Error>;
 pub(crate) fn invalid(name: &str, reason: impl Into<String>) -> Error {
     Error::InvalidParameter { name: name.to_string(), reason: reason.into() }
 }
-
-/// `value` must be finite and strictly positive.
-pub(crate) fn check_positive(name: &str, value: f64) -> Result<()> {
-    if !value.is_finite() {
-        return Err(invalid(name, format!("must be finite, got {value}")));
-    }
-    if value <= 0.0 {
-        return Err(invalid(name, format!("must be positive, got {value}")));
-    }
-    Ok(())
-}
-
-/// `value` must be finite and not negative.
-pub(crate) fn check_non_negative(name: &str, value: f64) -> Result<()> {
-    if !value.is_finite() {
-        return Err(invalid(name, format!("must be finite, got {value}")));
-    }
-    if value < 0.0 {
-        return Err(invalid(name, format!("must not be negative, got {value}")));
-    }
-    Ok(())
-}

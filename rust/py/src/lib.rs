@@ -2,34 +2,31 @@
 //! arguments to owned Rust values, releases the GIL while the core works, and
 //! converts results to numpy arrays. The typed public API is in Python.
 //!
-//! One module per domain: vehicles and runs, sensors, the measuring chain
-//! and metrics, profile tools, the batch engine; test-only functions live in
-//! the submodule `rpms._core._testing`.
+//! One module per stage of the core: the vehicle, the sensors, the chain,
+//! the metrics, the protocols and the batch engine; functions only the
+//! tests call live in the submodule `rpms._core._testing`.
 
 use pyo3::prelude::*;
 
-mod batch;
-mod calibration;
-mod certify;
+mod chain;
 mod convert;
+mod engine;
 mod errors;
-mod measure;
-mod profile;
+mod metrics;
+mod protocols;
 mod sensors;
-mod standards;
 mod testing;
-mod vehicles;
+mod vehicle;
 
-use batch::PyBatch;
-use calibration::{calibrate, calibration_defaults, validate_calibration};
-use measure::{chain_finish, chain_measure, chain_measure_valid, compare, measure_runs, metric_terms, PyChain};
-use profile::{detrend, double_integrate, iri, sos_filter};
+use chain::{chain_finish, chain_measure, chain_measure_valid, measure_runs, PyChain};
+use engine::PyBatch;
+use metrics::{certification_correlation, compare, iri, iri_filter, metric_terms, standard_metrics};
+use protocols::{calibrate, calibration_defaults, validate_calibration, PyCertification};
 use sensors::{read_sensors, sensor_terms, sensor_truth_of, PySensorSpec};
-use standards::{certification_correlation, iri_filter};
-use testing::_panic_for_test;
-use vehicles::{
-    body_force_response, core_modes, layout, linear_system, max_stable_step, second_order, simulate,
-    simulate_states, simulate_time_stepped, step_map, PyFullCar, PyHalfCar, PyQuarterCar,
+use testing::{_panic_for_test, core_modes, detrend, double_integrate, simulate_states, sos_filter, step_map};
+use vehicle::{
+    body_force_response, layout, linear_system, max_stable_step, second_order, simulate, simulate_time_stepped, PyFullCar,
+    PyHalfCar, PyQuarterCar,
 };
 
 macro_rules! add_functions {
@@ -38,28 +35,36 @@ macro_rules! add_functions {
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    use rpms_core::metrics::iri as golden;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("GRAVITY", rpms_core::GRAVITY)?;
-    m.add("DEFAULT_MAX_LAG_M", rpms_core::standards::DEFAULT_MAX_LAG_M)?;
+    m.add("DEFAULT_MAX_LAG_M", rpms_core::metrics::standards::DEFAULT_MAX_LAG_M)?;
+    // The certification's default thresholds, fractions (R 56 as commonly quoted).
+    m.add("CERTIFY_REPEATABILITY", rpms_core::protocols::certify::DEFAULT_REPEATABILITY)?;
+    m.add("CERTIFY_ACCURACY", rpms_core::protocols::certify::DEFAULT_ACCURACY)?;
+    // ASTM E1926's golden quarter car, per unit sprung mass, as the core runs it.
+    m.add("GOLDEN_CAR_K1", golden::K1)?;
+    m.add("GOLDEN_CAR_K2", golden::K2)?;
+    m.add("GOLDEN_CAR_C", golden::C)?;
+    m.add("GOLDEN_CAR_MU", golden::MU)?;
+    m.add("GOLDEN_CAR_SPEED", golden::SPEED)?;
+    m.add("GOLDEN_CAR_BASE_LENGTH", golden::BASE_LENGTH)?;
+    m.add("GOLDEN_CAR_INIT_LENGTH", golden::INIT_LENGTH)?;
     m.add_class::<PyHalfCar>()?;
     m.add_class::<PyQuarterCar>()?;
     m.add_class::<PyFullCar>()?;
     m.add_class::<PySensorSpec>()?;
     m.add_class::<PyChain>()?;
     m.add_class::<PyBatch>()?;
-    m.add_class::<certify::PyCertification>()?;
-    // The certification's default thresholds, fractions (R 56 as commonly quoted).
-    m.add("CERTIFY_REPEATABILITY", rpms_core::certify::DEFAULT_REPEATABILITY)?;
-    m.add("CERTIFY_ACCURACY", rpms_core::certify::DEFAULT_ACCURACY)?;
+    m.add_class::<PyCertification>()?;
     add_functions!(
-        m, linear_system, second_order, core_modes, max_stable_step, layout, step_map, simulate,
-        simulate_states, simulate_time_stepped, body_force_response, sensor_terms, sensor_truth_of,
-        read_sensors, measure_runs, chain_measure, chain_measure_valid, chain_finish, metric_terms, compare, sos_filter,
-        double_integrate, detrend, iri, iri_filter, certification_correlation, calibrate, calibration_defaults,
+        m, linear_system, second_order, max_stable_step, layout, simulate, simulate_time_stepped, body_force_response,
+        sensor_terms, sensor_truth_of, read_sensors, measure_runs, chain_measure, chain_measure_valid, chain_finish,
+        metric_terms, compare, iri, iri_filter, certification_correlation, standard_metrics, calibrate, calibration_defaults,
         validate_calibration,
     );
     let testing = PyModule::new(m.py(), "_testing")?;
-    add_functions!(&testing, _panic_for_test);
+    add_functions!(&testing, _panic_for_test, core_modes, step_map, simulate_states, sos_filter, double_integrate, detrend);
     m.add_submodule(&testing)?;
     Ok(())
 }

@@ -1,24 +1,24 @@
-//! Sensor specifications, their table of terms, and sensor readings.
+//! The sensors stage (`rpms_core::sensors`): specifications, their table
+//! of terms, the truth of a run and sensor readings.
 
 use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use rpms_core::sensors::{read, Corrections};
 use numpy::IntoPyArray;
-use rpms_core::acquire::Acquisition;
+use rpms_core::sensors::reading::read;
 use rpms_core::{
-    run_rng, sensor_truth_with, Draw, Intervals, Limit, Mount, RawReadings, Readings, Response, SensorSpec, SensorTruth, Sensors,
-    TermKind, Texture, TERMS,
+    run_rng, sensor_truth_with, Acquisition, Corrections, Draw, Intervals, Limit, Mount, RawReadings, Readings, Response,
+    SensorSpec, SensorTruth, Sensors, TermKind, Texture, TERMS,
 };
 
-use crate::calibration::corrections_of;
 use crate::convert::{arr1, inputs_rows, vec1};
+use crate::errors::{detached, to_py};
+use crate::protocols::corrections_of;
+use crate::vehicle::with_model;
 
 type ArrayOut<'py> = Bound<'py, numpy::PyArray1<f64>>;
-use crate::errors::{detached, to_py};
-use crate::vehicles::with_model;
 
 /// `("fixed", v)`, `("uniform", low, high)` or `("normal", mean, sd, low, high)`.
 fn draw_of(name: &str, obj: &Bound<'_, PyAny>) -> PyResult<Draw> {
@@ -250,7 +250,7 @@ pub(crate) fn read_sensors<'py>(
         return Ok((readings_dict(py, r)?, drawn));
     }
     let (raw, iv, drawn) = detached(py, move || {
-        let (sensors, raw, iv) = acquire_run_with(&truth, &spec, dx, seed, run, true, corrections)?;
+        let (sensors, raw, iv) = acquire_run(&truth, &spec, dx, seed, run, true, corrections)?;
         Ok((raw, iv, sensors.drawn().to_vec()))
     })?;
     Ok((acquired_dict(py, raw, iv)?, drawn))
@@ -258,21 +258,9 @@ pub(crate) fn read_sensors<'py>(
 
 /// Run `run` of a study seeded `seed` through the time-domain acquisition:
 /// the sensors drawn from the run's stream, then read from the same stream
-/// (as the batch engine does), into intervals of `dx` m; the raw samples
-/// too when `keep_raw`.
+/// (as the batch engine does), into intervals of `dx` m, by a device with
+/// `corrections`; the raw samples too when `keep_raw`.
 pub(crate) fn acquire_run(
-    truth: &SensorTruth,
-    spec: &SensorSpec,
-    dx: f64,
-    seed: u64,
-    run: u64,
-    keep_raw: bool,
-) -> rpms_core::Result<(Sensors, RawReadings, Intervals)> {
-    acquire_run_with(truth, spec, dx, seed, run, keep_raw, Corrections::default())
-}
-
-/// [`acquire_run`] of a device with `corrections`.
-fn acquire_run_with(
     truth: &SensorTruth,
     spec: &SensorSpec,
     dx: f64,

@@ -1,0 +1,470 @@
+//! Calibration as operators do it: the checks of
+//! AASHTO R 57 ("Operating Inertial Profiling Systems") and the
+//! accelerometer's +/-1 g flip, simulated on one device (one draw of the
+//! sensor terms), each giving estimates with their predicted standard
+//! uncertainty; the estimates become the device's [`Corrections`], which
+//! every reading path applies after the sensor.
+//!
+//! Sources and what could not be verified. AASHTO R 57 describes a block
+//! check of the height sensors (blocks of known heights under the laser), a
+//! bounce test (the body bounced on the spot while the system records at a
+//! simulated speed; the IRI of the result must stay under a limit) and a
+//! distance check over a known length (summary of the standard,
+//! standards.globalspec.com/std/1276778/aashto-r-57; NJDOT R-1 refers
+//! operators to it). The figures of the standard itself (block heights,
+//! block tolerance, bounce limit, distance tolerance) were NOT verified
+//! here: the defaults below are the values commonly quoted, each marked.
+//! Type-B uncertainties follow the GUM (JCGM 100:2008, 4.3.7): a tolerance
+//! `+-a` is a rectangular distribution of standard deviation `a / sqrt(3)`.
+//!
+//! Randomness: [`Calibration::calibrate`] takes four sub-generators from
+//! its stream, one per check, always all four and in a fixed order, so a
+//! check's draws never depend on which other checks are configured.
+
+use rand::RngExt;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
+
+use crate::chain::filter::detrend;
+use crate::chain::measure::raw_profile;
+use crate::check;
+use crate::error::{invalid, Result};
+use crate::metrics::iri::iri;
+use crate::sensors::device::{Accelerometer, Corrections, Sensors};
+use crate::sensors::reading::{acc_output, read};
+use crate::sensors::truth::SensorTruth;
+use crate::streams::check_streams;
+use crate::vehicle::model::GRAVITY;
+
+/// 1 inch, m.
+const INCH: f64 = 0.0254;
+/// 528 ft, m (exactly; written out so that it prints as 160.9344).
+const FEET_528: f64 = 160.9344;
+
+/// The laser block check: the laser over a base plate at its standoff,
+/// then over blocks of known heights on it; each position read
+/// `readings` times and averaged; a least-squares line of the mean
+/// readings against the nominal distances (standoff less block height)
+/// gives the scale (slope) and offset (intercept).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BlockCheck {
+    /// Nominal heights of the positions read, m (0: the base plate).
+    pub heights_m: Vec<f64>,
+    /// Each block's true height lies within +- this of nominal, m
+    /// (rectangular).
+    pub tolerance_m: f64,
+    /// Readings averaged per position.
+    pub readings: usize,
+}
+
+impl Default for BlockCheck {
+    /// The base plate and blocks of 0.25, 0.5, 1 and 2 in (the set commonly
+    /// quoted for R 57: not verified), heights known to +-0.001 in (our
+    /// choice: gauge-block class tolerances are finer), 100 readings each
+    /// (our choice).
+    fn default() -> Self {
+        BlockCheck { heights_m: vec![0.0, 0.25 * INCH, 0.5 * INCH, INCH, 2.0 * INCH], tolerance_m: 0.001 * INCH, readings: 100 }
+    }
+}
+
+/// The accelerometer flip: the sensor read `samples` times at rest with
+/// its sensitive axis up (+1 g) and as many times upside down (-1 g); the
+/// half difference of the means over g is the scale, their mean the bias.
+///
+/// At rest the sensor's only noise is its white noise: for the paper's
+/// accelerometer (a per-sample `noise_sd`, 0.1 % of full scale) each
+/// sample carries `N(0, noise_sd)`, as a triggered sample does on the road;
+/// with a datasheet density it is [`crate::sensors::reading::white_sd`] of the run's sample rate or
+/// bandwidth. Misalignment (the flip aligns the sensor's own axis with
+/// gravity), the bias process and drift (below the white noise over a check
+/// of seconds: not verified) and the level error of the flip surface
+/// (second order: 1 mrad gives 5e-7) are not modelled; the nonlinearity
+/// adds `k2 g^2` to both positions and so goes into the bias.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FlipCheck {
+    /// Samples averaged per orientation.
+    pub samples: usize,
+}
+
+impl Default for FlipCheck {
+    /// 200 samples per orientation (our choice).
+    fn default() -> Self {
+        FlipCheck { samples: 200 }
+    }
+}
+
+/// The distance check: the profiler driven over a surveyed length; the
+/// distance it reports over the known one is the encoder's scale.
+/// Speed-dependent terms (radius growth, slip) are not seen at the check's
+/// steady low speed and stay uncorrected.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EncoderCheck {
+    /// The surveyed length, m.
+    pub distance_m: f64,
+    /// The true length lies within +- this of it, m (rectangular; it
+    /// includes the operator's start and stop on the marks).
+    pub tolerance_m: f64,
+}
+
+impl Default for EncoderCheck {
+    /// 528 ft (161 m), the length commonly quoted for R 57's distance check
+    /// (not verified), known to +-0.01 m (our choice: a taped length with
+    /// the start and stop triggered on its marks). The tolerance matters: on
+    /// the paper's exact encoder a +-0.05 m check leaves a distance scale
+    /// error of sd 1.8e-4, which misregisters a 25 m profile by about 1 % of
+    /// its RMS (measured; docs/model.md, "Calibration").
+    fn default() -> Self {
+        EncoderCheck { distance_m: FEET_528, tolerance_m: 0.01 }
+    }
+}
+
+/// The bounce test: the body bounced on the spot, `z(t) = a (1 - cos(2 pi
+/// f t))` (starting at rest), while the system records at a simulated speed
+/// (distance `v t`, no encoder); both sensors read through the device's
+/// corrections; the raw profile (double-integrated acceleration less the
+/// laser) detrended by a quadratic in time gives an IRI, which passes when
+/// at most `limit_m_per_km`. A perfect device reads a flat road (IRI near
+/// 0); a residual scale mismatch `e_acc - e_laser` leaves a sinusoid of
+/// amplitude `|e_acc - e_laser| a` and wavelength `v / f`. The sensors are
+/// read with the paper model ([`crate::sensors::reading::read`]): datasheet terms do
+/// not enter the test.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BounceCheck {
+    /// Simulated speed, km/h.
+    pub speed_kmh: f64,
+    /// Bounce amplitude `a`, m, and frequency `f`, Hz.
+    pub amplitude_m: f64,
+    pub frequency_hz: f64,
+    /// Simulated length recorded, m, and its sample interval, m.
+    pub length_m: f64,
+    pub dx_m: f64,
+    /// Pass limit on the IRI, m/km.
+    pub limit_m_per_km: f64,
+}
+
+impl Default for BounceCheck {
+    /// 80 km/h, 10 mm at 1.5 Hz (a light vehicle's body mode; our choice),
+    /// 161 m at 50 mm, limit 0.126 m/km (8 in/mi, the figure commonly
+    /// quoted for R 57's bounce test: not verified).
+    fn default() -> Self {
+        BounceCheck {
+            speed_kmh: 80.0,
+            amplitude_m: 0.01,
+            frequency_hz: 1.5,
+            length_m: FEET_528,
+            dx_m: 0.05,
+            limit_m_per_km: 8.0 * INCH / 1.609344,
+        }
+    }
+}
+
+/// The checks an operator runs on a device (None: not run; its
+/// correction stays the identity).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Calibration {
+    pub laser: Option<BlockCheck>,
+    pub accelerometer: Option<FlipCheck>,
+    pub encoder: Option<EncoderCheck>,
+    pub bounce: Option<BounceCheck>,
+}
+
+/// A calibrated device and what the checks found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibrated {
+    pub sensors: Sensors,
+    pub report: CalibrationReport,
+}
+
+/// The checks' estimates and their predicted standard uncertainties. Scales
+/// are scale-factor errors (fractions, as the sensors' `scale_error`);
+/// estimates and uncertainties are 0 for a check not run, and
+/// `bounce_passed` true with IRI 0 when the bounce test was not run.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CalibrationReport {
+    /// Laser scale error (1) and offset at zero distance (m).
+    pub laser_scale: f64,
+    pub laser_scale_sd: f64,
+    pub laser_offset: f64,
+    pub laser_offset_sd: f64,
+    /// Accelerometer scale error (1) and bias (m/s^2).
+    pub acc_scale: f64,
+    pub acc_scale_sd: f64,
+    pub acc_bias: f64,
+    pub acc_bias_sd: f64,
+    /// Encoder scale error (1).
+    pub encoder_scale: f64,
+    pub encoder_scale_sd: f64,
+    /// The bounce test's IRI (m/km) and verdict.
+    pub bounce_iri_m_per_km: f64,
+    pub bounce_passed: bool,
+}
+
+/// A numeric field of [`CalibrationReport`]: its name (as the bindings'
+/// tables and columns call it) and getter.
+pub type ReportField = (&'static str, fn(&CalibrationReport) -> f64);
+
+/// Every numeric field of [`CalibrationReport`], in declaration order
+/// (`bounce_passed` is the one flag): the one list the bindings derive
+/// their names from.
+pub const REPORT_FIELDS: [ReportField; 11] = [
+    ("laser_scale", |r| r.laser_scale),
+    ("laser_scale_sd", |r| r.laser_scale_sd),
+    ("laser_offset", |r| r.laser_offset),
+    ("laser_offset_sd", |r| r.laser_offset_sd),
+    ("acc_scale", |r| r.acc_scale),
+    ("acc_scale_sd", |r| r.acc_scale_sd),
+    ("acc_bias", |r| r.acc_bias),
+    ("acc_bias_sd", |r| r.acc_bias_sd),
+    ("encoder_scale", |r| r.encoder_scale),
+    ("encoder_scale_sd", |r| r.encoder_scale_sd),
+    ("bounce_iri_m_per_km", |r| r.bounce_iri_m_per_km),
+];
+
+/// Mean of `n` values of `f`.
+fn mean_of(n: usize, mut f: impl FnMut() -> f64) -> f64 {
+    (0..n).map(|_| f()).sum::<f64>() / n as f64
+}
+
+/// Variance of the mean of `n` readings with white noise `sd` and a
+/// quantisation step `step`: the step adds `step^2 / 12` per reading, which
+/// averages out when noise dithers it and stays whole without noise (an
+/// approximation in between).
+fn mean_variance(sd: f64, step: f64, n: usize) -> f64 {
+    let q = step * step / 12.0;
+    if sd > 0.0 {
+        (sd * sd + q) / n as f64
+    } else {
+        q
+    }
+}
+
+impl BlockCheck {
+    pub fn validate(&self) -> Result<()> {
+        if self.heights_m.is_empty() {
+            return Err(invalid("laser.heights_m", "needs at least two positions (no blocks given)"));
+        }
+        for &h in &self.heights_m {
+            check::non_negative("laser.heights_m", h)?;
+        }
+        let first = self.heights_m[0];
+        if self.heights_m.iter().all(|&h| h == first) {
+            return Err(invalid("laser.heights_m", "needs at least two different heights to fit a scale"));
+        }
+        check::non_negative("laser.tolerance_m", self.tolerance_m)?;
+        check::at_least_one("laser.readings", self.readings)
+    }
+
+    /// Scale error, its sd, offset, its sd, and the corrections' laser
+    /// offset and gain.
+    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 6]> {
+        let las = &s.laser;
+        let d0 = las.standoff;
+        let x: Vec<f64> = self.heights_m.iter().map(|h| d0 - h).collect();
+        if let Some(&bad) = x.iter().find(|&&d| !(las.range_min..=las.range_max).contains(&d)) {
+            return Err(invalid(
+                "laser.heights_m",
+                format!("a block puts the surface at {bad} m, outside the laser's range [{}, {}] m", las.range_min, las.range_max),
+            ));
+        }
+        let tol = self.tolerance_m;
+        let y: Vec<f64> = x
+            .iter()
+            .map(|&nominal| {
+                let truth = nominal - tol * (2.0 * rng.random::<f64>() - 1.0);
+                mean_of(self.readings, || las.read(truth, las.noise_sd * rng.sample::<f64, _>(StandardNormal)).0)
+            })
+            .collect();
+        let k = x.len() as f64;
+        let (mx, my) = (x.iter().sum::<f64>() / k, y.iter().sum::<f64>() / k);
+        let sxx: f64 = x.iter().map(|v| (v - mx) * (v - mx)).sum();
+        let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
+        let slope = sxy / sxx;
+        let intercept = my - slope * mx;
+        // Per position: the block's height error read through the slope,
+        // and the mean reading's noise.
+        let v = slope * slope * tol * tol / 3.0 + mean_variance(las.noise_sd, las.resolution, self.readings);
+        let slope_sd = (v / sxx).sqrt();
+        let intercept_sd = (v * (1.0 / k + mx * mx / sxx)).sqrt();
+        Ok([slope - 1.0, slope_sd, intercept, intercept_sd, intercept, 1.0 / slope])
+    }
+}
+
+/// The accelerometer's static reading of specific force `f` with white
+/// noise `e`, before any correction, as the time-domain acquisition reads
+/// a sample (`(1 + scale_error) f + nonlinearity f^2 + bias + e`, then its
+/// output stage), without tilt. The sum is in this order, not the
+/// acquisition's (which adds the bias to the noise first), so the checks'
+/// draws keep their bits.
+fn acc_static(acc: &Accelerometer, f: f64, e: f64, step: f64) -> f64 {
+    let a = (1.0 + acc.scale_error) * f + acc.nonlinearity * f * f + acc.bias + e;
+    acc_output::<true>(a, acc.full_scale, step).0
+}
+
+impl FlipCheck {
+    pub fn validate(&self) -> Result<()> {
+        check::at_least_one("accelerometer.samples", self.samples)
+    }
+
+    /// Scale error, its sd, bias, its sd, and the corrections' offset and
+    /// gain.
+    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 6]> {
+        let acc = &s.accelerometer;
+        let peak = (1.0 + acc.scale_error).abs() * GRAVITY + acc.nonlinearity.abs() * GRAVITY * GRAVITY + acc.bias.abs();
+        if peak >= acc.full_scale {
+            return Err(invalid(
+                "accelerometer.samples",
+                format!("a +/-1 g flip reads up to {peak} m/s^2 and saturates this +/-{} m/s^2 part", acc.full_scale),
+            ));
+        }
+        let sd = acc.white_sd();
+        let step = acc.step();
+        let mut read = |f: f64| mean_of(self.samples, || acc_static(acc, f, sd * rng.sample::<f64, _>(StandardNormal), step));
+        let (up, down) = (read(GRAVITY), read(-GRAVITY));
+        let gain = (up - down) / (2.0 * GRAVITY);
+        let bias = 0.5 * (up + down);
+        let v = mean_variance(sd, step, self.samples);
+        let (gain_sd, bias_sd) = ((2.0 * v).sqrt() / (2.0 * GRAVITY), (2.0 * v).sqrt() / 2.0);
+        Ok([gain - 1.0, gain_sd, bias, bias_sd, bias, 1.0 / gain])
+    }
+}
+
+impl EncoderCheck {
+    pub fn validate(&self) -> Result<()> {
+        check::positive("encoder.distance_m", self.distance_m)?;
+        check::non_negative("encoder.tolerance_m", self.tolerance_m)?;
+        if self.tolerance_m >= self.distance_m {
+            return Err(invalid("encoder.tolerance_m", format!("{} m must be below the distance {} m", self.tolerance_m, self.distance_m)));
+        }
+        Ok(())
+    }
+
+    /// Scale error, its sd, and the correction's distance gain.
+    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 3]> {
+        let e = &s.encoder;
+        let (l, tol) = (self.distance_m, self.tolerance_m);
+        let truth = l + tol * (2.0 * rng.random::<f64>() - 1.0);
+        let mut reported = (1.0 + e.scale_error) * truth;
+        // Whole pulses between the start and stop marks, from a random
+        // phase: unbiased; its variance f (1 - f) p^2 (f where the length
+        // ends within a pulse) averages p^2 / 6 over f, the figure used.
+        let pulse = e.pulse_m();
+        if pulse > 0.0 {
+            reported = pulse * (reported / pulse + rng.random::<f64>()).floor();
+        }
+        let gain = reported / l;
+        let sd = (gain * gain * tol * tol / 3.0 + pulse * pulse / 6.0).sqrt() / l;
+        Ok([gain - 1.0, sd, 1.0 / gain])
+    }
+}
+
+impl BounceCheck {
+    pub fn validate(&self) -> Result<()> {
+        check::positive("bounce.speed_kmh", self.speed_kmh)?;
+        check::non_negative("bounce.amplitude_m", self.amplitude_m)?;
+        check::positive("bounce.frequency_hz", self.frequency_hz)?;
+        check::positive("bounce.dx_m", self.dx_m)?;
+        check::positive("bounce.length_m", self.length_m)?;
+        check::non_negative("bounce.limit_m_per_km", self.limit_m_per_km)?;
+        if self.length_m < 20.0 * self.dx_m {
+            return Err(invalid("bounce.length_m", format!("{} m holds fewer than 20 samples of {} m", self.length_m, self.dx_m)));
+        }
+        Ok(())
+    }
+
+    /// What the device records of the bounce: specific force and laser
+    /// distance at the samples, on a standing vehicle.
+    pub fn truth(&self, standoff: f64) -> SensorTruth {
+        let v = self.speed_kmh / 3.6;
+        let n = (self.length_m / self.dx_m).floor() as usize + 1;
+        let w = 2.0 * std::f64::consts::PI * self.frequency_hz;
+        let a = self.amplitude_m;
+        let distance: Vec<f64> = (0..n).map(|k| k as f64 * self.dx_m).collect();
+        let time: Vec<f64> = distance.iter().map(|x| x / v).collect();
+        SensorTruth {
+            specific_force: time.iter().map(|t| GRAVITY + a * w * w * (w * t).cos()).collect(),
+            laser_distance: time.iter().map(|t| standoff + a * (1.0 - (w * t).cos())).collect(),
+            time,
+            distance,
+            ..SensorTruth::default()
+        }
+    }
+
+    /// The IRI (m/km) of the device's bounce record.
+    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<f64> {
+        let truth = self.truth(s.laser.standoff);
+        let r = read(&truth, s, rng);
+        let raw = raw_profile(GRAVITY, &r.acceleration, &r.laser, &truth.time)?;
+        let flat = detrend(&raw, &truth.time, 2)?;
+        Ok(iri(&flat, self.dx_m, None)?.total)
+    }
+}
+
+impl Calibration {
+    pub fn validate(&self) -> Result<()> {
+        if let Some(c) = &self.laser {
+            c.validate()?;
+        }
+        if let Some(c) = &self.accelerometer {
+            c.validate()?;
+        }
+        if let Some(c) = &self.encoder {
+            c.validate()?;
+        }
+        if let Some(c) = &self.bounce {
+            c.validate()?;
+        }
+        Ok(())
+    }
+
+    /// Every check at its default: what an operator following R 57 and a
+    /// flip calibration runs.
+    pub fn operator() -> Self {
+        Calibration {
+            laser: Some(BlockCheck::default()),
+            accelerometer: Some(FlipCheck::default()),
+            encoder: Some(EncoderCheck::default()),
+            bounce: Some(BounceCheck::default()),
+        }
+    }
+
+    /// These checks without the bounce test, which sets no correction:
+    /// [`Calibration::calibrate`] gives the same corrections either way.
+    pub fn without_bounce(&self) -> Self {
+        Calibration { bounce: None, ..self.clone() }
+    }
+
+    /// Runs the configured checks on `sensors` (the device as drawn; any
+    /// corrections it holds are replaced) with the check noise from `rng`,
+    /// and returns the device with its corrections set plus the report. The
+    /// bounce test runs last, on the corrected device.
+    pub fn calibrate(&self, sensors: &Sensors, rng: &mut ChaCha8Rng) -> Result<Calibrated> {
+        self.validate()?;
+        let mut streams = check_streams(rng);
+        let [laser_rng, acc_rng, encoder_rng, bounce_rng] = &mut streams;
+        let mut device = Sensors { corrections: Corrections::default(), ..*sensors };
+        let mut report = CalibrationReport { bounce_passed: true, ..CalibrationReport::default() };
+        let c = &mut device.corrections;
+        if let Some(check) = &self.laser {
+            let [scale, scale_sd, offset, offset_sd, corr_offset, gain] = check.run(sensors, laser_rng)?;
+            (report.laser_scale, report.laser_scale_sd, report.laser_offset, report.laser_offset_sd) = (scale, scale_sd, offset, offset_sd);
+            (c.laser_offset, c.laser_gain) = (corr_offset, gain);
+        }
+        if let Some(check) = &self.accelerometer {
+            let [scale, scale_sd, bias, bias_sd, offset, gain] = check.run(sensors, acc_rng)?;
+            (report.acc_scale, report.acc_scale_sd, report.acc_bias, report.acc_bias_sd) = (scale, scale_sd, bias, bias_sd);
+            (c.acc_offset, c.acc_gain) = (offset, gain);
+        }
+        if let Some(check) = &self.encoder {
+            let [scale, scale_sd, gain] = check.run(sensors, encoder_rng)?;
+            (report.encoder_scale, report.encoder_scale_sd) = (scale, scale_sd);
+            c.distance_gain = gain;
+        }
+        c.validate()?;
+        if let Some(check) = &self.bounce {
+            let iri = check.run(&device, bounce_rng)?;
+            report.bounce_iri_m_per_km = iri;
+            report.bounce_passed = iri <= check.limit_m_per_km;
+        }
+        Ok(Calibrated { sensors: device, report })
+    }
+}

@@ -1,0 +1,396 @@
+//! Certification of a profiler design (AASHTO R 56 with ASTM E950): the
+//! probability that a device built from one sensor specification passes.
+//!
+//! A *device* is one draw of the sensor terms that stay fixed for a device
+//! (the `per_run: false` rows of [`TERMS`]: scale errors, misalignment, bias
+//! at turn-on, ...), calibrated once if a [`Calibration`] is given. Each
+//! device drives `N` repeat runs over the test section at every speed; a run
+//! redraws the `per_run` terms (the bias drift ramp) and all its noise. Each
+//! run is measured to a profile by the path its spec needs (the fused
+//! single-run path [`crate::sensors::reading::read`] + [`Chain::measure`], or the
+//! time-domain [`Acquisition::read`] + [`Chain::measure_intervals`] for
+//! datasheet sensors, as the batch engine chooses), and IRI-filtered once
+//! ([`iri_filter`]). Per device and speed:
+//!
+//! - **repeatability**: the mean of [`filtered_correlation`] over the
+//!   `N (N - 1) / 2` pairs of runs;
+//! - **accuracy**: [`filtered_correlation`] of each run with the reference
+//!   profile; the pass uses their mean (R 56 as commonly described: the
+//!   average of the runs' correlations with the reference; its text was not
+//!   at hand to verify), the worst run is reported beside it;
+//! - the IRI of each run (ASTM E1926), the IRI repeatability (sample
+//!   standard deviation over the mean of the runs' IRI, %) and the IRI bias
+//!   (mean run IRI against the reference's IRI, %);
+//! - pass: repeatability and accuracy both at or above their thresholds.
+//!
+//! Profiles of one device share their sample grid (its encoder is fixed for
+//! the device); against the reference (true distance) a profile is compared
+//! over the samples both have, as [`crate::metrics::compare`] does.
+//!
+//! # Random streams
+//!
+//! A device draws its sensors from [`device_rng`], its calibration checks
+//! from [`calibration_rng`]`(seed, d)`, each repeat run from [`repeat_rng`]
+//! (its per-run terms, then its noise), the reference device from
+//! [`reference_rng`]; [`crate::streams`] tabulates the keys. A device's
+//! results therefore depend on (seed, d) alone, never on the thread or
+//! chunk that ran it.
+
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+
+use crate::chain::measure::{Chain, Profile};
+use crate::engine::batch::{thread_pool, Case};
+use crate::error::{invalid, Error, Result};
+use crate::metrics::compare::check_reference;
+use crate::metrics::iri::{iri_filter, iri_of_filtered};
+use crate::metrics::standards::filtered_correlation;
+use crate::protocols::calibration::{Calibration, CalibrationReport};
+use crate::sensors::acquire::{Acquisition, Intervals};
+use crate::sensors::device::Sensors;
+use crate::sensors::draw::SensorSpec;
+use crate::sensors::reading::read;
+use crate::sensors::terms::{N_DRAWN, TERMS};
+use crate::sensors::truth::{check_truth, SensorTruth};
+use crate::check;
+use crate::streams::{calibration_rng, device_rng, reference_rng, repeat_rng};
+
+/// Default repeatability threshold, fraction: AASHTO R 56 as commonly
+/// quoted (92 %; not verified against the standard's text).
+pub const DEFAULT_REPEATABILITY: f64 = 0.92;
+/// Default accuracy threshold, fraction: AASHTO R 56 as commonly quoted
+/// (90 %; not verified against the standard's text).
+pub const DEFAULT_ACCURACY: f64 = 0.90;
+
+/// Pass thresholds, fractions of a perfect correlation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Thresholds {
+    pub repeatability: f64,
+    pub accuracy: f64,
+}
+
+impl Default for Thresholds {
+    fn default() -> Self {
+        Thresholds { repeatability: DEFAULT_REPEATABILITY, accuracy: DEFAULT_ACCURACY }
+    }
+}
+
+/// One device at one speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpeedOutcome {
+    /// Mean pairwise certification correlation of the runs, fraction.
+    pub repeatability: f64,
+    /// Mean and smallest certification correlation of a run with the
+    /// reference, fraction.
+    pub accuracy: f64,
+    pub accuracy_min: f64,
+    /// IRI of each run, m/km.
+    pub iri: Vec<f64>,
+    /// Sample standard deviation of the runs' IRI over their mean, %.
+    pub iri_repeatability_pct: f64,
+    /// Mean run IRI against the reference's IRI, %.
+    pub iri_bias_pct: f64,
+    pub passed: bool,
+    /// Samples saturated / out of range, summed over the runs.
+    pub acc_saturated: u64,
+    pub laser_out_of_range: u64,
+}
+
+/// One device: its drawn terms, its calibration and its outcome per speed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DeviceOutcome {
+    pub device: u64,
+    /// The device's drawn terms in [`crate::sensors::terms::DRAWN_TERMS`] order, as
+    /// drawn for the device (a `per_run` term's value here is the device
+    /// draw that its runs replace).
+    pub drawn: [f64; N_DRAWN],
+    /// The calibration's estimates (None when uncalibrated).
+    pub calibration: Option<CalibrationReport>,
+    pub speeds: Vec<SpeedOutcome>,
+}
+
+/// A measured profile and its counts of saturated / out-of-range samples.
+struct Measured {
+    profile: Profile,
+    acc_saturated: usize,
+    laser_out_of_range: usize,
+}
+
+/// A speed's section: what the sensors see, how they read it, and the
+/// reference (profile, IRI-filtered, IRI).
+#[derive(Debug, Clone)]
+struct Section {
+    truth: SensorTruth,
+    /// The time-domain acquisition, for specs with datasheet terms.
+    acquisition: Option<Acquisition>,
+    reference: Profile,
+    reference_filtered: Vec<f64>,
+    reference_iri: f64,
+}
+
+/// A certification: sections per speed, one sensor specification, the
+/// chain, and the protocol's sizes and thresholds.
+#[derive(Debug, Clone)]
+pub struct Certification {
+    sections: Vec<Section>,
+    spec: SensorSpec,
+    chain: Chain,
+    calibration: Option<Calibration>,
+    devices: u64,
+    runs: u32,
+    seed: u64,
+    max_lag: usize,
+    thresholds: Thresholds,
+}
+
+/// The profile of `sensors` reading `truth` (by `acquisition` when given),
+/// noise from `rng`.
+fn measure(chain: &Chain, truth: &SensorTruth, acquisition: Option<&Acquisition>, sensors: &Sensors,
+           rng: &mut ChaCha8Rng) -> Result<Measured> {
+    match acquisition {
+        Some(acq) => {
+            let mut iv = Intervals::default();
+            acq.read(sensors, rng, &mut iv, None)?;
+            let (profile, _) = chain.measure_intervals(&iv)?;
+            Ok(Measured { profile, acc_saturated: iv.acc_saturated, laser_out_of_range: iv.laser_out_of_range })
+        }
+        None => {
+            let r = read(truth, sensors, rng);
+            Ok(Measured { profile: chain.measure(&r)?, acc_saturated: r.acc_saturated, laser_out_of_range: r.laser_out_of_range })
+        }
+    }
+}
+
+/// [`filtered_correlation`] over the samples both filtered profiles have.
+fn correlate(a: &[f64], b: &[f64], max_lag: usize) -> Result<f64> {
+    let n = a.len().min(b.len());
+    filtered_correlation(&a[..n], &b[..n], max_lag)
+}
+
+fn acquisition_of(spec: &SensorSpec, truth: &SensorTruth, dx: f64) -> Result<Option<Acquisition>> {
+    if spec.needs_acquisition() {
+        Ok(Some(Acquisition::new(truth, spec, dx)?))
+    } else {
+        Ok(None)
+    }
+}
+
+fn check_fraction(name: &str, v: f64) -> Result<()> {
+    if !(0.0..=1.0).contains(&v) {
+        return Err(invalid(name, format!("must be a fraction from 0 to 1, got {v}")));
+    }
+    Ok(())
+}
+
+impl Certification {
+    /// A certification over `cases` (one per speed: truth and the true
+    /// reference), `devices` devices of `spec` with `runs` repeat runs each,
+    /// correlations searched within +-`max_lag_m` m. Everything is checked
+    /// here, before any device runs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        cases: Vec<Case>,
+        spec: SensorSpec,
+        chain: Chain,
+        calibration: Option<Calibration>,
+        devices: u64,
+        runs: u32,
+        seed: u64,
+        max_lag_m: f64,
+        thresholds: Thresholds,
+    ) -> Result<Self> {
+        if cases.is_empty() {
+            return Err(invalid("cases", "a certification needs at least one speed"));
+        }
+        if cases.len() > u32::MAX as usize {
+            return Err(invalid("cases", "too many speeds"));
+        }
+        check::at_least_one("devices", devices as usize)?;
+        if runs < 2 {
+            return Err(invalid("repeat_runs", format!("must be at least 2 (repeatability compares runs), got {runs}")));
+        }
+        check::non_negative("max_lag_m", max_lag_m)?;
+        check_fraction("repeatability", thresholds.repeatability)?;
+        check_fraction("accuracy", thresholds.accuracy)?;
+        spec.validate()?;
+        chain.validate()?;
+        if let Some(c) = &calibration {
+            c.validate()?;
+        }
+        let max_lag = (max_lag_m / chain.dx).round() as usize;
+        let sections = cases
+            .into_iter()
+            .enumerate()
+            .map(|(k, c)| {
+                check_truth(&c.truth).map_err(|e| invalid(&format!("cases[{k}]"), e.to_string()))?;
+                check_reference(&c.reference.elevation)?;
+                let acquisition = acquisition_of(&spec, &c.truth, chain.dx)?;
+                Section::new(c.truth, acquisition, c.reference, chain.dx)
+            })
+            .collect::<Result<_>>()?;
+        Ok(Certification { sections, spec, chain, calibration, devices, runs, seed, max_lag, thresholds })
+    }
+
+    /// The same certification judged against a reference device of
+    /// `reference` (drawn once from [`reference_rng`]`(seed, 0)`, measuring
+    /// speed `k` from stream `1 + k`) instead of the true road. The
+    /// reference device is used as specified, not calibrated: its spec
+    /// describes the reference instrument as it is operated.
+    pub fn with_reference_device(mut self, reference: &SensorSpec) -> Result<Self> {
+        reference.validate().map_err(|e| invalid("reference", e.to_string()))?;
+        let sensors = reference.draw(&mut reference_rng(self.seed, 0));
+        let dx = self.chain.dx;
+        for (k, section) in self.sections.iter_mut().enumerate() {
+            let acquisition = acquisition_of(reference, &section.truth, dx)?;
+            let mut rng = reference_rng(self.seed, 1 + k as u64);
+            let profile = measure(&self.chain, &section.truth, acquisition.as_ref(), &sensors, &mut rng)?.profile;
+            check_reference(&profile.elevation)?;
+            section.judge_by(profile, dx)?;
+        }
+        Ok(self)
+    }
+
+    pub fn n_devices(&self) -> u64 {
+        self.devices
+    }
+
+    /// Whether the devices are calibrated before their runs.
+    pub fn is_calibrated(&self) -> bool {
+        self.calibration.is_some()
+    }
+
+    pub fn n_speeds(&self) -> usize {
+        self.sections.len()
+    }
+
+    /// The reference profile at speed `k` (the true road through the chain,
+    /// or the reference device's measurement) and its IRI, m/km.
+    pub fn reference(&self, k: usize) -> Result<(&Profile, f64)> {
+        let s = self.sections.get(k).ok_or_else(|| invalid("speed", format!("{k} is not below {}", self.sections.len())))?;
+        Ok((&s.reference, s.reference_iri))
+    }
+
+    /// Device `device` as drawn from its stream; as it measures (calibrated
+    /// when a calibration is given); and its calibration report.
+    fn device_sensors(&self, device: u64) -> Result<(Sensors, Sensors, Option<CalibrationReport>)> {
+        if device >= self.devices {
+            return Err(invalid("device", format!("{device} is not below the {} devices", self.devices)));
+        }
+        let drawn = self.spec.draw(&mut device_rng(self.seed, device));
+        match &self.calibration {
+            None => Ok((drawn, drawn, None)),
+            Some(c) => {
+                let done = c.calibrate(&drawn, &mut calibration_rng(self.seed, device))?;
+                Ok((drawn, done.sensors, Some(done.report)))
+            }
+        }
+    }
+
+    /// The repeat runs of `device` (sensors `sensors`) at speed `k`: each
+    /// with its per-run terms redrawn, then measured, from its own stream.
+    fn repeat_runs(&self, device: u64, sensors: &Sensors, k: usize) -> Result<Vec<Measured>> {
+        let section = &self.sections[k];
+        (0..self.runs)
+            .map(|r| {
+                let mut rng = repeat_rng(self.seed, device, k as u32, r);
+                let mut run = *sensors;
+                for (t, d) in TERMS.iter().zip(&self.spec.terms) {
+                    if t.per_run {
+                        (t.set)(&mut run, d.sample(&mut rng));
+                    }
+                }
+                measure(&self.chain, &section.truth, section.acquisition.as_ref(), &run, &mut rng)
+            })
+            .collect()
+    }
+
+    /// The measured profiles of `device`: per speed, one per repeat run
+    /// (exactly those [`Certification::run_devices`] scores).
+    pub fn device_profiles(&self, device: u64) -> Result<Vec<Vec<Profile>>> {
+        let (_, sensors, _) = self.device_sensors(device)?;
+        (0..self.sections.len())
+            .map(|k| Ok(self.repeat_runs(device, &sensors, k)?.into_iter().map(|m| m.profile).collect()))
+            .collect()
+    }
+
+    fn device(&self, device: u64) -> Result<DeviceOutcome> {
+        let (drawn, sensors, calibration) = self.device_sensors(device)?;
+        let speeds = (0..self.sections.len())
+            .map(|k| self.score(k, &self.repeat_runs(device, &sensors, k)?))
+            .collect::<Result<_>>()?;
+        Ok(DeviceOutcome { device, drawn: drawn.drawn(), calibration, speeds })
+    }
+
+    /// The certification measures of one device's runs at speed `k`.
+    fn score(&self, k: usize, runs: &[Measured]) -> Result<SpeedOutcome> {
+        let section = &self.sections[k];
+        let dx = self.chain.dx;
+        let filtered: Vec<Vec<f64>> = runs.iter().map(|m| iri_filter(&m.profile.elevation, dx)).collect::<Result<_>>()?;
+        let (mut sum, mut pairs) = (0.0, 0usize);
+        for (i, a) in filtered.iter().enumerate() {
+            for b in &filtered[i + 1..] {
+                sum += correlate(a, b, self.max_lag)?;
+                pairs += 1;
+            }
+        }
+        let repeatability = sum / pairs as f64;
+        let accuracies: Vec<f64> =
+            filtered.iter().map(|f| correlate(f, &section.reference_filtered, self.max_lag)).collect::<Result<_>>()?;
+        let accuracy = accuracies.iter().sum::<f64>() / accuracies.len() as f64;
+        let accuracy_min = accuracies.iter().copied().fold(f64::INFINITY, f64::min);
+        // The IRI of each run from its filtered profile: the same bits as
+        // `iri`, without running the golden car again.
+        let iris: Vec<f64> = filtered.iter().map(|f| iri_of_filtered(f)).collect();
+        let n = iris.len() as f64;
+        let mean = iris.iter().sum::<f64>() / n;
+        if mean <= 0.0 {
+            return Err(Error::Numerical(format!("speed {k}: the runs' IRI is 0; the measured profiles are flat")));
+        }
+        let sd = (iris.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        Ok(SpeedOutcome {
+            repeatability,
+            accuracy,
+            accuracy_min,
+            iri_repeatability_pct: 100.0 * sd / mean,
+            iri_bias_pct: 100.0 * (mean - section.reference_iri) / section.reference_iri,
+            iri: iris,
+            passed: repeatability >= self.thresholds.repeatability && accuracy >= self.thresholds.accuracy,
+            acc_saturated: runs.iter().map(|m| m.acc_saturated as u64).sum(),
+            laser_out_of_range: runs.iter().map(|m| m.laser_out_of_range as u64).sum(),
+        })
+    }
+
+    /// Devices `start..end` on `threads` threads (0: rayon's default, the
+    /// pool kept as the batch engine keeps it), in device order: each
+    /// device's outcome depends on (seed, device) alone.
+    pub fn run_devices(&self, start: u64, end: u64, threads: usize) -> Result<Vec<DeviceOutcome>> {
+        if start > end || end > self.devices {
+            return Err(invalid("end", format!("device range {start}..{end} is not inside 0..{}", self.devices)));
+        }
+        let pool = thread_pool(threads)?;
+        let devices: Vec<u64> = (start..end).collect();
+        // An indexed parallel map collects in index order, whatever the split.
+        pool.install(|| devices.into_par_iter().map(|d| self.device(d)).collect())
+    }
+}
+
+impl Section {
+    fn new(truth: SensorTruth, acquisition: Option<Acquisition>, reference: Profile, dx: f64) -> Result<Self> {
+        let mut s = Section { truth, acquisition, reference: Profile::default(), reference_filtered: Vec::new(), reference_iri: 0.0 };
+        s.judge_by(reference, dx)?;
+        Ok(s)
+    }
+
+    /// Makes `reference` (on the grid of `dx` m) the profile runs are judged by.
+    fn judge_by(&mut self, reference: Profile, dx: f64) -> Result<()> {
+        let filtered = iri_filter(&reference.elevation, dx)?;
+        let iri_ref = iri_of_filtered(&filtered);
+        if iri_ref <= 0.0 {
+            return Err(invalid("reference", "has an IRI of 0, so no IRI bias is defined against it; use a rougher road"));
+        }
+        self.reference_filtered = filtered;
+        self.reference_iri = iri_ref;
+        self.reference = reference;
+        Ok(())
+    }
+}

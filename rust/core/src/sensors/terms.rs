@@ -1,0 +1,479 @@
+//! The table of sensor terms: every error term and setting of the sensors,
+//! with its names, unit, default, limit and where it lives in [`Sensors`].
+//! Draw order is table order, so appending a term leaves the draws of the
+//! others unchanged.
+
+use crate::check;
+use crate::error::{invalid, Result};
+use crate::sensors::device::Sensors;
+use crate::vehicle::model::GRAVITY;
+
+
+/// Whether a term is drawn per run or is a setting of the sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TermKind {
+    /// An error term: fixed or drawn from a [`Draw`](crate::sensors::draw::Draw) per run; a column of
+    /// study tables and of sampling plans.
+    Drawn,
+    /// A property of the part (range, resolution): always one number.
+    Setting,
+}
+
+/// The values a term may take (every draw, for a drawn term).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Limit {
+    /// Any finite value.
+    Finite,
+    /// A scale-factor error: above -1 (-100 % leaves no reading).
+    ScaleError,
+    /// Zero or more (standard deviations, resolutions, bandwidths).
+    NonNegative,
+    /// Strictly positive.
+    Positive,
+    /// A probability below 1: 0 <= p < 1 (1 would leave no reading).
+    Probability,
+    /// A filter order: a whole number from 1 to 8.
+    Order,
+    /// ADC bits: 0 (no ADC) or a whole number from 1 to 32.
+    Bits,
+}
+
+impl Limit {
+    /// Refuses `[low, high]`, the values a term can take, if outside the limit.
+    pub(crate) fn check(self, name: &str, low: f64, high: f64) -> Result<()> {
+        let whole = |v: f64, lo: f64, hi: f64| v.fract() == 0.0 && (lo..=hi).contains(&v);
+        match self {
+            Limit::Probability if !(low >= 0.0 && high < 1.0) => {
+                Err(invalid(name, format!("values [{low}, {high}] must lie in [0, 1)")))
+            }
+            Limit::Order if !(low == high && whole(low, 1.0, 8.0)) => {
+                Err(invalid(name, format!("must be a whole number from 1 to 8, got {low}")))
+            }
+            Limit::Bits if !(low == high && (low == 0.0 || whole(low, 1.0, 32.0))) => {
+                Err(invalid(name, format!("must be a whole number of bits from 1 to 32, got {low}")))
+            }
+            Limit::Probability | Limit::Order | Limit::Bits => Ok(()),
+            Limit::Finite => Ok(()),
+            Limit::ScaleError if low <= -1.0 => Err(invalid(
+                name,
+                format!("values down to {low} reach -100 % or below, which leaves no reading; keep them above -1"),
+            )),
+            Limit::NonNegative if low < 0.0 => {
+                Err(invalid(name, format!("values down to {low} are negative; it must not be negative")))
+            }
+            Limit::Positive => check::positive(name, low),
+            Limit::ScaleError | Limit::NonNegative => Ok(()),
+        }
+    }
+}
+
+/// One term of the sensor specification: its names, unit, default, kind and
+/// where it lives in [`Sensors`].
+#[derive(Debug, Clone, Copy)]
+pub struct TermInfo {
+    /// Name in the core, the binding and study tables (`acc_bias`).
+    pub name: &'static str,
+    /// The Python sensor it belongs to (`accelerometer`, `laser`, `encoder`).
+    pub group: &'static str,
+    /// Its field on that Python sensor (`bias`).
+    pub field: &'static str,
+    /// For a field holding a pair (the laser's `range`), which element.
+    pub element: Option<usize>,
+    /// Unit (`1` for fractions).
+    pub unit: &'static str,
+    /// Key in a study file's sensor table, unit in the name (`bias_m_s2`);
+    /// terms sharing a key form a list in element order.
+    pub toml_key: &'static str,
+    /// Value of a default-constructed sensor.
+    pub default: f64,
+    /// Whether the Python field may be None, meaning this term's 0 (off).
+    pub optional: bool,
+    pub kind: TermKind,
+    /// For a drawn term, whether certification ([`crate::protocols::certify`]) redraws
+    /// it for every repeat run of a device (true: conditions that change
+    /// from run to run, such as the temperature ramp behind the bias drift)
+    /// or keeps the device's draw for all its runs (false: properties of the
+    /// part and its mounting). A noise realisation is always fresh per run,
+    /// whatever its level's flag; a setting is never drawn (false).
+    pub per_run: bool,
+    pub limit: Limit,
+    pub doc: &'static str,
+    /// Reads / writes the term in [`Sensors`] (once per run, never per sample).
+    pub get: fn(&Sensors) -> f64,
+    pub set: fn(&mut Sensors, f64),
+}
+
+/// Full scale of the default accelerometer: a +/-2 g part, m/s^2.
+pub const DEFAULT_FULL_SCALE: f64 = 2.0 * GRAVITY;
+
+/// Every term of a sensor specification, in draw order: drawn terms are
+/// drawn from a run's stream in this order, so appending a term leaves the
+/// draws of the others unchanged.
+pub const TERMS: &[TermInfo] = &[
+    TermInfo {
+        name: "acc_scale_error", group: "accelerometer", field: "scale_error", element: None, unit: "1",
+        toml_key: "scale_error", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::ScaleError,
+        // per device: the part's sensitivity
+        doc: "scale-factor error, fraction of the reading",
+        get: |s| s.accelerometer.scale_error, set: |s, v| s.accelerometer.scale_error = v,
+    },
+    TermInfo {
+        name: "acc_bias", group: "accelerometer", field: "bias", element: None, unit: "m/s^2",
+        toml_key: "bias_m_s2", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the bias at turn-on (repeat runs follow each other without a power
+        // cycle; the chain's detrending removes a constant bias anyway)
+        doc: "constant bias",
+        get: |s| s.accelerometer.bias, set: |s, v| s.accelerometer.bias = v,
+    },
+    TermInfo {
+        name: "acc_noise_sd", group: "accelerometer", field: "noise_sd", element: None, unit: "m/s^2",
+        toml_key: "noise_sd_m_s2", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the part's noise level (its realisation is fresh every run)
+        doc: "white-noise standard deviation per sample",
+        get: |s| s.accelerometer.noise_sd, set: |s, v| s.accelerometer.noise_sd = v,
+    },
+    TermInfo {
+        name: "acc_full_scale", group: "accelerometer", field: "full_scale", element: None, unit: "m/s^2",
+        toml_key: "full_scale_m_s2", default: DEFAULT_FULL_SCALE, optional: false, kind: TermKind::Setting, per_run: false,
+        limit: Limit::Positive, doc: "readings saturate at +/- this",
+        get: |s| s.accelerometer.full_scale, set: |s, v| s.accelerometer.full_scale = v,
+    },
+    TermInfo {
+        name: "acc_resolution", group: "accelerometer", field: "resolution", element: None, unit: "m/s^2",
+        toml_key: "resolution_m_s2", default: 0.0, optional: false, kind: TermKind::Setting, per_run: false,
+        limit: Limit::NonNegative, doc: "quantisation step (0: none)",
+        get: |s| s.accelerometer.resolution, set: |s, v| s.accelerometer.resolution = v,
+    },
+    TermInfo {
+        name: "acc_bandwidth_hz", group: "accelerometer", field: "bandwidth_hz", element: None, unit: "Hz",
+        toml_key: "bandwidth_hz", default: 0.0, optional: true, kind: TermKind::Setting, per_run: false,
+        limit: Limit::NonNegative, doc: "first-order low-pass corner (0: unlimited)",
+        get: |s| s.accelerometer.bandwidth_hz, set: |s, v| s.accelerometer.bandwidth_hz = v,
+    },
+    TermInfo {
+        name: "laser_standoff", group: "laser", field: "standoff", element: None, unit: "m",
+        toml_key: "standoff_m", default: 0.30, optional: false, kind: TermKind::Setting, per_run: false,
+        limit: Limit::Positive, doc: "distance to the road at static equilibrium",
+        get: |s| s.laser.standoff, set: |s, v| s.laser.standoff = v,
+    },
+    TermInfo {
+        name: "laser_scale_error", group: "laser", field: "scale_error", element: None, unit: "1",
+        toml_key: "scale_error", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::ScaleError,
+        // per device: the part's sensitivity
+        doc: "scale-factor error, fraction of the reading",
+        get: |s| s.laser.scale_error, set: |s, v| s.laser.scale_error = v,
+    },
+    TermInfo {
+        name: "laser_noise_sd", group: "laser", field: "noise_sd", element: None, unit: "m",
+        toml_key: "noise_sd_m", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the part's noise level (its realisation is fresh every run)
+        doc: "white-noise standard deviation per sample",
+        get: |s| s.laser.noise_sd, set: |s, v| s.laser.noise_sd = v,
+    },
+    TermInfo {
+        name: "laser_resolution", group: "laser", field: "resolution", element: None, unit: "m",
+        toml_key: "resolution_m", default: 0.0, optional: false, kind: TermKind::Setting, per_run: false,
+        limit: Limit::NonNegative, doc: "quantisation step (0: none)",
+        get: |s| s.laser.resolution, set: |s, v| s.laser.resolution = v,
+    },
+    TermInfo {
+        name: "laser_range_min", group: "laser", field: "range", element: Some(0), unit: "m",
+        toml_key: "range_m", default: 0.10, optional: false, kind: TermKind::Setting, per_run: false,
+        limit: Limit::Finite, doc: "near end of the measuring range",
+        get: |s| s.laser.range_min, set: |s, v| s.laser.range_min = v,
+    },
+    TermInfo {
+        name: "laser_range_max", group: "laser", field: "range", element: Some(1), unit: "m",
+        toml_key: "range_m", default: 0.50, optional: false, kind: TermKind::Setting, per_run: false,
+        limit: Limit::Finite, doc: "far end of the measuring range",
+        get: |s| s.laser.range_max, set: |s, v| s.laser.range_max = v,
+    },
+    TermInfo {
+        name: "encoder_scale_error", group: "encoder", field: "scale_error", element: None, unit: "1",
+        toml_key: "scale_error", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::ScaleError,
+        // per device: the wheel's calibration constant
+        doc: "scale-factor error of the reported distance, fraction",
+        get: |s| s.encoder.scale_error, set: |s, v| s.encoder.scale_error = v,
+    },
+    // Datasheet terms: after the paper's, so adding them left the paper
+    // terms' draws where they were.
+    TermInfo {
+        name: "acc_noise_density", group: "accelerometer", field: "noise_density", element: None, unit: "m/s^2/sqrt(Hz)",
+        toml_key: "noise_density_m_s2_rthz", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the part's noise level (its realisation is fresh every run)
+        doc: "white-noise density (1 ug/sqrt(Hz) = 9.80665e-6 m/s^2/sqrt(Hz))",
+        get: |s| s.accelerometer.noise_density, set: |s, v| s.accelerometer.noise_density = v,
+    },
+    TermInfo {
+        name: "acc_bias_instability", group: "accelerometer", field: "bias_instability", element: None, unit: "m/s^2",
+        toml_key: "bias_instability_m_s2", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the part's flicker level (its realisation is fresh every run)
+        doc: "bias instability: the flicker floor of the Allan deviation, as datasheets quote it",
+        get: |s| s.accelerometer.bias_instability, set: |s, v| s.accelerometer.bias_instability = v,
+    },
+    TermInfo {
+        name: "acc_rate_random_walk", group: "accelerometer", field: "rate_random_walk", element: None, unit: "m/s^2/sqrt(s)",
+        toml_key: "rate_random_walk_m_s2_rts", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the part's random-walk level (its realisation is fresh every run)
+        doc: "rate random walk K of the bias: the Allan deviation rises as K sqrt(tau/3)",
+        get: |s| s.accelerometer.rate_random_walk, set: |s, v| s.accelerometer.rate_random_walk = v,
+    },
+    TermInfo {
+        name: "acc_bias_drift_rate", group: "accelerometer", field: "bias_drift_rate", element: None, unit: "m/s^3",
+        toml_key: "bias_drift_rate_m_s3", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: true, limit: Limit::Finite,
+        // per run: the temperature's rate of change differs from run to run
+        doc: "bias ramp over the run (temperature coefficient times the temperature's rate of change)",
+        get: |s| s.accelerometer.bias_drift_rate, set: |s, v| s.accelerometer.bias_drift_rate = v,
+    },
+    TermInfo {
+        name: "acc_nonlinearity", group: "accelerometer", field: "nonlinearity", element: None, unit: "s^2/m",
+        toml_key: "nonlinearity_s2_m", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the part's transfer curve
+        doc: "quadratic coefficient k2: the reading adds k2 f^2 (20 ug/g^2 = 2.04e-6 s^2/m)",
+        get: |s| s.accelerometer.nonlinearity, set: |s, v| s.accelerometer.nonlinearity = v,
+    },
+    TermInfo {
+        name: "acc_pitch_misalignment", group: "accelerometer", field: "pitch_misalignment", element: None, unit: "rad",
+        toml_key: "pitch_misalignment_rad", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the mounting
+        doc: "tilt of the sensitive axis forwards, about the pitch axis",
+        get: |s| s.accelerometer.pitch_misalignment, set: |s, v| s.accelerometer.pitch_misalignment = v,
+    },
+    TermInfo {
+        name: "acc_roll_misalignment", group: "accelerometer", field: "roll_misalignment", element: None, unit: "rad",
+        toml_key: "roll_misalignment_rad", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the mounting
+        doc: "tilt of the sensitive axis to the left, about the roll axis",
+        get: |s| s.accelerometer.roll_misalignment, set: |s, v| s.accelerometer.roll_misalignment = v,
+    },
+    TermInfo {
+        name: "acc_cross_axis", group: "accelerometer", field: "cross_axis", element: None, unit: "1",
+        toml_key: "cross_axis", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the part's cross-axis coupling
+        doc: "sensitivity to specific force along the direction of travel, fraction",
+        get: |s| s.accelerometer.cross_axis, set: |s, v| s.accelerometer.cross_axis = v,
+    },
+    TermInfo {
+        name: "acc_sample_rate_hz", group: "accelerometer", field: "sample_rate_hz", element: None, unit: "Hz",
+        toml_key: "sample_rate_hz", default: 0.0, optional: true, kind: TermKind::Setting, per_run: false, limit: Limit::NonNegative,
+        doc: "sample rate (0: one sample per output interval, triggered by the encoder)",
+        get: |s| s.accelerometer.sample_rate_hz, set: |s, v| s.accelerometer.sample_rate_hz = v,
+    },
+    TermInfo {
+        name: "acc_antialias_order", group: "accelerometer", field: "antialias_order", element: None, unit: "count",
+        toml_key: "antialias_order", default: 2.0, optional: false, kind: TermKind::Setting, per_run: false, limit: Limit::Order,
+        doc: "order of the Butterworth anti-alias low-pass, 1 to 8",
+        get: |s| s.accelerometer.antialias_order, set: |s, v| s.accelerometer.antialias_order = v,
+    },
+    TermInfo {
+        name: "acc_antialias_hz", group: "accelerometer", field: "antialias_hz", element: None, unit: "Hz",
+        toml_key: "antialias_hz", default: 0.0, optional: true, kind: TermKind::Setting, per_run: false, limit: Limit::NonNegative,
+        doc: "corner of the anti-alias low-pass (0: none)",
+        get: |s| s.accelerometer.antialias_hz, set: |s, v| s.accelerometer.antialias_hz = v,
+    },
+    TermInfo {
+        name: "acc_adc_bits", group: "accelerometer", field: "adc_bits", element: None, unit: "count",
+        toml_key: "adc_bits", default: 0.0, optional: true, kind: TermKind::Setting, per_run: false, limit: Limit::Bits,
+        doc: "ADC bits over +/- full scale (0: no ADC step)",
+        get: |s| s.accelerometer.adc_bits, set: |s, v| s.accelerometer.adc_bits = v,
+    },
+    TermInfo {
+        name: "laser_sample_rate_hz", group: "laser", field: "sample_rate_hz", element: None, unit: "Hz",
+        toml_key: "sample_rate_hz", default: 0.0, optional: true, kind: TermKind::Setting, per_run: false, limit: Limit::NonNegative,
+        doc: "sample rate (0: the accelerometer's)",
+        get: |s| s.laser.sample_rate_hz, set: |s, v| s.laser.sample_rate_hz = v,
+    },
+    TermInfo {
+        name: "laser_spot_m", group: "laser", field: "spot_m", element: None, unit: "m",
+        toml_key: "spot_m", default: 0.0, optional: false, kind: TermKind::Setting, per_run: false, limit: Limit::NonNegative,
+        doc: "length of the uniform spot along travel (0: a point)",
+        get: |s| s.laser.spot_m, set: |s, v| s.laser.spot_m = v,
+    },
+    TermInfo {
+        name: "laser_dropout_probability", group: "laser", field: "dropout_probability", element: None, unit: "1",
+        toml_key: "dropout_probability", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Probability,
+        // per device: the sensor's drop-out rate (where they fall is fresh every run)
+        doc: "share of samples lost to drop-outs, fraction",
+        get: |s| s.laser.dropout_probability, set: |s, v| s.laser.dropout_probability = v,
+    },
+    TermInfo {
+        name: "laser_dropout_length_m", group: "laser", field: "dropout_length_m", element: None, unit: "m",
+        toml_key: "dropout_length_m", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the sensor's drop-out burst length (where they fall is fresh every run)
+        doc: "mean length of a drop-out burst (0: single samples)",
+        get: |s| s.laser.dropout_length_m, set: |s, v| s.laser.dropout_length_m = v,
+    },
+    TermInfo {
+        name: "laser_spike_rate_per_m", group: "laser", field: "spike_rate_per_m", element: None, unit: "1/m",
+        toml_key: "spike_rate_per_m", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the sensor's spike rate on this surface (where they fall is fresh every run)
+        doc: "spikes at cracks and joints per metre",
+        get: |s| s.laser.spike_rate_per_m, set: |s, v| s.laser.spike_rate_per_m = v,
+    },
+    TermInfo {
+        name: "laser_spike_depth_m", group: "laser", field: "spike_depth_m", element: None, unit: "m",
+        toml_key: "spike_depth_m", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the sensor's spike depth on this surface
+        doc: "depth of a spike (positive: the reading grows, as into a crack)",
+        get: |s| s.laser.spike_depth_m, set: |s, v| s.laser.spike_depth_m = v,
+    },
+    TermInfo {
+        name: "laser_spike_width_m", group: "laser", field: "spike_width_m", element: None, unit: "m",
+        toml_key: "spike_width_m", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the sensor's spike width on this surface
+        doc: "width of a spike along travel",
+        get: |s| s.laser.spike_width_m, set: |s, v| s.laser.spike_width_m = v,
+    },
+    TermInfo {
+        name: "laser_latency_s", group: "laser", field: "latency_s", element: None, unit: "s",
+        toml_key: "latency_s", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the electronics' delay
+        doc: "delay of the laser reading behind the accelerometer's",
+        get: |s| s.laser.latency_s, set: |s, v| s.laser.latency_s = v,
+    },
+    TermInfo {
+        name: "encoder_pulses_per_rev", group: "encoder", field: "pulses_per_rev", element: None, unit: "count",
+        toml_key: "pulses_per_rev", default: 0.0, optional: true, kind: TermKind::Setting, per_run: false, limit: Limit::NonNegative,
+        doc: "pulses per wheel revolution (0: continuous distance)",
+        get: |s| s.encoder.pulses_per_rev, set: |s, v| s.encoder.pulses_per_rev = v,
+    },
+    TermInfo {
+        name: "encoder_tyre_radius_m", group: "encoder", field: "tyre_radius_m", element: None, unit: "m",
+        toml_key: "tyre_radius_m", default: 0.3, optional: false, kind: TermKind::Setting, per_run: false, limit: Limit::Positive,
+        doc: "rolling radius of the encoder wheel at rest",
+        get: |s| s.encoder.tyre_radius_m, set: |s, v| s.encoder.tyre_radius_m = v,
+    },
+    TermInfo {
+        name: "encoder_radius_growth", group: "encoder", field: "radius_growth", element: None, unit: "s^2/m^2",
+        toml_key: "radius_growth_s2_m2", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the tyre's construction
+        doc: "growth of the rolling radius with speed: r = r0 (1 + k v^2)",
+        get: |s| s.encoder.radius_growth, set: |s, v| s.encoder.radius_growth = v,
+    },
+    TermInfo {
+        name: "encoder_slip", group: "encoder", field: "slip", element: None, unit: "s^2/m",
+        toml_key: "slip_s2_m", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::Finite,
+        // per device: the tyre on this pavement
+        doc: "longitudinal wheel slip per unit longitudinal acceleration",
+        get: |s| s.encoder.slip, set: |s, v| s.encoder.slip = v,
+    },
+    TermInfo {
+        name: "encoder_jitter_s", group: "encoder", field: "jitter_s", element: None, unit: "s",
+        toml_key: "jitter_s", default: 0.0, optional: false, kind: TermKind::Drawn, per_run: false, limit: Limit::NonNegative,
+        // per device: the clock's jitter level (its realisation is fresh every run)
+        doc: "standard deviation of the sample clock's jitter (both channels)",
+        get: |s| s.encoder.jitter_s, set: |s, v| s.encoder.jitter_s = v,
+    },
+];
+
+/// Number of terms of a specification.
+pub const N_TERMS: usize = TERMS.len();
+
+/// Number of drawn terms (width of plan rows and `drawn` arrays).
+pub const N_DRAWN: usize = count_drawn();
+
+/// Indices into [`TERMS`] of the drawn terms, in draw order.
+pub const DRAWN: [usize; N_DRAWN] = drawn_indices();
+
+/// Names of the drawn terms, in draw order (the order of [`Sensors::drawn`]).
+pub const DRAWN_TERMS: [&str; N_DRAWN] = {
+    let mut names = [""; N_DRAWN];
+    let mut k = 0;
+    while k < N_DRAWN {
+        names[k] = TERMS[DRAWN[k]].name;
+        k += 1;
+    }
+    names
+};
+
+const fn count_drawn() -> usize {
+    let (mut k, mut n) = (0, 0);
+    while k < N_TERMS {
+        if matches!(TERMS[k].kind, TermKind::Drawn) {
+            n += 1;
+        }
+        k += 1;
+    }
+    n
+}
+
+const fn drawn_indices() -> [usize; N_DRAWN] {
+    let mut out = [0; N_DRAWN];
+    let (mut k, mut j) = (0, 0);
+    while k < N_TERMS {
+        if matches!(TERMS[k].kind, TermKind::Drawn) {
+            out[j] = k;
+            j += 1;
+        }
+        k += 1;
+    }
+    out
+}
+
+/// Index in [`TERMS`] of the term `name`; a missing name fails the build
+/// where it is used in a constant.
+pub const fn term_index(name: &str) -> usize {
+    let mut k = 0;
+    while k < N_TERMS {
+        if str_eq(TERMS[k].name, name) {
+            return k;
+        }
+        k += 1;
+    }
+    panic!("no such sensor term")
+}
+
+const fn str_eq(a: &str, b: &str) -> bool {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut k = 0;
+    while k < a.len() {
+        if a[k] != b[k] {
+            return false;
+        }
+        k += 1;
+    }
+    true
+}
+
+pub(crate) const ENCODER_SCALE_ERROR: usize = term_index("encoder_scale_error");
+pub(crate) const ACC_BANDWIDTH_HZ: usize = term_index("acc_bandwidth_hz");
+pub(crate) const LASER_STANDOFF: usize = term_index("laser_standoff");
+pub(crate) const LASER_RANGE_MIN: usize = term_index("laser_range_min");
+pub(crate) const LASER_RANGE_MAX: usize = term_index("laser_range_max");
+pub(crate) const ACC_NOISE_DENSITY: usize = term_index("acc_noise_density");
+pub(crate) const ACC_SAMPLE_RATE_HZ: usize = term_index("acc_sample_rate_hz");
+pub(crate) const ACC_ANTIALIAS_HZ: usize = term_index("acc_antialias_hz");
+pub(crate) const LASER_SAMPLE_RATE_HZ: usize = term_index("laser_sample_rate_hz");
+/// The first of the datasheet terms: those from here on are read only by the
+/// time-domain acquisition ([`crate::sensors::acquire`]), never by the fused kernel.
+pub const FIRST_DATASHEET_TERM: usize = ACC_NOISE_DENSITY;
+
+/// Refuses a plan value outside its term's limit (plan rows bypass the
+/// spec's distributions).
+pub fn check_drawn(values: &[f64; N_DRAWN]) -> Result<()> {
+    for (&k, &v) in DRAWN.iter().zip(values) {
+        let t = &TERMS[k];
+        check::finite(t.name, v)?;
+        t.limit.check(t.name, v, v)?;
+    }
+    Ok(())
+}
+
+impl Sensors {
+    /// These sensors with the drawn terms replaced by `values` (in
+    /// [`DRAWN_TERMS`] order), for prescribed designs such as Sobol plans.
+    pub fn with_drawn(mut self, values: &[f64; N_DRAWN]) -> Sensors {
+        for (&k, &v) in DRAWN.iter().zip(values) {
+            (TERMS[k].set)(&mut self, v);
+        }
+        self
+    }
+
+    /// The drawn terms' values, in [`DRAWN_TERMS`] order.
+    pub fn drawn(&self) -> [f64; N_DRAWN] {
+        DRAWN.map(|k| (TERMS[k].get)(self))
+    }
+}

@@ -1,0 +1,184 @@
+//! The measuring chain stage (`rpms_core::chain`): the algorithm's
+//! settings and the chain on readings, logs and study runs.
+
+use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1, PyReadonlyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use rpms_core::chain::robust::{HAMPEL_FLOOR_M, HAMPEL_HALF_WINDOW, HAMPEL_SIGMAS};
+use rpms_core::sensors::reading::draw_and_read;
+use rpms_core::{Chain, Corrections, Intervals, Readings};
+
+use crate::convert::{profile_tuple, rows, sos_of, vec1, ArrayPair};
+use crate::errors::{detached, to_py};
+use crate::sensors::{acquire_run, truth_of, PySensorSpec};
+
+
+/// Settings of the measuring algorithm (see `rpms.MeasuringAlgorithm`).
+#[pyclass(frozen, name = "Chain", module = "rpms._core")]
+pub(crate) struct PyChain(pub(crate) Chain);
+
+#[pymethods]
+impl PyChain {
+    #[new]
+    #[pyo3(signature = (*, gravity, dx, cutoff_wavelength, detrend_degree, highpass, lowpass, padlen,
+                        hampel_half_window = HAMPEL_HALF_WINDOW, hampel_sigmas = HAMPEL_SIGMAS,
+                        hampel_floor_m = HAMPEL_FLOOR_M))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        gravity: f64,
+        dx: f64,
+        cutoff_wavelength: f64,
+        detrend_degree: usize,
+        highpass: PyReadonlyArray2<'_, f64>,
+        lowpass: Option<PyReadonlyArray2<'_, f64>>,
+        padlen: usize,
+        hampel_half_window: usize,
+        hampel_sigmas: f64,
+        hampel_floor_m: f64,
+    ) -> PyResult<Self> {
+        let chain = Chain {
+            hampel_half_window,
+            hampel_sigmas,
+            hampel_floor_m,
+            ..Chain::new(
+                gravity,
+                dx,
+                cutoff_wavelength,
+                detrend_degree,
+                sos_of("highpass", &highpass)?,
+                lowpass.map(|l| sos_of("lowpass", &l)).transpose()?,
+                padlen,
+            )
+        };
+        chain.validate().map_err(to_py)?;
+        Ok(PyChain(chain))
+    }
+}
+
+
+/// Runs `runs` (indices) of draw, read and measure on one sensor truth.
+/// Returns a dict: `distance`/`elevation` (lists of arrays, one per run),
+/// `draws` (runs, terms), `acc_saturated`, `laser_out_of_range`.
+#[pyfunction]
+pub(crate) fn measure_runs<'py>(
+    py: Python<'py>,
+    truth: &Bound<'py, PyAny>,
+    spec: &Bound<'py, PySensorSpec>,
+    chain: &Bound<'py, PyChain>,
+    seed: u64,
+    runs: Vec<u64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let truth = truth_of(truth)?;
+    let spec = spec.get().0.clone();
+    let chain = chain.get().0.clone();
+    let results = detached(py, move || {
+        runs.iter()
+            .map(|&run| {
+                if spec.needs_acquisition() {
+                    let (sensors, _, iv) = acquire_run(&truth, &spec, chain.dx, seed, run, false, Corrections::default())?;
+                    let counts = (iv.acc_saturated, iv.laser_out_of_range);
+                    let (profile, valid) = chain.measure_intervals(&iv)?;
+                    return Ok((profile, valid, sensors.drawn(), counts));
+                }
+                let (sensors, r) = draw_and_read(&spec, &truth, seed, run);
+                let counts = (r.acc_saturated, r.laser_out_of_range);
+                let profile = chain.measure(&r)?;
+                let valid = vec![true; profile.elevation.len()];
+                Ok((profile, valid, sensors.drawn(), counts))
+            })
+            .collect::<rpms_core::Result<Vec<_>>>()
+    })?;
+    let d = PyDict::new(py);
+    let mut dist = Vec::new();
+    let mut elev = Vec::new();
+    let mut valids = Vec::new();
+    let mut draws = Vec::new();
+    let mut sat = Vec::new();
+    let mut oor = Vec::new();
+    for (p, valid, drawn, (s, o)) in results {
+        let (a, b) = profile_tuple(py, p);
+        dist.push(a);
+        elev.push(b);
+        valids.push(valid.into_pyarray(py));
+        draws.push(drawn);
+        sat.push(s);
+        oor.push(o);
+    }
+    d.set_item("distance", dist)?;
+    d.set_item("elevation", elev)?;
+    d.set_item("valid", valids)?;
+    d.set_item("draws", rows(py, draws))?;
+    d.set_item("acc_saturated", sat)?;
+    d.set_item("laser_out_of_range", oor)?;
+    Ok(d)
+}
+
+/// The measuring algorithm on logged readings: `(distance, elevation)`.
+#[pyfunction]
+pub(crate) fn chain_measure<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    acceleration: PyReadonlyArray1<'py, f64>,
+    laser: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+) -> PyResult<ArrayPair<'py>> {
+    let r = Readings {
+        acceleration: vec1(&acceleration),
+        laser: vec1(&laser),
+        time: vec1(&time),
+        distance: vec1(&distance),
+        ..Readings::default()
+    };
+    let chain = chain.get().0.clone();
+    let p = detached(py, move || chain.measure(&r))?;
+    Ok(profile_tuple(py, p))
+}
+
+/// `(distance, elevation, valid)` of [`chain_measure_valid`].
+type ValidProfile<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>);
+
+/// The measuring algorithm with the robust step on logged readings whose
+/// laser may be missing (`valid` false; those laser values are not used):
+/// `(distance, elevation, valid)`, the last the validity of each input
+/// sample after the spike detector (false where filled).
+#[pyfunction]
+pub(crate) fn chain_measure_valid<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    acceleration: PyReadonlyArray1<'py, f64>,
+    laser: PyReadonlyArray1<'py, f64>,
+    valid: PyReadonlyArray1<'py, bool>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+) -> PyResult<ValidProfile<'py>> {
+    let iv = Intervals {
+        acceleration: vec1(&acceleration),
+        laser: vec1(&laser),
+        valid: valid.as_array().to_vec(),
+        time: vec1(&time),
+        distance: vec1(&distance),
+        ..Intervals::default()
+    };
+    let chain = chain.get().0.clone();
+    let (p, valid) = detached(py, move || chain.measure_intervals(&iv))?;
+    let (d, z) = profile_tuple(py, p);
+    Ok((d, z, valid.into_pyarray(py)))
+}
+
+/// Detrend, resample and filter a raw profile (the reference chain).
+#[pyfunction]
+pub(crate) fn chain_finish<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    raw: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+) -> PyResult<ArrayPair<'py>> {
+    let (raw, t, s) = (vec1(&raw), vec1(&time), vec1(&distance));
+    let chain = chain.get().0.clone();
+    let p = detached(py, move || chain.finish(&raw, &t, &s))?;
+    Ok(profile_tuple(py, p))
+}
+

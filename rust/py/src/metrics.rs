@@ -1,0 +1,107 @@
+//! The metrics stage (`rpms_core::metrics`): the comparison with a
+//! reference, the IRI and the standards' certification correlation.
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use rpms_core::metrics::standards::DEFAULT_MAX_LAG_M;
+use rpms_core::{plain_metrics, Profile, METRICS};
+
+use crate::convert::{arr1, vec1};
+use crate::errors::detached;
+
+/// The metrics of every run, in column order: one dict per metric (`name`,
+/// `unit`, `doc`, and `standard`: computed only by a batch asked for the
+/// standard metrics, never by `compare`).
+#[pyfunction]
+pub(crate) fn metric_terms(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+    METRICS
+        .iter()
+        .map(|m| {
+            let d = PyDict::new(py);
+            d.set_item("name", m.name)?;
+            d.set_item("unit", m.unit)?;
+            d.set_item("doc", m.doc)?;
+            d.set_item("standard", m.standard)?;
+            Ok(d)
+        })
+        .collect()
+}
+
+/// The core's metrics of `measured` against `reference` (elevations, m, on
+/// one grid; the shared samples): `{column: value}` in the columns' units,
+/// all but the standard metrics (they need the grid step).
+#[pyfunction]
+pub(crate) fn compare<'py>(
+    py: Python<'py>,
+    measured: PyReadonlyArray1<'py, f64>,
+    reference: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let profile = |v: &PyReadonlyArray1<'_, f64>| Profile { distance: Vec::new(), elevation: vec1(v) };
+    let (m, r) = (profile(&measured), profile(&reference));
+    let metrics = detached(py, move || rpms_core::compare(&m, &r))?;
+    let d = PyDict::new(py);
+    for info in plain_metrics() {
+        d.set_item(info.name, info.value(&metrics))?;
+    }
+    Ok(d)
+}
+
+/// IRI (m/km) of `elevation` (m) every `dx` m: `(total, segments, bounds,
+/// base)`, segments of `segment` slope samples (`None`: the whole profile),
+/// `bounds` as (first, end) slope indices per segment.
+#[pyfunction]
+#[pyo3(signature = (elevation, dx, segment=None))]
+#[allow(clippy::type_complexity)]
+pub(crate) fn iri<'py>(
+    py: Python<'py>,
+    elevation: PyReadonlyArray1<'py, f64>,
+    dx: f64,
+    segment: Option<usize>,
+) -> PyResult<(f64, Bound<'py, PyArray1<f64>>, Vec<(usize, usize)>, usize)> {
+    let y = vec1(&elevation);
+    let r = detached(py, move || rpms_core::metrics::iri::iri(&y, dx, segment))?;
+    Ok((r.total, arr1(py, r.segments), r.bounds, r.base))
+}
+
+/// The IRI-filtered profile of ASTM E1926 (m/m, one value per slope
+/// sample) of `elevation` (m) every `dx` m.
+#[pyfunction]
+pub(crate) fn iri_filter<'py>(py: Python<'py>, elevation: PyReadonlyArray1<'py, f64>, dx: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let y = vec1(&elevation);
+    Ok(arr1(py, detached(py, move || rpms_core::metrics::iri::iri_filter(&y, dx))?))
+}
+
+/// Certification cross-correlation (fraction) of two profiles (m, one grid
+/// of `dx` m, equal lengths), lag search `max_lag_m` m.
+#[pyfunction]
+#[pyo3(signature = (measured, reference, dx, max_lag_m = DEFAULT_MAX_LAG_M))]
+pub(crate) fn certification_correlation(
+    py: Python<'_>,
+    measured: PyReadonlyArray1<'_, f64>,
+    reference: PyReadonlyArray1<'_, f64>,
+    dx: f64,
+    max_lag_m: f64,
+) -> PyResult<f64> {
+    let (m, r) = (vec1(&measured), vec1(&reference));
+    detached(py, move || rpms_core::metrics::standards::certification_correlation(&m, &r, dx, max_lag_m))
+}
+
+/// The standard metrics of `measured` against `reference` (m, one grid of
+/// `dx` m, equal lengths), each profile through the golden car once:
+/// `(certification correlation as a fraction, IRI measured, IRI reference)`,
+/// IRIs in m/km.
+#[pyfunction]
+#[pyo3(signature = (measured, reference, dx, max_lag_m = DEFAULT_MAX_LAG_M))]
+pub(crate) fn standard_metrics(
+    py: Python<'_>,
+    measured: PyReadonlyArray1<'_, f64>,
+    reference: PyReadonlyArray1<'_, f64>,
+    dx: f64,
+    max_lag_m: f64,
+) -> PyResult<(f64, f64, f64)> {
+    let (m, r) = (vec1(&measured), vec1(&reference));
+    let s = detached(py, move || rpms_core::metrics::standards::standard_metrics(&m, &r, dx, max_lag_m))?;
+    Ok((s.certification, s.iri_measured, s.iri_reference))
+}

@@ -1,0 +1,369 @@
+//! The protocols stage (`rpms_core::protocols`): calibration checks and the
+//! certification of a profiler design.
+//!
+//! Calibration (`rpms.calibration`): the `[calibration]` table as a dict of
+//! check sections, each a dict of its fields (a section left out or None:
+//! that check is not run; a field left out: the core's default).
+
+use numpy::IntoPyArray;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use rpms_core::protocols::calibration::{BlockCheck, BounceCheck, Calibration, CalibrationReport, EncoderCheck, FlipCheck, REPORT_FIELDS};
+use rpms_core::protocols::certify::{Certification, DeviceOutcome, SpeedOutcome, Thresholds};
+use rpms_core::streams::calibration_rng;
+use rpms_core::{run_rng, Corrections};
+
+use crate::chain::PyChain;
+use crate::convert::{arr1, profile_tuple, rows, ArrayPair};
+use crate::engine::{cases_of, CaseArrays};
+use crate::errors::{detached, to_py};
+use crate::sensors::PySensorSpec;
+
+/// One field of a check: its name, and how it is read from and written to
+/// Python.
+struct Field<T> {
+    name: &'static str,
+    get: fn(&T) -> FieldValue,
+    set: fn(&mut T, FieldValue) -> Result<(), String>,
+}
+
+#[derive(Clone)]
+enum FieldValue {
+    Number(f64),
+    Count(usize),
+    Numbers(Vec<f64>),
+}
+
+fn number(v: FieldValue) -> Result<f64, String> {
+    match v {
+        FieldValue::Number(x) => Ok(x),
+        _ => Err("must be a number".into()),
+    }
+}
+
+fn count(v: FieldValue) -> Result<usize, String> {
+    match v {
+        FieldValue::Count(x) => Ok(x),
+        _ => Err("must be a whole number".into()),
+    }
+}
+
+fn numbers(v: FieldValue) -> Result<Vec<f64>, String> {
+    match v {
+        FieldValue::Numbers(x) => Ok(x),
+        _ => Err("must be a list of numbers".into()),
+    }
+}
+
+macro_rules! field {
+    ($t:ty, $name:ident, Number) => {
+        Field::<$t> { name: stringify!($name), get: |c| FieldValue::Number(c.$name), set: |c, v| Ok(c.$name = number(v)?) }
+    };
+    ($t:ty, $name:ident, Count) => {
+        Field::<$t> { name: stringify!($name), get: |c| FieldValue::Count(c.$name), set: |c, v| Ok(c.$name = count(v)?) }
+    };
+    ($t:ty, $name:ident, Numbers) => {
+        Field::<$t> { name: stringify!($name), get: |c| FieldValue::Numbers(c.$name.clone()), set: |c, v| Ok(c.$name = numbers(v)?) }
+    };
+}
+
+const BLOCK: &[Field<BlockCheck>] =
+    &[field!(BlockCheck, heights_m, Numbers), field!(BlockCheck, tolerance_m, Number), field!(BlockCheck, readings, Count)];
+const FLIP: &[Field<FlipCheck>] = &[field!(FlipCheck, samples, Count)];
+const ENCODER: &[Field<EncoderCheck>] = &[field!(EncoderCheck, distance_m, Number), field!(EncoderCheck, tolerance_m, Number)];
+const BOUNCE: &[Field<BounceCheck>] = &[
+    field!(BounceCheck, speed_kmh, Number),
+    field!(BounceCheck, amplitude_m, Number),
+    field!(BounceCheck, frequency_hz, Number),
+    field!(BounceCheck, length_m, Number),
+    field!(BounceCheck, dx_m, Number),
+    field!(BounceCheck, limit_m_per_km, Number),
+];
+
+/// The check sections, in the core's order.
+const SECTIONS: [&str; 4] = ["laser", "accelerometer", "encoder", "bounce"];
+
+fn value_of(section: &str, name: &str, kind: &FieldValue, obj: &Bound<'_, PyAny>) -> PyResult<FieldValue> {
+    let bad = |what: &str| PyTypeError::new_err(format!("{section}.{name}: {what}, got {}", obj.repr().map(|r| r.to_string()).unwrap_or_default()));
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(bad("must be a number, not a bool"));
+    }
+    Ok(match kind {
+        FieldValue::Number(_) => FieldValue::Number(obj.extract::<f64>().map_err(|_| bad("must be a number"))?),
+        FieldValue::Count(_) => FieldValue::Count(obj.extract::<usize>().map_err(|_| bad("must be a whole number >= 0"))?),
+        FieldValue::Numbers(_) => FieldValue::Numbers(obj.extract::<Vec<f64>>().map_err(|_| bad("must be a list of numbers"))?),
+    })
+}
+
+/// The check of section `section` from its dict: the default with the
+/// given fields set.
+fn check_of<T: Default>(section: &str, fields: &[Field<T>], table: &Bound<'_, PyAny>) -> PyResult<T> {
+    let table = table.cast::<PyDict>().map_err(|_| PyTypeError::new_err(format!("{section}: must be a table (dict) of fields")))?;
+    let mut check = T::default();
+    for (key, value) in table.iter() {
+        let key: String = key.extract().map_err(|_| PyTypeError::new_err(format!("{section}: field names must be strings")))?;
+        let Some(f) = fields.iter().find(|f| f.name == key) else {
+            let names: Vec<&str> = fields.iter().map(|f| f.name).collect();
+            return Err(PyValueError::new_err(format!("{section}.{key}: not a field of this check (fields: {})", names.join(", "))));
+        };
+        let v = value_of(section, f.name, &(f.get)(&check), &value)?;
+        (f.set)(&mut check, v).map_err(|e| PyTypeError::new_err(format!("{section}.{key}: {e}")))?;
+    }
+    Ok(check)
+}
+
+fn section<'py, T: Default>(table: &Bound<'py, PyDict>, name: &str, fields: &[Field<T>]) -> PyResult<Option<T>> {
+    match table.get_item(name)? {
+        Some(v) if !v.is_none() => Ok(Some(check_of(name, fields, &v)?)),
+        _ => Ok(None),
+    }
+}
+
+/// A [`Calibration`] from the dict of `rpms.calibration.Calibration.to_dict()`.
+pub(crate) fn calibration_of(obj: &Bound<'_, PyAny>) -> PyResult<Calibration> {
+    let table = obj.cast::<PyDict>().map_err(|_| PyTypeError::new_err("calibration: must be a dict of check sections"))?;
+    for key in table.keys() {
+        let key: String = key.extract().map_err(|_| PyTypeError::new_err("calibration: section names must be strings"))?;
+        if !SECTIONS.contains(&key.as_str()) {
+            return Err(PyValueError::new_err(format!("calibration.{key}: not a check (checks: {})", SECTIONS.join(", "))));
+        }
+    }
+    let c = Calibration {
+        laser: section(table, "laser", BLOCK)?,
+        accelerometer: section(table, "accelerometer", FLIP)?,
+        encoder: section(table, "encoder", ENCODER)?,
+        bounce: section(table, "bounce", BOUNCE)?,
+    };
+    c.validate().map_err(to_py)?;
+    Ok(c)
+}
+
+fn set_fields<'py, T>(py: Python<'py>, check: &T, fields: &[Field<T>]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for f in fields {
+        match (f.get)(check) {
+            FieldValue::Number(v) => d.set_item(f.name, v)?,
+            FieldValue::Count(v) => d.set_item(f.name, v)?,
+            FieldValue::Numbers(v) => d.set_item(f.name, v)?,
+        }
+    }
+    Ok(d)
+}
+
+/// Every check at the core's defaults, as the dict `calibration_of` takes:
+/// the one home of the defaults the Python dataclasses show.
+#[pyfunction]
+pub(crate) fn calibration_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let c = Calibration::operator();
+    let d = PyDict::new(py);
+    d.set_item("laser", set_fields(py, c.laser.as_ref().expect("operator runs every check"), BLOCK)?)?;
+    d.set_item("accelerometer", set_fields(py, c.accelerometer.as_ref().expect("operator runs every check"), FLIP)?)?;
+    d.set_item("encoder", set_fields(py, c.encoder.as_ref().expect("operator runs every check"), ENCODER)?)?;
+    d.set_item("bounce", set_fields(py, c.bounce.as_ref().expect("operator runs every check"), BOUNCE)?)?;
+    Ok(d)
+}
+
+/// Refuses a calibration dict the core would refuse (naming the field).
+#[pyfunction]
+pub(crate) fn validate_calibration(calibration: &Bound<'_, PyAny>) -> PyResult<()> {
+    calibration_of(calibration).map(|_| ())
+}
+
+/// The corrections' fields by name: the one list the dict conversions
+/// both ways read.
+type CorrectionField = (&'static str, fn(&mut Corrections) -> &mut f64);
+const CORRECTION_FIELDS: [CorrectionField; 5] = [
+    ("acc_offset", |c| &mut c.acc_offset),
+    ("acc_gain", |c| &mut c.acc_gain),
+    ("laser_offset", |c| &mut c.laser_offset),
+    ("laser_gain", |c| &mut c.laser_gain),
+    ("distance_gain", |c| &mut c.distance_gain),
+];
+
+/// Corrections from a dict of their fields (one left out keeps its
+/// identity value).
+pub(crate) fn corrections_of(obj: &Bound<'_, PyAny>) -> PyResult<Corrections> {
+    let d = obj.cast::<PyDict>().map_err(|_| PyTypeError::new_err("corrections: must be a dict"))?;
+    let mut c = Corrections::default();
+    let names: Vec<&str> = CORRECTION_FIELDS.iter().map(|(n, _)| *n).collect();
+    for key in d.keys() {
+        let key: String = key.extract()?;
+        if !names.contains(&key.as_str()) {
+            return Err(PyValueError::new_err(format!("corrections.{key}: not a correction (fields: {})", names.join(", "))));
+        }
+    }
+    for (name, field) in CORRECTION_FIELDS {
+        if let Some(v) = d.get_item(name)? {
+            *field(&mut c) = v.extract::<f64>().map_err(|_| PyTypeError::new_err(format!("{name}: must be a number")))?;
+        }
+    }
+    c.validate().map_err(to_py)?;
+    Ok(c)
+}
+
+fn corrections_dict<'py>(py: Python<'py>, c: &Corrections) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let mut c = *c;
+    for (name, field) in CORRECTION_FIELDS {
+        d.set_item(name, *field(&mut c))?;
+    }
+    Ok(d)
+}
+
+/// Run `run` of a study seeded `seed`: its device drawn from the run's
+/// stream (as the batch draws it), calibrated from `calibration_rng(seed,
+/// run)`. Returns `(report, corrections, drawn)`: the report's estimates
+/// and predicted uncertainties, the corrections set, and the drawn terms.
+#[pyfunction]
+#[pyo3(signature = (spec, calibration, seed = 0, run = 0))]
+pub(crate) fn calibrate<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PySensorSpec>,
+    calibration: &Bound<'py, PyAny>,
+    seed: u64,
+    run: u64,
+) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Vec<f64>)> {
+    let calibration = calibration_of(calibration)?;
+    let spec = spec.get().0.clone();
+    let (out, drawn) = detached(py, move || {
+        let device = spec.draw(&mut run_rng(seed, run));
+        Ok((calibration.calibrate(&device, &mut calibration_rng(seed, run))?, device.drawn().to_vec()))
+    })?;
+    let r = &out.report;
+    let d = PyDict::new(py);
+    for (name, get) in REPORT_FIELDS {
+        d.set_item(name, get(r))?;
+    }
+    d.set_item("bounce_passed", r.bounce_passed)?;
+    Ok((d, corrections_dict(py, &out.sensors.corrections)?, drawn))
+}
+
+// ------------------------------------------------------------ certification
+
+/// A whole number of at least `low`, or a ValueError naming `name`.
+fn at_least(name: &str, value: i64, low: i64) -> PyResult<u64> {
+    if value < low {
+        return Err(PyValueError::new_err(format!("{name}: must be an integer of {low} or more, got {value}")));
+    }
+    Ok(value as u64)
+}
+
+/// Devices of one sensor specification through the certification protocol
+/// (see `rpms_core::protocols::certify`).
+#[pyclass(frozen, name = "Certification", module = "rpms._core")]
+pub(crate) struct PyCertification(Certification);
+
+#[pymethods]
+impl PyCertification {
+    /// `cases`: one per speed, as `Batch` takes them; thresholds are
+    /// fractions; `calibration`: the `[calibration]` table (None:
+    /// uncalibrated); `reference`: the spec of a reference device (None:
+    /// the cases' true references).
+    #[new]
+    #[pyo3(signature = (cases, spec, chain, devices, repeat_runs, seed, max_lag_m, repeatability, accuracy,
+                        calibration = None, reference = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        cases: Vec<CaseArrays<'_>>,
+        spec: &Bound<'_, PySensorSpec>,
+        chain: &Bound<'_, PyChain>,
+        devices: i64,
+        repeat_runs: i64,
+        seed: u64,
+        max_lag_m: f64,
+        repeatability: f64,
+        accuracy: f64,
+        calibration: Option<Bound<'_, PyAny>>,
+        reference: Option<&Bound<'_, PySensorSpec>>,
+    ) -> PyResult<Self> {
+        let devices = at_least("devices", devices, 1)?;
+        let runs = u32::try_from(at_least("repeat_runs", repeat_runs, 2)?)
+            .map_err(|_| PyValueError::new_err(format!("repeat_runs: must be below 2^32, got {repeat_runs}")))?;
+        let calibration = calibration.filter(|c| !c.is_none()).map(|c| calibration_of(&c)).transpose()?;
+        let cert = Certification::new(
+            cases_of(&cases)?,
+            spec.get().0.clone(),
+            chain.get().0.clone(),
+            calibration,
+            devices,
+            runs,
+            seed,
+            max_lag_m,
+            Thresholds { repeatability, accuracy },
+        )
+        .map_err(to_py)?;
+        let cert = match reference {
+            Some(r) => cert.with_reference_device(&r.get().0).map_err(to_py)?,
+            None => cert,
+        };
+        Ok(PyCertification(cert))
+    }
+
+    #[getter]
+    fn n_devices(&self) -> u64 {
+        self.0.n_devices()
+    }
+
+    /// The reference's IRI per speed, m/km.
+    #[getter]
+    fn reference_iri(&self) -> PyResult<Vec<f64>> {
+        (0..self.0.n_speeds()).map(|k| Ok(self.0.reference(k).map_err(to_py)?.1)).collect()
+    }
+
+    /// The reference profile per speed, `(distance, elevation)`.
+    fn reference_profiles<'py>(&self, py: Python<'py>) -> PyResult<Vec<ArrayPair<'py>>> {
+        (0..self.0.n_speeds()).map(|k| Ok(profile_tuple(py, self.0.reference(k).map_err(to_py)?.0.clone()))).collect()
+    }
+
+    /// Devices `start..end` on `threads` threads (0: all cores): a dict of
+    /// columns with one row per device and speed, device-major; percent
+    /// for the correlations, m/km for IRI (the runs' mean); `drawn` (rows,
+    /// drawn terms); `calibration` (a dict of the calibration report's
+    /// columns) when the devices are calibrated.
+    #[pyo3(signature = (start, end, threads = 0))]
+    fn run_devices<'py>(&self, py: Python<'py>, start: u64, end: u64, threads: usize) -> PyResult<Bound<'py, PyDict>> {
+        let cert = &self.0;
+        let outcomes = detached(py, move || cert.run_devices(start, end, threads))?;
+        let rows_of: Vec<(&DeviceOutcome, usize, &SpeedOutcome)> =
+            outcomes.iter().flat_map(|d| d.speeds.iter().enumerate().map(move |(k, s)| (d, k, s))).collect();
+        let col = |f: &dyn Fn(&SpeedOutcome) -> f64| arr1(py, rows_of.iter().map(|(_, _, s)| f(s)).collect());
+        let d = PyDict::new(py);
+        d.set_item("device", rows_of.iter().map(|(o, _, _)| o.device).collect::<Vec<u64>>().into_pyarray(py))?;
+        d.set_item("speed", rows_of.iter().map(|(_, k, _)| *k as u32).collect::<Vec<u32>>().into_pyarray(py))?;
+        d.set_item("passed", rows_of.iter().map(|(_, _, s)| s.passed).collect::<Vec<bool>>().into_pyarray(py))?;
+        d.set_item("repeatability_pct", col(&|s| 100.0 * s.repeatability))?;
+        d.set_item("accuracy_pct", col(&|s| 100.0 * s.accuracy))?;
+        d.set_item("accuracy_min_pct", col(&|s| 100.0 * s.accuracy_min))?;
+        d.set_item("iri_m_per_km", col(&|s| s.iri.iter().sum::<f64>() / s.iri.len() as f64))?;
+        d.set_item("iri_repeatability_pct", col(&|s| s.iri_repeatability_pct))?;
+        d.set_item("iri_bias_pct", col(&|s| s.iri_bias_pct))?;
+        d.set_item("acc_saturated", rows_of.iter().map(|(_, _, s)| s.acc_saturated).collect::<Vec<u64>>().into_pyarray(py))?;
+        d.set_item("laser_out_of_range", rows_of.iter().map(|(_, _, s)| s.laser_out_of_range).collect::<Vec<u64>>().into_pyarray(py))?;
+        d.set_item("drawn", rows(py, rows_of.iter().map(|(o, _, _)| o.drawn).collect()))?;
+        let reports: Option<Vec<_>> = rows_of.iter().map(|(o, _, _)| o.calibration).collect();
+        if let Some(reports) = reports.filter(|_| cert.is_calibrated()) {
+            d.set_item("calibration", report_columns(py, &reports)?)?;
+        }
+        Ok(d)
+    }
+
+    /// The measured profiles of device `device`: per speed, one
+    /// `(distance, elevation)` per repeat run (those `run_devices` scores).
+    fn device_profiles<'py>(&self, py: Python<'py>, device: u64) -> PyResult<Vec<Vec<ArrayPair<'py>>>> {
+        let cert = &self.0;
+        let profiles = detached(py, move || cert.device_profiles(device))?;
+        Ok(profiles.into_iter().map(|per| per.into_iter().map(|p| profile_tuple(py, p)).collect()).collect())
+    }
+}
+
+/// The calibration reports as columns, one per report field.
+fn report_columns<'py>(py: Python<'py>, reports: &[CalibrationReport]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for (name, get) in REPORT_FIELDS {
+        d.set_item(name, arr1(py, reports.iter().map(get).collect()))?;
+    }
+    d.set_item("bounce_passed", reports.iter().map(|r| r.bounce_passed).collect::<Vec<bool>>().into_pyarray(py))?;
+    Ok(d)
+}
