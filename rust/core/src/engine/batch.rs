@@ -17,7 +17,7 @@ use crate::metrics::compare::{check_reference, compare, MetricInfo, Metrics, MET
 use crate::metrics::standards::StandardReference;
 use crate::protocols::calibration::Calibration;
 use crate::sensors::acquire::{Acquisition, Intervals};
-use crate::sensors::device::Sensors;
+use crate::sensors::terms::Sensors;
 use crate::sensors::draw::SensorSpec;
 use crate::sensors::terms::{check_drawn, N_DRAWN};
 use crate::sensors::truth::SensorTruth;

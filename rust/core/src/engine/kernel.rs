@@ -39,9 +39,9 @@ use crate::check;
 use crate::error::{Error, Result};
 use crate::metrics::compare::{check_reference, compare_lanes_with, Metrics, ReferenceStats};
 use crate::metrics::standards::StandardReference;
-use crate::sensors::device::{correct, reported, Sensors};
+use crate::sensors::terms::{correct, reported, Sensors};
 use crate::sensors::normal::{fill_noise, standard_normal_lanes};
-use crate::sensors::reading::{acc_output, lagged_force, laser_output, paper_acc, paper_laser};
+use crate::sensors::reading::{acc_output, lagged_force, laser_output, PaperLanes};
 use crate::sensors::truth::{check_truth, SensorTruth};
 use crate::streams::noise_rng;
 
@@ -252,12 +252,11 @@ fn fill_noise_lanes<const K: usize>(sd: Lanes<K>, rngs: &mut [ChaCha8Rng; K], bu
 /// sample counts.
 pub(crate) type LaneOut = (Metrics, (usize, usize));
 
-/// The readings' per-lane constants: the sensors' gains and bias, and the
-/// operator's corrections (read only by the `CORRECTED` kernel).
+/// The readings' per-lane constants: the paper model's (its terms'
+/// home, with the single run's reading) and the operator's corrections
+/// (read only by the `CORRECTED` kernel).
 struct Gains<const K: usize> {
-    acc: Lanes<K>,
-    bias: Lanes<K>,
-    laser: Lanes<K>,
+    paper: PaperLanes<K>,
     acc_offset: Lanes<K>,
     acc_correction: Lanes<K>,
     laser_offset: Lanes<K>,
@@ -324,9 +323,7 @@ fn run_lanes_generic<const K: usize>(
     let n = prep.len();
     let s0 = &sensors[0];
     let gains = Gains {
-        acc: std::array::from_fn(|l| 1.0 + sensors[l].accelerometer.scale_error),
-        bias: std::array::from_fn(|l| sensors[l].accelerometer.bias),
-        laser: std::array::from_fn(|l| 1.0 + sensors[l].laser.scale_error),
+        paper: PaperLanes::of(sensors),
         acc_offset: std::array::from_fn(|l| sensors[l].corrections.acc_offset),
         acc_correction: std::array::from_fn(|l| sensors[l].corrections.acc_gain),
         laser_offset: std::array::from_fn(|l| sensors[l].corrections.laser_offset),
@@ -505,11 +502,11 @@ fn read_sample<const K: usize, const QUANTISED: bool, const ACC_NOISE: bool, con
     let (mut a, mut r) = ([0.0; K], [0.0; K]);
     for l in 0..K {
         let e = if ACC_NOISE { acc_noise[k][l] } else { 0.0 };
-        let (v, saturated) = acc_output::<QUANTISED>(paper_acc(gains.acc[l], f, gains.bias[l], e), c.fs, c.ares);
+        let (v, saturated) = acc_output::<QUANTISED>(gains.paper.acc(l, f, e), c.fs, c.ares);
         sat[l] += if saturated { 1.0 } else { 0.0 };
         a[l] = if CORRECTED { correct(v, gains.acc_offset[l], gains.acc_correction[l]) } else { v } - c.gravity;
         let e = if LASER_NOISE { laser_noise[k][l] } else { 0.0 };
-        let (w, left) = laser_output::<QUANTISED>(paper_laser(gains.laser[l], h, e), c.lmin, c.lmax, c.lres);
+        let (w, left) = laser_output::<QUANTISED>(gains.paper.laser(l, h, e), c.lmin, c.lmax, c.lres);
         oor[l] += if left { 1.0 } else { 0.0 };
         r[l] = if CORRECTED { correct(w, gains.laser_offset[l], gains.laser_correction[l]) } else { w };
     }

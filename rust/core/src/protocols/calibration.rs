@@ -30,7 +30,7 @@ use crate::chain::measure::raw_profile;
 use crate::check;
 use crate::error::{invalid, Result};
 use crate::metrics::iri::iri;
-use crate::sensors::device::{Accelerometer, Corrections, Sensors};
+use crate::sensors::terms::{Accelerometer, Corrections, Sensors};
 use crate::sensors::reading::{acc_output, read};
 use crate::sensors::truth::SensorTruth;
 use crate::streams::check_streams;
@@ -296,7 +296,7 @@ impl BlockCheck {
 /// acquisition's (which adds the bias to the noise first), so the checks'
 /// draws keep their bits.
 fn acc_static(acc: &Accelerometer, f: f64, e: f64, step: f64) -> f64 {
-    let a = (1.0 + acc.scale_error) * f + acc.nonlinearity * f * f + acc.bias + e;
+    let a = acc.gain() * f + acc.nonlinearity * f * f + acc.bias + e;
     acc_output::<true>(a, acc.full_scale, step).0
 }
 
@@ -309,7 +309,7 @@ impl FlipCheck {
     /// gain.
     fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 6]> {
         let acc = &s.accelerometer;
-        let peak = (1.0 + acc.scale_error).abs() * GRAVITY + acc.nonlinearity.abs() * GRAVITY * GRAVITY + acc.bias.abs();
+        let peak = acc.gain().abs() * GRAVITY + acc.nonlinearity.abs() * GRAVITY * GRAVITY + acc.bias.abs();
         if peak >= acc.full_scale {
             return Err(invalid(
                 "accelerometer.samples",

@@ -47,7 +47,7 @@ use crate::metrics::iri::{iri_filter, iri_of_filtered};
 use crate::metrics::standards::filtered_correlation;
 use crate::protocols::calibration::{Calibration, CalibrationReport};
 use crate::sensors::acquire::{Acquisition, Intervals};
-use crate::sensors::device::Sensors;
+use crate::sensors::terms::Sensors;
 use crate::sensors::draw::SensorSpec;
 use crate::sensors::reading::read;
 use crate::sensors::terms::{N_DRAWN, TERMS};

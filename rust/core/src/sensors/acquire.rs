@@ -73,7 +73,7 @@ use rand_pcg::Pcg64Mcg;
 use crate::chain::filter::Sos;
 use crate::check;
 use crate::error::{invalid, Error, Result};
-use crate::sensors::device::{Corrections, Laser, Sensors};
+use crate::sensors::terms::{Corrections, Laser, Sensors};
 use crate::sensors::draw::SensorSpec;
 use crate::sensors::normal::{for_each_standard_normal, white_noise};
 use crate::sensors::reading::{acc_output, first_order_lag, laser_output, paper_laser, white_sd};
@@ -648,7 +648,7 @@ impl Acquisition {
                 acc.pitch_misalignment.sin() + acc.cross_axis,
                 acc.roll_misalignment.sin(),
             ],
-            gain: 1.0 + acc.scale_error,
+            gain: acc.gain(),
             k2: acc.nonlinearity,
             full_scale,
             step,
@@ -1113,7 +1113,7 @@ fn acc_pass<const Q: bool>(truth: [&[f64]; 5], r: &AccReading, err: &[f64], out:
 fn laser_pass<const Q: bool>(surface: &[f64], l: &Laser, c: &Corrections, noise: &[f64], out: &mut [f64]) -> usize {
     let n = out.len();
     let (surface, noise) = (&surface[..n], &noise[..n]);
-    let gain = 1.0 + l.scale_error;
+    let gain = l.gain();
     let (lo, hi, step) = (l.range_min, l.range_max, l.resolution);
     let mut out_of_range = 0usize;
     for m in 0..n {

@@ -7,7 +7,7 @@ use rand_distr::StandardNormal;
 
 use crate::check;
 use crate::error::{invalid, Result};
-use crate::sensors::device::Sensors;
+use crate::sensors::terms::Sensors;
 use crate::sensors::terms::{
     TermKind, ACC_ANTIALIAS_HZ, ACC_BANDWIDTH_HZ, ACC_NOISE_DENSITY, ACC_SAMPLE_RATE_HZ, ENCODER_SCALE_ERROR, FIRST_DATASHEET_TERM,
     LASER_RANGE_MAX, LASER_RANGE_MIN, LASER_SAMPLE_RATE_HZ, LASER_STANDOFF, N_TERMS, TERMS,

@@ -1,7 +1,7 @@
 //! Stage 2, the sensors: what a body-mounted accelerometer, laser and
-//! encoder see ([`truth`]), how a study specifies them ([`terms`],
-//! [`draw`]), the concrete sensors of one run ([`device`]) and what they
-//! read: the paper model's triggered samples ([`reading`]) or the clocked
+//! encoder see ([`truth`]), the concrete sensors of one run and the table
+//! of their terms ([`terms`]), how a study draws them ([`draw`]) and what
+//! they read: the paper model's triggered samples ([`reading`]) or the clocked
 //! time-domain acquisition ([`acquire`]) with its noise ([`normal`]), bias
 //! process ([`bias`]) and road macrotexture ([`texture`]) (docs/model.md,
 //! section 6).
@@ -13,7 +13,6 @@
 
 pub mod acquire;
 pub mod bias;
-pub mod device;
 pub mod draw;
 pub(crate) mod normal;
 pub mod reading;

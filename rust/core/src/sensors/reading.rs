@@ -5,7 +5,7 @@
 //! [`crate::sensors::acquire`], the fused batch kernel and the calibration
 //! checks) turns a sensor's value into its logged reading through
 //! [`acc_output`] / [`laser_output`] and then the operator's
-//! [`correct`](crate::sensors::device::correct)ion; only what feeds the output stage differs between the
+//! [`correct`](crate::sensors::terms::correct)ion; only what feeds the output stage differs between the
 //! paper model (`(1 + scale_error) f + bias + noise`, [`Accelerometer::read`],
 //! [`Laser::read`]) and the datasheet model of the acquisition (tilt,
 //! nonlinearity, bias process). docs/model.md, "Sensors", states the model.
@@ -26,7 +26,8 @@
 
 use rand_chacha::ChaCha8Rng;
 
-use crate::sensors::device::{Accelerometer, Laser, Sensors};
+use crate::chain::filter::Lanes;
+use crate::sensors::terms::{Accelerometer, Laser, Sensors};
 use crate::sensors::draw::SensorSpec;
 use crate::sensors::normal::white_noise;
 use crate::sensors::truth::SensorTruth;
@@ -96,13 +97,51 @@ pub fn paper_laser(gain: f64, h: f64, noise: f64) -> f64 {
     gain * h + noise
 }
 
+/// The paper model's terms of `K` lanes' sensors, one array per term, for
+/// the fused kernel's lane loops: what [`Accelerometer::read`] and
+/// [`Laser::read`] read, lane by lane, so a term of the paper model is
+/// written here once for both.
+pub(crate) struct PaperLanes<const K: usize> {
+    acc_gain: Lanes<K>,
+    acc_bias: Lanes<K>,
+    laser_gain: Lanes<K>,
+}
+
+impl<const K: usize> PaperLanes<K> {
+    pub(crate) fn of(sensors: &[Sensors; K]) -> Self {
+        PaperLanes {
+            acc_gain: std::array::from_fn(|l| sensors[l].accelerometer.gain()),
+            acc_bias: std::array::from_fn(|l| sensors[l].accelerometer.bias),
+            laser_gain: std::array::from_fn(|l| sensors[l].laser.gain()),
+        }
+    }
+
+    /// Lane `l`'s accelerometer value before its output stage.
+    #[inline(always)]
+    pub(crate) fn acc(&self, l: usize, f: f64, e: f64) -> f64 {
+        paper_acc(self.acc_gain[l], f, self.acc_bias[l], e)
+    }
+
+    /// Lane `l`'s laser value before its output stage.
+    #[inline(always)]
+    pub(crate) fn laser(&self, l: usize, h: f64, e: f64) -> f64 {
+        paper_laser(self.laser_gain[l], h, e)
+    }
+}
+
 impl Accelerometer {
+    /// The reading's gain, `1 + scale_error`.
+    #[inline(always)]
+    pub(crate) fn gain(&self) -> f64 {
+        1.0 + self.scale_error
+    }
+
     /// The paper model's reading of specific force `f` (after the bandwidth
     /// lag) with noise `e`, m/s^2, before any correction, and whether it
     /// saturated.
     #[inline(always)]
     pub fn read(&self, f: f64, e: f64) -> (f64, bool) {
-        acc_output::<true>(paper_acc(1.0 + self.scale_error, f, self.bias, e), self.full_scale, self.resolution)
+        acc_output::<true>(paper_acc(self.gain(), f, self.bias, e), self.full_scale, self.resolution)
     }
 
     /// The quantisation step, m/s^2: the resolution or the ADC's step over
@@ -124,11 +163,17 @@ impl Accelerometer {
 }
 
 impl Laser {
+    /// The reading's gain, `1 + scale_error`.
+    #[inline(always)]
+    pub(crate) fn gain(&self) -> f64 {
+        1.0 + self.scale_error
+    }
+
     /// The paper model's reading of true distance `h` with noise `e`, m,
     /// before any correction, and whether it left the measuring range.
     #[inline(always)]
     pub fn read(&self, h: f64, e: f64) -> (f64, bool) {
-        laser_output::<true>(paper_laser(1.0 + self.scale_error, h, e), self.range_min, self.range_max, self.resolution)
+        laser_output::<true>(paper_laser(self.gain(), h, e), self.range_min, self.range_max, self.resolution)
     }
 }
 

@@ -7,7 +7,7 @@ use rpms_core::streams::calibration_rng;
 use rpms_core::protocols::calibration::{BlockCheck, BounceCheck, Calibration, CalibrationReport, EncoderCheck, FlipCheck};
 use rpms_core::sensors::reading::read;
 use rpms_core::streams::run_rng;
-use rpms_core::sensors::device::Corrections;
+use rpms_core::sensors::terms::Corrections;
 use rpms_core::{compare, Acquisition, Batch, Case, Chain, Draw, Intervals, SensorSpec, SensorTruth, Sensors, Sos, GRAVITY};
 
 fn spec(terms: &[(&str, Draw)]) -> SensorSpec {

@@ -4,7 +4,7 @@
 //! the paths that read sensors (single run, acquisition, kernel,
 //! calibration) may use one function because these agree.
 
-use rpms_core::sensors::device::{correct, Accelerometer, Laser};
+use rpms_core::sensors::terms::{correct, Accelerometer, Laser};
 use rpms_core::sensors::reading::{acc_output, clamp_range, laser_output, paper_acc, paper_laser, quantise, saturate};
 
 /// Saturation as two selects, the bound winning a tie and a NaN.
