@@ -47,7 +47,11 @@ def _maybe(rng, value):
     return None if rng.random() < 0.4 else value
 
 
-#: Typical magnitude of each drawn term (its draws fall within about +-this).
+#: Typical magnitude of drawn terms (their draws fall within about +-this),
+#: so that the random studies look like real ones; a term not listed draws
+#: within :data:`_OTHER_SCALE`, since the round trip needs only a value
+#: inside its limit, and so covers a new term without an entry here.
+_OTHER_SCALE = 1e-3
 _TERM_SCALE = {"acc_bias": 1.0, "acc_noise_sd": 0.05, "acc_noise_density": 2e-4, "acc_bias_instability": 1e-3,
                "acc_rate_random_walk": 1e-4, "acc_bias_drift_rate": 1e-4, "acc_nonlinearity": 1e-5,
                "acc_pitch_misalignment": 0.01, "acc_roll_misalignment": 0.01, "acc_cross_axis": 0.01,
@@ -61,7 +65,7 @@ def _drawn_value(rng, t: dict):
     if t["limit"] == "above -1":
         return _term(rng, 0.03 if t["group"] != "encoder" else 0.01, floor=-0.5)
     floor = None if t["limit"] == "finite" else 0.0
-    return _term(rng, _TERM_SCALE[t["name"]], floor=floor)
+    return _term(rng, _TERM_SCALE.get(t["name"], _OTHER_SCALE), floor=floor)
 
 
 def _setting_value(rng, t: dict):
