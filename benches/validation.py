@@ -39,6 +39,11 @@ from scipy.integrate import solve_ivp
 import rpms
 from rpms.study import RoadSpec, Study, run_study
 
+# The independent answers are the tests' own (scipy and analytic oracles).
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from tests.metrics.test_roughness import V as V_IRI, golden_car_ss, zoh_iri  # noqa: E402
+from tests.vehicles.test_simulation import sampled_sine_response  # noqa: E402
+
 DOC = Path(__file__).resolve().parents[1] / "docs" / "validation.md"
 G = 9.80665  #: standard gravity, m/s^2
 CAR = rpms.HalfCar.paper()
@@ -65,21 +70,6 @@ def modes() -> str:
 
 
 # ---------------------------------------------------------------- solvers
-def sampled_sine_response(A, B, E, omega, h, delays, n_alias=400):
-    """Complex amplitude of each state at the sample instants when each wheel
-    meets the samples of sin(omega (t - delay)) joined by straight lines:
-    the transfer function (jwI - A)^-1 (B + jw E) summed over the images that
-    linear interpolation creates, weights sinc^2(w_m h / 2)."""
-    m = np.arange(-n_alias, n_alias + 1)
-    wm = omega + 2 * np.pi * m / h
-    weights = np.sinc(wm * h / (2 * np.pi)) ** 2
-    lam, V = np.linalg.eig(A)
-    u = np.exp(-1j * omega * np.asarray(delays))
-    rhs = np.linalg.solve(V, (B + A @ E) @ u)
-    modal = rhs[None, :] / (1j * wm[:, None] - lam[None, :])
-    return E @ u + V @ (weights @ modal)
-
-
 def sine_worst(v_kmh: float, method: str, substeps: int) -> float:
     """Worst steady-state error over 0.5 to 30 m wavelengths and the states,
     relative to each state's amplitude."""
@@ -151,18 +141,6 @@ def solvers() -> str:
 
 
 # -------------------------------------------------------------------- IRI
-V_IRI = 80 / 3.6
-
-
-def golden_car():
-    """Sayers' golden car per unit sprung mass, typed from ASTM E1926: slope
-    in, suspension rate over speed out."""
-    k1, k2, c, mu = 653.0, 63.3, 6.0, 0.15
-    a = np.array([[0, 1, 0, 0], [-k2, -c, k2, c], [0, 0, 0, 1], [k2 / mu, c / mu, -(k1 + k2) / mu, -c / mu]])
-    b = np.array([[0], [0], [0], [k1 / mu]])
-    return signal.StateSpace(a, b, np.array([[1.0, 0, -1.0, 0]]), np.zeros((1, 1)))
-
-
 def iri_sines() -> tuple[float, int]:
     """Worst relative error of the steady-state IRI of sines against the
     golden car's frequency response (with the moving average's sinc)."""
@@ -177,7 +155,7 @@ def iri_sines() -> tuple[float, int]:
             base = max(1, round(0.25 / dx)) * dx
             with warnings.catch_warnings():  # scipy's ss -> tf conversion of the golden car
                 warnings.simplefilter("ignore", signal.BadCoefficients)
-                _, h = signal.freqresp(golden_car(), [2 * np.pi * V_IRI / lam])
+                _, h = signal.freqresp(golden_car_ss(), [2 * np.pi * V_IRI / lam])
             want = 1000 * 2 / np.pi * abs(h[0]) * 2 * np.pi * 0.004 / lam * abs(np.sinc(base / lam))
             worst = max(worst, float(np.max(np.abs(r.segment_iri[2:5] / want - 1))))
             n += 1
@@ -186,24 +164,9 @@ def iri_sines() -> tuple[float, int]:
 
 def iri_zoh() -> float:
     """IRI of a class D road against the same procedure written out with
-    scipy's zero-order-hold discretisation of the golden car: the 250 mm
-    moving-average slope, both masses started at the mean slope of the first
-    11 m, the state advanced by each slope, the suspension rate rectified."""
-    dx = 0.05
-    road = rpms.Road.iso8608("D", length=300.0, dx=dx, seed=8)
-    z = road.elevation
-    base = round(0.25 / dx)
-    slope = (z[base:] - z[:-base]) / (base * dx)
-    k11 = round(11 / dx)
-    s0 = (z[k11] - z[0]) / (k11 * dx)
-    ss = golden_car()
-    phi, gamma, *_ = signal.cont2discrete((ss.A, ss.B, ss.C, ss.D), dx / V_IRI, method="zoh")
-    x = np.array([s0, 0.0, s0, 0.0])
-    rectified = np.empty(slope.size)
-    for k, u in enumerate(slope):
-        x = phi @ x + gamma[:, 0] * u
-        rectified[k] = abs(x[0] - x[2])
-    return abs(rpms.iri(road).iri / (1000 * rectified.mean()) - 1)
+    scipy's zero-order-hold discretisation of the golden car."""
+    road = rpms.Road.iso8608("D", length=300.0, dx=0.05, seed=8)
+    return abs(rpms.iri(road).iri / zoh_iri(road.elevation, 0.05) - 1)
 
 
 def iri() -> str:

@@ -56,14 +56,13 @@ def test_flat_profile_has_zero_iri_and_iri_is_linear_in_amplitude():
     assert one > 0.5 and three == pytest.approx(3 * one, rel=1e-12)
 
 
-def test_core_loop_equals_a_scipy_simulation_of_the_golden_car():
-    # The same procedure written out with scipy's zero-order-hold
-    # discretisation: moving-average slope, initial slope over 11 m, state
-    # advanced by each slope, then the suspension rate rectified.
-    dx = 0.05
-    road = rpms.Road.iso8608("D", length=300.0, dx=dx, seed=8)
-    z = road.elevation
-    base = round(0.25 / dx)
+def zoh_iri(z: np.ndarray, dx: float) -> float:
+    """IRI (m/km) of elevations ``z`` (m) every ``dx`` m by the procedure
+    written out with scipy's zero-order-hold discretisation of the golden
+    car: 250 mm moving-average slope, both masses started at the mean slope
+    of the first 11 m, the state advanced by each slope, the suspension rate
+    rectified."""
+    base = max(1, round(0.25 / dx))
     slope = (z[base:] - z[:-base]) / (base * dx)
     k11 = round(11 / dx)
     s0 = (z[k11] - z[0]) / (k11 * dx)
@@ -74,7 +73,12 @@ def test_core_loop_equals_a_scipy_simulation_of_the_golden_car():
     for k, u in enumerate(slope):
         x = phi @ x + gamma[:, 0] * u
         rectified[k] = abs(x[0] - x[2])
-    assert rpms.iri(road).iri == pytest.approx(1000 * rectified.mean(), rel=1e-9)
+    return 1000 * rectified.mean()
+
+
+def test_core_loop_equals_a_scipy_simulation_of_the_golden_car():
+    road = rpms.Road.iso8608("D", length=300.0, dx=0.05, seed=8)
+    assert rpms.iri(road).iri == pytest.approx(zoh_iri(road.elevation, 0.05), rel=1e-9)
 
 
 def test_segments_and_mri():

@@ -61,9 +61,7 @@ def certification_correlation(measured, reference, dx: float, *, max_lag_m: floa
     Raises ValueError naming the bad argument (NaN, too short, unequal
     lengths, a constant profile, ``dx <= 0``, a negative ``max_lag_m`` or one
     that leaves less than half of the record overlapping)."""
-    m, r = _elevation("measured", measured), _elevation("reference", reference)
-    lag = _validation.non_negative("max_lag_m", max_lag_m)
-    return 100.0 * float(_core.certification_correlation(m, r, _validation.positive("dx", dx), lag))
+    return _standard_metrics(measured, reference, dx, max_lag_m)[0]
 
 
 def standard_metrics(measured, reference, dx: float, *, max_lag_m: float = DEFAULT_MAX_LAG_M) -> tuple[float, float]:
@@ -72,10 +70,16 @@ def standard_metrics(measured, reference, dx: float, *, max_lag_m: float = DEFAU
     11.25 m), each profile through the golden car once: the bits of
     :func:`certification_correlation` and :func:`iri_error_pct`, for half
     the work. Raises ValueError as they do."""
+    certification_pct, im, ir = _standard_metrics(measured, reference, dx, max_lag_m)
+    return certification_pct, _iri_error_pct(im, ir)
+
+
+def _standard_metrics(measured, reference, dx: float, max_lag_m: float) -> tuple[float, float, float]:
+    """The core's one pass: certification (%) and the two IRIs (m/km)."""
     m, r = _elevation("measured", measured), _elevation("reference", reference)
     lag = _validation.non_negative("max_lag_m", max_lag_m)
     certification, im, ir = _core.standard_metrics(m, r, _validation.positive("dx", dx), lag)
-    return 100.0 * float(certification), _iri_error_pct(im, ir)
+    return 100.0 * float(certification), im, ir
 
 
 def _iri_error_pct(im: float, ir: float) -> float:
