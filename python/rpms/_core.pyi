@@ -32,7 +32,6 @@ __all__ = [
     "body_force_response",
     "calibrate",
     "calibration_defaults",
-    "certification_correlation",
     "chain_finish",
     "chain_measure",
     "chain_measure_valid",
@@ -228,7 +227,6 @@ def iri(elevation: _F64, dx: float, segment: int | None = None) -> tuple[float, 
 
 # ------------------------------------------------- standard metrics
 def iri_filter(elevation: _F64, dx: float) -> _F64: ...
-def certification_correlation(measured: _F64, reference: _F64, dx: float, max_lag_m: float = ...) -> float: ...
 def standard_metrics(measured: _F64, reference: _F64, dx: float, max_lag_m: float = ...) -> tuple[float, float, float]: ...
 
 # ---------------------------------------------------------- batches

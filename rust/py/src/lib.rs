@@ -20,7 +20,7 @@ mod vehicle;
 
 use chain::{chain_finish, chain_measure, chain_measure_valid, measure_runs, PyChain};
 use engine::PyBatch;
-use metrics::{certification_correlation, compare, iri, iri_filter, metric_terms, standard_metrics};
+use metrics::{compare, iri, iri_filter, metric_terms, standard_metrics};
 use protocols::{calibrate, calibration_defaults, validate_calibration, PyCertification};
 use sensors::{read_sensors, sensor_terms, sensor_truth_of, PySensorSpec};
 use testing::{_panic_for_test, core_modes, detrend, double_integrate, simulate_states, sos_filter, step_map};
@@ -60,7 +60,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     add_functions!(
         m, linear_system, second_order, max_stable_step, layout, simulate, simulate_time_stepped, body_force_response,
         sensor_terms, sensor_truth_of, read_sensors, measure_runs, chain_measure, chain_measure_valid, chain_finish,
-        metric_terms, compare, iri, iri_filter, certification_correlation, standard_metrics, calibrate, calibration_defaults,
+        metric_terms, compare, iri, iri_filter, standard_metrics, calibrate, calibration_defaults,
         validate_calibration,
     );
     let testing = PyModule::new(m.py(), "_testing")?;

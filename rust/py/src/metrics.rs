@@ -73,25 +73,10 @@ pub(crate) fn iri_filter<'py>(py: Python<'py>, elevation: PyReadonlyArray1<'py, 
     Ok(arr1(py, detached(py, move || rpms_core::metrics::iri::iri_filter(&y, dx))?))
 }
 
-/// Certification cross-correlation (fraction) of two profiles (m, one grid
-/// of `dx` m, equal lengths), lag search `max_lag_m` m.
-#[pyfunction]
-#[pyo3(signature = (measured, reference, dx, max_lag_m = DEFAULT_MAX_LAG_M))]
-pub(crate) fn certification_correlation(
-    py: Python<'_>,
-    measured: PyReadonlyArray1<'_, f64>,
-    reference: PyReadonlyArray1<'_, f64>,
-    dx: f64,
-    max_lag_m: f64,
-) -> PyResult<f64> {
-    let (m, r) = (vec1(&measured), vec1(&reference));
-    detached(py, move || rpms_core::metrics::standards::certification_correlation(&m, &r, dx, max_lag_m))
-}
-
 /// The standard metrics of `measured` against `reference` (m, one grid of
-/// `dx` m, equal lengths), each profile through the golden car once:
-/// `(certification correlation as a fraction, IRI measured, IRI reference)`,
-/// IRIs in m/km.
+/// `dx` m, equal lengths, lag search `max_lag_m` m), each profile through
+/// the golden car once: `(certification cross-correlation as a fraction,
+/// IRI measured, IRI reference)`, IRIs in m/km.
 #[pyfunction]
 #[pyo3(signature = (measured, reference, dx, max_lag_m = DEFAULT_MAX_LAG_M))]
 pub(crate) fn standard_metrics(
