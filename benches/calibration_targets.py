@@ -61,7 +61,7 @@ def iri_errors_pct(calibration, road_class: str, speed_kmh: float, runs: int, le
     for run in range(runs):
         corr = None if calibration is None else dataclasses.asdict(calibrate(sensors, calibration, 0, run).corrections)
         raw, _ = _core.read_sensors(truth.arrays(), spec, 0, run, alg.dx, corrections=corr)
-        _, z = _core.chain_measure(alg._chain, raw["acceleration"], raw["laser"], raw["time"], raw["distance"])
+        _, z, _ = _core.chain_measure(alg._chain, raw["acceleration"], raw["laser"], raw["time"], raw["distance"])
         out.append(100 * (_core.iri(np.ascontiguousarray(z), alg.dx, None)[0] - iri_ref) / iri_ref)
     return np.array(out)
 

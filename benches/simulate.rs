@@ -8,7 +8,7 @@ use std::hint::black_box;
 use rpms_core::sensors::reading::read;
 use rpms_core::streams::run_rng;
 use rpms_core::{
-    sensor_truth, Acquisition, Intervals, Batch, Case, Chain, Draw, HalfCar, Method, Mount, Response, SensorSpec, Simulator, Sos, GRAVITY,
+    sensor_truth_with, Acquisition, Intervals, Batch, Case, Chain, Draw, HalfCar, Method, Mount, Response, SensorSpec, Simulator, Sos, GRAVITY,
 };
 
 const STEPS: usize = 2500;
@@ -57,7 +57,7 @@ fn paper_case() -> (Case, SensorSpec, Chain) {
     let distance: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
     let under: Vec<f64> = inputs.iter().map(|y| y[0]).collect();
     let mount = Mount { offset: car.a, lateral: 0.0, standoff: 0.3, gravity: GRAVITY };
-    let truth = sensor_truth(&car, &response, &under, mount, &time, &distance).unwrap();
+    let truth = sensor_truth_with(&car, &response, &under, mount, &time, &distance, None).unwrap();
     let fs = 2.0 * GRAVITY;
     let spec = [
         ("acc_scale_error", Draw::Uniform { low: -0.02, high: 0.02 }),

@@ -102,10 +102,26 @@ def test_interrupted_paper_study_keeps_finished_speeds(tmp_path, monkeypatch, ca
     assert "Interrupted" in (out / "report.md").read_text()
 
 
-def test_checks_command(capsys):
+def test_checks_command_prints_one_line_per_test_with_its_verdict(capsys):
+    import rpms
+    from rpms.protocols.calibration import BounceCheck, block_test, bounce_test
+
     assert main(["checks", "--sensors", "perfect"]) == 0
-    out = capsys.readouterr().out
-    assert "bounce test" in out and "-> pass" in out and "block_mm" in out
+    lines = capsys.readouterr().out.splitlines()
+    assert len(lines) == 2
+    assert lines[0].startswith("bounce test (perfect sensors, 10 mm at 1.5 Hz, 80 km/h)") and lines[0].endswith("PASS")
+    assert f"IRI {bounce_test().iri_m_per_km:.4f} m/km" in lines[0]
+    assert lines[1].startswith("block test (perfect sensors, 4 blocks") and lines[1].endswith("PASS")
+    # The options are the bounce check's fields, in its units; the draw is the run's.
+    args = ["checks", "--sensors", "limits", "--amplitude", "20", "--frequency", "2", "--speed", "50",
+            "--limit", "0.5", "--seed", "3", "--run", "1"]
+    assert main(args) == 0
+    bounce, block = capsys.readouterr().out.splitlines()
+    b = bounce_test(rpms.Sensors.paper_limits(), BounceCheck(amplitude_m=0.02, frequency_hz=2.0, speed_kmh=50.0,
+                                                             limit_m_per_km=0.5), seed=3, run=1)
+    assert f"IRI {b.iri_m_per_km:.4f} m/km (limit 0.5000)" in bounce
+    worst = block_test(rpms.Sensors.paper_limits(), seed=3, run=1).error_mm.abs().max()
+    assert f"largest error {worst:.4f} mm" in block and block.endswith("FAIL")  # a 3 % laser, uncalibrated
 
 
 @pytest.mark.parametrize("option", ["--run", "--seed"])

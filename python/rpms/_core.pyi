@@ -29,12 +29,11 @@ __all__ = [
     "SensorSpec",
     "__version__",
     "_testing",
-    "body_force_response",
     "calibrate",
+    "calibration_check",
     "calibration_defaults",
     "chain_finish",
     "chain_measure",
-    "chain_measure_valid",
     "compare",
     "iri",
     "iri_filter",
@@ -150,7 +149,6 @@ def simulate_time_stepped(
     cg_height: float = 0.0,
     substeps: int = 1,
 ) -> dict[str, _F64]: ...
-def body_force_response(vehicle: _Model, force: _F64, dt: float, offset: float) -> dict[str, _F64]: ...
 
 # -------------------------------------------------------------- sensors
 _Draw = tuple[str, float] | tuple[str, float, float] | tuple[str, float, float, float, float]
@@ -194,6 +192,9 @@ def validate_calibration(calibration: dict[str, Any]) -> None: ...
 def calibrate(
     spec: SensorSpec, calibration: dict[str, Any], seed: int = 0, run: int = 0
 ) -> tuple[dict[str, Any], dict[str, float], list[float]]: ...
+def calibration_check(
+    spec: SensorSpec, section: str, check: dict[str, Any], seed: int = 0, run: int = 0
+) -> tuple[dict[str, Any], list[float]]: ...
 
 # ------------------------------------------------- measuring and metrics
 @final
@@ -214,10 +215,14 @@ class Chain:
     ) -> Chain: ...
 
 def measure_runs(truth: _Truth, spec: SensorSpec, chain: Chain, seed: int, runs: list[int]) -> dict[str, Any]: ...
-def chain_measure(chain: Chain, acceleration: _F64, laser: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
-def chain_measure_valid(
-    chain: Chain, acceleration: _F64, laser: _F64, valid: npt.NDArray[np.bool_], time: _F64, distance: _F64
-) -> tuple[_F64, _F64, npt.NDArray[np.bool_]]: ...
+def chain_measure(
+    chain: Chain,
+    acceleration: _F64,
+    laser: _F64,
+    time: _F64,
+    distance: _F64,
+    valid: npt.NDArray[np.bool_] | None = None,
+) -> tuple[_F64, _F64, npt.NDArray[np.bool_] | None]: ...
 def chain_finish(chain: Chain, raw: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
 def metric_terms() -> list[dict[str, Any]]: ...
 def compare(measured: _F64, reference: _F64) -> dict[str, float]: ...

@@ -275,17 +275,29 @@ SENSOR_PRESETS = {"perfect": "perfect", "paper": "paper", "limits": "paper_limit
 
 
 def cmd_checks(args) -> int:
-    from rpms.protocols.calibration import block_test, bounce_test
+    import dataclasses
+
+    from rpms.protocols.calibration import BlockCheck, BounceCheck, block_test, bounce_test
     from rpms.sensors.models import Sensors
 
     sensors = getattr(Sensors, SENSOR_PRESETS[args.sensors])()
-    b = bounce_test(_vehicle(args.vehicle), sensors, force_n=args.force, speed_kmh=args.speed,
-                    seed=args.seed, run=args.run)
-    print(f"bounce test ({args.sensors} sensors, {args.force:g} N at 1 Hz, encoder at {args.speed:g} km/h): "
-          f"body moved {b.body_motion_mm:.1f} mm peak to peak; profile max |z| {b.max_abs_mm:.4f} mm, "
-          f"rms {b.rms_mm:.4f} mm -> {'pass' if b.passed(args.tolerance) else 'FAIL'} at {args.tolerance:g} mm")
-    print("block test (laser raised by blocks):")
-    print(block_test(sensors, seed=args.seed, run=args.run).to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    changes = {"amplitude_m": None if args.amplitude is None else args.amplitude / 1e3,
+               "frequency_hz": args.frequency, "speed_kmh": args.speed, "limit_m_per_km": args.limit}
+    check = dataclasses.replace(BounceCheck(), **{k: v for k, v in changes.items() if v is not None})
+    b = bounce_test(sensors, check, seed=args.seed, run=args.run)
+    verdict = "PASS" if b.passed() else "FAIL"
+    print(f"bounce test ({args.sensors} sensors, {1e3 * check.amplitude_m:g} mm at {check.frequency_hz:g} Hz, "
+          f"{check.speed_kmh:g} km/h): body moved {b.body_motion_mm:.1f} mm peak to peak; profile max |z| "
+          f"{b.max_abs_mm:.4f} mm, rms {b.rms_mm:.4f} mm; IRI {b.iri_m_per_km:.4f} m/km "
+          f"(limit {b.limit_m_per_km:.4f}) -> {verdict}")
+    blocks = BlockCheck()
+    t = block_test(sensors, blocks, seed=args.seed, run=args.run)
+    worst = float(t.error_mm.abs().max())
+    verdict = "PASS" if worst <= args.block_tolerance else "FAIL"
+    print(f"block test ({args.sensors} sensors, {len(t)} blocks of {t.block_mm.min():g} to {t.block_mm.max():g} mm, "
+          f"{blocks.readings} readings each): largest error {worst:.4f} mm, reading sd "
+          f"{float(t.reading_sd_mm.mean()):.4f} mm, laser scale error {float(t.laser_scale_error.iloc[0]):+.5f} "
+          f"(limit {args.block_tolerance:g} mm) -> {verdict}")
     return 0
 
 
@@ -421,7 +433,8 @@ EXAMPLES = {
               "rpms study examples/study_paper.toml --out out/s --threads 2   # run again to resume"],
     "certify": ["rpms certify examples/certify.toml --out out/certify",
                 "rpms certify examples/certify.toml --out out/certify-quick --devices 50 --threads 2"],
-    "checks": ["rpms checks --sensors limits --vehicle half --force 300 --speed 10"],
+    "checks": ["rpms checks --sensors limits",
+               "rpms checks --sensors paper --amplitude 20 --frequency 2 --speed 50 --seed 3 --run 1"],
     "measure": ["rpms measure examples/logs/example_run.csv --out out/log",
                 "rpms measure run.csv --out out/run --acc-unit g --time-unit ms --laser-max-slope 2"],
     "iri": ["rpms iri out/log/profile.erd --segment 100"],
@@ -531,16 +544,31 @@ def build_parser() -> argparse.ArgumentParser:
     _engine_options(ce)
     ce.set_defaults(func=cmd_certify)
 
-    c = _command(sub, "checks", "bounce and block tests of a sensor set")
+    c = _command(sub, "checks", "bounce and block tests of one simulated device, pass or fail",
+                 description="The bounce test (the body bounced on the spot while the device records at a "
+                             "simulated speed; the measured profile's IRI must stay at most the limit) and the "
+                             "block test (the laser read on a base plate and on 0.25 to 2 in blocks) of one "
+                             "device, drawn as run RUN of a study seeded SEED, each with the noise calibration "
+                             "gives it. One line per test.")
+    from rpms.protocols.calibration import BounceCheck
+
+    bounce = BounceCheck()
     c.add_argument("--sensors", choices=sorted(SENSOR_PRESETS), default="paper",
                    help="sensor set: perfect (no errors), paper (Table 2, drawn) or limits "
                         "(Table 2 at its limits) (default paper)")
-    c.add_argument("--vehicle", choices=sorted(MODELS), default="half", help=vehicle_help)
-    c.add_argument("--force", type=float, default=300.0, help="bounce force amplitude, N (default 300)")
-    c.add_argument("--speed", type=float, default=10.0, help="encoder speed, km/h (default 10)")
-    c.add_argument("--tolerance", type=float, default=0.1, help="bounce pass limit, mm (default 0.1)")
-    c.add_argument("--seed", type=int, default=0, help="seed of the sensor draw (default 0)")
-    c.add_argument("--run", type=int, default=0, help="run index of the sensor draw, 0 or more (default 0)")
+    c.add_argument("--amplitude", type=float, metavar="MM",
+                   help=f"bounce amplitude, mm (default {1e3 * bounce.amplitude_m:g})")
+    c.add_argument("--frequency", type=float, metavar="HZ",
+                   help=f"bounce frequency, Hz (default {bounce.frequency_hz:g})")
+    c.add_argument("--speed", type=float, metavar="KMH",
+                   help=f"simulated speed of the record, km/h (default {bounce.speed_kmh:g})")
+    c.add_argument("--limit", type=float, metavar="M_PER_KM",
+                   help=f"bounce pass limit on the IRI, m/km (default {bounce.limit_m_per_km:.3f}, 8 in/mi)")
+    c.add_argument("--block-tolerance", dest="block_tolerance", type=float, default=0.25, metavar="MM",
+                   help="block test pass limit on the largest block error, mm (default 0.25, i.e. 0.01 in; "
+                        "not verified against R 57)")
+    c.add_argument("--seed", type=int, default=0, help="seed of the device's draw and noise (default 0)")
+    c.add_argument("--run", type=int, default=0, help="run index of the device's draw and noise, 0 or more (default 0)")
     c.set_defaults(func=cmd_checks)
 
     me = _command(sub, "measure", "a logged run (CSV) to a profile: ERD, CSV, CRG, IRI, ISO 8608 class, plots",

@@ -269,7 +269,7 @@ def _iri_errors(sensors, calibration, road_class, speed, runs, length=200.0):
         c = None if calibration is None else dataclasses.asdict(calibrate(sensors, calibration, 0, run).corrections)
         raw, _ = _core.read_sensors(truth.arrays(), sensors._spec(), 0, run, alg.dx, corrections=c)
         assert raw["acc_saturated"] == 0
-        _, z = _core.chain_measure(alg._chain, raw["acceleration"], raw["laser"], raw["time"], raw["distance"])
+        _, z, _ = _core.chain_measure(alg._chain, raw["acceleration"], raw["laser"], raw["time"], raw["distance"])
         errors.append(100 * (rpms.iri(z, dx=alg.dx).iri - iri_ref) / iri_ref)
     return np.abs(errors)
 
@@ -306,53 +306,117 @@ def test_a_calibrated_study_meets_the_iri_target_in_the_batch_engine():
             assert share[(road_class, speed)] >= 0.95, (road_class, speed, share[(road_class, speed)])
 
 
-# ------------------------------------------- the bounce and block tests as diagnostics
-def test_bounce_test_stays_flat_with_perfect_sensors():
-    b = bounce_test(sensors=Sensors.perfect())
-    assert b.body_motion_mm > 30.0  # the body really moves
-    assert b.passed(0.1), b.max_abs_mm
-    q = bounce_test(rpms.QuarterCar.paper_front(), sensors=Sensors.perfect())
-    assert q.max_abs_mm < 0.01  # no pitch, no gravity projection
-    # Opposite scale errors do not cancel and show up in the test.
-    bad = bounce_test(sensors=Sensors(accelerometer=Accelerometer(scale_error=0.02),
-                                      laser=LaserSensor(scale_error=-0.03)))
-    assert bad.max_abs_mm > 10 * b.max_abs_mm
+# ------------------------------------------- the bounce and block tests alone
+@pytest.mark.parametrize("seed, run", [(0, 0), (3, 7), (42, 1)])
+def test_the_standalone_tests_are_calibrations_checks_bit_for_bit(seed, run):
+    """Drawn for the same (seed, run), the standalone tests use the noise
+    streams calibration gives its checks."""
+    sensors = Sensors.paper()
+    check = BounceCheck(amplitude_m=0.02)
+    b = bounce_test(sensors, check, seed=seed, run=run)
+    r = calibrate(sensors, Calibration(bounce=check), seed, run)
+    assert b.iri_m_per_km == r.bounce_iri_m_per_km and b.passed() == r.bounce_passed
+    assert b.draws == r.drawn
+    # The block check's fitted scale from the block test's means: the mean
+    # readings it fits come from the same draws (the fit's arithmetic differs,
+    # so to rounding).
+    blocks = BlockCheck(readings=50)
+    table = block_test(sensors, blocks, seed=seed, run=run)
+    est = calibrate(sensors, Calibration(laser=blocks), seed, run)
+    slope = np.polyfit(np.r_[0.0, table.block_mm], np.r_[0.0, table.measured_mm], 1)[0]  # the plate at 0
+    assert slope - 1 == pytest.approx(est.laser_scale, abs=1e-12)
+    assert table.laser_scale_error.iloc[0] == r.drawn["laser_scale_error"]
 
 
-def test_block_test_reads_the_block_heights():
-    perfect = block_test(Sensors.perfect())
-    np.testing.assert_allclose(perfect["error_mm"], 0.0, atol=1e-9)
-    scaled = block_test(Sensors(laser=LaserSensor(scale_error=0.03, noise_sd=2e-4)), samples=2000)
-    np.testing.assert_allclose(scaled["measured_mm"], 1.03 * scaled["block_mm"], atol=4 * 0.2 / np.sqrt(2000) * 1.5)
-    assert scaled["reading_sd_mm"].to_numpy() == pytest.approx(0.2, rel=0.1)
+def test_bounce_test_of_a_perfect_device_reads_flat_and_passes():
+    b = bounce_test()
+    check = BounceCheck()
+    assert b.body_motion_mm == pytest.approx(2e3 * check.amplitude_m, rel=1e-6)  # the body really moves
+    assert b.iri_m_per_km < 0.01 * check.limit_m_per_km and b.passed() and b.passed(0.01)
+    assert b.limit_m_per_km == check.limit_m_per_km == pytest.approx(8 * 0.0254 / 1.609344)
+    assert b.iri_m_per_km == rpms.iri(b.profile).iri  # the IRI of the measured profile
+    np.testing.assert_allclose(np.diff(b.profile.distance), check.dx_m, rtol=1e-9)
 
 
-def test_bounce_and_block_tests_refuse_negative_runs_naming_them():
+def _golden_car_iri(amplitude_m: float, wavelength_m: float) -> float:
+    """IRI (m/km) of a sinusoid in steady state: the golden car's
+    suspension rate ``|H(w)| A w`` averaged over a period (``2/pi`` of its
+    peak) over the IRI's 80 km/h (Sayers, 1995, the IRI's reference
+    quarter car)."""
+    ks, kt, cs, mu, speed = _core.GOLDEN_CAR_K2, _core.GOLDEN_CAR_K1, _core.GOLDEN_CAR_C, _core.GOLDEN_CAR_MU, \
+        _core.GOLDEN_CAR_SPEED
+    w = 2 * np.pi * speed / wavelength_m
+    s = 1j * w
+    zs, zu = np.linalg.solve(np.array([[s**2 + cs * s + ks, -(cs * s + ks)],
+                                       [-(cs * s + ks), mu * s**2 + cs * s + ks + kt]]), [0, kt])
+    return 1e3 * (2 / np.pi) * abs(zs - zu) * amplitude_m * w / speed
+
+
+@pytest.mark.parametrize("acc, laser", [(0.05, 0.0), (0.0, 0.05), (0.025, -0.025)])
+def test_a_5_percent_scale_mismatch_fails_with_the_sinusoid_the_check_predicts(acc, laser):
+    """A mismatch ``e_acc - e_laser`` leaves a sinusoid of amplitude
+    ``|e_acc - e_laser| a`` and wavelength ``v / f``; its IRI fails the limit."""
+    check = BounceCheck()
+    b = bounce_test(_with_scales(laser, acc), check)
+    amplitude = abs(acc - laser) * check.amplitude_m
+    wavelength = check.speed_kmh / 3.6 / check.frequency_hz
+    x = np.arange(int(check.length_m / check.dx_m) + 1) * check.dx_m
+    assert b.iri_m_per_km == pytest.approx(rpms.iri(amplitude * np.cos(2 * np.pi * x / wavelength),
+                                                    dx=check.dx_m).iri, rel=0.01)
+    # Within the transient the 161 m record leaves of the steady state.
+    assert b.iri_m_per_km == pytest.approx(_golden_car_iri(amplitude, wavelength), rel=0.05)
+    assert b.max_abs_mm == pytest.approx(1e3 * amplitude, rel=0.1)
+    assert not b.passed() and b.iri_m_per_km > b.limit_m_per_km
+
+
+def test_block_test_reads_each_block_through_the_lasers_scale():
+    """A laser of scale error e reads a block of height h as (1 + e) h,
+    within the mean readings' noise (blocks exact here)."""
+    e, sd, n = 0.03, 2e-4, 2000
+    check = BlockCheck(tolerance_m=0.0, readings=n)
+    table = block_test(Sensors(laser=LaserSensor(scale_error=e, noise_sd=sd)), check, seed=5)
+    heights = np.array(check.heights_m[1:])
+    np.testing.assert_allclose(table.block_mm, heights * 1e3, rtol=1e-12)
+    # The difference of two means: sd sqrt(2/n) of a reading's, 4 of it.
+    np.testing.assert_allclose(table.measured_mm, (1 + e) * table.block_mm, rtol=0, atol=4e3 * sd * np.sqrt(2 / n))
+    assert table.reading_sd_mm.to_numpy() == pytest.approx(sd * 1e3, rel=0.1)
+    assert (table.laser_scale_error == e).all()
+    perfect = block_test(check=check)
+    np.testing.assert_allclose(perfect.error_mm, 0.0, atol=1e-9)
+    # With the blocks' tolerance, the error stays within it (two blocks' worth).
+    loose = block_test(check=BlockCheck())
+    assert (loose.error_mm.abs() <= 2e3 * BlockCheck().tolerance_m + 1e-9).all()
+    few = block_test(Sensors(laser=LaserSensor(noise_sd=1e-3)), BlockCheck(heights_m=(0.0, 0.01), readings=4))
+    assert list(few.block_mm) == [10.0] and few.reading_sd_mm.iloc[0] > 0
+
+
+def test_bounce_and_block_tests_refuse_bad_input_naming_it():
     with pytest.raises(ValueError, match="^run: expected a non-negative integer"):
         rpms.bounce_test(run=-1)
     with pytest.raises(ValueError, match="^seed: expected a non-negative integer"):
         rpms.block_test(seed=-3)
-
-def test_bounce_test_judges_the_iri_by_the_bounce_checks_limit():
-    b = bounce_test(sensors=Sensors.perfect())
-    assert b.limit_m_per_km == BounceCheck().limit_m_per_km == pytest.approx(8 * 0.0254 / 1.609344)
-    assert b.iri_m_per_km == rpms.iri(b.profile).iri  # the IRI of the measured profile
-    assert b.passed() == (b.iri_m_per_km <= b.limit_m_per_km)
-    bad = bounce_test(sensors=Sensors(accelerometer=Accelerometer(scale_error=0.02),
-                                      laser=LaserSensor(scale_error=-0.03)))
-    assert bad.iri_m_per_km > b.iri_m_per_km and not bad.passed()
-    short = bounce_test(sensors=Sensors.perfect(), algorithm=MeasuringAlgorithm(cutoff_wavelength=2.0), length=5.0)
-    assert short.iri_m_per_km is None and short.passed(0.1)
-    with pytest.raises(ValueError, match="^tolerance_mm:"):
-        short.passed()
-
-
-def test_block_test_takes_its_blocks_and_readings_from_the_block_check():
-    table = block_test(Sensors.perfect())
-    np.testing.assert_allclose(table["block_mm"], [6.35, 12.7, 25.4, 50.8], rtol=1e-12)
-    np.testing.assert_allclose(table["block_mm"], np.array(BlockCheck().heights_m[1:]) * 1e3, rtol=0, atol=0)
-    few = block_test(Sensors(laser=LaserSensor(noise_sd=1e-3)), BlockCheck(heights_m=(0.0, 0.01), readings=4))
-    assert list(few["block_mm"]) == [10.0]
     with pytest.raises(TypeError, match="^check:"):
         block_test(Sensors.perfect(), check=BounceCheck())
+    with pytest.raises(TypeError, match="^check:"):
+        bounce_test(Sensors.perfect(), check=BlockCheck())
+    with pytest.raises(TypeError, match="^sensors:"):
+        bounce_test("paper")
+    with pytest.raises(ValueError, match="^bounce.speed_kmh:"):
+        bounce_test(check=BounceCheck(speed_kmh=-1.0))
+    with pytest.raises(ValueError, match="^laser.heights_m:"):
+        block_test(check=BlockCheck(heights_m=(0.0, 0.0)))
+    with pytest.raises(ValueError, match="^tolerance_mm:"):
+        bounce_test().passed(-1.0)
+    # The bindings take the check as the [calibration] section's dict.
+    spec = Sensors.perfect()._spec()
+    with pytest.raises(TypeError, match="^check:"):
+        _core.calibration_check(spec, "bounce", [], 0, 0)
+    with pytest.raises(ValueError, match="^bounce.force_n: not a field"):
+        _core.calibration_check(spec, "bounce", {"force_n": 300.0}, 0, 0)
+    with pytest.raises(TypeError, match="^laser.readings:"):
+        _core.calibration_check(spec, "laser", {"readings": 2.5}, 0, 0)
+    with pytest.raises(ValueError, match="^bounce.dx_m:"):
+        _core.calibration_check(spec, "bounce", {"dx_m": 0.0}, 0, 0)
+    with pytest.raises(ValueError, match="^section:"):
+        _core.calibration_check(spec, "encoder", {}, 0, 0)
 

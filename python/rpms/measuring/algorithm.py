@@ -202,7 +202,7 @@ def measure(
     alg = algorithm or MeasuringAlgorithm()
     h = _arr("laser_height", laser_height)
     acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, pitch_rate)
-    d, z = _core.chain_measure(alg._chain, acc, h, t, s)
+    d, z, _ = _core.chain_measure(alg._chain, acc, h, t, s)
     return Profile(d, z, name=name)
 
 
@@ -233,7 +233,7 @@ def measure_valid(
             raise ValueError(f"laser_valid: expected {h.size} booleans, got {given.dtype} of shape {given.shape}")
         valid &= given
     acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, pitch_rate)
-    d, z, used = _core.chain_measure_valid(alg._chain, acc, h, valid, t, s)
+    d, z, used = _core.chain_measure(alg._chain, acc, h, t, s, valid)
     return Profile(d, z, name=name), used
 
 

@@ -321,15 +321,15 @@ def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
             raise ValueError("gyro: the pitch correction works on encoder-triggered sensors (no sample_rate_hz "
                              "and no datasheet terms)")
         iv = readings.intervals
-        d, z, valid = _core.chain_measure_valid(algorithm._chain, iv.acceleration, iv.laser, iv.valid, iv.time,
-                                                iv.distance)
+        d, z, valid = _core.chain_measure(algorithm._chain, iv.acceleration, iv.laser, iv.time, iv.distance,
+                                          iv.valid)
         measured = Profile(d, z, name=name, valid=valid)
     else:
         acc = readings.acceleration
         if sensors.gyro is not None:
             acc = pitch_corrected(acc, gyro_reading(sim, sensors.gyro, seed, run), readings.time, readings.distance)
-        measured = Profile(*_core.chain_measure(algorithm._chain, acc, readings.laser, readings.time,
-                                                readings.distance), name=name)
+        d, z, _ = _core.chain_measure(algorithm._chain, acc, readings.laser, readings.time, readings.distance)
+        measured = Profile(d, z, name=name)
     return Measurement(
         simulation=sim,
         sensors=sensors,

@@ -20,12 +20,12 @@ software applies to every reading.
   the IRI of the result (m/km) must stay at most ``limit_m_per_km``. It sets
   no correction: a residual scale mismatch of the two sensors shows here.
 
-The same two tests run as diagnostics of one simulated device, outside a
-calibration, with what they measured: :func:`bounce_test` (a vehicle
-model's body bounced by a force over a flat road; the measured profile, its
-IRI judged by the bounce limit, and its deviation from flat in mm) and
-:func:`block_test` (the laser read on the base and on each block; the
-height change read in mm).
+The bounce and block checks also run alone on one simulated device, with
+what they measured, from the noise streams calibration gives them:
+:func:`bounce_test` (the measured profile, its IRI judged by the bounce
+limit, and its deviation from flat in mm) and :func:`block_test` (the
+laser's mean reading on the plate and on each block; the height change
+read in mm).
 
 Corrections (``corrected = (reading - offset) * gain``, distance times
 ``distance_gain``) are applied after the sensor, after saturation and
@@ -34,7 +34,7 @@ standard uncertainties (GUM type B for the tolerances: ``a / sqrt(3)``).
 
 Defaults come from the Rust core (one home); the figures of R 57 itself
 were not verified (the commonly quoted ones are used, see
-``rust/core/src/calibration.rs`` and docs/model.md, "Calibration").
+``rust/core/src/protocols/calibration.rs`` and docs/model.md, "Calibration").
 """
 
 from __future__ import annotations
@@ -48,7 +48,6 @@ import numpy as np
 
 from rpms import _core
 from rpms import _validation
-from rpms.units import G, KMH_PER_MPS
 
 #: The core's defaults of every check: the one home of these numbers.
 _DEFAULTS: dict = _core.calibration_defaults()
@@ -252,182 +251,165 @@ def calibrate(sensors, calibration: Calibration, seed: int = 0, run: int = 0) ->
 
 
 # ------------------------------------------------ the tests as diagnostics
+def _device(sensors, seed, run):
+    from rpms.measuring.system import check_seed
+    from rpms.sensors.models import Sensors
+
+    check_seed(seed, run)
+    sensors = Sensors.perfect() if sensors is None else sensors
+    if not isinstance(sensors, Sensors):
+        raise TypeError(f"sensors: expected a Sensors or None, got {sensors!r}")
+    return sensors
+
+
+def _section(name: str, cls: type, check):
+    """The check (its default for None) and its ``[calibration]`` section,
+    validated as a calibration validates it (errors name the field)."""
+    check = cls() if check is None else check
+    if not isinstance(check, cls):
+        raise TypeError(f"check: expected a {cls.__name__} or None, got {check!r}")
+    return check, Calibration(**{name: check}).to_dict()[name]
+
+
 @dataclass(frozen=True, eq=False)
 class BounceResult:
     """What :func:`bounce_test` measured."""
 
-    profile: object  #: the measured profile (:class:`rpms.Profile`), m; it should be flat
+    profile: object  #: the measured profile, detrended (:class:`rpms.Profile`), m; it should be flat
     max_abs_mm: float  #: largest deviation from flat, mm
     rms_mm: float  #: RMS deviation from flat, mm
     body_motion_mm: float  #: peak-to-peak motion of the sensor point, mm
-    #: IRI of the measured profile, m/km (None for a record too short for the index)
-    iri_m_per_km: float | None
+    iri_m_per_km: float  #: IRI of the measured profile, m/km
     limit_m_per_km: float  #: the bounce test's pass limit on the IRI, m/km
-    draws: dict[str, float]
+    draws: dict[str, float]  #: the device's drawn terms
 
     def passed(self, tolerance_mm: float | None = None) -> bool:
-        """The bounce test's verdict: the IRI at most :attr:`limit_m_per_km`
-        (as :class:`BounceCheck` judges it) or, with ``tolerance_mm``, the
-        largest deviation from flat at most that many mm."""
+        """The bounce test's verdict.
+
+        Parameters
+        ----------
+        tolerance_mm : float, optional
+            Judge the flatness instead: pass when the largest deviation from
+            flat is at most this many mm.
+
+        Returns
+        -------
+        bool
+            By default the IRI at most :attr:`limit_m_per_km`, as
+            :class:`BounceCheck` judges it in a calibration.
+        """
         if tolerance_mm is not None:
             return self.max_abs_mm <= _validation.non_negative("tolerance_mm", tolerance_mm)
-        if self.iri_m_per_km is None:
-            raise ValueError("tolerance_mm: the record is too short for an IRI; judge it by its deviation in mm")
         return self.iri_m_per_km <= self.limit_m_per_km
 
 
-def bounce_test(
-    vehicle=None,
-    sensors=None,
-    algorithm=None,
-    *,
-    force_n: float = 300.0,
-    frequency_hz: float = 1.0,
-    cycles: int = 5,
-    speed_kmh: float = 10.0,
-    length: float = 25.0,
-    limit_m_per_km: float = BounceCheck.limit_m_per_km,
-    seed: int = 0,
-    run: int = 0,
-) -> BounceResult:
-    """The bounce test on a vehicle model: the body bounced while the car
-    stands, or rolls, on a flat road, and the profile it measures.
+def bounce_test(sensors=None, check: BounceCheck | None = None, *, seed: int = 0, run: int = 0) -> BounceResult:
+    """The bounce test of one simulated device, outside a calibration.
+
+    The body is bounced on the spot, ``z(t) = a (1 - cos 2 pi f t)``, while
+    the device records at a simulated speed; the raw profile (double
+    integral of the acceleration less g, less the laser), detrended by a
+    quadratic in time, should be flat. It is :class:`BounceCheck` as
+    :func:`calibrate` runs it, with the same noise: for the same ``seed`` and
+    ``run``, the IRI is ``calibrate(sensors, Calibration(bounce=check), seed,
+    run).bounce_iri_m_per_km`` bit for bit.
 
     Parameters
     ----------
-    vehicle : Vehicle, optional
-        Default :meth:`rpms.HalfCar.paper`.
     sensors : Sensors, optional
-        Default :meth:`rpms.Sensors.perfect`; drawn once (``seed``, ``run``).
-    algorithm : MeasuringAlgorithm, optional
-    force_n : float
-        Amplitude of the vertical force ``force_n sin(2 pi f t)`` at the
-        sensors, N, applied for ``cycles`` periods, after which the body rings out.
-    frequency_hz : float
-        ``f``, Hz.
-    cycles : int
-    speed_kmh : float
-        The encoder's speed, km/h (for a linear model on a flat road standing
-        and rolling are one motion).
-    length : float
-        Length of the measured profile, m.
-    limit_m_per_km : float
-        Pass limit on the profile's IRI, m/km; by default
-        :class:`BounceCheck`'s (8 in/mi).
+        The device's specification, drawn once as run ``run`` of a study
+        seeded ``seed`` draws it, read with identity corrections; default
+        :meth:`rpms.Sensors.perfect`.
+    check : BounceCheck, optional
+        Speed (km/h), amplitude ``a`` (m), frequency ``f`` (Hz), length and
+        sample interval (m) and the IRI limit (m/km); default
+        :class:`BounceCheck`'s (80 km/h, 10 mm at 1.5 Hz over 528 ft, 8
+        in/mi).
+    seed, run : int
+        The device's draw and the test's noise stream, non-negative.
 
     Returns
     -------
     BounceResult
-        The measured profile and its deviation from flat; whatever it shows
-        is error.
-
-    Even perfect sensors do not read exactly flat on a half car: the
-    accelerometer tilts with the body and reads ``(z'' + g) cos(theta)``,
-    and removing a constant ``g`` leaves ``g (1 - cos theta)``. With the
-    default 300 N (about 43 mm of peak-to-peak motion at the sensor) that
-    leaves 0.065 mm at 10 km/h; the error grows with the square of the
-    bounce and as the encoder speed falls (0.35 mm at 5 km/h). A quarter car
-    (no pitch) reads flat within 0.001 mm.
+        The measured profile (m) and its deviation from flat (mm), the
+        sensor point's peak-to-peak motion (mm), the IRI (m/km) and its
+        limit; whatever the profile shows is error. A perfect device reads
+        flat (IRI near 0); a scale mismatch of the two sensors leaves a
+        sinusoid of amplitude ``|e_acc - e_laser| a`` and wavelength ``v / f``.
 
     References
     ----------
     AASHTO R 57, Operating inertial profiling systems (the bounce test and
     its limit as commonly quoted; the standard's text was not verified).
     """
-    from rpms.measuring.algorithm import MeasuringAlgorithm, Profile
-    from rpms.measuring.system import Readings, check_seed, sensor_offset
-    from rpms.metrics.roughness import BASE_LENGTH, INIT_LENGTH, iri
+    from rpms.measuring.algorithm import Profile
     from rpms.sensors.models import Sensors
-    from rpms.vehicles.models import HalfCar
 
-    check_seed(seed, run)
-    vehicle = vehicle or HalfCar.paper()
-    sensors = sensors or Sensors.perfect()
-    algorithm = algorithm or MeasuringAlgorithm()
-    f0 = _validation.finite("force_n", force_n)
-    freq = _validation.positive("frequency_hz", frequency_hz)
-    v = _validation.positive("speed_kmh", speed_kmh) / KMH_PER_MPS
-    limit = _validation.non_negative("limit_m_per_km", limit_m_per_km)
-    n = int(np.floor(_validation.positive("length", length) / algorithm.dx + 1e-9)) + 1
-    dt = algorithm.dx / v
-    t = np.arange(n) * dt
-    force = np.where(t < cycles / freq, f0 * np.sin(2 * np.pi * freq * t), 0.0)
-    offset = sensor_offset(vehicle, sensors)
-    out = _core.body_force_response(vehicle._core_model, force, dt, offset)
-    flat = np.zeros(n)
-    f, h, _, _ = _core.sensor_truth_of(vehicle._core_model, out["states"], out["accelerations"], offset, flat,
-                                       sensors.laser.standoff, G)
-    raw, drawn = _core.read_sensors((f, h, t, t * v), sensors._spec(), seed, run)
-    r = Readings(**raw)
-    d, z = _core.chain_measure(algorithm._chain, r.acceleration, r.laser, r.time, r.distance)
-    body = h - sensors.laser.standoff
-    profile = Profile(d, z, name="bounce test")
+    sensors = _device(sensors, seed, run)
+    check, table = _section("bounce", BounceCheck, check)
+    record, drawn = _core.calibration_check(sensors._spec(), "bounce", table, int(seed), int(run))
+    z = record["elevation"]
     return BounceResult(
-        profile=profile,
+        profile=Profile(record["distance"], z, name="bounce test"),
         max_abs_mm=1e3 * float(np.max(np.abs(z))),
         rms_mm=1e3 * float(np.sqrt(np.mean(z**2))),
-        body_motion_mm=1e3 * float(body.max() - body.min()),
-        iri_m_per_km=iri(profile).iri if profile.length > INIT_LENGTH + BASE_LENGTH else None,
-        limit_m_per_km=limit,
+        body_motion_mm=1e3 * record["body_motion_m"],
+        iri_m_per_km=record["iri_m_per_km"],
+        limit_m_per_km=check.limit_m_per_km,
         draws=dict(zip(Sensors.drawn_terms(), drawn)),
     )
 
 
-def block_test(sensors=None, check: BlockCheck | None = None, *, heights_m=None, samples: int | None = None,
-               seed: int = 0, run: int = 0):
-    """The block test on a bench: the laser read on its base and raised by
-    each block, one unit drawn once (``seed``, ``run``) for the whole test.
+def block_test(sensors=None, check: BlockCheck | None = None, *, seed: int = 0, run: int = 0):
+    """The block test of one simulated device's laser, outside a
+    calibration: the laser over the base plate and over each block, its
+    readings as :class:`BlockCheck` takes them in :func:`calibrate` (the
+    same draws for the same ``seed`` and ``run``).
 
     Parameters
     ----------
     sensors : Sensors, optional
-        Default :meth:`rpms.Sensors.perfect`.
+        The device's specification, drawn once as run ``run`` of a study
+        seeded ``seed`` draws it; default :meth:`rpms.Sensors.perfect`.
     check : BlockCheck, optional
-        The blocks and readings; by default :class:`BlockCheck`'s (0.25, 0.5,
-        1 and 2 in, 100 readings each).
-    heights_m : sequence of float, optional
-        Block heights above the base, m, instead of the check's.
-    samples : int, optional
-        Readings per position, at least 2, instead of the check's.
+        The positions (m, the first the base plate), the blocks' tolerance
+        (m) and the readings per position; default :class:`BlockCheck`'s
+        (0.25, 0.5, 1 and 2 in on the plate, +-0.001 in, 100 readings).
+    seed, run : int
+        The device's draw and the test's noise stream, non-negative.
 
     Returns
     -------
     pandas.DataFrame
-        One row per block: ``block_mm``, the change of the mean reading
-        from the base ``measured_mm`` and its ``error_mm``, the readings'
-        standard deviation ``reading_sd_mm`` (mm), and the unit's drawn
-        ``laser_scale_error``.
+        One row per block: its nominal height above the plate
+        ``block_mm``, the change of the mean reading from the plate's
+        ``measured_mm`` and its ``error_mm`` (which holds the block's
+        height error, within the tolerance), the readings' standard
+        deviation ``reading_sd_mm`` (mm; NaN for a single reading), and the
+        device's drawn ``laser_scale_error``. A laser of scale error ``e``
+        reads a block of height ``h`` as ``(1 + e) h``.
+
+    References
+    ----------
+    AASHTO R 57, Operating inertial profiling systems (the block check as
+    commonly quoted; the standard's text was not verified).
     """
     import pandas as pd
 
-    from rpms.measuring.system import check_seed
     from rpms.sensors.models import Sensors
 
-    check_seed(seed, run)
-    sensors = sensors or Sensors.perfect()
-    check = check or BlockCheck()
-    if not isinstance(check, BlockCheck):
-        raise TypeError(f"check: expected a BlockCheck or None, got {check!r}")
-    base_plate = check.heights_m[0]
-    heights = _validation.vector("heights_m", [h - base_plate for h in check.heights_m[1:]]
-                                 if heights_m is None else heights_m)
-    samples = check.readings if samples is None else samples
-    if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)) or samples < 2:
-        raise ValueError(f"samples: must be an integer of at least 2, got {samples!r}")
-    base = sensors.laser.standoff
-    levels = np.concatenate([[0.0], heights])
-    truth_h = np.repeat(base + levels, samples)
-    k = truth_h.size
-    t = np.arange(k) * 1e-3
-    raw, drawn = _core.read_sensors((np.full(k, G), truth_h, t, t), sensors._spec(), seed, run)
-    reading = raw["laser"].reshape(levels.size, samples)
-    mean = reading.mean(axis=1)
-    change = mean[1:] - mean[0]
+    sensors = _device(sensors, seed, run)
+    check, table = _section("laser", BlockCheck, check)
+    readings, drawn = _core.calibration_check(sensors._spec(), "laser", table, int(seed), int(run))
+    heights = np.asarray(check.heights_m, dtype=float)
+    mean = readings["mean_m"]
+    # The laser reads distance: a block brings the surface closer.
+    block = heights[1:] - heights[0]
+    change = mean[0] - mean[1:]
     return pd.DataFrame({
-        "block_mm": heights * 1e3,
+        "block_mm": block * 1e3,
         "measured_mm": change * 1e3,
-        "error_mm": (change - heights) * 1e3,
-        "reading_sd_mm": reading[1:].std(axis=1, ddof=1) * 1e3,
+        "error_mm": (change - block) * 1e3,
+        "reading_sd_mm": readings["sd_m"][1:] * 1e3,
         "laser_scale_error": drawn[Sensors.drawn_terms().index("laser_scale_error")],
     })
-

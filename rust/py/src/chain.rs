@@ -114,8 +114,16 @@ pub(crate) fn measure_runs<'py>(
     Ok(d)
 }
 
-/// The measuring algorithm on logged readings: `(distance, elevation)`.
+/// `(distance, elevation, valid)` of [`chain_measure`].
+type MeasuredProfile<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Option<Bound<'py, PyArray1<bool>>>);
+
+/// The measuring algorithm on logged readings: `(distance, elevation,
+/// None)`. With `valid` (false where the laser gave no reading; those laser
+/// values are not used), the robust step fills the gaps and removes spikes,
+/// and the third item is the validity of each input sample after the
+/// spike detector (false where filled).
 #[pyfunction]
+#[pyo3(signature = (chain, acceleration, laser, time, distance, valid = None))]
 pub(crate) fn chain_measure<'py>(
     py: Python<'py>,
     chain: &Bound<'py, PyChain>,
@@ -123,48 +131,24 @@ pub(crate) fn chain_measure<'py>(
     laser: PyReadonlyArray1<'py, f64>,
     time: PyReadonlyArray1<'py, f64>,
     distance: PyReadonlyArray1<'py, f64>,
-) -> PyResult<ArrayPair<'py>> {
-    let r = Readings {
-        acceleration: vec1(&acceleration),
-        laser: vec1(&laser),
-        time: vec1(&time),
-        distance: vec1(&distance),
-        ..Readings::default()
-    };
+    valid: Option<PyReadonlyArray1<'py, bool>>,
+) -> PyResult<MeasuredProfile<'py>> {
+    let (acceleration, laser, time, distance) = (vec1(&acceleration), vec1(&laser), vec1(&time), vec1(&distance));
     let chain = chain.get().0.clone();
-    let p = detached(py, move || chain.measure(&r))?;
-    Ok(profile_tuple(py, p))
-}
-
-/// `(distance, elevation, valid)` of [`chain_measure_valid`].
-type ValidProfile<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<bool>>);
-
-/// The measuring algorithm with the robust step on logged readings whose
-/// laser may be missing (`valid` false; those laser values are not used):
-/// `(distance, elevation, valid)`, the last the validity of each input
-/// sample after the spike detector (false where filled).
-#[pyfunction]
-pub(crate) fn chain_measure_valid<'py>(
-    py: Python<'py>,
-    chain: &Bound<'py, PyChain>,
-    acceleration: PyReadonlyArray1<'py, f64>,
-    laser: PyReadonlyArray1<'py, f64>,
-    valid: PyReadonlyArray1<'py, bool>,
-    time: PyReadonlyArray1<'py, f64>,
-    distance: PyReadonlyArray1<'py, f64>,
-) -> PyResult<ValidProfile<'py>> {
-    let iv = Intervals {
-        acceleration: vec1(&acceleration),
-        laser: vec1(&laser),
-        valid: valid.as_array().to_vec(),
-        time: vec1(&time),
-        distance: vec1(&distance),
-        ..Intervals::default()
-    };
-    let chain = chain.get().0.clone();
-    let (p, valid) = detached(py, move || chain.measure_intervals(&iv))?;
-    let (d, z) = profile_tuple(py, p);
-    Ok((d, z, valid.into_pyarray(py)))
+    match valid {
+        None => {
+            let r = Readings { acceleration, laser, time, distance, ..Readings::default() };
+            let p = detached(py, move || chain.measure(&r))?;
+            let (d, z) = profile_tuple(py, p);
+            Ok((d, z, None))
+        }
+        Some(valid) => {
+            let iv = Intervals { acceleration, laser, valid: valid.as_array().to_vec(), time, distance, ..Intervals::default() };
+            let (p, valid) = detached(py, move || chain.measure_intervals(&iv))?;
+            let (d, z) = profile_tuple(py, p);
+            Ok((d, z, Some(valid.into_pyarray(py))))
+        }
+    }
 }
 
 /// Detrend, resample and filter a raw profile (the reference chain).

@@ -18,14 +18,14 @@ mod sensors;
 mod testing;
 mod vehicle;
 
-use chain::{chain_finish, chain_measure, chain_measure_valid, measure_runs, PyChain};
+use chain::{chain_finish, chain_measure, measure_runs, PyChain};
 use engine::PyBatch;
 use metrics::{compare, iri, iri_filter, metric_terms, standard_metrics};
-use protocols::{calibrate, calibration_defaults, validate_calibration, PyCertification};
+use protocols::{calibrate, calibration_check, calibration_defaults, validate_calibration, PyCertification};
 use sensors::{read_sensors, sensor_terms, sensor_truth_of, PySensorSpec};
 use testing::{_panic_for_test, core_modes, detrend, double_integrate, simulate_states, sos_filter, step_map};
 use vehicle::{
-    body_force_response, layout, linear_system, max_stable_step, second_order, simulate, simulate_time_stepped, PyFullCar,
+    layout, linear_system, max_stable_step, second_order, simulate, simulate_time_stepped, PyFullCar,
     PyHalfCar, PyQuarterCar,
 };
 
@@ -58,10 +58,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyBatch>()?;
     m.add_class::<PyCertification>()?;
     add_functions!(
-        m, linear_system, second_order, max_stable_step, layout, simulate, simulate_time_stepped, body_force_response,
-        sensor_terms, sensor_truth_of, read_sensors, measure_runs, chain_measure, chain_measure_valid, chain_finish,
+        m, linear_system, second_order, max_stable_step, layout, simulate, simulate_time_stepped,
+        sensor_terms, sensor_truth_of, read_sensors, measure_runs, chain_measure, chain_finish,
         metric_terms, compare, iri, iri_filter, standard_metrics, calibrate, calibration_defaults,
-        validate_calibration,
+        validate_calibration, calibration_check,
     );
     let testing = PyModule::new(m.py(), "_testing")?;
     add_functions!(&testing, _panic_for_test, core_modes, step_map, simulate_states, sos_filter, double_integrate, detrend);

@@ -11,7 +11,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use rpms_core::protocols::calibration::{BlockCheck, BounceCheck, Calibration, CalibrationReport, EncoderCheck, FlipCheck, REPORT_FIELDS};
-use rpms_core::protocols::certify::{Certification, DeviceOutcome, SpeedOutcome, Thresholds};
+use rpms_core::protocols::certify::{Certification, DeviceOutcome, Protocol, SpeedOutcome, Thresholds};
 use rpms_core::streams::calibration_rng;
 use rpms_core::{run_rng, Corrections};
 
@@ -226,11 +226,8 @@ pub(crate) fn calibrate<'py>(
     run: u64,
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Vec<f64>)> {
     let calibration = calibration_of(calibration)?;
-    let spec = spec.get().0.clone();
-    let (out, drawn) = detached(py, move || {
-        let device = spec.draw(&mut run_rng(seed, run));
-        Ok((calibration.calibrate(&device, &mut calibration_rng(seed, run))?, device.drawn().to_vec()))
-    })?;
+    let (out, drawn) =
+        on_drawn_device(py, spec, seed, run, move |device| calibration.calibrate(device, &mut calibration_rng(seed, run)))?;
     let r = &out.report;
     let d = PyDict::new(py);
     for (name, get) in REPORT_FIELDS {
@@ -238,6 +235,86 @@ pub(crate) fn calibrate<'py>(
     }
     d.set_item("bounce_passed", r.bounce_passed)?;
     Ok((d, corrections_dict(py, &out.sensors.corrections)?, drawn))
+}
+
+/// The device of run `run` of a study seeded `seed`, drawn from the run's
+/// stream as the batch draws it.
+fn drawn_device(spec: &rpms_core::SensorSpec, seed: u64, run: u64) -> rpms_core::Sensors {
+    spec.draw(&mut run_rng(seed, run))
+}
+
+/// `test` of run `run`'s device of `spec` (study seed `seed`), without the
+/// GIL, and the device's drawn terms.
+fn on_drawn_device<T: Send>(
+    py: Python<'_>,
+    spec: &Bound<'_, PySensorSpec>,
+    seed: u64,
+    run: u64,
+    test: impl FnOnce(&rpms_core::Sensors) -> rpms_core::Result<T> + Send,
+) -> PyResult<(T, Vec<f64>)> {
+    let spec = spec.get().0.clone();
+    detached(py, move || {
+        let device = drawn_device(&spec, seed, run);
+        Ok((test(&device)?, device.drawn().to_vec()))
+    })
+}
+
+/// The check of section `section` from the `check` argument, a dict of its
+/// fields as the `[calibration]` table holds them, validated.
+fn standalone_check<T: Default>(section: &str, fields: &[Field<T>], check: &Bound<'_, PyAny>) -> PyResult<T> {
+    if !check.is_instance_of::<PyDict>() {
+        return Err(PyTypeError::new_err(format!(
+            "check: must be a dict of the [calibration.{section}] fields, got {}",
+            check.repr().map(|r| r.to_string()).unwrap_or_default()
+        )));
+    }
+    check_of(section, fields, check)
+}
+
+/// One calibration check alone on run `run`'s device of a study seeded
+/// `seed`, with the noise `calibrate` gives that check: `section` names it
+/// as the `[calibration]` table does (`"bounce"` or `"laser"`, the block
+/// check) and `check` is that section's dict. Returns `(record, drawn)`
+/// and the drawn terms; the bounce test's record holds `distance` and
+/// `elevation` (m) of the detrended profile, `body_motion_m`,
+/// `iri_m_per_km` and `passed`, the block test's the readings' `mean_m`
+/// and `sd_m` (m) per position of `heights_m`.
+#[pyfunction]
+#[pyo3(signature = (spec, section, check, seed = 0, run = 0))]
+pub(crate) fn calibration_check<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PySensorSpec>,
+    section: &str,
+    check: &Bound<'py, PyAny>,
+    seed: u64,
+    run: u64,
+) -> PyResult<(Bound<'py, PyDict>, Vec<f64>)> {
+    let d = PyDict::new(py);
+    let drawn = match section {
+        "bounce" => {
+            let check = standalone_check("bounce", BOUNCE, check)?;
+            let (record, drawn) = on_drawn_device(py, spec, seed, run, move |device| check.test(device, seed, run))?;
+            d.set_item("distance", arr1(py, record.distance_m))?;
+            d.set_item("elevation", arr1(py, record.elevation_m))?;
+            d.set_item("body_motion_m", record.body_motion_m)?;
+            d.set_item("iri_m_per_km", record.iri_m_per_km)?;
+            d.set_item("passed", record.passed)?;
+            drawn
+        }
+        "laser" => {
+            let check = standalone_check("laser", BLOCK, check)?;
+            let (readings, drawn) = on_drawn_device(py, spec, seed, run, move |device| check.test(device, seed, run))?;
+            d.set_item("mean_m", arr1(py, readings.iter().map(|r| r.mean_m).collect()))?;
+            d.set_item("sd_m", arr1(py, readings.iter().map(|r| r.sd_m).collect()))?;
+            drawn
+        }
+        other => {
+            return Err(PyValueError::new_err(format!(
+                "section: expected \"bounce\" or \"laser\" (the checks that run alone), got {other:?}"
+            )))
+        }
+    };
+    Ok((d, drawn))
 }
 
 // ------------------------------------------------------------ certification
@@ -282,18 +359,9 @@ impl PyCertification {
         let runs = u32::try_from(at_least("repeat_runs", repeat_runs, 2)?)
             .map_err(|_| PyValueError::new_err(format!("repeat_runs: must be below 2^32, got {repeat_runs}")))?;
         let calibration = calibration.filter(|c| !c.is_none()).map(|c| calibration_of(&c)).transpose()?;
-        let cert = Certification::new(
-            cases_of(&cases)?,
-            spec.get().0.clone(),
-            chain.get().0.clone(),
-            calibration,
-            devices,
-            runs,
-            seed,
-            max_lag_m,
-            Thresholds { repeatability, accuracy },
-        )
-        .map_err(to_py)?;
+        let protocol = Protocol { devices, runs, seed, max_lag_m, thresholds: Thresholds { repeatability, accuracy } };
+        let cert = Certification::new(cases_of(&cases)?, spec.get().0.clone(), chain.get().0.clone(), calibration, protocol)
+            .map_err(to_py)?;
         let cert = match reference {
             Some(r) => cert.with_reference_device(&r.get().0).map_err(to_py)?,
             None => cert,

@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 
 use rpms_core::check;
 use rpms_core::{
-    forced_response, rk4_max_stable_step, simulate_stepped, FullCar, HalfCar, Nonlinear, QuarterCar, Response, Simulator,
+    rk4_max_stable_step, simulate_stepped, FullCar, HalfCar, Nonlinear, QuarterCar, Response, Simulator,
     VehicleModel,
 };
 
@@ -219,32 +219,3 @@ pub(crate) fn simulate_time_stepped<'py>(
     })
 }
 
-/// Response on a flat road to a vertical force (N per sample) on the body
-/// `offset` m ahead of the CG (ignored for a quarter car).
-#[pyfunction]
-pub(crate) fn body_force_response<'py>(
-    py: Python<'py>,
-    vehicle: &Bound<'py, PyAny>,
-    force: PyReadonlyArray1<'py, f64>,
-    dt: f64,
-    offset: f64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let f = vec1(&force);
-    match vehicle_of(vehicle)? {
-        Vehicle::Half(m) => {
-            let col = m.body_force_column(offset);
-            let r = detached(py, move || forced_response(&m, &col, &f, dt))?;
-            response_dict(py, r)
-        }
-        Vehicle::Quarter(m) => {
-            let col = m.body_force_column();
-            let r = detached(py, move || forced_response(&m, &col, &f, dt))?;
-            response_dict(py, r)
-        }
-        Vehicle::Full(m) => {
-            let col = m.body_force_column(offset);
-            let r = detached(py, move || forced_response(&m.linear_part(), &col, &f, dt))?;
-            response_dict(py, r)
-        }
-    }
-}

@@ -365,26 +365,7 @@ pub fn hampel(x: &[f64], valid: &[bool], half_window: usize, n_sigma: f64, floor
         window: Vec::with_capacity(width),
         buf: Vec::with_capacity(width),
     };
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx512f")]
-        fn avx512(d: &mut Detector, flags: &mut [bool]) -> usize {
-            d.run(flags)
-        }
-        #[target_feature(enable = "avx2")]
-        fn avx2(d: &mut Detector, flags: &mut [bool]) -> usize {
-            d.run(flags)
-        }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX-512F, checked just above.
-            return unsafe { avx512(&mut detector, flags) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { avx2(&mut detector, flags) };
-        }
-    }
-    detector.run(flags)
+    crate::simd::widest(#[inline(always)] || detector.run(flags))
 }
 
 /// Fills every sample of `x` where `valid` is false, in sample index (the

@@ -264,7 +264,10 @@ struct Gains<const K: usize> {
 }
 
 /// Runs `K` measurements of one case, `sensors[l]` on lane `l` with the
-/// noise of stream `rngs[l]` (all lanes sharing the encoder of `grid`).
+/// noise of stream `rngs[l]` (all lanes sharing the encoder of `grid`),
+/// compiled for the widest vectors the processor has: the lane loops fill
+/// them, and with AVX-512F's 32 registers the filter states stay in
+/// registers.
 pub(crate) fn run_lanes<const K: usize>(
     prep: &Prepared,
     chain: &Chain,
@@ -273,145 +276,100 @@ pub(crate) fn run_lanes<const K: usize>(
     grid: &Resampling,
     scratch: &mut Scratch<K>,
 ) -> Result<[LaneOut; K]> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX-512F, checked just above.
-            return unsafe { run_lanes_avx512(prep, chain, sensors, rngs, grid, scratch) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { run_lanes_avx2(prep, chain, sensors, rngs, grid, scratch) };
-        }
-    }
-    run_lanes_generic(prep, chain, sensors, rngs, grid, scratch)
-}
-
-/// [`run_lanes_generic`] compiled with extra instruction sets: wider
-/// vectors for the lane loops (and with AVX-512F, 32 registers, so the
-/// filter states stay in registers). Rust never contracts `a * b + c` into a
-/// fused multiply-add, so the results are bitwise those of the baseline
-/// build.
-macro_rules! compiled_for {
-    ($name:ident, $features:literal) => {
-        #[cfg(target_arch = "x86_64")]
-        #[target_feature(enable = $features)]
-        fn $name<const K: usize>(
-            prep: &Prepared,
-            chain: &Chain,
-            sensors: &[Sensors; K],
-            rngs: &mut [ChaCha8Rng; K],
-            grid: &Resampling,
-            scratch: &mut Scratch<K>,
-        ) -> Result<[LaneOut; K]> {
-            run_lanes_generic(prep, chain, sensors, rngs, grid, scratch)
-        }
-    };
-}
-compiled_for!(run_lanes_avx2, "avx2");
-compiled_for!(run_lanes_avx512, "avx512f");
-
-#[inline(always)]
-fn run_lanes_generic<const K: usize>(
-    prep: &Prepared,
-    chain: &Chain,
-    sensors: &[Sensors; K],
-    rngs: &mut [ChaCha8Rng; K],
-    grid: &Resampling,
-    scratch: &mut Scratch<K>,
-) -> Result<[LaneOut; K]> {
-    let n = prep.len();
-    let s0 = &sensors[0];
-    let gains = Gains {
-        paper: PaperLanes::of(sensors),
-        acc_offset: std::array::from_fn(|l| sensors[l].corrections.acc_offset),
-        acc_correction: std::array::from_fn(|l| sensors[l].corrections.acc_gain),
-        laser_offset: std::array::from_fn(|l| sensors[l].corrections.laser_offset),
-        laser_correction: std::array::from_fn(|l| sensors[l].corrections.laser_gain),
-    };
-    let Scratch { acc_noise, laser_noise, work, resampled } = scratch;
-    // Per lane the accelerometer's generator is seeded first, then the
-    // laser's, as sensors::reading::read draws them.
-    let acc_on = fill_noise_lanes(std::array::from_fn(|l| sensors[l].accelerometer.noise_sd), rngs, acc_noise, n);
-    let laser_on = fill_noise_lanes(std::array::from_fn(|l| sensors[l].laser.noise_sd), rngs, laser_noise, n);
-    work.resize(n, [0.0; K]);
-    let quantised = s0.accelerometer.resolution > 0.0 || s0.laser.resolution > 0.0;
-    let (an, ln) = (&acc_noise[..], &laser_noise[..]);
-    // The correction is compiled in only where some lane has one, so
-    // uncorrected batches pay nothing for it.
-    let corrected = sensors.iter().any(|s| !s.corrections.is_identity());
-    macro_rules! pass {
-        ($($q:literal, $a:literal, $l:literal, $c:literal);*) => {
-            match (quantised, acc_on, laser_on, corrected) {
-                $(($q, $a, $l, $c) => read_and_integrate::<K, $q, $a, $l, $c>(prep, chain.gravity, s0, &gains, an, ln, work),)*
-            }
+    crate::simd::widest(#[inline(always)] || {
+        let n = prep.len();
+        let s0 = &sensors[0];
+        let gains = Gains {
+            paper: PaperLanes::of(sensors),
+            acc_offset: std::array::from_fn(|l| sensors[l].corrections.acc_offset),
+            acc_correction: std::array::from_fn(|l| sensors[l].corrections.acc_gain),
+            laser_offset: std::array::from_fn(|l| sensors[l].corrections.laser_offset),
+            laser_correction: std::array::from_fn(|l| sensors[l].corrections.laser_gain),
         };
-    }
-    let (counts, moments) = pass!(
-        false, false, false, false; false, false, true, false; false, true, false, false; false, true, true, false;
-        true, false, false, false; true, false, true, false; true, true, false, false; true, true, true, false;
-        false, false, false, true; false, false, true, true; false, true, false, true; false, true, true, true;
-        true, false, false, true; true, false, true, true; true, true, false, true; true, true, true, true
-    );
-    let coef = detrend_coefficients(&prep.factor, &moments);
-    let len = grid.output_len(n);
-    if len < 2 {
-        return Err(Error::Shape { name: "distance".into(), reason: format!("covers less than one grid step of {} m", chain.dx) });
-    }
-    let computed;
-    let (pad, (hp_maps, lp_maps)) = if prep.edges.0 == chain.padlen.min(len - 1) {
-        &prep.edges
-    } else {
-        computed = edge_maps_for(chain, len);
-        &computed
-    };
-    let hp_maps = hp_maps.as_deref().filter(|_| *pad > 0);
-    // Detrend (then resample), taking the high-pass's right edge on the way.
-    let (profile, hp_edge) = match grid {
-        Resampling::Identity => {
-            let edge = match hp_maps {
-                Some(maps) => Some(detrend_right_edge(work, &prep.basis, &coef, maps)),
-                None => {
-                    for (v, p) in work.iter_mut().zip(&prep.basis) {
-                        subtract_trend(v, p, &coef);
-                    }
-                    None
+        let Scratch { acc_noise, laser_noise, work, resampled } = scratch;
+        // Per lane the accelerometer's generator is seeded first, then the
+        // laser's, as sensors::reading::read draws them.
+        let acc_on = fill_noise_lanes(std::array::from_fn(|l| sensors[l].accelerometer.noise_sd), rngs, acc_noise, n);
+        let laser_on = fill_noise_lanes(std::array::from_fn(|l| sensors[l].laser.noise_sd), rngs, laser_noise, n);
+        work.resize(n, [0.0; K]);
+        let quantised = s0.accelerometer.resolution > 0.0 || s0.laser.resolution > 0.0;
+        let (an, ln) = (&acc_noise[..], &laser_noise[..]);
+        // The correction is compiled in only where some lane has one, so
+        // uncorrected batches pay nothing for it.
+        let corrected = sensors.iter().any(|s| !s.corrections.is_identity());
+        macro_rules! pass {
+            ($($q:literal, $a:literal, $l:literal, $c:literal);*) => {
+                match (quantised, acc_on, laser_on, corrected) {
+                    $(($q, $a, $l, $c) => read_and_integrate::<K, $q, $a, $l, $c>(prep, chain.gravity, s0, &gains, an, ln, work),)*
                 }
             };
-            (&mut work[..], edge)
         }
-        Resampling::Linear(plan) => {
-            for (v, p) in work.iter_mut().zip(&prep.basis) {
-                subtract_trend(v, p, &coef);
+        let (counts, moments) = pass!(
+            false, false, false, false; false, false, true, false; false, true, false, false; false, true, true, false;
+            true, false, false, false; true, false, true, false; true, true, false, false; true, true, true, false;
+            false, false, false, true; false, false, true, true; false, true, false, true; false, true, true, true;
+            true, false, false, true; true, false, true, true; true, true, false, true; true, true, true, true
+        );
+        let coef = detrend_coefficients(&prep.factor, &moments);
+        let len = grid.output_len(n);
+        if len < 2 {
+            return Err(Error::Shape { name: "distance".into(), reason: format!("covers less than one grid step of {} m", chain.dx) });
+        }
+        let computed;
+        let (pad, (hp_maps, lp_maps)) = if prep.edges.0 == chain.padlen.min(len - 1) {
+            &prep.edges
+        } else {
+            computed = edge_maps_for(chain, len);
+            &computed
+        };
+        let hp_maps = hp_maps.as_deref().filter(|_| *pad > 0);
+        // Detrend (then resample), taking the high-pass's right edge on the way.
+        let (profile, hp_edge) = match grid {
+            Resampling::Identity => {
+                let edge = match hp_maps {
+                    Some(maps) => Some(detrend_right_edge(work, &prep.basis, &coef, maps)),
+                    None => {
+                        for (v, p) in work.iter_mut().zip(&prep.basis) {
+                            subtract_trend(v, p, &coef);
+                        }
+                        None
+                    }
+                };
+                (&mut work[..], edge)
             }
-            resampled.clear();
-            resampled.extend(plan.iter().map(|&(k, w)| -> Lanes<K> {
-                std::array::from_fn(|l| (1.0 - w) * work[k][l] + w * work[k + 1][l])
-            }));
-            let edge = hp_maps.map(|m| m.right_edge(resampled.iter().rev().copied()));
-            (&mut resampled[..], edge)
+            Resampling::Linear(plan) => {
+                for (v, p) in work.iter_mut().zip(&prep.basis) {
+                    subtract_trend(v, p, &coef);
+                }
+                resampled.clear();
+                resampled.extend(plan.iter().map(|&(k, w)| -> Lanes<K> {
+                    std::array::from_fn(|l| (1.0 - w) * work[k][l] + w * work[k + 1][l])
+                }));
+                let edge = hp_maps.map(|m| m.right_edge(resampled.iter().rev().copied()));
+                (&mut resampled[..], edge)
+            }
+        };
+        match (hp_maps, hp_edge) {
+            (Some(maps), Some(edge)) => filtfilt_from_edge(&chain.highpass, profile, maps, edge),
+            _ => filtfilt_in_place(&chain.highpass, profile, *pad, None),
         }
-    };
-    match (hp_maps, hp_edge) {
-        (Some(maps), Some(edge)) => filtfilt_from_edge(&chain.highpass, profile, maps, edge),
-        _ => filtfilt_in_place(&chain.highpass, profile, *pad, None),
-    }
-    if let Some(lp) = &chain.lowpass {
-        filtfilt_in_place(lp, profile, *pad, lp_maps.as_deref());
-    }
-    let shared = profile.len().min(prep.reference.len());
-    let computed;
-    let stats = if prep.stats.len() == shared {
-        &prep.stats
-    } else {
-        computed = ReferenceStats::new(&prep.reference, shared);
-        &computed
-    };
-    let mut metrics = compare_lanes_with(profile, stats);
-    if let Some(standard) = &prep.standard {
-        standard.add_metrics(profile, &mut metrics)?;
-    }
-    Ok(std::array::from_fn(|l| (metrics[l], counts[l])))
+        if let Some(lp) = &chain.lowpass {
+            filtfilt_in_place(lp, profile, *pad, lp_maps.as_deref());
+        }
+        let shared = profile.len().min(prep.reference.len());
+        let computed;
+        let stats = if prep.stats.len() == shared {
+            &prep.stats
+        } else {
+            computed = ReferenceStats::new(&prep.reference, shared);
+            &computed
+        };
+        let mut metrics = compare_lanes_with(profile, stats);
+        if let Some(standard) = &prep.standard {
+            standard.add_metrics(profile, &mut metrics)?;
+        }
+        Ok(std::array::from_fn(|l| (metrics[l], counts[l])))
+    })
 }
 
 /// Pass 1: readings, gravity removal, double integration, laser

@@ -68,26 +68,7 @@ pub fn filtered_correlation(a: &[f64], b: &[f64], max_lag: usize) -> Result<f64>
 /// the processor has (as the batch kernel is: the same operations, so the
 /// same bits).
 fn one_lane(a: &[Lanes<1>], b: &[f64], max_lag: usize) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    {
-        #[target_feature(enable = "avx512f")]
-        fn avx512(a: &[Lanes<1>], b: &[f64], max_lag: usize) -> f64 {
-            penalised_correlation(a, b, max_lag)[0]
-        }
-        #[target_feature(enable = "avx2")]
-        fn avx2(a: &[Lanes<1>], b: &[f64], max_lag: usize) -> f64 {
-            penalised_correlation(a, b, max_lag)[0]
-        }
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the processor has AVX-512F, checked just above.
-            return unsafe { avx512(a, b, max_lag) };
-        }
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { avx2(a, b, max_lag) };
-        }
-    }
-    penalised_correlation(a, b, max_lag)[0]
+    crate::simd::widest(#[inline(always)] || penalised_correlation(a, b, max_lag)[0])
 }
 
 /// `iri_filter` both (m every `dx` m, one grid, equal lengths), then

@@ -20,6 +20,9 @@
 //! Randomness: [`Calibration::calibrate`] takes four sub-generators from
 //! its stream, one per check, always all four and in a fixed order, so a
 //! check's draws never depend on which other checks are configured.
+//! [`BounceCheck::test`] and [`BlockCheck::test`] run one check alone from
+//! its stream of `calibration_rng(seed, run)`, so a standalone test and a
+//! calibration of the same device and `(seed, run)` draw alike.
 
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
@@ -33,7 +36,7 @@ use crate::metrics::iri::iri;
 use crate::sensors::terms::{Accelerometer, Corrections, Sensors};
 use crate::sensors::reading::{acc_output, read};
 use crate::sensors::truth::SensorTruth;
-use crate::streams::check_streams;
+use crate::streams::{calibration_rng, check_streams};
 use crate::vehicle::model::GRAVITY;
 
 /// 1 inch, m.
@@ -65,6 +68,14 @@ impl Default for BlockCheck {
     fn default() -> Self {
         BlockCheck { heights_m: vec![0.0, 0.25 * INCH, 0.5 * INCH, INCH, 2.0 * INCH], tolerance_m: 0.001 * INCH, readings: 100 }
     }
+}
+
+/// One position of the block test: the mean and the sample standard
+/// deviation of its readings, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BlockReading {
+    pub mean_m: f64,
+    pub sd_m: f64,
 }
 
 /// The accelerometer flip: the sensor read `samples` times at rest with
@@ -254,26 +265,59 @@ impl BlockCheck {
         check::at_least_one("laser.readings", self.readings)
     }
 
-    /// Scale error, its sd, offset, its sd, and the corrections' laser
-    /// offset and gain.
-    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 6]> {
+    /// The laser's readings on each position, as the check takes them
+    /// (the device as given, its corrections not applied): per position of
+    /// [`BlockCheck::heights_m`], the mean and the sample standard deviation
+    /// (NaN for a single reading) of its `readings` readings, m. Each
+    /// block's true height is drawn within its tolerance, then its readings'
+    /// noise, position by position, from `rng`.
+    pub fn readings(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<Vec<BlockReading>> {
         let las = &s.laser;
         let d0 = las.standoff;
-        let x: Vec<f64> = self.heights_m.iter().map(|h| d0 - h).collect();
-        if let Some(&bad) = x.iter().find(|&&d| !(las.range_min..=las.range_max).contains(&d)) {
+        if let Some(bad) = self.heights_m.iter().map(|h| d0 - h).find(|d| !(las.range_min..=las.range_max).contains(d)) {
             return Err(invalid(
                 "laser.heights_m",
                 format!("a block puts the surface at {bad} m, outside the laser's range [{}, {}] m", las.range_min, las.range_max),
             ));
         }
         let tol = self.tolerance_m;
-        let y: Vec<f64> = x
+        let n = self.readings;
+        let mut values = vec![0.0; n];
+        Ok(self
+            .heights_m
             .iter()
-            .map(|&nominal| {
-                let truth = nominal - tol * (2.0 * rng.random::<f64>() - 1.0);
-                mean_of(self.readings, || las.read(truth, las.noise_sd * rng.sample::<f64, _>(StandardNormal)).0)
+            .map(|h| {
+                let truth = (d0 - h) - tol * (2.0 * rng.random::<f64>() - 1.0);
+                for v in values.iter_mut() {
+                    *v = las.read(truth, las.noise_sd * rng.sample::<f64, _>(StandardNormal)).0;
+                }
+                // Summed in draw order: the block check fits exactly these
+                // means, so a block test and a calibration agree bit for bit.
+                let mean = values.iter().sum::<f64>() / n as f64;
+                let ss: f64 = values.iter().map(|v| (v - mean) * (v - mean)).sum();
+                let sd = if n > 1 { (ss / (n - 1) as f64).sqrt() } else { f64::NAN };
+                BlockReading { mean_m: mean, sd_m: sd }
             })
-            .collect();
+            .collect())
+    }
+
+    /// The standalone block test of the device drawn for `(seed, run)`: its
+    /// readings ([`BlockCheck::readings`]) from the block check's stream of
+    /// `calibration_rng(seed, run)`, the very draws
+    /// [`Calibration::calibrate`] with the same `(seed, run)` takes.
+    pub fn test(&self, s: &Sensors, seed: u64, run: u64) -> Result<Vec<BlockReading>> {
+        self.validate()?;
+        let [mut rng, ..] = check_streams(&mut calibration_rng(seed, run));
+        self.readings(s, &mut rng)
+    }
+
+    /// Scale error, its sd, offset, its sd, and the corrections' laser
+    /// offset and gain.
+    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 6]> {
+        let las = &s.laser;
+        let x: Vec<f64> = self.heights_m.iter().map(|h| las.standoff - h).collect();
+        let y: Vec<f64> = self.readings(s, rng)?.iter().map(|r| r.mean_m).collect();
+        let tol = self.tolerance_m;
         let k = x.len() as f64;
         let (mx, my) = (x.iter().sum::<f64>() / k, y.iter().sum::<f64>() / k);
         let sxx: f64 = x.iter().map(|v| (v - mx) * (v - mx)).sum();
@@ -389,14 +433,50 @@ impl BounceCheck {
         }
     }
 
-    /// The IRI (m/km) of the device's bounce record.
-    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<f64> {
+    /// The device's record of the bounce and its verdict, the noise of
+    /// both sensors from `rng`. The device is read as given, through its
+    /// corrections.
+    pub fn record(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<BounceRecord> {
         let truth = self.truth(s.laser.standoff);
         let r = read(&truth, s, rng);
         let raw = raw_profile(GRAVITY, &r.acceleration, &r.laser, &truth.time)?;
         let flat = detrend(&raw, &truth.time, 2)?;
-        Ok(iri(&flat, self.dx_m, None)?.total)
+        let iri_m_per_km = iri(&flat, self.dx_m, None)?.total;
+        let (lo, hi) = truth.laser_distance.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)));
+        Ok(BounceRecord {
+            distance_m: truth.distance,
+            elevation_m: flat,
+            body_motion_m: hi - lo,
+            iri_m_per_km,
+            passed: iri_m_per_km <= self.limit_m_per_km,
+        })
     }
+
+    /// The standalone bounce test of the device drawn for `(seed, run)`,
+    /// with identity corrections (as [`Calibration::calibrate`] with the
+    /// bounce test alone reads it): its noise from the bounce test's stream
+    /// of `calibration_rng(seed, run)`, so the IRI is that calibration's
+    /// `bounce_iri_m_per_km`, bit for bit.
+    pub fn test(&self, s: &Sensors, seed: u64, run: u64) -> Result<BounceRecord> {
+        self.validate()?;
+        let [.., mut rng] = check_streams(&mut calibration_rng(seed, run));
+        self.record(&Sensors { corrections: Corrections::default(), ..*s }, &mut rng)
+    }
+}
+
+/// What the bounce test recorded ([`BounceCheck::record`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BounceRecord {
+    /// The measured profile, detrended (it should be flat): distance
+    /// (`v t`) and elevation, m.
+    pub distance_m: Vec<f64>,
+    pub elevation_m: Vec<f64>,
+    /// Peak-to-peak motion of the sensor point over the record, m.
+    pub body_motion_m: f64,
+    /// The measured profile's IRI, m/km, and whether it is at most the
+    /// check's limit.
+    pub iri_m_per_km: f64,
+    pub passed: bool,
 }
 
 impl Calibration {
@@ -461,9 +541,8 @@ impl Calibration {
         }
         c.validate()?;
         if let Some(check) = &self.bounce {
-            let iri = check.run(&device, bounce_rng)?;
-            report.bounce_iri_m_per_km = iri;
-            report.bounce_passed = iri <= check.limit_m_per_km;
+            let record = check.record(&device, bounce_rng)?;
+            (report.bounce_iri_m_per_km, report.bounce_passed) = (record.iri_m_per_km, record.passed);
         }
         Ok(Calibrated { sensors: device, report })
     }

@@ -62,6 +62,18 @@ pub const DEFAULT_REPEATABILITY: f64 = 0.92;
 /// (90 %; not verified against the standard's text).
 pub const DEFAULT_ACCURACY: f64 = 0.90;
 
+/// The protocol's sizes and verdict: how many devices, how many repeat runs
+/// each drives per speed, the seed every stream derives from, the lag
+/// search of the correlations (m) and the pass thresholds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Protocol {
+    pub devices: u64,
+    pub runs: u32,
+    pub seed: u64,
+    pub max_lag_m: f64,
+    pub thresholds: Thresholds,
+}
+
 /// Pass thresholds, fractions of a perfect correlation.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Thresholds {
@@ -136,11 +148,9 @@ pub struct Certification {
     spec: SensorSpec,
     chain: Chain,
     calibration: Option<Calibration>,
-    devices: u64,
-    runs: u32,
-    seed: u64,
+    protocol: Protocol,
+    /// `protocol.max_lag_m` in samples of the chain's grid.
     max_lag: usize,
-    thresholds: Thresholds,
 }
 
 /// The profile of `sensors` reading `truth` (by `acquisition` when given),
@@ -184,21 +194,17 @@ fn check_fraction(name: &str, v: f64) -> Result<()> {
 
 impl Certification {
     /// A certification over `cases` (one per speed: truth and the true
-    /// reference), `devices` devices of `spec` with `runs` repeat runs each,
-    /// correlations searched within +-`max_lag_m` m. Everything is checked
+    /// reference) of devices of `spec` (calibrated by `calibration` if
+    /// given), measured by `chain`, after `protocol`. Everything is checked
     /// here, before any device runs.
-    #[allow(clippy::too_many_arguments)]
     pub fn new(
         cases: Vec<Case>,
         spec: SensorSpec,
         chain: Chain,
         calibration: Option<Calibration>,
-        devices: u64,
-        runs: u32,
-        seed: u64,
-        max_lag_m: f64,
-        thresholds: Thresholds,
+        protocol: Protocol,
     ) -> Result<Self> {
+        let Protocol { devices, runs, max_lag_m, thresholds, .. } = protocol;
         if cases.is_empty() {
             return Err(invalid("cases", "a certification needs at least one speed"));
         }
@@ -228,7 +234,7 @@ impl Certification {
                 Section::new(c.truth, acquisition, c.reference, chain.dx)
             })
             .collect::<Result<_>>()?;
-        Ok(Certification { sections, spec, chain, calibration, devices, runs, seed, max_lag, thresholds })
+        Ok(Certification { sections, spec, chain, calibration, protocol, max_lag })
     }
 
     /// The same certification judged against a reference device of
@@ -238,11 +244,11 @@ impl Certification {
     /// describes the reference instrument as it is operated.
     pub fn with_reference_device(mut self, reference: &SensorSpec) -> Result<Self> {
         reference.validate().map_err(|e| invalid("reference", e.to_string()))?;
-        let sensors = reference.draw(&mut reference_rng(self.seed, 0));
+        let sensors = reference.draw(&mut reference_rng(self.protocol.seed, 0));
         let dx = self.chain.dx;
         for (k, section) in self.sections.iter_mut().enumerate() {
             let acquisition = acquisition_of(reference, &section.truth, dx)?;
-            let mut rng = reference_rng(self.seed, 1 + k as u64);
+            let mut rng = reference_rng(self.protocol.seed, 1 + k as u64);
             let profile = measure(&self.chain, &section.truth, acquisition.as_ref(), &sensors, &mut rng)?.profile;
             check_reference(&profile.elevation)?;
             section.judge_by(profile, dx)?;
@@ -251,7 +257,7 @@ impl Certification {
     }
 
     pub fn n_devices(&self) -> u64 {
-        self.devices
+        self.protocol.devices
     }
 
     /// Whether the devices are calibrated before their runs.
@@ -273,14 +279,14 @@ impl Certification {
     /// Device `device` as drawn from its stream; as it measures (calibrated
     /// when a calibration is given); and its calibration report.
     fn device_sensors(&self, device: u64) -> Result<(Sensors, Sensors, Option<CalibrationReport>)> {
-        if device >= self.devices {
-            return Err(invalid("device", format!("{device} is not below the {} devices", self.devices)));
+        if device >= self.protocol.devices {
+            return Err(invalid("device", format!("{device} is not below the {} devices", self.protocol.devices)));
         }
-        let drawn = self.spec.draw(&mut device_rng(self.seed, device));
+        let drawn = self.spec.draw(&mut device_rng(self.protocol.seed, device));
         match &self.calibration {
             None => Ok((drawn, drawn, None)),
             Some(c) => {
-                let done = c.calibrate(&drawn, &mut calibration_rng(self.seed, device))?;
+                let done = c.calibrate(&drawn, &mut calibration_rng(self.protocol.seed, device))?;
                 Ok((drawn, done.sensors, Some(done.report)))
             }
         }
@@ -290,9 +296,9 @@ impl Certification {
     /// with its per-run terms redrawn, then measured, from its own stream.
     fn repeat_runs(&self, device: u64, sensors: &Sensors, k: usize) -> Result<Vec<Measured>> {
         let section = &self.sections[k];
-        (0..self.runs)
+        (0..self.protocol.runs)
             .map(|r| {
-                let mut rng = repeat_rng(self.seed, device, k as u32, r);
+                let mut rng = repeat_rng(self.protocol.seed, device, k as u32, r);
                 let mut run = *sensors;
                 for (t, d) in TERMS.iter().zip(&self.spec.terms) {
                     if t.per_run {
@@ -354,7 +360,7 @@ impl Certification {
             iri_repeatability_pct: 100.0 * sd / mean,
             iri_bias_pct: 100.0 * (mean - section.reference_iri) / section.reference_iri,
             iri: iris,
-            passed: repeatability >= self.thresholds.repeatability && accuracy >= self.thresholds.accuracy,
+            passed: repeatability >= self.protocol.thresholds.repeatability && accuracy >= self.protocol.thresholds.accuracy,
             acc_saturated: runs.iter().map(|m| m.acc_saturated as u64).sum(),
             laser_out_of_range: runs.iter().map(|m| m.laser_out_of_range as u64).sum(),
         })
@@ -364,8 +370,8 @@ impl Certification {
     /// pool kept as the batch engine keeps it), in device order: each
     /// device's outcome depends on (seed, device) alone.
     pub fn run_devices(&self, start: u64, end: u64, threads: usize) -> Result<Vec<DeviceOutcome>> {
-        if start > end || end > self.devices {
-            return Err(invalid("end", format!("device range {start}..{end} is not inside 0..{}", self.devices)));
+        if start > end || end > self.protocol.devices {
+            return Err(invalid("end", format!("device range {start}..{end} is not inside 0..{}", self.protocol.devices)));
         }
         let pool = thread_pool(threads)?;
         let devices: Vec<u64> = (start..end).collect();

@@ -555,49 +555,15 @@ impl Acquisition {
         check::finite("laser_latency_s", sensors.laser.latency_s)?;
         SCRATCH.with(|cell| {
             let mut guard = cell.borrow_mut();
-            self.read_with(sensors, &encoder, rng, out, raw, &mut guard)
+            crate::simd::avx2(#[inline(always)] || self.read_with(sensors, &encoder, rng, out, raw, &mut guard))
         })
     }
 
-    /// [`Acquisition::read_generic`], compiled for the processor's AVX2 when
-    /// it has it: rounding and floors become single instructions instead of
-    /// library calls (the same results: IEEE rounding is exact either way,
-    /// and Rust never fuses a multiply and an add on its own).
-    fn read_with(
-        &self,
-        sensors: &Sensors,
-        encoder: &EncoderModel,
-        rng: &mut ChaCha8Rng,
-        out: &mut Intervals,
-        raw: Option<&mut RawReadings>,
-        sc: &mut Scratch,
-    ) -> Result<()> {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the processor has AVX2, checked just above.
-                return unsafe { self.read_avx2(sensors, encoder, rng, out, raw, sc) };
-            }
-        }
-        self.read_generic(sensors, encoder, rng, out, raw, sc)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn read_avx2(
-        &self,
-        sensors: &Sensors,
-        encoder: &EncoderModel,
-        rng: &mut ChaCha8Rng,
-        out: &mut Intervals,
-        raw: Option<&mut RawReadings>,
-        sc: &mut Scratch,
-    ) -> Result<()> {
-        self.read_generic(sensors, encoder, rng, out, raw, sc)
-    }
-
+    /// The reading of [`Acquisition::read`], inlined into its AVX2 build:
+    /// rounding and floors become single instructions instead of library
+    /// calls.
     #[inline(always)]
-    fn read_generic(
+    fn read_with(
         &self,
         sensors: &Sensors,
         encoder: &EncoderModel,

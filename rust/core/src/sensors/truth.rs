@@ -63,29 +63,14 @@ pub struct Mount {
     pub gravity: f64,
 }
 
-/// What a body-mounted sensor pair sees during a run at constant speed; see
-/// [`sensor_truth_with`].
-pub fn sensor_truth<V, const S: usize, const U: usize>(
-    model: &V,
-    response: &Response<S, U>,
-    road_under_sensor: &[f64],
-    mount: Mount,
-    time: &[f64],
-    distance: &[f64],
-) -> Result<SensorTruth>
-where
-    V: VehicleModel<S, U> + ?Sized,
-{
-    sensor_truth_with(model, response, road_under_sensor, mount, time, distance, None)
-}
-
 /// What a body-mounted sensor pair sees during a run: the specific force
 /// along the body's vertical axis, `(z'' + g) cos(theta) cos(phi) - a_x
 /// sin(theta)` (pitch `theta` nose-up and roll `phi` tilt the axis; the
 /// longitudinal acceleration `a_x`, m/s^2 per sample, projects onto it when
-/// the speed varies), and the distance to the road `standoff + z - road`
-/// (m), with `road_under_sensor` the road elevation below the sensors at
-/// each sample of `time` (s) and true `distance` (m).
+/// the speed varies; `longitudinal` None at constant speed), and the
+/// distance to the road `standoff + z - road` (m), with `road_under_sensor`
+/// the road elevation below the sensors at each sample of `time` (s) and
+/// true `distance` (m).
 pub fn sensor_truth_with<V, const S: usize, const U: usize>(
     model: &V,
     response: &Response<S, U>,

@@ -280,16 +280,6 @@ impl FullCar {
         SecondOrder { m, c, k, ky, cy }
     }
 
-    /// State-space input column of a vertical force (per newton) on the body
-    /// `offset` m ahead of the CG on its centre line: it pushes and pitches
-    /// the body.
-    pub fn body_force_column(&self, offset: f64) -> [f64; 14] {
-        let mut col = [0.0; 14];
-        col[7] = 1.0 / self.ms;
-        col[8] = offset / self.i_pitch;
-        col
-    }
-
     /// Vertical displacement (m), vertical acceleration (m/s^2), pitch and
     /// roll (rad) of the body point `offset` m ahead of and `lateral` m to
     /// the left of the CG.

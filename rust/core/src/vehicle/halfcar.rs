@@ -108,12 +108,6 @@ impl HalfCar {
         ]
     }
 
-    /// State-space input column of a vertical force (per newton) on the body
-    /// `offset` m ahead of the CG: it pushes the body and pitches it.
-    pub fn body_force_column(&self, offset: f64) -> [f64; 8] {
-        [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 / self.m3, offset / self.i_pitch]
-    }
-
     /// Matrices of docs/model.md, section 2 (with the lever arms the paper omits).
     pub fn second_order(&self) -> SecondOrder {
         let (a, b) = (self.a, self.b);

@@ -47,11 +47,6 @@ impl QuarterCar {
         check::non_negative("ct", self.ct)
     }
 
-    /// State-space input column of a vertical force (per newton) on the body.
-    pub fn body_force_column(&self) -> [f64; 4] {
-        [0.0, 0.0, 0.0, 1.0 / self.ms]
-    }
-
     pub fn second_order(&self) -> SecondOrder {
         let pattern = |t: f64, s: f64| DMatrix::from_row_slice(2, 2, &[t + s, -s, -s, s]);
         SecondOrder {

@@ -3,7 +3,7 @@
 
 use crate::check;
 use crate::error::{Error, Result};
-use crate::vehicle::integrate::{foh_discretise, DiscreteMap, Method};
+use crate::vehicle::integrate::{DiscreteMap, Method};
 use crate::vehicle::model::VehicleModel;
 
 /// Everything a run produces, one row per sample (`n` rows). Buffers are
@@ -113,48 +113,6 @@ where
     V: VehicleModel<S, U> + ?Sized,
 {
     Simulator::new(model, dt, method)?.run(inputs)
-}
-
-/// Response on a flat road at height 0 to a force history `force` (N, one
-/// value per sample, linear between samples) entering through the
-/// state-space column `column` (e.g. [`crate::HalfCar::body_force_column`]),
-/// from rest. Exact discretisation; used for bounce tests.
-pub fn forced_response<V, const S: usize, const U: usize>(
-    model: &V,
-    column: &[f64; S],
-    force: &[f64],
-    dt: f64,
-) -> Result<Response<S, U>>
-where
-    V: VehicleModel<S, U> + ?Sized,
-{
-    crate::check::positive("dt", dt)?;
-    if force.len() < 2 {
-        return Err(Error::Shape { name: "force".into(), reason: format!("needs at least 2 samples, got {}", force.len()) });
-    }
-    check::all_finite("force", force)?;
-    let sys = model
-        .linear_system()
-        .ok_or_else(|| Error::Unsupported("forced response needs a linear model".into()))?;
-    let col = nalgebra::DMatrix::from_column_slice(S, 1, column);
-    let (phi, g0, g1) = foh_discretise(&sys.a, &col, &nalgebra::DMatrix::zeros(S, 1), dt)?;
-    let dof = S / 2;
-    let flat = [0.0; U];
-    let mut out = Response::default();
-    let mut x = nalgebra::DVector::<f64>::zeros(S);
-    for k in 0..force.len() {
-        if k > 0 {
-            x = &phi * &x + &g0 * force[k - 1] + &g1 * force[k];
-        }
-        let xs: [f64; S] = std::array::from_fn(|i| x[i]);
-        let dx = model.derivative(&xs, &flat, &flat);
-        out.accelerations.extend((dof..S).map(|i| dx[i] + column[i] * force[k]));
-        out.tyre_forces.push(model.tyre_forces(&xs, &flat, &flat));
-        out.suspension_deflections.push(model.suspension_deflections(&xs));
-        out.road_rates.push(flat);
-        out.states.push(xs);
-    }
-    Ok(out)
 }
 
 /// A run stepped sample by sample with classical RK4 on the model's

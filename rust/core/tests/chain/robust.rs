@@ -5,7 +5,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rpms_core::chain::robust::{fill_gaps, hampel};
 use rpms_core::{
-    sensor_truth, Batch, Case, Chain, Draw, Error, HalfCar, Intervals, Method, Mount, Readings, SensorSpec, Simulator, Sos,
+    sensor_truth_with, Batch, Case, Chain, Draw, Error, HalfCar, Intervals, Method, Mount, Readings, SensorSpec, Simulator, Sos,
     Texture, GRAVITY,
 };
 
@@ -441,7 +441,7 @@ fn datasheet_batch(runs: u64) -> Batch {
     let distance: Vec<f64> = (0..n).map(|k| k as f64 * DX).collect();
     let under: Vec<f64> = inputs.iter().map(|y| y[0]).collect();
     let mount = Mount { offset: car.a, lateral: 0.0, standoff: 0.3, gravity: GRAVITY };
-    let mut truth = sensor_truth(&car, &response, &under, mount, &time, &distance).unwrap();
+    let mut truth = sensor_truth_with(&car, &response, &under, mount, &time, &distance, None).unwrap();
     let texture = (0..2000).map(|k| 0.4e-3 * (std::f64::consts::TAU * k as f64 * 1e-4 / 0.013).sin()).collect();
     truth.texture = Some(Texture::new(1e-4, texture).unwrap());
     let c = chain();

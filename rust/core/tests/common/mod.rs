@@ -3,7 +3,7 @@
 
 #![allow(dead_code)] // each test crate uses its own part
 
-use rpms_core::{sensor_truth, Case, Chain, HalfCar, Method, Mount, SensorTruth, Simulator, Sos, GRAVITY};
+use rpms_core::{sensor_truth_with, Case, Chain, HalfCar, Method, Mount, SensorTruth, Simulator, Sos, GRAVITY};
 
 /// The paper's half car at 60 km/h over `inputs` (road under the front and
 /// the rear wheel, one row every 1 cm), its sensor truth, and the paper's
@@ -19,7 +19,7 @@ pub fn paper_case(inputs: &[[f64; 2]], cutoff: f64) -> (Case, Chain) {
     let distance: Vec<f64> = (0..n).map(|k| k as f64 * dx).collect();
     let under: Vec<f64> = inputs.iter().map(|y| y[0]).collect();
     let mount = Mount { offset: car.a, lateral: 0.0, standoff: 0.3, gravity: GRAVITY };
-    let truth = sensor_truth(&car, &response, &under, mount, &time, &distance).unwrap();
+    let truth = sensor_truth_with(&car, &response, &under, mount, &time, &distance, None).unwrap();
     // scipy.signal.butter(4, 1/20, 'highpass', fs=100, output='sos')
     let highpass = Sos::new("highpass", vec![
         [0.9959037221384247, -1.9918074442768494, 0.9959037221384247, 1.0, -1.9942020618642575, 0.9942119028974503],

@@ -146,6 +146,40 @@ fn bounce_test_passes_a_perfect_device_and_fails_a_mismatched_one() {
     assert!(both.calibrate(&s, &mut calibration_rng(0, 0)).unwrap().report.bounce_passed);
 }
 
+/// The standalone tests draw exactly what calibration draws for the same
+/// `(seed, run)`: the bounce test's IRI is the calibration's bit for bit,
+/// and the block test's means are the readings the estimate fits.
+#[test]
+fn standalone_tests_are_the_calibration_checks() {
+    let spec = spec(&[("acc_scale_error", Draw::Uniform { low: -0.03, high: 0.03 }), ("laser_scale_error", Draw::Uniform { low: -0.03, high: 0.03 }), ("laser_noise_sd", Draw::Fixed(1e-4))]);
+    for (seed, run) in [(0, 0), (3, 7), (11, 2)] {
+        let device = spec.draw(&mut run_rng(seed, run));
+        let bounce = BounceCheck::default();
+        let only = Calibration { bounce: Some(bounce.clone()), ..Calibration::default() };
+        let r = only.calibrate(&device, &mut calibration_rng(seed, run)).unwrap().report;
+        let record = bounce.test(&device, seed, run).unwrap();
+        assert_eq!(record.iri_m_per_km.to_bits(), r.bounce_iri_m_per_km.to_bits());
+        assert_eq!(record.passed, r.bounce_passed);
+        assert_eq!(record.distance_m.len(), record.elevation_m.len());
+        assert!((record.body_motion_m - 2.0 * bounce.amplitude_m).abs() < 1e-6, "{}", record.body_motion_m);
+
+        let block = BlockCheck::default();
+        let readings = block.test(&device, seed, run).unwrap();
+        let cal = Calibration { laser: Some(block.clone()), ..Calibration::default() };
+        let est = cal.calibrate(&device, &mut calibration_rng(seed, run)).unwrap().report;
+        // The line through the means is the estimate's, bit for bit.
+        let x: Vec<f64> = block.heights_m.iter().map(|h| device.laser.standoff - h).collect();
+        let k = x.len() as f64;
+        let (mx, my) = (x.iter().sum::<f64>() / k, readings.iter().map(|r| r.mean_m).sum::<f64>() / k);
+        let sxx: f64 = x.iter().map(|v| (v - mx) * (v - mx)).sum();
+        let sxy: f64 = x.iter().zip(&readings).map(|(a, r)| (a - mx) * (r.mean_m - my)).sum();
+        assert_eq!((sxy / sxx - 1.0).to_bits(), est.laser_scale.to_bits());
+        for r in &readings {
+            assert!((r.sd_m - 1e-4).abs() < 0.25e-4, "{r:?}");
+        }
+    }
+}
+
 fn error_of(cal: Calibration) -> String {
     cal.calibrate(&device(&[]), &mut calibration_rng(0, 0)).unwrap_err().to_string()
 }
