@@ -67,8 +67,32 @@ pub fn filtered_correlation(a: &[f64], b: &[f64], max_lag: usize) -> Result<f64>
 /// [`penalised_correlation`] of one lane, compiled for the widest vectors
 /// the processor has (as the batch kernel is: the same operations, so the
 /// same bits).
+///
+/// Not through [`crate::simd::widest`]: with the slices captured by a
+/// closure the lag search compiles about 30 % slower (certification of
+/// 100 devices on one thread, 2.2 s against 1.7 s); as functions of the
+/// slices it keeps its vector loops.
 fn one_lane(a: &[Lanes<1>], b: &[f64], max_lag: usize) -> f64 {
-    crate::simd::widest(#[inline(always)] || penalised_correlation(a, b, max_lag)[0])
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn avx512(a: &[Lanes<1>], b: &[f64], max_lag: usize) -> f64 {
+            penalised_correlation(a, b, max_lag)[0]
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(a: &[Lanes<1>], b: &[f64], max_lag: usize) -> f64 {
+            penalised_correlation(a, b, max_lag)[0]
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            return unsafe { avx512(a, b, max_lag) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { avx2(a, b, max_lag) };
+        }
+    }
+    penalised_correlation(a, b, max_lag)[0]
 }
 
 /// `iri_filter` both (m every `dx` m, one grid, equal lengths), then
