@@ -225,13 +225,13 @@ class Measurement:
         """``(n cycles/m, reference PSD m^3, measured PSD m^3)`` of the shared
         samples, both by :func:`rpms.metrics.spectrum.psd` with one segment
         length (``nperseg``, by default that function's), so on one grid."""
-        from rpms.metrics.spectrum import default_nperseg, psd
+        from rpms.metrics.spectrum import psd
 
+        # The shared samples are of one length, so one default segment.
         s, m, r = common(self.measured, self.reference)
         dx = float(s[1] - s[0])
-        seg = default_nperseg(r.size, dx) if nperseg is None else nperseg
-        n, ref = psd(r, dx, nperseg=seg)
-        return n, ref, psd(m, dx, nperseg=seg)[1]
+        n, ref = psd(r, dx, nperseg=nperseg)
+        return n, ref, psd(m, dx, nperseg=nperseg)[1]
 
     def transfer_function(self, *, nperseg: int | None = None) -> TransferFunction:
         """Measured over reference (:func:`rpms.transfer_function`)."""
