@@ -7,11 +7,13 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from rpms._validation import check_memory, count, memory_limit_bytes, positive
+from rpms.io.files import Outputs
 from rpms.sensors.datasheets import PRESETS
 from rpms.roads.road import GENERATOR_BYTES_PER_SAMPLE, ISO_8608_GD_N0, Road
 from rpms.vehicles.simulation import METHODS, lift_off_message, run_memory_bytes, simulate
@@ -57,7 +59,12 @@ def _check_simulate_memory(args, vehicle, lead: float) -> float:
     return limit
 
 
+#: The output folder's rule of ``rpms simulate`` (rpms.io.files.Outputs).
+SIMULATE_FOLDER = Outputs("rpms simulate", ("simulation.png", "simulation.csv"))
+
+
 def cmd_simulate(args) -> int:
+    out = SIMULATE_FOLDER.check(args.out)  # before the work, not after it
     vehicle = _vehicle(args.vehicle)
     lead = float(vehicle.wheel_lags.max())
     limit = _check_simulate_memory(args, vehicle, lead)
@@ -83,13 +90,17 @@ def cmd_simulate(args) -> int:
         print(f"warning      {lift_off}")
     print(f"compute      {elapsed * 1e3:.2f} ms")
     print(_modes_table(vehicle))
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    import matplotlib.pyplot as plt
+
     from rpms.plotting import plot_response
 
-    fig = plot_response(res)
-    fig.savefig(out / "simulation.png", dpi=110)
-    res.to_pandas().to_csv(out / "simulation.csv", index=False)
+    with SIMULATE_FOLDER.staged(out) as stage:
+        fig = plot_response(res)
+        try:
+            fig.savefig(stage / "simulation.png", dpi=110)
+        finally:
+            plt.close(fig)
+        res.to_pandas().to_csv(stage / "simulation.csv", index=False)
     print(f"wrote        {out / 'simulation.png'}, {out / 'simulation.csv'}")
     return 0
 
@@ -120,11 +131,12 @@ def _paper_study(args):
 
 
 def cmd_paper(args) -> int:
-    from rpms.study.paper import limits_text, run_paper_study, write_outputs
+    from rpms.study.paper import FOLDER, limits_text, run_paper_study, write_outputs
 
     study = _paper_study(args)
-    result = run_paper_study(study, progress=not args.no_progress, threads=args.threads)
-    written = write_outputs(result, args.out)
+    with FOLDER.claim(args.out):  # one writer from the start: refused before the work, not after it
+        result = run_paper_study(study, progress=not args.no_progress, threads=args.threads)
+        written = write_outputs(result, args.out)
     cols = ["speed_kmh", "correlation_pct", "rms_error_mm", "max_error_mm", "spectral_error_mm"]
     if not result.summary.empty:
         print(result.summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
@@ -215,25 +227,28 @@ def _study_outputs(study, result, args) -> tuple[list[Path], pd.DataFrame]:
 def cmd_study(args) -> int:
     from rpms.study import check_size, run_study
     from rpms.study.answers import physics_warnings
+    from rpms.study.storage import FOLDER
 
     study = _read_study(args.study)
     count("sensitivity_samples", args.sensitivity_samples, 50)  # before the run, not after it
     out = Path(args.out)
     # rpms study reads the whole table back for its summary: count it.
     check_size(study, args.memory_limit, out=out, table_in_memory=True)
-    result = run_study(study, out, threads=args.threads, chunk_size=args.chunk_size,
-                       progress=not args.no_progress, new=args.new, memory_limit=args.memory_limit)
-    if not result.complete:
-        where = f"{result.out}" if result.out == out else f"{result.out} (the study in {out} stays until it completes)"
-        print(f"rpms: interrupted; {result.done} of {study.n_runs} runs are saved in {where}; "
-              "run the same command to resume", file=sys.stderr)
-        return 130
-    try:
-        written, summary = _study_outputs(study, result, args)
-    except KeyboardInterrupt:
-        print(f"rpms: interrupted while writing the answers; all {study.n_runs} runs are saved in {out}; "
-              "run the same command to write them", file=sys.stderr)
-        return 130
+    with FOLDER.claim(out, foreign=False):  # held until the answers are written; run_study applies the rule
+        result = run_study(study, out, threads=args.threads, chunk_size=args.chunk_size,
+                           progress=not args.no_progress, new=args.new, memory_limit=args.memory_limit)
+        if not result.complete:
+            where = (f"{result.out}" if result.out == out
+                     else f"{result.out} (the study in {out} stays until it completes)")
+            print(f"rpms: interrupted; {result.done} of {study.n_runs} runs are saved in {where}; "
+                  "run the same command to resume", file=sys.stderr)
+            return 130
+        try:
+            written, summary = _study_outputs(study, result, args)
+        except KeyboardInterrupt:
+            print(f"rpms: interrupted while writing the answers; all {study.n_runs} runs are saved in {out}; "
+                  "run the same command to write them", file=sys.stderr)
+            return 130
     cols = ["vehicle", "road", "speed_kmh", *(["speed_profile"] if study.speed_profiles else []), "runs",
             "rms_error_mm_p50", "rms_error_mm_p95", "correlation_pct_p50", "share_max_error_within_2mm",
             "share_lift_off", "share_acc_saturated", "share_laser_out_of_range"]
@@ -249,7 +264,7 @@ def cmd_certify(args) -> int:
     import dataclasses
 
     from rpms.io.toml import TomlError
-    from rpms.protocols.certification import Certification, certify
+    from rpms.protocols.certification import Certification, CertificationResult, certify
 
     try:
         config = Certification.from_toml(args.config)
@@ -259,7 +274,8 @@ def cmd_certify(args) -> int:
         raise ValueError(f"config: {exc}") from None
     if args.devices is not None:
         config = dataclasses.replace(config, devices=args.devices)
-    result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress)
+    with CertificationResult.FOLDER.claim(args.out):  # one writer from the start, not only while writing
+        result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress)
     if not result.complete:
         print(f"rpms: interrupted after {result.done} of {config.devices} devices; nothing written to {args.out} "
               "(run the same command again)", file=sys.stderr)
@@ -486,14 +502,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", choices=METHODS, default="rk4",
                    help="integrator: rk4 (fixed-step RK4) or exact (matrix exponential) (default rk4)")
     s.add_argument("--seed", type=int, default=0, help="seed of the random road (default 0)")
-    s.add_argument("--out", default="out", help="output folder (default ./out)")
+    s.add_argument("--out", default="out/simulate",
+                   help="output folder, new or holding an earlier run's outputs only (default out/simulate)")
     s.add_argument("--memory-limit", dest="memory_limit",
                    help="refuse a run needing more memory, e.g. 4GB or 512MiB "
                         "(default $RPMS_MEMORY_LIMIT, else half the physical memory)")
     s.set_defaults(func=cmd_simulate)
 
     pp = _command(sub, "paper", "the seed paper's study: speeds x sensor-error draws, report and figures")
-    pp.add_argument("--out", default="out/paper", help="output folder (default out/paper)")
+    pp.add_argument("--out", default="out/paper",
+                    help="output folder, new or holding an earlier paper study's outputs only (default out/paper)")
     pp.add_argument("--config", help="study file with an optional [paper] table (see examples/paper_study.toml)")
     pp.add_argument("--road-class", dest="road_class", choices=sorted(ISO_8608_GD_N0),
                     help="ISO 8608 class of the patch (default C)")
@@ -514,7 +532,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     st = _command(sub, "study", "a Monte Carlo study from a TOML file, in Parquet chunks, resumable")
     st.add_argument("study", help="study file (see examples/study_*.toml)")
-    st.add_argument("--out", required=True, help="study folder: chunks, manifest, summary")
+    st.add_argument("--out", required=True,
+                    help="study folder: chunks, manifest, summary; new, empty, or holding a study")
     st.add_argument("--chunk-size", dest="chunk_size", type=int,
                     help=f"runs per chunk file (default {DEFAULT_CHUNK_SIZE}; a resumed study keeps its own)")
     st.add_argument("--new", action="store_true",
@@ -539,7 +558,8 @@ def build_parser() -> argparse.ArgumentParser:
                               "figures into OUT, replacing OUT whole only when everything is written.")
     ce.add_argument("config", metavar="CONFIG.toml", help="certification file: [certification] and the study file's sensor sections "
                                    "(see examples/certify.toml)")
-    ce.add_argument("--out", required=True, metavar="DIR", help="output folder")
+    ce.add_argument("--out", required=True, metavar="DIR",
+                    help="output folder, new or holding an earlier certification's outputs only")
     ce.add_argument("--devices", type=int, metavar="M", help="number of devices, in place of the file's")
     _engine_options(ce)
     ce.set_defaults(func=cmd_certify)
@@ -637,12 +657,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+_DEFAULT_SHOWWARNING = warnings.showwarning
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """rpms's own warnings (a lock taken over, a suspect log) as one loud
+    line, ``rpms: WARNING: ...``; any other warning as Python prints it."""
+    if category.__module__.split(".")[0] == "rpms":
+        print(f"rpms: WARNING: {message}", file=sys.stderr)
+    else:
+        _DEFAULT_SHOWWARNING(message, category, filename, lineno, file, line)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, "road", None) == "file" and not args.road_file:
         build_parser().error("--road file needs --road-file PATH")
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return args.func(args)
     except (ValueError, TypeError, OSError) as exc:
         print(f"rpms: error: {exc}", file=sys.stderr)
         return 2

@@ -255,7 +255,7 @@ def test_ctrl_c_stops_after_the_chunk_in_flight_and_leaves_the_folder(tmp_path, 
     cfg = write_config(tmp_path / "c.toml", devices=40)
     out = tmp_path / "out"
     out.mkdir()
-    (out / "earlier.txt").write_text("kept")
+    (out / "report.md").write_text("an earlier certification's, kept")
     engine = Certification.engine
 
     def interrupted(self):
@@ -276,7 +276,8 @@ def test_ctrl_c_stops_after_the_chunk_in_flight_and_leaves_the_folder(tmp_path, 
     monkeypatch.setattr(Certification, "engine", interrupted)
     assert main(["certify", str(cfg), "--out", str(out), "--threads", "1", "--no-progress"]) == 130
     assert "interrupted after 4 of 40 devices" in capsys.readouterr().err
-    assert [p.name for p in out.iterdir()] == ["earlier.txt"]
+    assert [p.name for p in out.iterdir()] == ["report.md"]
+    assert (out / "report.md").read_text() == "an earlier certification's, kept"
     r = certify(Certification.from_toml(cfg), threads=1, progress=False)
     assert not r.complete and r.done == 4 and list(r.summary.devices) == [4, 4]
 

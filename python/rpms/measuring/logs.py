@@ -32,6 +32,7 @@ import numpy as np
 
 from rpms import _validation
 from rpms import units
+from rpms.io.files import Outputs
 from rpms.measuring.algorithm import MeasuringAlgorithm, Profile, _cumulative, measure_valid
 from rpms.units import G
 
@@ -59,6 +60,8 @@ MAX_LASER_INVALID_SHARE = 0.2
 #: Files :func:`process_log` writes into its output folder.
 OUTPUTS = ("profile.erd", "profile.csv", "profile.crg", "iri.csv", "profile.png", "iri.png",
            "iso8608.png", "summary.txt")
+#: The output folder's rule (rpms.io.files.Outputs): new, or holding these only.
+FOLDER = Outputs("rpms measure", OUTPUTS)
 
 
 class LogWarning(UserWarning):
@@ -561,21 +564,6 @@ def _default_warning(message: str) -> None:
     warnings.warn(message, LogWarning, stacklevel=3)
 
 
-def _output_folder(out) -> Path:
-    """``out``, refused if swapping it whole would lose anything but an
-    earlier run's outputs (the log itself, other files)."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"out: {out} is a file, not a folder")
-    if out.is_dir():
-        others = sorted(p.name for p in out.iterdir() if p.name not in OUTPUTS)
-        if others:
-            raise ValueError(f"out: {out} holds files rpms measure does not write ({', '.join(others[:5])}"
-                             f"{', ...' if len(others) > 5 else ''}); the folder is replaced whole, so "
-                             "choose a new or empty folder")
-    return out
-
-
 def process_log(
     path,
     out,
@@ -605,7 +593,6 @@ def process_log(
     from rpms.roads import iso8608
     from rpms.io import crg, erd, table
     from rpms.io.profile_set import ProfileSet
-    from rpms.io.files import staged_folder
     from rpms.metrics.roughness import iri
     from rpms.plotting import plot_iri, plot_road
 
@@ -614,7 +601,7 @@ def process_log(
     cols = columns or LogColumns()
     alg = algorithm or MeasuringAlgorithm(cutoff_wavelength=IRI_CUTOFF_M)
     warn = on_warning or _default_warning
-    out = _output_folder(out)
+    out = FOLDER.check(out)
     log = read_log(path, cols)
     for note in log.warnings:
         warn(note)  # now: a refusal below must not hide it
@@ -657,7 +644,7 @@ def process_log(
     if cls is not None:
         figures["iso8608.png"] = cls.plot
     written = []
-    with staged_folder(out) as stage:
+    with FOLDER.staged(out) as stage:
         for name, write in writers.items():
             write(stage / name)
             written.append(name)

@@ -52,6 +52,7 @@ import numpy as np
 
 from rpms import _validation
 from rpms import _core
+from rpms.io.files import Outputs
 from rpms.io.config import algorithm_from, algorithm_to_dict, fields_from, refuse_unknown, sensors_from, sensors_to_dict, table_of
 from rpms.measuring.algorithm import MeasuringAlgorithm
 from rpms.roads.road import ISO_8608_GD_N0
@@ -277,20 +278,23 @@ class CertificationResult:
     def to_pandas(self):
         return self.devices
 
+    #: The output folder's rule (rpms.io.files.Outputs): the files :meth:`write` writes.
+    FOLDER = Outputs("rpms certify", ("certification.csv", "devices.csv", "pass_probability.png",
+                                      "margins_repeatability.png", "margins_accuracy.png", "report.md",
+                                      "certify.toml"))
+
     def write(self, out) -> list[Path]:
         """Writes certification.csv, devices.csv, the figures, report.md and
-        the configuration (certify.toml) into the folder ``out``, which is
-        replaced whole only once everything is written. Refuses an
-        incomplete result."""
-        from rpms.io import files as _io
+        the configuration (certify.toml) into the folder ``out``, which must
+        be new or hold only an earlier certification's outputs
+        (:data:`FOLDER`) and is replaced whole only once everything is
+        written, by one writer at a time. Refuses an incomplete result."""
         from rpms.io.toml import dumps
 
         if not self.complete:
             raise ValueError(f"out: the certification stopped after {self.done} of {self.config.devices} devices; "
                              "run it again to write its results")
-        names = ["certification.csv", "devices.csv", "pass_probability.png", "margins_repeatability.png",
-                 "margins_accuracy.png", "report.md", "certify.toml"]
-        with _io.staged_folder(out) as stage:
+        with self.FOLDER.staged(out) as stage:
             self.summary.to_csv(stage / "certification.csv", index=False)
             self.devices.to_csv(stage / "devices.csv", index=False)
             _save(plot_pass_probability(self.summary), stage / "pass_probability.png")
@@ -298,7 +302,7 @@ class CertificationResult:
                 _save(plot_margins(self.devices, which), stage / f"margins_{which}.png")
             (stage / "report.md").write_text(report(self), encoding="utf-8")
             (stage / "certify.toml").write_text(dumps(self.config.to_dict()), encoding="utf-8")
-        return [Path(out) / n for n in names]
+        return [Path(out) / n for n in self.FOLDER.names]
 
 
 def _save(fig, path: Path) -> None:
@@ -374,6 +378,8 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
 
     if not isinstance(config, Certification):
         config = Certification.from_toml(config)
+    if out is not None:
+        CertificationResult.FOLDER.check(out)  # before the work, not after it
     threads = _validation.count("threads", threads, 0)
     _validation.check_memory("devices", config.devices * len(config.speeds_kmh) * _row_bytes(config),
                          _validation.memory_limit_bytes(None))

@@ -298,12 +298,17 @@ def run_study(
     another chunk size, is refused unless ``new=True``, which computes the
     new study beside the old one and swaps it in only once complete (see
     :mod:`rpms.study.storage`). The result reads its table from the folder
-    on first use.
+    on first use. One writer at a time: the folder's lock
+    (:mod:`rpms.io.lock`) is held from before the folder is read until the
+    study returns; another live writer is refused (``ValueError`` naming
+    it), a dead one's lock is taken over with a
+    :class:`rpms.io.lock.StaleLockWarning`.
 
     Before anything is written: the study's size is checked against
     ``memory_limit`` and the disk (see :func:`check_size`), and every case
     is simulated and handed to the engine, so a study that fails changes
-    nothing. Ctrl-C stops after the chunk in flight and returns at once
+    nothing (a first chunk that fails takes its fresh manifest away
+    again). Ctrl-C stops after the chunk in flight and returns at once
     (``complete=False``; keep chunks small enough to take well under a
     second). ``max_chunks`` stops after that many new chunks (for tests and
     partial runs).
@@ -313,6 +318,17 @@ def run_study(
     are identical to a local run. Without it nothing leaves the process and
     no network listener is opened.
     """
+    run = dict(threads=threads, chunk_size=chunk_size, progress=progress, new=new, max_chunks=max_chunks,
+               client=client, memory_limit=memory_limit)
+    if out is None:
+        return _run_study(study, None, **run)
+    with storage.FOLDER.claim(out, foreign=False):  # open_folder applies the rest of the folder rule
+        return _run_study(study, out, **run)
+
+
+def _run_study(study: Study, out, *, threads: int, chunk_size: int | None, progress: bool, new: bool,
+               max_chunks: int | None, client, memory_limit) -> StudyResult:
+    """:func:`run_study`, with ``out``'s lock held."""
     from tqdm.auto import tqdm
 
     threads = _validation.count("threads", threads, 0)
@@ -359,6 +375,10 @@ def run_study(
         # What is published stays; the caller learns it from ``complete``.
         # The stop may come between a chunk's entry and its count here.
         done = store.saved_runs() if store is not None else sum(len(t) for t in tables.values())
+    except Exception:
+        if folder is not None:
+            folder.discard()  # a study whose first chunk fails leaves no study behind
+        raise
     finally:
         bar.close()
     complete = done == n

@@ -18,6 +18,7 @@ import pandas as pd
 from rpms import _validation
 from rpms.metrics import correlation
 from rpms.io.config import fields_from, refuse_unknown, table_of
+from rpms.io.files import Outputs
 from rpms.measuring.system import measure_draws, simulate_measurement
 from rpms.measuring.algorithm import MeasuringAlgorithm
 from rpms.roads.road import ISO_8608_GD_N0, Road
@@ -304,47 +305,57 @@ PAPER_BUDGET_READING = (
 )
 
 
+#: The tables :func:`write_outputs` writes, then its figures (when there are speeds) and the report.
+_TABLES = ("summary.csv", "runs.csv", "budget.csv", "cutoff_sweep.csv")
+_FIGURES = ("profiles_distance.png", "profiles_time.png", "error_distance.png", "psd.png", "transfer_function.png",
+            "speed_vs_error.png", "speed_vs_correlation.png")
+#: The output folder's rule (rpms.io.files.Outputs): new, or holding an earlier paper study's outputs only.
+FOLDER = Outputs("rpms paper", (*_TABLES, *_FIGURES, "report.md"))
+
+
 def write_outputs(result: PaperResult, out_dir) -> list[Path]:
-    """Writes summary.csv, runs.csv, budget.csv, the figures and report.md."""
+    """Writes summary.csv, runs.csv, budget.csv, cutoff_sweep.csv, the
+    figures and report.md into the folder ``out_dir``, which must be new or
+    hold only an earlier paper study's outputs (:data:`FOLDER`); they are
+    written into a staged folder that replaces it whole once complete, by
+    one writer at a time (:meth:`rpms.io.files.Outputs.staged`)."""
     import matplotlib.pyplot as plt
 
     from rpms import plotting
 
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    tables = dict(zip(_TABLES, (result.summary, result.runs, result.budget, result.sweep)))
+    figures = {}
+    if not result.summary.empty:
+        picks = [result.examples[v] for v in result.examples if v in (30, 60, 100)] or list(result.examples.values())[:3]
+        figures = dict(zip(_FIGURES, (
+            lambda: plotting.plot_profiles(picks),
+            lambda: plotting.plot_profiles(picks, x="time"),
+            lambda: plotting.plot_error([(f"{m.speed_kmh:g} km/h", *m.error()) for m in picks]),
+            lambda: picks[len(picks) // 2].plot_psd(),
+            lambda: picks[len(picks) // 2].plot_transfer(),
+            lambda: plotting.plot_speed_metric(result.summary, "rms_error_mm", label="RMS error (mm)",
+                                               paper={k: v[0] for k, v in PAPER_TABLE_4.items()}),
+            lambda: plotting.plot_speed_metric(
+                result.summary, "correlation_pct", label="correlation (%)",
+                paper={10: PAPER_AGREEMENT_10KMH, **{k: v[1] for k, v in PAPER_TABLE_4.items()}}),
+        )))
     written = []
-
-    def save_csv(df, name):
-        df.to_csv(out / name, index=False)
-        written.append(out / name)
-
-    save_csv(result.summary, "summary.csv")
-    save_csv(result.runs, "runs.csv")
-    save_csv(result.budget, "budget.csv")
-    save_csv(result.sweep, "cutoff_sweep.csv")
-    if result.summary.empty:
-        return written
-    picks = [result.examples[v] for v in result.examples if v in (30, 60, 100)] or list(result.examples.values())[:3]
-    figures = {
-        "profiles_distance.png": lambda: plotting.plot_profiles(picks),
-        "profiles_time.png": lambda: plotting.plot_profiles(picks, x="time"),
-        "error_distance.png": lambda: plotting.plot_error([(f"{m.speed_kmh:g} km/h", *m.error()) for m in picks]),
-        "psd.png": lambda: picks[len(picks) // 2].plot_psd(),
-        "transfer_function.png": lambda: picks[len(picks) // 2].plot_transfer(),
-        "speed_vs_error.png": lambda: plotting.plot_speed_metric(
-            result.summary, "rms_error_mm", label="RMS error (mm)", paper={k: v[0] for k, v in PAPER_TABLE_4.items()}),
-        "speed_vs_correlation.png": lambda: plotting.plot_speed_metric(
-            result.summary, "correlation_pct", label="correlation (%)",
-            paper={10: PAPER_AGREEMENT_10KMH, **{k: v[1] for k, v in PAPER_TABLE_4.items()}}),
-    }
-    for name, make in figures.items():
-        fig = make()
-        fig.savefig(out / name, dpi=110)
-        plt.close(fig)
-        written.append(out / name)
-    (out / "report.md").write_text(report_markdown(result))
-    written.append(out / "report.md")
-    return written
+    with FOLDER.staged(out) as stage:
+        for name, df in tables.items():
+            df.to_csv(stage / name, index=False)
+            written.append(name)
+        for name, make in figures.items():
+            fig = make()
+            try:
+                fig.savefig(stage / name, dpi=110)
+            finally:
+                plt.close(fig)
+            written.append(name)
+        if figures:
+            (stage / "report.md").write_text(report_markdown(result))
+            written.append("report.md")
+    return [out / name for name in written]
 
 
 def _bracketed(row, metric: str) -> str:

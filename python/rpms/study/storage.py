@@ -14,7 +14,17 @@ written):
 - ``new=True`` on a folder that holds a study computes the new one in a
   sibling ``.<name>.new-study`` folder and swaps it in whole only when it is
   complete: a typo, a failure or Ctrl-C leaves the old study as it was, and
-  the same command resumes the unfinished replacement.
+  the same command resumes the unfinished replacement;
+- a folder without a manifest must be new, empty or hold only a study's
+  own files (:data:`FOLDER`): a study writes into a folder of its own. A
+  folder that ``new=True`` replaces must hold only those too, or they
+  would be lost with the old study. Resuming in place adds files beside
+  whatever is there and removes nothing;
+- one writer at a time: :func:`rpms.study.run_study` holds the folder's
+  lock (:mod:`rpms.io.lock`, beside the folder) from before it reads the
+  folder until it returns, and the command line until the answers are
+  written; a study whose first chunk fails leaves no manifest (and no
+  folder it made) behind.
 """
 
 from __future__ import annotations
@@ -27,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from rpms.io.files import Outputs
 from rpms.io.files import publish as _publish
 from rpms.io.files import replace_folder
 from rpms.sensors.models import Sensors
@@ -34,6 +45,11 @@ from rpms.study.defaults import DEFAULT_CHUNK_SIZE
 from rpms.study.description import FORMAT, METRIC_COLUMNS, Study
 
 MANIFEST = "manifest.json"
+#: The study folder's rule (rpms.io.files.Outputs): the manifest, the chunks,
+#: the answers :meth:`_Store.cached_table` and ``rpms study`` write, and the
+#: temporary files of an interrupted write (swept on resume).
+FOLDER = Outputs("rpms study", (MANIFEST, "chunk-*.parquet", "summary.csv", "bands_*.png", "sensitivity.csv",
+                                "sensitivity.png", "sobol.csv", "sobol.png", "report.md", ".*.tmp"))
 #: The per-run flags of the engine (counts of saturated / out-of-range
 #: samples); their shares go into the summary.
 FLAG_COLUMNS = ("acc_saturated", "laser_out_of_range")
@@ -187,6 +203,7 @@ class Folder:
     work: Path  #: where chunks are written: ``root``, or its staging folder under ``new=True``
     store: _Store | None  #: the folder's study, when it is resumed; None to start afresh
     chunk_size: int
+    made: tuple[Path, ...] = ()  #: the folders :func:`start` created for ``work``, deepest first
 
     @property
     def staged(self) -> bool:
@@ -198,6 +215,19 @@ class Folder:
             replace_folder(self.work, self.root)
             if self.store is not None:
                 self.store.root = self.root
+
+    def discard(self) -> None:
+        """Undoes :func:`start` when no chunk was recorded (the first one
+        failed): the manifest goes, and the folders it made."""
+        if self.store is None or self.store.manifest["chunks"]:
+            return
+        (self.work / MANIFEST).unlink(missing_ok=True)
+        self.store.sweep()
+        for f in self.made:
+            try:
+                f.rmdir()
+            except OSError:
+                break
 
 
 def _refusal(root: Path, m: dict, study: Study, chunk_size: int | None, streams: int) -> str | None:
@@ -241,9 +271,12 @@ def open_folder(root, study: Study, chunk_size: int | None, new: bool, streams: 
     nothing (see the module docstring). ``chunk_size`` None: the folder's,
     or :data:`DEFAULT_CHUNK_SIZE` for a new study."""
     root = Path(root)
-    if root.exists() and not root.is_dir():
-        raise ValueError(f"out: {root} is not a folder")
+    FOLDER.check(root, foreign=False)
     holds = (root / MANIFEST).exists()
+    if not holds:
+        FOLDER.check(root, why="a study writes into a folder of its own")
+    elif new:
+        FOLDER.check(root, why="new=True (--new) replaces the folder whole once the new study completes")
     stage = staging_folder(root)
     if holds and not new:
         try:
@@ -273,8 +306,13 @@ def start(folder: Folder, study: Study, streams: int, lift_off) -> Folder:
     the study is validated: a discarded staging folder is cleared first."""
     if folder.staged and folder.work.exists():
         shutil.rmtree(folder.work)
+    made = []
+    f = folder.work
+    while not f.exists():
+        made.append(f)
+        f = f.parent
     store = _Store.create(folder.work, study, folder.chunk_size, streams, lift_off)
-    return Folder(folder.root, folder.work, store, folder.chunk_size)
+    return Folder(folder.root, folder.work, store, folder.chunk_size, tuple(made))
 
 
 def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
