@@ -345,12 +345,13 @@ def _log_warning(message: str) -> None:
 
 
 def cmd_measure(args) -> int:
-    from rpms.measuring.logs import IRI_CUTOFF_M, process_log
+    from rpms.measuring.logs import FOLDER, IRI_CUTOFF_M, process_log
     from rpms.measuring.algorithm import MeasuringAlgorithm
 
     alg = MeasuringAlgorithm(cutoff_wavelength=args.cutoff if args.cutoff is not None else IRI_CUTOFF_M)
-    res = process_log(args.log, args.out, columns=_log_columns(args), algorithm=alg, checks=_log_checks(args),
-                      segment=args.segment, crg_width=args.crg_width, on_warning=_log_warning)
+    with FOLDER.claim(args.out):  # one writer from the start: refused before the work, not after it
+        res = process_log(args.log, args.out, columns=_log_columns(args), algorithm=alg, checks=_log_checks(args),
+                          segment=args.segment, crg_width=args.crg_width, on_warning=_log_warning)
     print((Path(args.out) / "summary.txt").read_text(encoding="utf-8"), end="")
     print("wrote " + ", ".join(str(p) for p in res.written))
     return 0
