@@ -140,3 +140,49 @@ def test_simulate_refuses_a_huge_length_with_the_estimate_and_limit(tmp_path, ca
     assert not out.exists()
     assert main(["simulate", "--length", "100", "--memory-limit", "1MB", "--out", str(out)]) == 2
     assert "over the limit of 977 KiB" in capsys.readouterr().err
+
+
+# ------------------------------------------------------------ output folders
+FOLDER_COMMANDS = {
+    "simulate": lambda tmp, out: ["simulate", "--length", "2", "--out", str(out)],
+    "measure": lambda tmp, out: ["measure", "examples/logs/example_run.csv", "--out", str(out)],
+    "certify": lambda tmp, out: ["certify", str(_tiny_certification(tmp)), "--out", str(out), "--threads", "1",
+                                 "--no-progress"],
+    "paper": lambda tmp, out: ["paper", "--draws", "2", "--speeds", "60", "--out", str(out), "--threads", "1",
+                               "--no-progress"],
+    "study": lambda tmp, out: ["study", str(_tiny_study(tmp)), "--out", str(out), "--threads", "1", "--no-progress",
+                               "--new"],
+}
+
+
+def _tiny_certification(tmp):
+    path = tmp / "c.toml"
+    path.write_text("[certification]\nspeeds_kmh = [60.0]\ndevices = 2\nrepeat_runs = 2\n")
+    return path
+
+
+def _tiny_study(tmp):
+    path = tmp / "s.toml"
+    path.write_text("[study]\ndraws = 60\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
+    return path
+
+
+@pytest.mark.parametrize("command", sorted(FOLDER_COMMANDS))
+def test_every_file_a_command_writes_is_its_own_so_it_runs_again_on_its_folder(command, tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = FOLDER_COMMANDS[command](tmp_path, out)
+    assert main(argv) == 0, capsys.readouterr().err
+    first = sorted(p.name for p in out.iterdir())
+    assert command != "study" or {"sensitivity.csv", "sensitivity.png", "report.md"} <= set(first)
+    assert main(argv) == 0, capsys.readouterr().err  # a file it does not declare would refuse this
+    assert sorted(p.name for p in out.iterdir()) == first
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []  # no lock, no staging
+
+
+def test_simulate_writes_to_a_folder_of_its_own_by_default(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "out" / "paper").mkdir(parents=True)  # rpms paper's default folder
+    (tmp_path / "out" / "paper" / "report.md").write_text("the paper study's")
+    assert main(["simulate", "--length", "2"]) == 0
+    assert sorted(p.name for p in (tmp_path / "out" / "simulate").iterdir()) == ["simulation.csv", "simulation.png"]
+    assert (tmp_path / "out" / "paper" / "report.md").read_text() == "the paper study's"
