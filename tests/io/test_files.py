@@ -133,6 +133,20 @@ def test_claims_of_one_folder_nest_in_one_process(tmp_path):
     assert not lock.is_held(out) and not lock_path(out).exists()
 
 
+def test_through_a_symbolic_link_the_folder_is_replaced_and_the_link_kept(tmp_path):
+    real = tmp_path / "disk" / "results"
+    real.mkdir(parents=True)
+    (real / "result.csv").write_text("earlier")
+    link = tmp_path / "out"
+    link.symlink_to(real)
+    assert lock_path(link) == lock_path(real)  # one folder, one lock
+    with TOOL.staged(link) as stage:
+        (stage / "result.csv").write_text("new")
+    assert link.is_symlink() and (real / "result.csv").read_text() == "new"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["disk", "out"]
+    assert sorted(p.name for p in real.parent.iterdir()) == ["results"]
+
+
 def test_staged_folder_puts_the_earlier_folder_back_when_the_swap_is_interrupted(tmp_path, monkeypatch):
     import rpms.io.files as files
 

@@ -121,7 +121,7 @@ def staged_folder(out) -> Iterator[Path]:
     ``out`` whole (files of an earlier run that this one does not write are
     gone with the old folder); on any error, or Ctrl-C, it is removed and
     ``out`` is left exactly as it was."""
-    out = Path(out)
+    out = Path(os.path.realpath(out))  # through a symbolic link: swap the folder, keep the link
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = out.with_name(f".{out.name}.{secrets.token_hex(_TOKEN_BYTES)}.staging")
     stage.mkdir()
@@ -163,7 +163,7 @@ def sweep_beside(out) -> None:
     earlier folder it moved aside for a swap: put back as ``out`` when the
     writer died between the swap's two renames (``out`` missing), removed
     otherwise. Call only while holding ``out``'s lock."""
-    out = Path(os.path.abspath(out))
+    out = Path(os.path.realpath(out))
     if not out.parent.is_dir():
         return
     pattern = re.compile(rf"\.{re.escape(out.name)}\.[0-9a-f]{{{2 * _TOKEN_BYTES}}}\.(staging|old)")

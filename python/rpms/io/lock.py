@@ -62,8 +62,10 @@ _MAX_LOCK_BYTES = 4096
 
 
 def lock_path(out) -> Path:
-    """The lock file of the output folder ``out``: ``.NAME.lock`` beside it."""
-    out = Path(os.path.abspath(out))
+    """The lock file of the output folder ``out``: ``.NAME.lock`` beside it
+    (beside the folder a symbolic link points to, so that every path to one
+    folder meets one lock)."""
+    out = Path(os.path.realpath(out))
     return out.with_name(f".{out.name}.lock")
 
 
