@@ -147,6 +147,26 @@ def test_through_a_symbolic_link_the_folder_is_replaced_and_the_link_kept(tmp_pa
     assert sorted(p.name for p in real.parent.iterdir()) == ["results"]
 
 
+def test_another_thread_of_the_process_is_a_second_writer(tmp_path):
+    import threading
+
+    out, seen = tmp_path / "out", []
+
+    def second():
+        try:
+            with holding(out, "rpms tool"):
+                seen.append("held")
+        except ValueError as exc:
+            seen.append(str(exc))
+
+    with holding(out, "rpms study"):
+        t = threading.Thread(target=second)
+        t.start()
+        t.join()
+    assert len(seen) == 1 and seen[0].startswith(f"out: {out} is being written by rpms study in another thread "
+                                                 f"(pid {os.getpid()} on ")
+
+
 def test_staged_folder_puts_the_earlier_folder_back_when_the_swap_is_interrupted(tmp_path, monkeypatch):
     import rpms.io.files as files
 

@@ -23,8 +23,9 @@ then closing it; a writer that opened the old file just before checks,
 once it holds the flock, that the path still names the file it locked, and
 starts again otherwise, so two writers never hold two different files.
 
-Locks are per process and re-entrant: a command that holds its folder's
-lock calls API functions that take it again. Where ``fcntl`` is missing
+Locks are re-entrant within a thread: a command that holds its folder's
+lock calls API functions that take it again; another thread of the same
+process is refused like another process. Where ``fcntl`` is missing
 (not POSIX) the lock file is created exclusively instead, and one that
 exists is refused naming its holder, with the hint to delete it once that
 process is gone (a dead holder cannot be told from a live one there).
@@ -38,6 +39,7 @@ import datetime
 import json
 import os
 import socket
+import threading
 import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -54,8 +56,9 @@ class StaleLockWarning(UserWarning):
     been taken over."""
 
 
-#: Lock file path -> open descriptor, for the locks this process holds.
-_HELD: dict[str, int] = {}
+#: Lock file path -> (open descriptor, holding thread's id), for the locks
+#: this process holds.
+_HELD: dict[str, tuple[int, int]] = {}
 
 #: The most of a lock file that is read: its JSON is about 150 bytes.
 _MAX_LOCK_BYTES = 4096
@@ -176,6 +179,11 @@ def holding(out, command: str) -> Iterator[bool]:
     path = lock_path(out)
     key = str(path)
     if key in _HELD:
+        fd, thread = _HELD[key]
+        if thread != threading.get_ident():  # re-entrant within a thread, one writer across threads
+            info = _read_info(fd) or {}
+            info["command"] = f"{info.get('command', 'an rpms command')} in another thread"
+            raise _busy(out, info)
         yield False
         return
     made = []
@@ -193,7 +201,7 @@ def holding(out, command: str) -> Iterator[bool]:
     except BaseException:
         _remove_empty(made)
         raise
-    _HELD[key] = fd
+    _HELD[key] = (fd, threading.get_ident())
     try:
         yield True
     finally:
