@@ -74,6 +74,8 @@ def lock_path(out) -> Path:
 
 def holder(info: dict) -> str:
     """``rpms study (pid 1234 on host, since 2026-01-01 12:00:00 UTC)``."""
+    if not info:
+        return "an rpms command (its lock file is unreadable)"
     return (f"{info.get('command', 'an rpms command')} (pid {info.get('pid', '?')} on {info.get('host', '?')}, "
             f"since {info.get('since', '?')})")
 
@@ -98,7 +100,7 @@ def _info(command: str) -> bytes:
 
 
 def _busy(out, info: dict | None, hint: str = "wait for it to finish or choose another folder") -> ValueError:
-    who = holder(info) if info else "another rpms process (starting)"
+    who = holder(info) if info is not None else "another rpms process (starting)"
     return ValueError(f"out: {out} is being written by {who}; {hint}")
 
 
