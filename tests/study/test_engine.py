@@ -14,6 +14,7 @@ import pandas as pd
 import pytest
 
 import rpms
+from rpms.io.lock import lock_path
 from rpms.study import RoadSpec, Study, load_study, run_study, summarize
 
 # Cut-offs no longer than the record: a longer one is refused (cutoff_wavelength).
@@ -110,6 +111,7 @@ def test_kill_9_at_random_points_then_resume_gives_the_same_table(tmp_path):
     done = subprocess.run([sys.executable, str(script), str(out)], check=True)
     assert done.returncode == 0
     assert not list(out.glob(".*.tmp"))
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # the killed writers' locks: taken over, gone
     resumed = load_study(out)
     study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0, algorithm=SHORT_CUTOFF)
     clean = run_study(study, progress=False, threads=2)
@@ -279,6 +281,7 @@ def test_ctrl_c_stops_promptly_with_one_line_and_keeps_the_chunks(tmp_path):
     assert lines[0] == (f"rpms: interrupted; {len(done.runs)} of 40000 runs are saved in {out}; "
                         "run the same command to resume")
     assert not (out / "summary.csv").exists()  # the stop writes nothing more
+    assert not lock_path(out).exists()  # and releases the folder's lock
 
 
 def test_sobol_plan_attributes_variance_and_is_reproducible(tmp_path):
