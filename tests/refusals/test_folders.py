@@ -12,12 +12,15 @@ import socket
 import subprocess
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
+import pandas as pd
 import pytest
 
 from rpms.io.lock import StaleLockWarning, lock_path
 from rpms.measuring.logs import process_log
-from rpms.protocols.certification import certify
+from rpms.protocols.certification import CertificationResult, certify
+from rpms.study.paper import write_outputs
 from rpms.study import Study, run_study
 from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
 
@@ -153,7 +156,40 @@ def _certify(tmp: Path):
     return certify(tmp / "c.toml", out=tmp / "out", progress=False, threads=1)
 
 
+def _write_paper(out: str):
+    """``write_outputs`` of a (speed-less) paper result into ``out``: the
+    folder is judged before any of the result is."""
+    def call(tmp: Path):
+        empty = pd.DataFrame()
+        return write_outputs(SimpleNamespace(summary=empty, runs=empty, budget=empty, sweep=empty), tmp / out)
+    return call
+
+
+def _write_certification(out: str):
+    """``CertificationResult.write`` of a complete result into ``out``."""
+    def call(tmp: Path):
+        result = CertificationResult.__new__(CertificationResult)
+        result.complete = True
+        return result.write(tmp / out)
+    return call
+
+
 CASES = [
+    Case("write_outputs-out-is-a-file", _write_paper("results.csv"), ["out: ", "results.csv is a file, not a folder"],
+         setup=a_file, untouched=["results.csv"]),
+    Case("write_outputs-out-holds-other-files", _write_paper("out"),
+         ["out: ", "holds files rpms paper does not write (notes.txt, raw/)"], setup=a_folder_with_other_files,
+         untouched=["out"]),
+    Case("write_outputs-being-written", _write_paper("out"), HOLDER, setup=held_by("rpms study", "out"),
+         untouched=["out"]),
+    Case("CertificationResult.write-out-is-a-file", _write_certification("results.csv"),
+         ["out: ", "results.csv is a file, not a folder"], setup=a_file, untouched=["results.csv"]),
+    Case("CertificationResult.write-out-holds-other-files", _write_certification("out"),
+         ["out: ", "holds files rpms certify does not write (notes.txt, raw/)"], setup=a_folder_with_other_files,
+         untouched=["out"]),
+    Case("CertificationResult.write-being-written", _write_certification("out"),
+         ["out: ", "is being written by rpms certify (pid 4242 on bench"], setup=held_by("rpms certify", "out"),
+         untouched=["out"]),
     Case("run_study-out-holds-other-files", _run_study,
          ["out: ", "holds files rpms study does not write (notes.txt, raw/)", "a study writes into a folder of its own"],
          setup=a_folder_with_other_files, untouched=["out"]),
