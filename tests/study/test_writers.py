@@ -210,3 +210,13 @@ def test_rpms_study_may_start_in_a_folder_holding_only_a_studys_own_files(tmp_pa
     (out / "chunk-000000.parquet").write_bytes(b"stale")
     res = run_study(Study.from_toml(study_file(tmp_path, "s.toml")), out, progress=False)
     assert res.complete and len(res.runs) == 12
+
+
+def test_a_study_whose_calibration_the_core_refuses_leaves_no_folder(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    f.write_text(STUDY.format(length=8.0) + "[calibration.laser]\ntolerance_m = 1.0\n")  # an implausible block tolerance
+    out = tmp_path / "deep" / "out"
+    assert main(["study", str(f), "--out", str(out), "--no-progress", "--threads", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("rpms: error: ") and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]
