@@ -361,5 +361,7 @@ def test_writers_started_together_never_both_hold(tmp_path):
                               text=True) for _ in range(n)]
     said = [p.communicate(timeout=120)[0].strip() for p in procs]
     assert sorted(said) == ["held"] + ["refused"] * (n - 1)
-    assert all("is being written by rpms study (pid " in p.read_text() for p in tmp_path.glob("refused-*"))
+    for refusal in tmp_path.glob("refused-*"):  # named, or met in the instant before the holder wrote its name
+        assert any(who in refusal.read_text() for who in ("is being written by rpms study (pid ",
+                                                          "is being written by another rpms process (starting)"))
     assert not lock_path(out).exists()

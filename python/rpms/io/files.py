@@ -38,10 +38,32 @@ from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import TextIO
 
-from rpms.io import lock as _lock
-
 #: The random part of a staging or moved-aside folder's name: 6 bytes, hex.
 _TOKEN_BYTES = 6
+
+
+def make_folders(folder) -> tuple[Path, ...]:
+    """Makes ``folder`` and its missing parents; returns the folders made,
+    deepest first (for :func:`remove_empty`)."""
+    folder = Path(folder)
+    made = []
+    f = folder
+    while not f.exists():
+        made.append(f)
+        f = f.parent
+    for f in reversed(made):
+        f.mkdir(exist_ok=True)
+    return tuple(made)
+
+
+def remove_empty(folders) -> None:
+    """Removes ``folders`` (deepest first, as :func:`make_folders` gives
+    them) while they are empty: what a command that wrote nothing made."""
+    for f in folders:
+        try:
+            f.rmdir()
+        except OSError:
+            return
 
 
 def fsync_folder(folder: Path) -> None:
@@ -239,6 +261,8 @@ class Outputs:
         the folder swept (:func:`sweep_beside`); the check is repeated
         under the lock. Re-entrant: a block within a claim of the same
         folder neither locks nor sweeps again."""
+        from rpms.io import lock as _lock  # lock needs this module's folder helpers
+
         out = self.check(out, foreign=foreign, why=why)
         with _lock.holding(out, self.command) as taken:
             if taken:

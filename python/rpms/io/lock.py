@@ -45,6 +45,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
+from rpms.io.files import make_folders, remove_empty
+
 try:
     import fcntl
 except ImportError:  # not POSIX
@@ -188,20 +190,15 @@ def holding(out, command: str) -> Iterator[bool]:
             raise _busy(out, info)
         yield False
         return
-    made = []
-    folder = path.parent
-    while not folder.exists():
-        made.append(folder)
-        folder = folder.parent
+    made: tuple[Path, ...] = ()
     try:
-        for f in reversed(made):
-            f.mkdir(exist_ok=True)
+        made = make_folders(path.parent)
         fd = (_acquire_flock if fcntl is not None else _acquire_exclusive)(path, out, command)
     except OSError as exc:
-        _remove_empty(made)
+        remove_empty(made)
         raise ValueError(f"out: cannot lock {out} ({path}): {exc.strerror or exc}") from None
     except BaseException:
-        _remove_empty(made)
+        remove_empty(made)
         raise
     _HELD[key] = (fd, threading.get_ident())
     try:
@@ -209,13 +206,4 @@ def holding(out, command: str) -> Iterator[bool]:
     finally:
         del _HELD[key]
         _release(path, fd)
-        _remove_empty(made)
-
-
-def _remove_empty(folders: list[Path]) -> None:
-    """Removes ``folders`` (deepest first) while they are empty."""
-    for f in folders:
-        try:
-            f.rmdir()
-        except OSError:
-            return
+        remove_empty(made)

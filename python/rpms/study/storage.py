@@ -37,9 +37,8 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from rpms.io.files import Outputs
+from rpms.io.files import Outputs, make_folders, remove_empty, replace_folder
 from rpms.io.files import publish as _publish
-from rpms.io.files import replace_folder
 from rpms.sensors.models import Sensors
 from rpms.study.defaults import DEFAULT_CHUNK_SIZE
 from rpms.study.description import FORMAT, METRIC_COLUMNS, Study
@@ -223,11 +222,7 @@ class Folder:
             return
         (self.work / MANIFEST).unlink(missing_ok=True)
         self.store.sweep()
-        for f in self.made:
-            try:
-                f.rmdir()
-            except OSError:
-                break
+        remove_empty(self.made)
 
 
 def _refusal(root: Path, m: dict, study: Study, chunk_size: int | None, streams: int) -> str | None:
@@ -306,13 +301,9 @@ def start(folder: Folder, study: Study, streams: int, lift_off) -> Folder:
     the study is validated: a discarded staging folder is cleared first."""
     if folder.staged and folder.work.exists():
         shutil.rmtree(folder.work)
-    made = []
-    f = folder.work
-    while not f.exists():
-        made.append(f)
-        f = f.parent
+    made = make_folders(folder.work)
     store = _Store.create(folder.work, study, folder.chunk_size, streams, lift_off)
-    return Folder(folder.root, folder.work, store, folder.chunk_size, tuple(made))
+    return Folder(folder.root, folder.work, store, folder.chunk_size, made)
 
 
 def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
