@@ -330,7 +330,7 @@ def test_a_folder_that_cannot_hold_a_lock_is_named(tmp_path, monkeypatch):
     monkeypatch.setattr(lock.os, "open", read_only)  # as in a folder the user may not write
     out = tmp_path / "made" / "out"
     with pytest.raises(ValueError, match=rf"^out: cannot lock {out} \({lock_path(out)}\): Permission denied"):
-        with holding(out, "rpms tool"):
+        with TOOL.claim(out):
             pass
     monkeypatch.undo()
     assert list(tmp_path.iterdir()) == []  # the parent it made for the lock went again

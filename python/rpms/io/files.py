@@ -38,6 +38,8 @@ from fnmatch import fnmatchcase
 from pathlib import Path
 from typing import TextIO
 
+from rpms.io import lock as _lock
+
 #: The random part of a staging or moved-aside folder's name: 6 bytes, hex.
 _TOKEN_BYTES = 6
 
@@ -259,16 +261,19 @@ class Outputs:
         block runs (:func:`rpms.io.lock.holding`): another live writer is
         refused, a dead one's lock is taken over and what it left beside
         the folder swept (:func:`sweep_beside`); the check is repeated
-        under the lock. Re-entrant: a block within a claim of the same
-        folder neither locks nor sweeps again."""
-        from rpms.io import lock as _lock  # lock needs this module's folder helpers
-
+        under the lock. The lock's parent folders are made, and removed
+        again when still empty at the end. Re-entrant: a block within a
+        claim of the same folder neither locks nor sweeps again."""
         out = self.check(out, foreign=foreign, why=why)
-        with _lock.holding(out, self.command) as taken:
-            if taken:
-                sweep_beside(out)
-                out = self.check(out, foreign=foreign, why=why)
-            yield out
+        made = () if _lock.is_held(out) else make_folders(_lock.lock_path(out).parent)
+        try:
+            with _lock.holding(out, self.command) as taken:
+                if taken:
+                    sweep_beside(out)
+                    out = self.check(out, foreign=foreign, why=why)
+                yield out
+        finally:
+            remove_empty(made)  # the parents made for the lock, when nothing was written
 
     @contextmanager
     def staged(self, out) -> Iterator[Path]:

@@ -45,8 +45,6 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from rpms.io.files import make_folders, remove_empty
-
 try:
     import fcntl
 except ImportError:  # not POSIX
@@ -131,9 +129,10 @@ def _acquire_flock(path: Path, out, command: str) -> int:
                 warnings.warn(f"out: {out} was being written by {holder(previous)}, which stopped without "
                               "finishing; taking over its lock and sweeping what it left", StaleLockWarning,
                               stacklevel=4)
+            # Not fsynced: the name serves messages only; after a crash the
+            # flock is gone anyway and an empty file is taken over silently.
             os.ftruncate(fd, 0)
             os.pwrite(fd, _info(command), 0)
-            os.fsync(fd)
         except BaseException:
             _release(path, fd)
             raise
@@ -178,8 +177,8 @@ def holding(out, command: str) -> Iterator[bool]:
 
     Raises ``ValueError`` (``out: ... is being written by ...``) when
     another live writer holds it; warns with :class:`StaleLockWarning`
-    when a dead writer's lock is taken over. The parent folders the lock
-    file needs are made, and removed again when still empty at release."""
+    when a dead writer's lock is taken over. The folder's parent must
+    exist (:meth:`rpms.io.files.Outputs.claim` makes it)."""
     path = lock_path(out)
     key = str(path)
     if key in _HELD:
@@ -190,20 +189,13 @@ def holding(out, command: str) -> Iterator[bool]:
             raise _busy(out, info)
         yield False
         return
-    made: tuple[Path, ...] = ()
     try:
-        made = make_folders(path.parent)
         fd = (_acquire_flock if fcntl is not None else _acquire_exclusive)(path, out, command)
     except OSError as exc:
-        remove_empty(made)
         raise ValueError(f"out: cannot lock {out} ({path}): {exc.strerror or exc}") from None
-    except BaseException:
-        remove_empty(made)
-        raise
     _HELD[key] = (fd, threading.get_ident())
     try:
         yield True
     finally:
         del _HELD[key]
         _release(path, fd)
-        remove_empty(made)
