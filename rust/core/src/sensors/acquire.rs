@@ -73,7 +73,7 @@ use rand_pcg::Pcg64Mcg;
 use crate::chain::filter::Sos;
 use crate::check;
 use crate::error::{invalid, Error, Result};
-use crate::sensors::terms::{Corrections, Laser, Sensors};
+use crate::sensors::terms::{Corrections, Laser, Sensors, ACC_SAMPLE_RATE_HZ, LASER_SAMPLE_RATE_HZ, TERMS};
 use crate::sensors::draw::SensorSpec;
 use crate::sensors::normal::{for_each_standard_normal, white_noise};
 use crate::sensors::reading::{acc_output, first_order_lag, laser_output, paper_laser, white_sd};
@@ -380,6 +380,36 @@ fn speeds(s: &[f64], t: &[f64]) -> Vec<f64> {
         .collect()
 }
 
+/// Share of the output intervals a sensor must fill at the run's top
+/// speed: below it most intervals hold no sample of it, and the profile
+/// is interpolated rather than measured.
+pub const MIN_FILLED_SHARE: f64 = 0.5;
+
+/// Refuses a sample rate (the term `k` of [`TERMS`]) that leaves most
+/// intervals of `dx` (m) without a sample at `v_max` (m/s): a sensor
+/// sampling at `rate` fills about `rate dx / v` of them.
+fn fills_intervals(k: usize, rate: f64, v_max: f64, dx: f64) -> Result<()> {
+    let share = (rate * dx / v_max).min(1.0);
+    // The tolerance keeps a rate of exactly half the interval rate, whose
+    // speed the truth's differences carry with a rounding error.
+    if share >= MIN_FILLED_SHARE * (1.0 - 1e-9) || v_max == 0.0 {
+        return Ok(());
+    }
+    let t = &TERMS[k];
+    Err(invalid(
+        &format!("{}.{}", t.group, t.field),
+        format!(
+            "{rate} Hz at {v_max:.3} m/s ({:.1} km/h) leaves {:.1} % of the {dx} m output intervals with a sample; \
+             sample at {:.0} Hz or more ({:.0} % filled; {:.0} Hz fills every interval)",
+            v_max * 3.6,
+            100.0 * share,
+            MIN_FILLED_SHARE * v_max / dx,
+            100.0 * MIN_FILLED_SHARE,
+            v_max / dx
+        ),
+    ))
+}
+
 /// Nominal times `t0 + j / rate` up to `t_end`; refuses fewer than 2.
 fn clock(name: &str, rate: f64, t0: f64, t_end: f64) -> Result<Vec<f64>> {
     let n = ((t_end - t0) * rate * (1.0 + 1e-12)).floor() + 1.0;
@@ -434,6 +464,11 @@ impl Acquisition {
             }
         };
         let (acc, laser, same_clock) = if clocked {
+            let v_max = speed.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            fills_intervals(ACC_SAMPLE_RATE_HZ, prepared.acc_rate, v_max, dx)?;
+            if prepared.laser_rate > 0.0 {
+                fills_intervals(LASER_SAMPLE_RATE_HZ, prepared.laser_rate, v_max, dx)?;
+            }
             let acc_times = clock("acc_sample_rate_hz", prepared.acc_rate, t0, t_end)?;
             let at = |series: &[f64], times: &[f64]| resampled(time, &inv_step, series, times);
             let mut filtered: Vec<Vec<f64>> = forces.iter().map(|f| at(f, &acc_times)).collect();
@@ -852,6 +887,10 @@ impl Acquisition {
     }
 }
 
+/// Interval slots a record may have: what fits an i32 with the two
+/// outside slots and the rounding up of [`EncoderModel::slots`].
+const MAX_SLOTS: f64 = (i32::MAX - 3) as f64;
+
 /// The slot of a sample at reported distance `s`: interval `round(s / dx)`
 /// plus 1, slot 0 and `slots - 1` collecting samples outside the range.
 #[inline(always)]
@@ -985,7 +1024,21 @@ impl EncoderModel {
         let pulse = e.pulse_m();
         let gain = 1.0 + e.scale_error;
         let distance_gain = s.corrections.distance_gain;
-        let max_reported = gain * (acq.s_max + 0.5 * e.slip.abs() * vv) / shrink * distance_gain;
+        let slip_m = 0.5 * e.slip.abs() * vv;
+        let max_reported = gain * (acq.s_max + slip_m) / shrink * distance_gain;
+        // Slip and a shrinking radius stretch the reported distance past the
+        // record's own: name them when they, not dx, overflow the slots.
+        if max_reported / acq.dx >= MAX_SLOTS && (gain * acq.s_max * distance_gain / acq.dx) < MAX_SLOTS {
+            let over = format!("more than 2^31 intervals of {} m in a {} m record", acq.dx, acq.s_max);
+            return Err(if slip_m > acq.s_max {
+                invalid("encoder.slip", format!("{} s^2/m at up to {} m/s adds up to {slip_m:.3e} m to the reported distance: {over}", e.slip, acq.v_max))
+            } else {
+                invalid(
+                    "encoder.radius_growth",
+                    format!("{} s^2/m^2 at up to {} m/s shrinks the rolling radius to {shrink:.3e} of its own: {over}", e.radius_growth, acq.v_max),
+                )
+            });
+        }
         Ok(EncoderModel {
             gain,
             half_slip: 0.5 * e.slip,

@@ -9,9 +9,13 @@ use crate::check;
 use crate::error::{invalid, Result};
 use crate::sensors::terms::Sensors;
 use crate::sensors::terms::{
-    TermKind, ACC_ANTIALIAS_HZ, ACC_BANDWIDTH_HZ, ACC_NOISE_DENSITY, ACC_SAMPLE_RATE_HZ, ENCODER_SCALE_ERROR, FIRST_DATASHEET_TERM,
+    Beyond, TermKind, ACC_ANTIALIAS_HZ, ACC_BANDWIDTH_HZ, ACC_NOISE_DENSITY, ACC_SAMPLE_RATE_HZ, ENCODER_SCALE_ERROR, FIRST_DATASHEET_TERM,
     LASER_RANGE_MAX, LASER_RANGE_MIN, LASER_SAMPLE_RATE_HZ, LASER_STANDOFF, N_TERMS, TERMS,
 };
+
+/// Standard deviations either side of a Normal's mean that its
+/// plausibility covers: 3 hold 99.7 % of the draws.
+pub const REACH_SD: f64 = 3.0;
 
 /// How one error term is chosen for a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +54,16 @@ impl Draw {
             Draw::Fixed(v) => (v, v),
             Draw::Uniform { low, high } => (low, high),
             Draw::Normal { low, high, .. } => (low, high),
+        }
+    }
+
+    /// The values the draw reaches in practice, for the plausibility of
+    /// its term: a Normal's mean +- [`REACH_SD`] sd (99.7 % of its draws)
+    /// within its truncation, else [`Draw::bounds`].
+    pub fn reach(&self) -> (f64, f64) {
+        match *self {
+            Draw::Normal { mean, sd, low, high } => ((mean - REACH_SD * sd).max(low), (mean + REACH_SD * sd).min(high)),
+            _ => self.bounds(),
         }
     }
 
@@ -136,6 +150,7 @@ impl SensorSpec {
             }
             let (low, high) = d.bounds();
             t.limit.check(t.name, low, high)?;
+            t.check_plausible(d)?;
         }
         let (lo, hi) = (self.fixed(LASER_RANGE_MIN), self.fixed(LASER_RANGE_MAX));
         if lo >= hi {
@@ -163,6 +178,17 @@ impl SensorSpec {
             ));
         }
         Ok(())
+    }
+
+    /// The terms outside their plausible range that are warned about rather
+    /// than refused (those fail [`SensorSpec::validate`]): `(term, why)`.
+    pub fn warnings(&self) -> Vec<(&'static str, String)> {
+        TERMS
+            .iter()
+            .zip(&self.terms)
+            .filter(|(t, _)| t.plausible.beyond == Beyond::Warn)
+            .filter_map(|(t, d)| t.implausible(d).map(|why| (t.name, why)))
+            .collect()
     }
 
     /// Whether any datasheet term (from [`FIRST_DATASHEET_TERM`] on) differs

@@ -198,7 +198,7 @@ fn the_encoder_reports_pulses_radius_growth_and_slip_as_defined() {
         let truth = 12.0 * time;
         assert!(d <= truth + 1e-12 && truth - d < pulse + 1e-12, "{d} vs {truth}");
     }
-    let k = 2e-4;
+    let k = 1e-4;
     let s = spec(&[("acc_sample_rate_hz", 2000.0), ("encoder_radius_growth", k), ("encoder_scale_error", 0.01)]);
     let (_, raw) = acquire(&t, &s, 0.01, 0);
     for (&time, &d) in raw.acc_time.iter().zip(&raw.distance) {
@@ -438,18 +438,25 @@ fn a_uniform_spot_attenuates_a_sine_texture_by_a_sinc() {
 }
 
 #[test]
-fn the_sample_rate_may_be_below_the_interval_rate() {
-    // 40 Hz at 10 m/s: a sample every 25 intervals of 1 cm.
+fn the_sample_rate_may_fill_half_the_intervals_and_no_fewer() {
+    // 500 Hz at 10 m/s: a sample every 2 intervals of 1 cm.
     let t = truth(1001, 1e-3, 10.0, |t| GRAVITY + t, |_| 0.3);
-    let s = spec(&[("acc_sample_rate_hz", 40.0)]);
+    let s = spec(&[("acc_sample_rate_hz", 500.0)]);
     let (iv, raw) = acquire(&t, &s, 0.01, 0);
-    assert_eq!(raw.acceleration.len(), 41);
+    assert_eq!(raw.acceleration.len(), 501);
     assert!(iv.time.windows(2).all(|w| w[1] > w[0]));
     // Acceleration linear in time: the interpolated intervals are exact.
     for (&time, &a) in iv.time.iter().zip(&iv.acceleration) {
         assert!((a - GRAVITY - time).abs() < 1e-9);
     }
-    assert!(iv.valid.iter().filter(|v| **v).count() >= 40);
+    assert!(iv.valid.iter().filter(|v| **v).count() >= 499);
+    // 40 Hz at 10 m/s leaves 4 % of the intervals with a sample: refused
+    // with the share, the speed and the rate it would need.
+    let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 40.0)]));
+    assert!(e.starts_with("accelerometer.sample_rate_hz: 40 Hz at 10.000 m/s (36.0 km/h) leaves 4.0 % of the 0.01 m output intervals"), "{e}");
+    assert!(e.contains("sample at 500 Hz or more") && e.contains("1000 Hz fills every interval"), "{e}");
+    let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 2000.0), ("laser_sample_rate_hz", 100.0)]));
+    assert!(e.starts_with("laser.sample_rate_hz: 100 Hz"), "{e}");
 }
 
 #[test]
@@ -459,8 +466,8 @@ fn bad_input_is_refused_by_name() {
         let e = error_of(&t, &spec(s));
         assert!(e.starts_with(name), "{e}");
     };
-    starts(&[("acc_sample_rate_hz", 0.5)], "acc_sample_rate_hz:");
-    starts(&[("acc_sample_rate_hz", 1000.0), ("laser_sample_rate_hz", 0.5)], "laser_sample_rate_hz:");
+    starts(&[("acc_sample_rate_hz", 0.5)], "accelerometer.sample_rate_hz:");
+    starts(&[("acc_sample_rate_hz", 1000.0), ("laser_sample_rate_hz", 0.5)], "laser.sample_rate_hz:");
     starts(&[("acc_sample_rate_hz", 1000.0), ("acc_antialias_hz", 600.0)], "acc_antialias_hz:");
     starts(&[("acc_sample_rate_hz", 1000.0), ("encoder_jitter_s", 1e-3)], "encoder_jitter_s:");
     starts(&[("encoder_radius_growth", -0.02)], "encoder_radius_growth:");

@@ -1,6 +1,6 @@
 //! The tables of sensor terms and metrics, and the record a cut-off needs.
 
-use rpms_core::sensors::terms::check_drawn;
+use rpms_core::sensors::terms::{check_drawn, Beyond};
 use rpms_core::{compare, Batch, Case, Chain, Draw, Profile, SensorSpec, SensorTruth, Sensors, Sos, TermKind, DRAWN_TERMS, GRAVITY, METRICS, N_DRAWN, TERMS};
 
 #[test]
@@ -56,6 +56,70 @@ fn terms_are_checked_against_their_limits_by_name() {
     check_drawn(&row).unwrap();
     row[DRAWN_TERMS.iter().position(|n| *n == "laser_scale_error").unwrap()] = -1.0;
     assert!(check_drawn(&row).unwrap_err().to_string().starts_with("laser_scale_error:"));
+}
+
+/// Every row's plausible range lies inside its limit, holds its default
+/// and says why; the refusals and warnings name the term with the value
+/// and the range.
+#[test]
+fn every_term_has_a_plausible_range_with_its_reason() {
+    for t in TERMS {
+        let p = &t.plausible;
+        assert!(p.low <= p.high, "{}", t.name);
+        assert!(!p.reason.is_empty(), "{}: no reason", t.name);
+        assert!(t.implausible(&Draw::Fixed(t.default)).is_none(), "{}: the default is implausible", t.name);
+        for v in [p.low, p.high] {
+            if v.is_finite() && !(t.optional && v == 0.0) {
+                assert!(t.implausible(&Draw::Fixed(v)).is_none(), "{}: {v} is the range's own end", t.name);
+                assert!(t.limit.check(t.name, v, v).is_ok(), "{}: {v} outside the limit", t.name);
+            }
+        }
+    }
+}
+
+fn spec_with(name: &str, d: Draw) -> SensorSpec {
+    SensorSpec::default().with(name, d).unwrap()
+}
+
+#[test]
+fn implausible_terms_are_refused_or_warned_about_by_name() {
+    let err = |name: &str, d: Draw| spec_with(name, d).validate().unwrap_err().to_string();
+    let e = err("acc_pitch_misalignment", Draw::Fixed(10.0));
+    assert!(e.starts_with("acc_pitch_misalignment: 10 rad is outside the plausible range, within +-0.1 rad: mounts are aligned"), "{e}");
+    assert!(err("acc_cross_axis", Draw::Fixed(5.0)).starts_with("acc_cross_axis: 5 is outside the plausible range, within +-0.1:"));
+    assert!(err("acc_bias_instability", Draw::Fixed(3.0)).starts_with("acc_bias_instability: 3 m/s^2 is outside"));
+    assert!(err("laser_latency_s", Draw::Fixed(1000.0)).starts_with("laser_latency_s: 1000 s is outside"));
+    assert!(err("laser_dropout_probability", Draw::Fixed(0.999)).starts_with("laser_dropout_probability: 0.999 is outside the plausible range, 0 to 0.5"));
+    assert!(err("encoder_slip", Draw::Fixed(1e6)).starts_with("encoder_slip: 1000000 s^2/m is outside"));
+    assert!(err("acc_full_scale", Draw::Fixed(2.0)).contains("saturates standing still"));
+    // A drawn term is judged by what it reaches: a Uniform's ends, a
+    // Normal's mean +- 3 sd within its truncation.
+    let e = err("acc_roll_misalignment", Draw::Uniform { low: -0.01, high: 0.2 });
+    assert!(e.starts_with("acc_roll_misalignment: draws from -0.01 to 0.2 rad is outside"), "{e}");
+    let wide = Draw::Normal { mean: 0.0, sd: 0.05, low: f64::NEG_INFINITY, high: f64::INFINITY };
+    assert!(err("acc_pitch_misalignment", wide).contains("(mean +- 3 sd)"));
+    let truncated = Draw::Normal { mean: 0.0, sd: 0.05, low: -0.1, high: 0.1 };
+    spec_with("acc_pitch_misalignment", truncated).validate().unwrap();
+    // Counts refuse fractions.
+    assert!(err("encoder_pulses_per_rev", Draw::Fixed(2.5)).starts_with("encoder_pulses_per_rev: must be a whole number, 0 or more, got 2.5"));
+    // A warned term passes validation and is listed with its reason; an
+    // optional setting at 0 is off, never implausible.
+    let spec = spec_with("acc_bias_drift_rate", Draw::Uniform { low: -0.2, high: 0.2 });
+    spec.validate().unwrap();
+    let w = spec.warnings();
+    assert_eq!(w.len(), 1);
+    assert_eq!(w[0].0, "acc_bias_drift_rate");
+    assert!(w[0].1.starts_with("draws from -0.2 to 0.2 m/s^3 is outside the plausible range, within +-0.01 m/s^3: 0.15 mg/K"), "{}", w[0].1);
+    assert!(SensorSpec::default().warnings().is_empty());
+    let spec = spec_with("encoder_pulses_per_rev", Draw::Fixed(20.0));
+    assert!(spec.warnings()[0].1.starts_with("20 is outside the plausible range, 100 to 100000"));
+    // Plan rows bypass the distributions: the refusals hold for them too.
+    let mut row = [0.0; N_DRAWN];
+    row[DRAWN_TERMS.iter().position(|n| *n == "laser_latency_s").unwrap()] = 1000.0;
+    assert!(check_drawn(&row).unwrap_err().to_string().starts_with("laser_latency_s: 1000 s is outside"));
+    for t in TERMS.iter().filter(|t| t.plausible.beyond == Beyond::Refuse && t.plausible.high.is_finite()) {
+        assert!(spec_with(t.name, Draw::Fixed(t.plausible.high * 2.0 + 1.0)).validate().is_err(), "{}", t.name);
+    }
 }
 
 #[test]
