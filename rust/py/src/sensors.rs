@@ -8,6 +8,7 @@ use pyo3::types::PyDict;
 
 use numpy::IntoPyArray;
 use rpms_core::sensors::reading::read;
+use rpms_core::sensors::terms::Beyond;
 use rpms_core::{
     run_rng, sensor_truth_with, Acquisition, Corrections, Draw, Intervals, Limit, Mount, RawReadings, Readings, Response,
     SensorSpec, SensorTruth, Sensors, TermKind, Texture, TERMS,
@@ -76,11 +77,19 @@ impl PySensorSpec {
         spec.validate().map_err(to_py)?;
         Ok(PySensorSpec(spec))
     }
+
+    /// The terms outside their plausible range that are warned about rather
+    /// than refused: `[(term, why)]` (see `sensor_terms()`'s `plausible`).
+    fn warnings(&self) -> Vec<(&'static str, String)> {
+        self.0.warnings()
+    }
 }
 
 /// The table of sensor terms, in draw order: one dict per term (`name`,
 /// `group`, `field`, `element`, `unit`, `toml_key`, `default`, `optional`,
-/// `drawn`, `per_run`, `limit`, `doc`; `per_run`: a drawn term certification
+/// `drawn`, `per_run`, `limit`, `plausible`, `doc`; `plausible`: `low`, `high`,
+/// `beyond` (`"refuse"` or `"warn"`), `reason` and the range in words,
+/// `text`, see `rpms_core::sensors::terms::Plausible`; `per_run`: a drawn term certification
 /// redraws for every repeat run of a device, see `rpms_core::TermInfo`).
 #[pyfunction]
 pub(crate) fn sensor_terms(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
@@ -99,6 +108,16 @@ pub(crate) fn sensor_terms(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
             d.set_item("drawn", t.kind == TermKind::Drawn)?;
             d.set_item("per_run", t.per_run)?;
             d.set_item("limit", limit_name(t.limit))?;
+            let p = PyDict::new(py);
+            p.set_item("low", t.plausible.low)?;
+            p.set_item("high", t.plausible.high)?;
+            p.set_item("beyond", match t.plausible.beyond {
+                Beyond::Refuse => "refuse",
+                Beyond::Warn => "warn",
+            })?;
+            p.set_item("reason", t.plausible.reason)?;
+            p.set_item("text", t.plausible.describe(t.unit))?;
+            d.set_item("plausible", p)?;
             d.set_item("doc", t.doc)?;
             Ok(d)
         })
@@ -114,6 +133,7 @@ fn limit_name(limit: Limit) -> &'static str {
         Limit::Probability => "in [0, 1)",
         Limit::Order => "whole, 1 to 8",
         Limit::Bits => "whole, 0 to 32",
+        Limit::Count => "whole, 0 or more",
     }
 }
 
