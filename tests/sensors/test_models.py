@@ -3,9 +3,11 @@ them; records shorter than the cut-off; metrics that are never NaN."""
 
 import dataclasses
 import inspect
+import math
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -82,18 +84,30 @@ def test_term_accessor_reads_every_term_by_name():
 
 
 def test_a_setting_cannot_be_drawn_and_bad_terms_are_named():
-    with pytest.raises(TypeError, match="^laser_standoff: a setting"):
+    with pytest.raises(TypeError, match="^laser.standoff: a setting"):
         Sensors(laser=LaserSensor(standoff=Uniform(0.2, 0.4)))
-    with pytest.raises(ValueError, match="^laser_scale_error: values down to -1.5"):
+    with pytest.raises(ValueError, match="^laser.scale_error: values down to -1.5"):
         Sensors(laser=LaserSensor(scale_error=Uniform(-1.5, 0.0)))
-    with pytest.raises(ValueError, match="^acc_noise_sd: values down to -inf are negative"):
+    with pytest.raises(ValueError, match="^accelerometer.noise_sd: values down to -inf are negative"):
         Sensors(accelerometer=Accelerometer(noise_sd=Normal(0.01, 0.01)))
-    with pytest.raises(ValueError, match="^acc_full_scale: must be positive"):
+    with pytest.raises(ValueError, match="^accelerometer.full_scale: must be positive"):
         Sensors(accelerometer=Accelerometer(full_scale=0.0))
-    with pytest.raises(ValueError, match="^acc_bandwidth_hz: must be positive"):
+    with pytest.raises(ValueError, match="^accelerometer.bandwidth_hz: must be positive"):
         Sensors(accelerometer=Accelerometer(bandwidth_hz=0.0))  # None, not 0, means unlimited
     with pytest.raises(ValueError, match="^laser.range: expected a pair"):
         Sensors(laser=LaserSensor(range=(0.1,)))
+
+
+def test_the_sensors_guide_lists_each_terms_plausible_range_as_the_core_does():
+    guide = (Path(__file__).resolve().parents[2] / "docs" / "guide" / "sensors.md").read_text()
+    rows = re.findall(r"^\| `(\w+)` \| `([\w.\[\]]+)` \| (.+?) \| (refused|warned|-) \| (.+) \|$", guide, re.M)
+    want = []
+    for t in TERMS:
+        p = t["plausible"]
+        key = f"{t['group']}.{t['toml_key']}" + ("" if t["element"] is None else f"[{t['element']}]")
+        outside = "-" if math.isinf(p["low"]) and math.isinf(p["high"]) else {"refuse": "refused", "warn": "warned"}[p["beyond"]]
+        want.append((t["name"], key, p["text"], outside, p["reason"]))
+    assert rows == want
 
 
 def test_core_spec_refuses_missing_and_unknown_terms():

@@ -6,9 +6,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+import warnings
 
 from rpms.measuring.algorithm import MeasuringAlgorithm
-from rpms.sensors.models import TERMS, Normal, Sensors, Uniform
+from rpms.sensors.models import TERMS, Normal, PlausibilityWarning, Sensors, Uniform, user_name
 
 #: TOML key of each MeasuringAlgorithm field whose key differs from the field
 #: name (units in the key names); the other fields keep their names.
@@ -68,17 +70,45 @@ def refuse_unknown(prefix: str, table, known: set) -> None:
             raise ValueError(f"{prefix}{k}: unknown key (known: {', '.join(sorted(known))})")
 
 
+def _numbers(name: str, spelled: str, v, n: int) -> list[float]:
+    """The ``n`` numbers of a distribution table's list (bools refused)."""
+    if (not isinstance(v, list) or len(v) != n
+            or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in v)):
+        raise ValueError(f"{name}: {spelled} needs {('two', 'three')[n - 2] if n in (2, 3) else n} numbers, got {v!r}")
+    return [float(x) for x in v]
+
+
+def _number(name: str, v) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"{name}: expected a number, got {v!r}")
+    return float(v)
+
+
 def term_from(name: str, v):
+    """A sensor term from a study file: a number, ``{uniform = [low,
+    high]}`` or ``{normal = [mean, sd], low = ..., high = ...}``; a
+    malformed one is refused naming ``name`` and the spelling it needs."""
     if isinstance(v, dict):
         if "uniform" in v:
             refuse_unknown(name + ".", v, {"uniform"})
-            lo, hi = v["uniform"]
-            return Uniform(lo, hi)
+            lo, hi = _numbers(name, "{uniform = [low, high]}", v["uniform"], 2)
+            try:
+                return Uniform(lo, hi)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{name}: {exc}") from None
         if "normal" in v:
             refuse_unknown(name + ".", v, {"normal", "low", "high"})
-            mean, sd = v["normal"]
-            return Normal(mean, sd, v.get("low", -math.inf), v.get("high", math.inf))
+            mean, sd = _numbers(name, "{normal = [mean, sd]}", v["normal"], 2)
+            low = _number(f"{name}.low", v.get("low", -math.inf))
+            high = _number(f"{name}.high", v.get("high", math.inf))
+            try:
+                return Normal(mean, sd, low, high)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{name}: {exc}") from None
         raise ValueError(f"{name}: expected a number, {{uniform = [low, high]}} or {{normal = [mean, sd]}}")
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ValueError(f"{name}: expected a number, {{uniform = [low, high]}} or {{normal = [mean, sd]}}, "
+                         f"got {v!r}")
     return v
 
 
@@ -91,9 +121,47 @@ def _sections() -> dict[str, dict[str, list[dict]]]:
     return out
 
 
-def sensors_from(data: dict, base: Sensors | None = None) -> Sensors:
+_AS_SET = re.compile(r"\b(" + "|".join(re.escape(user_name(t)) for t in TERMS) + r")(?![\w\[])")
+
+
+def _as_written(message: str) -> str:
+    """A message naming terms as the sensor dataclasses spell them
+    (``accelerometer.bias``) with each named by its study-file key
+    (``accelerometer.bias_m_s2``)."""
+    keys = {user_name(t): f"{t['group']}.{t['toml_key']}" + ("" if t["element"] is None else f"[{t['element']}]")
+            for t in TERMS}
+    return _AS_SET.sub(lambda m: keys[m.group(1)], message)
+
+
+#: The ``[sensors]`` keys by the :class:`~rpms.sensors.models.Sensors` field they set.
+_PLACEMENT_KEYS = {"position": "sensors.position_m", "lateral": "sensors.lateral_m"}
+
+
+def sensors_from(data: dict, base: Sensors | None = None, prefix: str = "") -> Sensors:
     """The sensor sections of a study file (keys of the core's term table;
-    unset terms keep the values of ``base``, by default :meth:`Sensors.paper`)."""
+    unset terms keep the values of ``base``, by default :meth:`Sensors.paper`).
+    A refusal or a :class:`~rpms.sensors.models.PlausibilityWarning` names the
+    term by its key (``accelerometer.bias_instability_m_s2``), after
+    ``prefix`` (the sections' own table, ``"reference."``)."""
+    def written(message: str) -> str:
+        name, sep, rest = message.partition(": ")
+        return prefix + (f"{_PLACEMENT_KEYS[name]}{sep}{rest}" if name in _PLACEMENT_KEYS else _as_written(message))
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            sensors = _sensors_from(data, base)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(written(str(exc))) from None
+    for w in caught:
+        if issubclass(w.category, PlausibilityWarning):
+            warnings.warn(written(str(w.message)), PlausibilityWarning, stacklevel=2)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno, source=w.source)
+    return sensors
+
+
+def _sensors_from(data: dict, base: Sensors | None) -> Sensors:
     base = Sensors.paper() if base is None else base
     changes = {}
     for group, keys in _sections().items():
@@ -112,7 +180,7 @@ def sensors_from(data: dict, base: Sensors | None = None) -> Sensors:
     sen = data.get("sensors", {})
     refuse_unknown("sensors.", sen, {"position_m", "lateral_m"})
     lateral = sen.get("lateral_m")  # [left, right] m from the CG, left positive
-    return Sensors(**changes, position=sen.get("position_m"), lateral=None if lateral is None else tuple(lateral))
+    return Sensors(**changes, position=sen.get("position_m"), lateral=tuple(lateral) if isinstance(lateral, list) else lateral)
 
 
 def term_to_toml(v):

@@ -182,7 +182,7 @@ class Certification:
         if "reference" in data:
             ref = data["reference"]
             refuse_unknown("reference.", ref, {"accelerometer", "laser", "encoder", "sensors"})
-            kw["reference_sensors"] = sensors_from(ref, base=Sensors.perfect())
+            kw["reference_sensors"] = sensors_from(ref, base=Sensors.perfect(), prefix="reference.")
         if "calibration" in data:
             from rpms.protocols.calibration import Calibration
 

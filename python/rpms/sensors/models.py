@@ -21,6 +21,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,10 +35,35 @@ from rpms.units import G
 #: The core's table of sensor terms, in draw order: one dict per term with
 #: ``name`` (as in study tables), ``group`` and ``field`` (where it lives on
 #: :class:`Sensors`), ``element`` (of a pair field), ``unit``, ``toml_key``,
-#: ``default``, ``optional`` (None allowed, meaning 0), ``drawn``, ``limit``
-#: and ``doc``.
+#: ``default``, ``optional`` (None allowed, meaning 0), ``drawn``, ``limit``,
+#: ``plausible`` (``low``, ``high``, ``beyond``: ``"refuse"`` or ``"warn"``,
+#: ``reason`` and the range in words, ``text``) and ``doc``.
 TERMS: tuple[dict, ...] = tuple(_core.sensor_terms())
 _BY_NAME = {t["name"]: t for t in TERMS}
+
+
+class PlausibilityWarning(UserWarning):
+    """A sensor term outside the values real sensors take, where an unusual
+    real device could still sit (``TERMS``' ``plausible`` with ``beyond``
+    ``"warn"``); one outside where none could is refused instead. The
+    message names the term as it was set, its value, the plausible range
+    and the reason."""
+
+
+def user_name(info: dict) -> str:
+    """The term ``info`` (a row of :data:`TERMS`) as the API spells it:
+    ``accelerometer.bias``, ``laser.range[0]``."""
+    element = "" if info["element"] is None else f"[{info['element']}]"
+    return f"{info['group']}.{info['field']}{element}"
+
+
+_CORE_NAME = re.compile(r"\b(" + "|".join(map(re.escape, _BY_NAME)) + r")\b")
+
+
+def _as_set(message: str) -> str:
+    """A core message with each term's core name (``acc_bias``) replaced by
+    its name on the sensor dataclasses (``accelerometer.bias``)."""
+    return _CORE_NAME.sub(lambda m: user_name(_BY_NAME[m.group(1)]), message)
 
 
 @dataclass(frozen=True)
@@ -184,7 +211,12 @@ class Gyro:
 @dataclass(frozen=True)
 class Sensors:
     """The sensor set of a measuring system. ``position`` is the sensors'
-    distance ahead of the body's CG, m (None: above the front axle)."""
+    distance ahead of the body's CG, m (None: above the front axle).
+
+    A term outside the values real sensors take (``plausible`` in
+    :data:`TERMS`) is refused, or warned about with
+    :class:`PlausibilityWarning` where an unusual real device could sit
+    there; either names it as set here (``accelerometer.bias``)."""
 
     accelerometer: Accelerometer = Accelerometer()
     laser: LaserSensor = LaserSensor()
@@ -197,12 +229,22 @@ class Sensors:
     lateral: tuple[float, float] | None = None
 
     def __post_init__(self):
-        self._spec()  # validates, naming the term
+        for name, cls in (("accelerometer", Accelerometer), ("laser", LaserSensor), ("encoder", DistanceEncoder)):
+            value = getattr(self, name)
+            if not isinstance(value, cls):
+                raise TypeError(f"{name}: expected an rpms.{cls.__name__}, got {type(value).__name__}")
+        if self.gyro is not None and not isinstance(self.gyro, Gyro):
+            raise TypeError(f"gyro: expected an rpms.Gyro or None, got {type(self.gyro).__name__}")
+        spec = self._spec()  # validates, naming the term
+        for name, why in spec.warnings():
+            warnings.warn(f"{user_name(_BY_NAME[name])}: {why}", PlausibilityWarning, stacklevel=3)
         if self.lateral is not None:
-            if len(self.lateral) != 2 or not all(math.isfinite(v) for v in self.lateral):
-                raise ValueError(f"lateral: expected (left, right) positions in m, got {self.lateral!r}")
-            if not self.lateral[0] > self.lateral[1]:
-                raise ValueError(f"lateral: the left point must lie left of the right one, got {self.lateral!r}")
+            pair = self.lateral
+            if (not isinstance(pair, (tuple, list)) or len(pair) != 2
+                    or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in pair)):
+                raise ValueError(f"lateral: expected (left, right) positions in m, got {pair!r}")
+            if not pair[0] > pair[1]:
+                raise ValueError(f"lateral: the left point must lie left of the right one, got {pair!r}")
 
     @classmethod
     def perfect(cls) -> Sensors:
@@ -243,8 +285,12 @@ class Sensors:
         for t in TERMS:
             if t["drawn"]:
                 groups[t["group"]][t["field"]] = self.limit(t["name"]) if t["name"] in names else 0.0
-        return dataclasses.replace(self, accelerometer=Accelerometer(**groups["accelerometer"]),
-                                   laser=LaserSensor(**groups["laser"]), encoder=DistanceEncoder(**groups["encoder"]))
+        with warnings.catch_warnings():
+            # These sensors warned when they were made; a term at its limit
+            # says nothing new.
+            warnings.simplefilter("ignore", PlausibilityWarning)
+            return dataclasses.replace(self, accelerometer=Accelerometer(**groups["accelerometer"]),
+                                       laser=LaserSensor(**groups["laser"]), encoder=DistanceEncoder(**groups["encoder"]))
 
     def error_terms(self) -> tuple[str, ...]:
         """The drawn terms these sensors have (not 0 at their limit), in draw order."""
@@ -273,19 +319,23 @@ class Sensors:
         value = getattr(getattr(self, info["group"]), info["field"])
         if info["element"] is None:
             return value
-        try:
-            return value[info["element"]]
-        except (TypeError, IndexError):
-            raise ValueError(f"{info['group']}.{info['field']}: expected a pair, got {value!r}") from None
+        if not isinstance(value, (tuple, list)) or len(value) != 2:
+            raise ValueError(f"{info['group']}.{info['field']}: expected a pair, got {value!r}")
+        return value[info["element"]]
 
     def terms(self) -> dict:
         """Every sensor term's value, ``{name: value}`` in draw order."""
         return {t["name"]: self.term(t["name"]) for t in TERMS}
 
     def _spec(self):
+        """The core's spec of these sensors; a refusal names the term as the
+        sensor dataclasses spell it (``accelerometer.bias``)."""
         if self.position is not None:
             _validation.finite("position", self.position)
-        return _core.SensorSpec({t["name"]: _core_value(t, self.term(t["name"])) for t in TERMS})
+        try:
+            return _core.SensorSpec({t["name"]: _core_value(t, self.term(t["name"])) for t in TERMS})
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(_as_set(str(exc))) from None
 
     @staticmethod
     def drawn_terms() -> tuple[str, ...]:
