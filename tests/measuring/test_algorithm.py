@@ -329,15 +329,15 @@ def test_sensor_settings_are_checked():
         rpms.sensors.models.Uniform(0.1, -0.1)
     with pytest.raises(ValueError, match="^sd:"):
         rpms.sensors.models.Normal(0.0, -1.0)
-    with pytest.raises(ValueError, match="^acc_scale_error:"):
+    with pytest.raises(ValueError, match="^accelerometer.scale_error:"):
         Sensors(accelerometer=Accelerometer(scale_error=-1.5))
-    with pytest.raises(ValueError, match="^acc_noise_sd:"):
+    with pytest.raises(ValueError, match="^accelerometer.noise_sd:"):
         Sensors(accelerometer=Accelerometer(noise_sd=-0.1))
-    with pytest.raises(ValueError, match="^laser_standoff:"):
+    with pytest.raises(ValueError, match="^laser.standoff:"):
         Sensors(laser=LaserSensor(standoff=0.8))
-    with pytest.raises(ValueError, match="^acc_full_scale:"):
+    with pytest.raises(ValueError, match="^accelerometer.full_scale:"):
         Sensors(accelerometer=Accelerometer(full_scale=0.0))
-    with pytest.raises(TypeError, match="^acc_bias:"):
+    with pytest.raises(TypeError, match="^accelerometer.bias:"):
         Sensors(accelerometer=Accelerometer(bias="big"))
 
 

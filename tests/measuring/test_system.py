@@ -59,7 +59,8 @@ def _at_rest(acc: Accelerometer, duration_s: float, run: int) -> np.ndarray:
     t = np.arange(n) * step
     truth = (np.full(n, G), np.full(n, 0.3), t, t.copy())  # 1 m/s past a flat road: the body never moves
     sensors = Sensors(accelerometer=acc)
-    raw, _ = _core.read_sensors(truth, sensors._spec(), 17, run)
+    # Output intervals no shorter than a sample's travel, so every one holds a sample.
+    raw, _ = _core.read_sensors(truth, sensors._spec(), 17, run, max(0.01, 1.0 / acc.sample_rate_hz))
     return raw["acceleration"]
 
 

@@ -146,8 +146,8 @@ def test_study_files(tmp_path):
     bad("[[roads]]\nname = 'x'\nsurface = 'C'\n", r"^roads\[0\]\.surface: unknown key")
     bad("[vehicles.v]\nmodel = 'quarter'\nm3 = 5\n", r"^vehicles\.v\.m3: unknown key")
     bad("[vehicles.v]\nms = -5\nmodel = 'quarter'\n", "^ms:")
-    bad("[accelerometer]\nscale_error = {uniform = [0.02, -0.02]}\n", "^high:")
-    bad("[laser]\nscale_error = {normal = [0.1, 0.01], low = 0.2, high = 0.3}\n", "^low:")
+    bad("[accelerometer]\nscale_error = {uniform = [0.02, -0.02]}\n", r"^accelerometer\.scale_error: high:")
+    bad("[laser]\nscale_error = {normal = [0.1, 0.01], low = 0.2, high = 0.3}\n", r"^laser\.scale_error: low:")
     bad("[turbo]\nx = 1\n", "^turbo: unknown key")
 
 
