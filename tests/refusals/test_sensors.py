@@ -123,7 +123,8 @@ CASES = [
     # ------------------------------------- sample rates that fill few intervals
     Case("accelerometer_at_10_hz", measured(Sensors(accelerometer=Accelerometer(sample_rate_hz=10.0))),
          ["accelerometer.sample_rate_hz: 10 Hz at 16.", "leaves 0.6 % of the 0.01 m output intervals",
-          "sample at 833 Hz or more", "1667 Hz fills every interval"]),
+          "sample at 833 Hz or more", "1667 Hz fills every interval",
+          "or lengthen the algorithm's output interval dx to 0.833 m"]),
     Case("laser_at_100_hz", measured(Sensors(accelerometer=Accelerometer(sample_rate_hz=4000.0),
                                              laser=LaserSensor(sample_rate_hz=100.0))),
          ["laser.sample_rate_hz: 100 Hz at 16.", "leaves 6.0 %"]),
@@ -207,6 +208,12 @@ CLI = [
     CliCase("study_pulses_fraction", lambda tmp: ["study", str(tmp / "s.toml"), "--out", str(tmp / "out")],
             ["encoder.pulses_per_rev: must be a whole number, 0 or more, got 2.5"],
             setup=write("s.toml", STUDY + "[encoder]\npulses_per_rev = 2.5\n"), untouched=["s.toml", "out"]),
+    # The warning is printed as read, before a later refusal (which keeps the case quick).
+    CliCase("study_drift_warned", lambda tmp: ["study", str(tmp / "s.toml"), "--out", str(tmp / "out")],
+            ["rpms: WARNING: accelerometer.bias_drift_rate_m_s3: 0.2 m/s^3 is outside the plausible range",
+             "rpms: error: draws:"],
+            setup=write("s.toml", STUDY.replace("draws = 2", "draws = -3")
+                        + "[accelerometer]\nbias_drift_rate_m_s3 = 0.2\n"), untouched=["s.toml", "out"]),
 ]
 
 

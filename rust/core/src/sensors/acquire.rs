@@ -400,12 +400,14 @@ fn fills_intervals(k: usize, rate: f64, v_max: f64, dx: f64) -> Result<()> {
         &format!("{}.{}", t.group, t.field),
         format!(
             "{rate} Hz at {v_max:.3} m/s ({:.1} km/h) leaves {:.1} % of the {dx} m output intervals with a sample; \
-             sample at {:.0} Hz or more ({:.0} % filled; {:.0} Hz fills every interval)",
+             sample at {:.0} Hz or more ({:.0} % filled; {:.0} Hz fills every interval), or lengthen the \
+             algorithm's output interval dx to {:.3} m",
             v_max * 3.6,
             100.0 * share,
             MIN_FILLED_SHARE * v_max / dx,
             100.0 * MIN_FILLED_SHARE,
-            v_max / dx
+            v_max / dx,
+            MIN_FILLED_SHARE * v_max / rate
         ),
     ))
 }

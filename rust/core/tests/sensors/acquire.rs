@@ -455,6 +455,7 @@ fn the_sample_rate_may_fill_half_the_intervals_and_no_fewer() {
     let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 40.0)]));
     assert!(e.starts_with("accelerometer.sample_rate_hz: 40 Hz at 10.000 m/s (36.0 km/h) leaves 4.0 % of the 0.01 m output intervals"), "{e}");
     assert!(e.contains("sample at 500 Hz or more") && e.contains("1000 Hz fills every interval"), "{e}");
+    assert!(e.ends_with("or lengthen the algorithm's output interval dx to 0.125 m"), "{e}");
     let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 2000.0), ("laser_sample_rate_hz", 100.0)]));
     assert!(e.starts_with("laser.sample_rate_hz: 100 Hz"), "{e}");
 }
