@@ -204,8 +204,8 @@ class Gyro:
     noise_sd: float = 0.0
 
     def __post_init__(self):
-        _validation.finite("bias", self.bias)
-        _validation.non_negative("noise_sd", self.noise_sd)
+        _validation.finite("gyro.bias", self.bias)
+        _validation.non_negative("gyro.noise_sd", self.noise_sd)
 
 
 @dataclass(frozen=True)

@@ -299,14 +299,14 @@ pub struct Plausible {
     pub reason: &'static str,
 }
 
-/// Scale-factor errors: refused beyond +-50 %.
+/// Scale-factor errors, shared by the three sensors.
 const SCALE_ERROR: Plausible = Plausible::within(
     0.5,
     Beyond::Refuse,
     "scale tolerances are 120 ppm (Colibrys MS1002) to 3 % (the seed paper's Table 2); a reading off by half is a broken part, or a percentage (2 % is 0.02); the bound is our choice",
 );
 
-/// A mounting tilt: refused beyond 0.1 rad.
+/// A mounting tilt, about either axis.
 const TILT: Plausible = Plausible::within(
     0.1,
     Beyond::Refuse,
@@ -318,7 +318,7 @@ const TILT: Plausible = Plausible::within(
 const SAMPLE_RATE: Plausible = Plausible::refuse(
     0.0,
     1e6,
-    "the fastest parts read here sample at 4 kHz (accelerometers) and 40 kHz (MTI LTS-300-200); beyond 1 MHz a run's record outgrows memory; the lowest rate depends on the speed, which the acquisition checks; the bound is our choice",
+    "the fastest parts read here sample at 4 kHz (accelerometers) and 40 kHz (MTI LTS-300-200); beyond 1 MHz a minute's record holds more than 6e7 samples of each sensor; the lowest rate depends on the speed, which the acquisition checks; the bound is our choice",
 );
 
 impl Plausible {
