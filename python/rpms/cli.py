@@ -674,7 +674,6 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if getattr(args, "road", None) == "file" and not args.road_file:
         build_parser().error("--road file needs --road-file PATH")
-    shown, warnings.showwarning = warnings.showwarning, _print_warning
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
@@ -687,14 +686,6 @@ def main(argv: list[str] | None = None) -> int:
         # leaves each either as it was or complete.
         print("rpms: interrupted", file=sys.stderr)
         return 130
-    finally:
-        warnings.showwarning = shown
-
-
-def _print_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """A warning as the command line prints it: one loud line, without the
-    source line the user did not write."""
-    print(f"rpms: WARNING: {message}", file=sys.stderr)
 
 
 if __name__ == "__main__":

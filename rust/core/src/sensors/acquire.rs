@@ -380,34 +380,37 @@ fn speeds(s: &[f64], t: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Share of the output intervals a sensor must fill at the run's top
-/// speed: below it most intervals hold no sample of it, and the profile
-/// is interpolated rather than measured.
-pub const MIN_FILLED_SHARE: f64 = 0.5;
+/// Largest spacing of a clocked sensor's samples along the road at the
+/// run's top speed, m: 300 mm, the coarsest sample interval of the profiler
+/// classes of ASTM E950 as commonly quoted (class 1 25 mm, class 2 150 mm,
+/// class 3 300 mm; not verified against the standard's text). Sparser
+/// samples leave most output intervals to interpolation and no longer
+/// resolve the IRI's wavelengths (1.3 m and up); a denser but incomplete
+/// coverage of the intervals is measured, with the empty intervals filled.
+pub const MAX_SAMPLE_SPACING_M: f64 = 0.3;
 
-/// Refuses a sample rate (the term `k` of [`TERMS`]) that leaves most
-/// intervals of `dx` (m) without a sample at `v_max` (m/s): a sensor
-/// sampling at `rate` fills about `rate dx / v` of them.
+/// Refuses a sample rate (the term `k` of [`TERMS`]) whose samples lie more
+/// than [`MAX_SAMPLE_SPACING_M`] apart at `v_max` (m/s); a sensor sampling
+/// at `rate` fills about `rate dx / v` of the output intervals of `dx` (m).
 fn fills_intervals(k: usize, rate: f64, v_max: f64, dx: f64) -> Result<()> {
-    let share = (rate * dx / v_max).min(1.0);
-    // The tolerance keeps a rate of exactly half the interval rate, whose
-    // speed the truth's differences carry with a rounding error.
-    if share >= MIN_FILLED_SHARE * (1.0 - 1e-9) || v_max == 0.0 {
+    let spacing = v_max / rate;
+    // The tolerance keeps a rate of exactly the limit, whose speed the
+    // truth's differences carry with a rounding error.
+    if spacing <= MAX_SAMPLE_SPACING_M * (1.0 + 1e-9) || v_max == 0.0 {
         return Ok(());
     }
     let t = &TERMS[k];
     Err(invalid(
         &format!("{}.{}", t.group, t.field),
         format!(
-            "{rate} Hz at {v_max:.3} m/s ({:.1} km/h) leaves {:.1} % of the {dx} m output intervals with a sample; \
-             sample at {:.0} Hz or more ({:.0} % filled; {:.0} Hz fills every interval), or lengthen the \
-             algorithm's output interval dx to {:.3} m",
+            "{rate} Hz at {v_max:.3} m/s ({:.1} km/h) puts its samples {spacing:.3} m apart and leaves {:.1} % of \
+             the {dx} m output intervals with a sample; a profile needs a sample at least every \
+             {MAX_SAMPLE_SPACING_M} m (the coarsest class of ASTM E950, as commonly quoted): sample at {:.0} Hz \
+             or more ({:.0} Hz fills every interval)",
             v_max * 3.6,
-            100.0 * share,
-            MIN_FILLED_SHARE * v_max / dx,
-            100.0 * MIN_FILLED_SHARE,
+            100.0 * (rate * dx / v_max).min(1.0),
+            (v_max / MAX_SAMPLE_SPACING_M).ceil(),
             v_max / dx,
-            MIN_FILLED_SHARE * v_max / rate
         ),
     ))
 }

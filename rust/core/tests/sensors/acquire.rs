@@ -438,7 +438,7 @@ fn a_uniform_spot_attenuates_a_sine_texture_by_a_sinc() {
 }
 
 #[test]
-fn the_sample_rate_may_fill_half_the_intervals_and_no_fewer() {
+fn a_sample_rate_must_sample_the_road_every_300_mm_or_closer() {
     // 500 Hz at 10 m/s: a sample every 2 intervals of 1 cm.
     let t = truth(1001, 1e-3, 10.0, |t| GRAVITY + t, |_| 0.3);
     let s = spec(&[("acc_sample_rate_hz", 500.0)]);
@@ -450,14 +450,17 @@ fn the_sample_rate_may_fill_half_the_intervals_and_no_fewer() {
         assert!((a - GRAVITY - time).abs() < 1e-9);
     }
     assert!(iv.valid.iter().filter(|v| **v).count() >= 499);
-    // 40 Hz at 10 m/s leaves 4 % of the intervals with a sample: refused
-    // with the share, the speed and the rate it would need.
-    let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 40.0)]));
-    assert!(e.starts_with("accelerometer.sample_rate_hz: 40 Hz at 10.000 m/s (36.0 km/h) leaves 4.0 % of the 0.01 m output intervals"), "{e}");
-    assert!(e.contains("sample at 500 Hz or more") && e.contains("1000 Hz fills every interval"), "{e}");
-    assert!(e.ends_with("or lengthen the algorithm's output interval dx to 0.125 m"), "{e}");
-    let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 2000.0), ("laser_sample_rate_hz", 100.0)]));
-    assert!(e.starts_with("laser.sample_rate_hz: 100 Hz"), "{e}");
+    // 40 Hz at 10 m/s: samples 0.25 m apart, within a profiler's 0.3 m.
+    let (iv, _) = acquire(&t, &spec(&[("acc_sample_rate_hz", 40.0)]), 0.01, 0);
+    assert!(iv.valid.iter().any(|v| !*v) && iv.valid.iter().any(|v| *v));
+    // 20 Hz at 10 m/s: 0.5 m apart, refused with the spacing, the share
+    // and the rate it would need.
+    let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 20.0)]));
+    assert!(e.starts_with("accelerometer.sample_rate_hz: 20 Hz at 10.000 m/s (36.0 km/h) puts its samples 0.500 m apart \
+                           and leaves 2.0 % of the 0.01 m output intervals"), "{e}");
+    assert!(e.contains("sample at 34 Hz or more") && e.ends_with("(1000 Hz fills every interval)"), "{e}");
+    let e = error_of(&t, &spec(&[("acc_sample_rate_hz", 2000.0), ("laser_sample_rate_hz", 20.0)]));
+    assert!(e.starts_with("laser.sample_rate_hz: 20 Hz"), "{e}");
 }
 
 #[test]
