@@ -90,7 +90,8 @@ def test_acceleration_logged_in_g_is_refused_naming_acc_unit(tmp_path, capsys):
     log = with_column(tmp_path / "in_g.csv", "acc_mps2", lambda a: a / G)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert re.search(r"error: acceleration_unit: the mean accelerometer reading is 1\.011 m/s\^2 \(0\.103 g\)", err)
+    assert re.search(r"error: acceleration_unit: \S*in_g\.csv: the mean accelerometer reading \(column 'acc_mps2'\) "
+                     r"is 1\.011 m/s\^2 \(0\.103 g\)", err)
     assert "--acc-unit g (1.01 g)" in err
     assert not (tmp_path / "out").exists()
     # Following the advice gives the example's result.
@@ -109,7 +110,7 @@ def test_time_logged_in_ms_is_refused_naming_time_unit(tmp_path, capsys):
     log = with_column(tmp_path / "in_ms.csv", "time_s", lambda t: t * 1e3)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert "error: time_unit: the log implies a mean speed of 0.06 km/h (150 m in 9000 s)" in err
+    assert f"error: time_unit: {log}: the log implies a mean speed of 0.06 km/h (150 m in 9000 s)" in err
     assert "pass --time-unit ms (60 km/h)" in err
     code, printed, _ = run(capsys, log, tmp_path / "out", "--time-unit", "ms")
     assert code == 0 and EXAMPLE_IRI in printed
@@ -121,7 +122,7 @@ def test_a_speed_column_in_the_wrong_unit_is_refused_naming_speed_unit(tmp_path)
     # Speed in m/s (16.7) read as the default km/h would be 4.6 m/s: plausible.
     # In mm/s read as km/h it is 16667 km/h.
     log.drop(columns="distance_m").assign(speed_kmh=16666.7).to_csv(path, index=False)
-    with pytest.raises(ValueError, match=r"^speed_unit: the log implies a mean speed of 1\.667e\+04 km/h"):
+    with pytest.raises(ValueError, match=r"^speed_unit: \S*speed\.csv: the log implies a mean speed of 1\.667e\+04 km/h"):
         check_log(read_log(path))
 
 
@@ -193,7 +194,7 @@ def test_many_laser_jumps_are_refused_naming_the_option(tmp_path, capsys):
     log = write(tmp_path / "digits.csv", lines)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert re.search(r"error: laser: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than the 0\.001 of "
+    assert re.search(r"error: laser: \S*digits\.csv: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than the 0\.001 of "
                      r"the steps allowed \(laser_max_jump_share, --laser-max-jump-share\)", err)
     # The bound is an option: a looser share lets the log through, with the warning.
     code, _, err = run(capsys, log, tmp_path / "out", "--laser-max-jump-share", "0.01")

@@ -19,7 +19,7 @@ import numpy as np
 from rpms import _validation
 from rpms.io.files import atomic_text
 from rpms.io.profile_set import ProfileSet, as_profile_set
-from rpms.io.text import file_error, parse_number, read_lines
+from rpms.io.text import binary_problem, file_error, parse_number, read_lines
 
 __all__ = ["crg_tracks", "read_crg", "write_crg"]
 
@@ -479,9 +479,23 @@ def _crg_records(path: Path, head: _CrgHeader, lines: list[str]) -> np.ndarray:
             raise fixed_error from None
 
 
+def _refuse_binary_data(path: Path) -> None:
+    """A binary CRG (``#:KRBI``, ``#:KDBI``) starts with a text header that
+    says so: refused naming that line, rather than as a binary file."""
+    raw = path.read_bytes()
+    end = raw.rfind(b"$$$$")
+    if end < 0 or binary_problem(raw[:end]) is not None or binary_problem(raw[end:]) is None:
+        return
+    head = _crg_header_lines(path, raw[:end].decode("latin-1").splitlines() + ["$$$$"])
+    if head.format is not None and head.format[1][2:3] == "B":
+        line_no, code = head.format
+        raise file_error(path, line_no, f"#:{code}: binary CRG data is not supported, only formatted text (LRFI, LDFI)")
+
+
 def _parse_crg(path) -> _CrgGrid:
     path = Path(path)
-    lines = read_lines(path)
+    _refuse_binary_data(path)
+    lines = read_lines(path, "OpenCRG file")
     head = _crg_header_lines(path, lines)
     u0, du = _crg_u_axis(path, head)
     v, columns = _crg_v_axis(path, head)

@@ -69,7 +69,7 @@ class CsvTable:
 
 
 def read_table(path: Path, delimiter: str = ",") -> CsvTable:
-    text = "\n".join(read_lines(path))
+    text = "\n".join(read_lines(path, "CSV profile file"))
     reader = csv.reader(io.StringIO(text), delimiter=delimiter)
     header = None
     header_line = 0

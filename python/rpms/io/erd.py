@@ -146,7 +146,7 @@ def read_erd(path) -> ProfileSet:
     breaks), with the layout line's fields under ``"_layout"``.
     """
     path = Path(path)
-    lines = read_lines(path)
+    lines = read_lines(path, "ERD profile file")
     first = lines[0].strip() if lines else ""
     if not first.upper().startswith("ERDFILEV2"):
         raise file_error(path, 1, f"expected the ERD signature {_ERD_SIGNATURE!r}, got {first!r}")

@@ -42,14 +42,60 @@ def file_error(path: Path, line_no: int, message: str) -> ValueError:
     return ValueError(f"{path}:{line_no}: {message}")
 
 
-def read_lines(path: Path) -> list[str]:
-    """The file's lines without line ends; line ``k`` (1-based) is ``[k - 1]``."""
+#: Leading bytes of the binary files most often handed to a text reader by
+#: mistake, and what to do instead (each format's published signature).
+_SIGNATURES: tuple[tuple[bytes, str], ...] = (
+    (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+    (b"%PDF", "a PDF document"),
+    (b"PK\x03\x04", "a zip archive (an Excel .xlsx workbook is one: save the sheet as CSV)"),
+    (b"\xd0\xcf\x11\xe0", "an old Office document (an Excel .xls workbook: save the sheet as CSV)"),
+    (b"\x1f\x8b", "a gzip archive: unpack it first"),
+    (b"\xff\xd8\xff", "a JPEG image"),
+)
+
+# Text has no NUL bytes and almost no other C0 control characters (tab,
+# line ends and form feed aside); a share above this is binary. 1 %: far
+# above a stray control character in a hand-edited file, far below the
+# ~12 % of random bytes.
+_MAX_CONTROL_SHARE = 0.01
+_TEXT_CONTROLS = frozenset(b"\t\n\r\f")
+
+
+def binary_problem(raw: bytes) -> str | None:
+    """What makes ``raw`` not a text file (its signature, a NUL byte or
+    many control characters), or None if it reads as text."""
+    for signature, what in _SIGNATURES:
+        if raw.startswith(signature):
+            return f"it is {what}"
+    head = raw[:65536]
+    nul = head.find(b"\0")
+    if nul >= 0:
+        return f"it holds a NUL byte at byte {nul}, which no text file does"
+    controls = sum(1 for b in head if (b < 32 and b not in _TEXT_CONTROLS) or b == 127)
+    if head and controls > _MAX_CONTROL_SHARE * len(head):
+        return f"{100 * controls / len(head):.0f} % of its first {len(head)} bytes are control characters"
+    return None
+
+
+def read_text(path: Path, what: str = "text file") -> str:
+    """The text of ``path`` (UTF-8, with or without a byte-order mark, or
+    else Latin-1: older profiler software writes titles in a Windows code
+    page). A binary file is refused naming the file and what it looks like:
+    ``what`` says what was expected (``"CSV log"``)."""
     raw = path.read_bytes()
+    problem = binary_problem(raw)
+    if problem is not None:
+        raise ValueError(f"{path}: not a readable {what}: {problem}")
     try:
-        text = raw.decode("utf-8-sig")
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError:
-        # Older profiler software writes titles in a Windows code page.
-        text = raw.decode("latin-1")
+        return raw.decode("latin-1")
+
+
+def read_lines(path: Path, what: str = "text file") -> list[str]:
+    """The file's lines without line ends; line ``k`` (1-based) is ``[k - 1]``
+    (see :func:`read_text`)."""
+    text = read_text(path, what)
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     if lines and lines[-1] == "":
         lines.pop()

@@ -32,6 +32,8 @@ import numpy as np
 
 from rpms import _validation
 from rpms import units
+from rpms.io.csv_columns import split_column_unit
+from rpms.io.text import parse_number, read_text
 from rpms.measuring.algorithm import MeasuringAlgorithm, Profile, _cumulative, measure_valid
 from rpms.units import G
 
@@ -112,7 +114,8 @@ class SensorLog:
     included), laser reading (m; NaN where the sensor had no reading), and
     the sampling: time (s), distance (m) and speed (m/s), each None when the
     log does not have it. ``warnings``: what reading it found suspect (a
-    cut-off last line, dropped)."""
+    cut-off last line, dropped). ``path``: the file it was read from;
+    ``lines``: per sample, its line in that file (1-based)."""
 
     acceleration: np.ndarray
     laser: np.ndarray
@@ -122,6 +125,17 @@ class SensorLog:
     name: str = "log"
     source: dict = field(default_factory=dict)
     warnings: tuple[str, ...] = ()
+    path: Path | None = None
+    lines: np.ndarray | None = None
+
+    def where(self, k: int | None = None) -> str:
+        """How an error names the log (its file, and the line of sample
+        ``k`` if given), ending in ": "; empty for a log not read from a file."""
+        if self.path is None:
+            return "" if k is None or self.lines is None else f"line {int(self.lines[k])}: "
+        if k is None or self.lines is None:
+            return f"{self.path}: "
+        return f"{self.path}:{int(self.lines[k])}: "
 
     @property
     def n(self) -> int:
@@ -193,25 +207,65 @@ def _truncated_last_line(path: Path, text: str, header: list[str]) -> str | None
             "it is dropped. Check how the log was copied or why the logger stopped")
 
 
+def _data_lines(text: str) -> tuple[int, list[int]]:
+    """(the header's line, the line of each data row), 1-based, as
+    :func:`pandas.read_csv` with ``comment="#"`` reads them: blank lines and
+    lines starting with ``#`` are skipped."""
+    rows = [k + 1 for k, line in enumerate(text.splitlines())
+            if line.strip() and not line.lstrip().startswith("#")]
+    return (rows[0], rows[1:]) if rows else (0, [])
+
+
+def _second_header(path: Path, text: str, header_line: int, rows: list[int], header: list[str]) -> None:
+    """Refuses a header row repeated inside the log (two logs joined, or a
+    logger that restarted with other settings), naming its line and, where
+    a column's name (and so its unit) changed, both names."""
+    lines = text.splitlines()
+    names = {split_column_unit(cell)[0].lower() for cell in header}
+    for line_no in rows:
+        cells = [c.strip() for c in lines[line_no - 1].split(",")]
+        if any(parse_number(c) is not None or not c for c in cells):
+            continue
+        if not names & {split_column_unit(c)[0].lower() for c in cells}:
+            continue
+        changed = [f"{a!r} becomes {b!r}" for a, b in zip(header, cells) if a != b]
+        if changed:
+            raise ValueError(f"{path}:{line_no}: the header changes within the log ({', '.join(changed)}; "
+                             f"line {header_line} is the first header): a column's unit cannot change within a "
+                             f"log. Split the file at line {line_no} and read each part with its own units")
+        raise ValueError(f"{path}:{line_no}: a second header row, the same as line {header_line}: two logs "
+                         f"joined into one file. Split the file at line {line_no} and read each part alone")
+
+
 def read_log(path, columns: LogColumns | None = None) -> SensorLog:
     """Reads a CSV log. Errors name the file, and the line for a bad value.
-    A last line cut off mid-line is dropped with a warning in
+    A binary file, an empty one, one without data lines and a header row
+    repeated within the log (a unit that changes mid-file) are refused. A
+    last line cut off mid-line is dropped with a warning in
     :attr:`SensorLog.warnings` (see :func:`_truncated_last_line`)."""
     import pandas as pd
 
     cols = columns or LogColumns()
     path = Path(path)
+    text = read_text(path, "CSV log")
+    header_line, rows = _data_lines(text)
+    if not header_line:
+        raise ValueError(f"{path}: the file is empty; a log has a header row naming its columns "
+                         "(time_s, distance_m, acc_mps2, laser_mm, ...) and one line per sample")
     try:
-        text = path.read_bytes().decode("utf-8-sig")
         df = pd.read_csv(io.StringIO(text), comment="#", skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+    except (pd.errors.ParserError, pd.errors.EmptyDataError) as exc:
         raise ValueError(f"{path}: not a readable CSV log ({exc})") from None
     header = [str(c).strip() for c in df.columns]
     df.columns = header
+    if len(rows) != len(df):  # a quoted cell over several lines: no line numbers to give
+        rows = list(range(header_line + 1, header_line + 1 + len(df)))
+    _second_header(path, text, header_line, rows, header)
     notes = []
     cut = _truncated_last_line(path, text, header)
     if cut is not None:
         df = df.iloc[:-1]
+        rows = rows[:-1]
         notes.append(cut)
 
     def column(quantity: str, required: bool) -> np.ndarray | None:
@@ -232,8 +286,7 @@ def read_log(path, columns: LogColumns | None = None) -> SensorLog:
         else:
             bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            # +2: one header line, and lines count from 1.
-            raise ValueError(f"{path}:{bad[0] + 2}: expected a number in column {name!r}, got {df[name].iloc[bad[0]]!r}")
+            raise ValueError(f"{path}:{rows[bad[0]]}: expected a number in column {name!r}, got {df[name].iloc[bad[0]]!r}")
         return values * cols.scale(quantity)
 
     acc = column("acceleration", True)
@@ -243,9 +296,11 @@ def read_log(path, columns: LogColumns | None = None) -> SensorLog:
         raise ValueError(f"{path}: needs two of the time ({cols.time!r}), distance ({cols.distance!r}) "
                          f"and speed ({cols.speed!r}) columns; header is {header}")
     if acc.size < 3:
-        raise ValueError(f"{path}: needs at least 3 samples, got {acc.size}")
+        found = "no data lines" if acc.size == 0 else f"{acc.size} data line{'s' if acc.size > 1 else ''}"
+        raise ValueError(f"{path}: {found} after the header (line {header_line}); a log needs at least 3 samples")
     used = {f.name: getattr(cols, f.name) for f in fields(cols)}
-    return SensorLog(acc, laser, t, s, v, name=path.stem, source=used, warnings=tuple(notes))
+    return SensorLog(acc, laser, t, s, v, name=path.stem, source=used, warnings=tuple(notes), path=path,
+                     lines=_validation.frozen(np.asarray(rows, dtype=np.int64)))
 
 
 def measure_log(log: SensorLog, algorithm: MeasuringAlgorithm | None = None) -> Profile:
@@ -345,7 +400,12 @@ class LogChecks:
     bound's physics is given with its check there.
 
     ``specific_force_g``: range of the mean accelerometer reading, in g.
-    ``speed_kmh``: range of the mean speed, km/h. ``laser_max_slope``
+    ``speed_kmh``: range of the mean speed, km/h. ``laser_span_m``: range
+    of the spread of the laser readings over the run (m, 1st to 99th
+    percentile, :func:`_check_laser_reading`). ``speed_agreement``: the
+    largest relative difference between the distance the speed column gives
+    over the run and the distance column's, when a log has time, distance
+    and speed (:func:`_check_agreement`). ``laser_max_slope``
     (m/m) and ``body_max_speed`` (m/s): the fastest the road and the body
     can change the laser reading. ``laser_max_jump_share``: the share of
     sample steps allowed to exceed that before the log is refused.
@@ -353,6 +413,8 @@ class LogChecks:
 
     specific_force_g: tuple[float, float] = (0.8, 1.2)
     speed_kmh: tuple[float, float] = (1.0, 200.0)
+    laser_span_m: tuple[float, float] = (2e-4, 0.5)
+    speed_agreement: float = 0.1
     laser_max_slope: float = 1.0
     body_max_speed: float = 0.5
     laser_max_jump_share: float = 1e-3
@@ -360,6 +422,11 @@ class LogChecks:
     def __post_init__(self):
         object.__setattr__(self, "specific_force_g", _range("specific_force_g", self.specific_force_g, "g"))
         object.__setattr__(self, "speed_kmh", _range("speed_kmh", self.speed_kmh, "km/h"))
+        object.__setattr__(self, "laser_span_m", _range("laser_span_m", self.laser_span_m, "m"))
+        agreement = _validation.positive("speed_agreement", self.speed_agreement)
+        if agreement >= 1.0:
+            raise ValueError(f"speed_agreement: must be below 1 (a fraction: 0.1 is 10 %), got {agreement:g}")
+        object.__setattr__(self, "speed_agreement", agreement)
         object.__setattr__(self, "laser_max_slope", _validation.positive("laser_max_slope", self.laser_max_slope))
         object.__setattr__(self, "body_max_speed", _validation.non_negative("body_max_speed", self.body_max_speed))
         share = _validation.non_negative("laser_max_jump_share", self.laser_max_jump_share)
@@ -439,7 +506,7 @@ def _check_specific_force(log: SensorLog, cols: LogColumns, checks: LogChecks) -
               "and the sensor's mounting (a negative mean: mounted upside down)")
     name = "acceleration_unit" if hints else "acceleration"
     raise ValueError(
-        f"{name}: the mean accelerometer reading is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a vertical "
+        f"{name}: {log.where()}the mean accelerometer reading (column {cols.acceleration!r}) is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a vertical "
         f"accelerometer on a road vehicle reads {lo:g} to {hi:g} g on average. {advice}"
     )
 
@@ -472,9 +539,199 @@ def _check_speed(log: SensorLog, cols: LogColumns, checks: LogChecks, t, s, v) -
     advice = (f"Its units look wrong: pass {' or '.join(hints)}" if hints else
               f"Check the {' and '.join(names)} columns and their units")
     raise ValueError(
-        f"{first}_unit: the log implies a mean speed of {mean:.4g} km/h ({s[-1] - s[0]:.4g} m in "
+        f"{first}_unit: {log.where()}the log implies a mean speed of {mean:.4g} km/h ({s[-1] - s[0]:.4g} m in "
         f"{t[-1] - t[0]:.4g} s), outside the {lo:g} to {hi:g} km/h a road profiler runs at. {advice}"
     )
+
+
+# Readings are judged for a unit switch in blocks of this many samples (1 m
+# at the usual 1 cm): enough for a steady median, short enough to place the
+# switch within a metre.
+_SWITCH_BLOCK = 100
+# Two blocks whose levels differ by a ratio between two of the column's
+# units, to within this factor, are that unit change: the closest ratios
+# (ft to m 3.28, m/s^2 to g 9.81) are far outside it, a block's level
+# between neighbours (the body's bounce, a road's grade) far inside.
+_SWITCH_TOLERANCE = 1.15
+
+
+def _unit_switch(log: SensorLog, quantity: str, cols: LogColumns) -> tuple[int, str, float, float, float] | None:
+    """Where the ``quantity`` column's readings change level by the ratio
+    between its unit and another of that quantity's units and stay there (a
+    logger reconfigured mid-run): ``(first sample after the change, the
+    unit the readings after it look to be in, the level before and after
+    in the column's numbers, the ratio that unit change gives)``, or None.
+
+    Judged on the medians of blocks of :data:`_SWITCH_BLOCK` readings.
+    Only blocks whose median stands well clear of zero (more than three
+    times their interquartile range) are compared: a laser whose readings
+    are zeroed at mid-range has no level to compare."""
+    values = (log.acceleration if quantity == "acceleration" else log.laser) / cols.scale(quantity)
+    idx = np.flatnonzero(np.isfinite(values))
+    nb = idx.size // _SWITCH_BLOCK
+    if nb < 2:
+        return None
+    blocks = values[idx[:nb * _SWITCH_BLOCK]].reshape(nb, _SWITCH_BLOCK)
+    med = np.median(blocks, axis=1)
+    q1, q3 = np.percentile(blocks, [25, 75], axis=1)
+    clear = np.abs(med) > 3.0 * (q3 - q1)
+    current = cols.scale(quantity)
+    # The numbers a reading becomes in unit u, over those in the column's unit.
+    ratios = {u: current / f for u, f in units.UNITS[COLUMNS[quantity][0]].items() if f != current}
+    for b in range(1, nb):
+        if not (clear[b - 1] and clear[b]) or np.sign(med[b]) != np.sign(med[b - 1]):
+            continue
+        ratio = med[b] / med[b - 1]
+        unit = next((u for u, r in ratios.items() if abs(np.log(ratio / r)) < np.log(_SWITCH_TOLERANCE)), None)
+        if unit is None:
+            continue
+        pair = values[idx[(b - 1) * _SWITCH_BLOCK:(b + 1) * _SWITCH_BLOCK]]
+        nearer_new = np.abs(np.log(np.abs(pair / med[b]))) < np.abs(np.log(np.abs(pair / med[b - 1])))
+        # The first reading from which the new level holds (a lone one nearer it is noise).
+        runs = [j for j in range(pair.size) if nearer_new[j:j + 5].all()]
+        j = runs[0] if runs else _SWITCH_BLOCK
+        return int(idx[(b - 1) * _SWITCH_BLOCK + j]), unit, float(med[b - 1]), float(med[b]), ratios[unit]
+    return None
+
+
+def _check_unit_switch(log: SensorLog, cols: LogColumns) -> None:
+    """Refuses a log whose accelerometer or laser column changes unit
+    within the file (:func:`_unit_switch`), naming the line."""
+    for quantity in ("acceleration", "laser"):
+        found = _unit_switch(log, quantity, cols)
+        if found is None:
+            continue
+        k, unit, before, after, expected = found
+        declared = getattr(cols, f"{quantity}_unit")
+        factor = lambda r: f"{r:.4g}" if r >= 1 else f"1/{1 / r:.4g}"  # noqa: E731
+        raise ValueError(
+            f"{quantity}_unit: {log.where(k)}column {getattr(cols, quantity)!r} changes unit here: its readings "
+            f"go from about {before:.4g} to {after:.4g} (x {factor(after / before)}; {declared} to {unit} is "
+            f"x {factor(expected)}). A unit cannot change within a log: split the file at this line and read "
+            f"the part from it on with {option(quantity, 'unit')} {unit}"
+        )
+
+
+#: Readings of a laser whose median lies in this range (m) are taken as
+#: the distance from the sensor to the road: a body-mounted laser stands
+#: off some 0.1 to 0.5 m (ground clearance of cars to vans, not verified);
+#: the range is kept wide. A unit under which the readings fit it is the
+#: likelier one.
+_LASER_STANDOFF_M = (0.05, 1.5)
+
+
+def _check_laser_reading(log: SensorLog, cols: LogColumns, checks: LogChecks) -> None:
+    """Refuses laser readings whose spread over the run (1st to 99th
+    percentile, so a few spikes or out-of-range codes do not count) lies
+    outside ``checks.laser_span_m``, naming the unit in which it would not.
+
+    The laser reads the distance from the body to the road, which changes
+    as the body rides on its suspension: a half car of the paper over a
+    road four times smoother in amplitude than the mean of ISO 8608 class A
+    (Gd(n0) = 1e-6 m^3) spreads the reading over 2.0 mm at 10 km/h and 3.3
+    to 4.0 mm at 30 to 100 km/h (simulated, perfect sensors); the lower
+    bound 0.2 mm is ten times below that. Readings in m under a mm column
+    spread 1000 times less (0.076 mm for the example log's 76 mm). The
+    upper bound 0.5 m (our choice) is above the suspension travel of road
+    vehicles and any profiler laser's measuring range: readings in mm under
+    an m column spread 1000 times more."""
+    reading = log.laser[np.isfinite(log.laser)]
+    if reading.size < 2:
+        return
+    lo, hi = np.percentile(reading, [1, 99])
+    span, level = float(hi - lo), float(np.median(reading))
+    low, high = checks.laser_span_m
+    if low <= span <= high:
+        return
+    current = cols.scale("laser")
+    fits = {u: f / current for u, f in units.UNITS["elevation"].items()
+            if f != current and low <= span * f / current <= high}
+    standoff = [u for u, r in fits.items() if _LASER_STANDOFF_M[0] <= abs(level) * r <= _LASER_STANDOFF_M[1]]
+    hinted = standoff or list(fits)
+    unit = cols.laser_unit
+    shown = lambda x, r=1.0: f"{x * r / current:.4g} {unit}"  # noqa: E731
+    found = (f"the readings in column {cols.laser!r} spread over {shown(span)} ({shown(lo)} to {shown(hi)}, "
+             f"median {shown(level)}; 1st to 99th percentile)")
+    if span < low:
+        why = (f"but a laser under a moving vehicle sees the body ride on its suspension: at least "
+               f"{low * 1e3:g} mm even on the smoothest roads")
+    else:
+        why = (f"but a laser under a vehicle body reads within {high:g} m (its suspension travel and the "
+               "laser's measuring range)")
+    if hinted:
+        as_in = "In " + "; in ".join(f"{u} they would read {lo * fits[u] * 1e3:.4g} to {hi * fits[u] * 1e3:.4g} mm"
+                                     for u in hinted)
+        flag = option("laser", "unit")
+        advice = f"{as_in}: pass {' or '.join(f'{flag} {u}' for u in hinted)} (LogColumns laser_unit)"
+        name = "laser_unit"
+    else:
+        advice = (f"check the laser column {cols.laser!r}, its unit ({option('laser', 'unit')}) and its "
+                  "out-of-range code (--laser-invalid)")
+        name = "laser"
+    raise ValueError(f"{name}: {log.where()}{found}, {why}. {advice}")
+
+
+def _check_agreement(log: SensorLog, cols: LogColumns, checks: LogChecks) -> None:
+    """Refuses a log with time, distance and speed columns whose speed
+    column, integrated over the time, gives a distance that differs from
+    the distance column's by more than ``checks.speed_agreement``, naming
+    the unit that would make them agree.
+
+    10 % is our choice: an encoder (DMI) calibrated for profiling agrees
+    with itself far better, and a speed from the vehicle's wheel-speed
+    sensors errs by its tyres' rolling radius, which tread wear (8 mm of a
+    0.31 m radius, 2.6 %) and pressure change by a few %. The nearest unit
+    mix-ups are far beyond it: mph for km/h (1.61), ft for m (3.28), m/s
+    for km/h (3.6)."""
+    if log.time is None or log.distance is None or log.speed is None:
+        return
+    t, s, v = log.time, log.distance, log.speed
+    travelled = float(s[-1] - s[0])
+    integrated = float(np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(t)))
+    if travelled <= 0.0 or not np.isfinite(integrated):
+        return
+    ratio = integrated / travelled
+    tol = checks.speed_agreement
+    if abs(ratio - 1.0) <= tol:
+        return
+    lo, hi = checks.speed_kmh
+    kmh = units.UNITS["speed"]["km/h"]
+    duration = float(t[-1] - t[0])
+
+    def agrees(r: float) -> bool:
+        return abs(ratio * r - 1.0) <= tol
+
+    def plausible(distance: float, time: float) -> bool:
+        return time > 0 and lo <= distance / time / kmh <= hi
+
+    hints = []
+    for q in ("speed", "distance", "time"):
+        current = cols.scale(q)
+        for u, f in units.UNITS[COLUMNS[q][0]].items():
+            r = f / current
+            if f == current:
+                continue
+            # The speed column's distance scales with speed and time; the distance column's with distance;
+            # the mean speed with distance over time.
+            corrected, fine = {"speed": (ratio * r, plausible(travelled, duration)),
+                               "distance": (ratio / r, plausible(travelled * r, duration)),
+                               "time": (ratio * r, plausible(travelled, duration * r))}[q]
+            if abs(corrected - 1.0) <= tol and fine:
+                hints.append((abs(np.log(corrected)), q, u))
+    # The likeliest first: the unit that makes the columns agree best.
+    hints = [(q, u) for _, q, u in sorted(hints)]
+    found = (f"the speed column {cols.speed!r} gives {integrated:.4g} m over the {duration:.4g} s of the log, "
+             f"the distance column {cols.distance!r} {travelled:.4g} m (ratio {ratio:.4g}): they disagree by "
+             f"more than the {100 * tol:g} % an encoder and a speed sensor can (speed_agreement)")
+    if hints:
+        name = f"{hints[0][0]}_unit"
+        advice = ("The log looks to have " + " or ".join(f"its {q} in {u} ({option(q, 'unit')} {u})" for q, u in hints)
+                  + "; or leave the speed column out with --speed-column ''")
+    else:
+        name = "speed"
+        advice = ("Check the units of the three columns (--time-unit, --distance-unit, --speed-unit), or leave "
+                  "the speed column out with --speed-column ''")
+    raise ValueError(f"{name}: {log.where()}{found}. {advice}")
 
 
 def _laser_jumps(log: SensorLog, checks: LogChecks, t, s, used) -> tuple[np.ndarray, np.ndarray]:
@@ -521,9 +778,12 @@ def check_log(log: SensorLog, checks: LogChecks | None = None, used=None) -> Log
     cols = LogColumns(**log.source) if log.source else LogColumns()
     checks = checks or LogChecks()
     used = log.laser_valid if used is None else np.asarray(used, dtype=bool) & log.laser_valid
+    _check_unit_switch(log, cols)
     mean_acc = _check_specific_force(log, cols, checks)
+    _check_laser_reading(log, cols, checks)
     t, s, v, source = _sampling(log)
     speed = _check_speed(log, cols, checks, t, s, v)
+    _check_agreement(log, cols, checks)
     notes = []
     lo, hi = checks.speed_kmh
     if speed[0] < lo or speed[2] > hi:
@@ -532,7 +792,7 @@ def check_log(log: SensorLog, checks: LogChecks | None = None, used=None) -> Log
     jumps = _laser_jumps(log, checks, t, s, used)
     judged = max(int(np.count_nonzero(used)) - 1, 1)
     if jumps[0].size > checks.laser_max_jump_share * judged:
-        raise ValueError(f"laser: {_jumps_text(log, s, jumps, judged, checks)}. That is more than the "
+        raise ValueError(f"laser: {log.where()}{_jumps_text(log, s, jumps, judged, checks)}. That is more than the "
                          f"{checks.laser_max_jump_share:g} of the steps allowed (laser_max_jump_share, "
                          f"--laser-max-jump-share): check the "
                          f"laser column {cols.laser!r} and its unit ({option('laser', 'unit')})")
