@@ -5,7 +5,10 @@ this script:
 
 - ``example_run.csv``: the log, one row per 1 cm encoder pulse: ``time_s``,
   ``distance_m`` (encoder), ``acc_mps2`` (accelerometer output, gravity
-  included), ``laser_mm`` (laser reading);
+  included), ``laser_mm`` (laser reading), ``speed_kmh`` (the encoder's
+  pulse rate, as profilers log their speed: with all three of time,
+  distance and speed, ``rpms measure`` can tell a column in the wrong
+  unit);
 - ``example_road.csv``: the true road under the sensors at the same
   samples, ``distance_m``, ``elevation_mm``, to judge the measurement by.
 
@@ -40,11 +43,12 @@ def main() -> None:
     m = rpms.simulate_measurement(car, road, SPEED_KMH, sensors=SENSORS, seed=1, run=0, distance=LENGTH_M)
     r = m.readings
     truth = sensor_truth(m.simulation, SENSORS)
+    speed_kmh = np.gradient(r.distance, r.time) * rpms.units.KMH_PER_MPS
     np.savetxt(
         HERE / "example_run.csv",
-        np.column_stack([r.time, r.distance, r.acceleration, r.laser * 1e3]),
-        delimiter=",", fmt=("%.6f", "%.4f", "%.5f", "%.3f"), comments="",
-        header="time_s,distance_m,acc_mps2,laser_mm",
+        np.column_stack([r.time, r.distance, r.acceleration, r.laser * 1e3, speed_kmh]),
+        delimiter=",", fmt=("%.6f", "%.4f", "%.5f", "%.3f", "%.2f"), comments="",
+        header="time_s,distance_m,acc_mps2,laser_mm,speed_kmh",
     )
     np.savetxt(
         HERE / "example_road.csv",

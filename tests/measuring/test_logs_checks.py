@@ -128,7 +128,8 @@ def test_a_speed_column_in_the_wrong_unit_is_refused_naming_speed_unit(tmp_path)
 
 def test_the_speed_range_is_an_option(tmp_path, capsys):
     log = with_column(tmp_path / "in_ms.csv", "time_s", lambda t: t * 1e3)
-    code, printed, err = run(capsys, log, tmp_path / "out", "--speed-range", "0.01,200")
+    # Without the speed column, which would contradict the time.
+    code, printed, err = run(capsys, log, tmp_path / "out", "--speed-range", "0.01,200", "--speed-column", "")
     assert code == 0 and "0.06 / 0.06 / 0.06 km/h" in printed
     with pytest.raises(ValueError, match="^speed_kmh: low 5 must be below high 1 km/h"):
         LogChecks(speed_kmh=(5.0, 1.0))
@@ -137,14 +138,13 @@ def test_the_speed_range_is_an_option(tmp_path, capsys):
 # ------------------------------------------------------ cut off mid-line
 def test_a_log_cut_off_mid_line_drops_the_line_with_a_loud_warning(tmp_path, capsys):
     text = EXAMPLE.read_text()
-    assert text.endswith("10.09500,282.960\n")
+    assert text.endswith("10.09500,282.960,60.00\n")
     log = tmp_path / "cut.csv"
-    log.write_text(text[: -len("2.960\n")])  # the laser value 282.960 becomes 28
+    log.write_text(text[: -len("2.960,60.00\n")])  # the laser value 282.960 becomes 28
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 0
     assert re.search(r"WARNING: .*cut\.csv:15002: the last line '9\.000000,150\.0000,10\.09500,28' looks cut off "
-                     r"\(no line break at the end of the file; 'laser_mm' is '28', where the 100 lines before "
-                     r"all have 3 decimals\); it is dropped", err)
+                     r"\(no line break at the end of the file; 4 of the header's 5 fields\); it is dropped", err)
     summary = (tmp_path / "out" / "summary.txt").read_text()
     assert "WARNING      " in summary and "cut.csv:15002" in summary
     assert "(15000 samples)" in summary and "249.54 to 342.65 mm" in summary
@@ -155,8 +155,8 @@ def test_a_cut_line_is_found_by_its_fields_or_decimals_even_with_a_line_break(tm
     lines = example_lines()
     fewer = write(tmp_path / "fewer.csv", lines[:-1] + ["9.000000,150.0000\n"])
     log = read_log(fewer)
-    assert log.n == 15000 and "2 of the header's 4 fields" in log.warnings[0]
-    short = write(tmp_path / "short.csv", lines[:-1] + ["9.000000,150.0000,10.09500,28\n"])
+    assert log.n == 15000 and "2 of the header's 5 fields" in log.warnings[0]
+    short = write(tmp_path / "short.csv", lines[:-1] + ["9.000000,150.0000,10.09500,28,60.00\n"])
     log = read_log(short)
     assert log.n == 15000 and "'laser_mm' is '28'" in log.warnings[0]
     assert "no line break" not in log.warnings[0]

@@ -135,7 +135,8 @@ def test_a_log_whose_laser_is_more_than_20_percent_invalid_is_refused_naming_the
 
 def test_text_in_the_laser_column_is_still_refused_with_its_line(tmp_path):
     lines = EXAMPLE.read_text().splitlines(keepends=True)
-    lines[5] = lines[5].rsplit(",", 1)[0] + ",oops\n"
+    cells = lines[5].split(",")
+    lines[5] = ",".join(cells[:3] + ["oops"] + cells[4:])
     (tmp_path / "bad.csv").write_text("".join(lines))
     with pytest.raises(ValueError, match=r"bad\.csv:6: expected a number in column 'laser_mm', got 'oops'"):
         read_log(tmp_path / "bad.csv")
