@@ -52,6 +52,23 @@ def _grid(length: float, dx: float) -> np.ndarray:
     return np.arange(n + 1) * dx
 
 
+def _placed(s: np.ndarray, position: float, extent: float, what: str, extent_name: str | None) -> None:
+    """Refuses a feature from ``position`` over ``extent`` m (its width or
+    ramp length; 0 for a step) that does not lie on the road's grid ``s``:
+    a feature beyond the end leaves a flat road, one across the end only
+    part of itself, and one narrower than the step falls between samples."""
+    end = float(s[-1])
+    if position + extent > end or (extent == 0.0 and position >= end):
+        span = f"{position:g} m" if extent == 0.0 else f"{position:g} to {position + extent:g} m"
+        need = "below the road's length" if extent == 0.0 else f"at most the road's length less the {extent_name}"
+        raise ValueError(f"position: the {what} ({span}) is not on the {end:g} m road; choose a position {need}, "
+                         f"or a longer road (length)")
+    dx = float(s[1] - s[0])
+    if extent_name is not None and extent < dx:
+        raise ValueError(f"{extent_name}: {extent:g} m is shorter than the road's step dx = {dx:g} m, so the {what} "
+                         "falls between its samples; choose a longer one or a smaller dx")
+
+
 class Iso8608Plan:
     """The spectrum of an ISO 8608 road before its random phases: the grid
     ``s`` (m), the harmonics ``freqs`` (cycles/m) of a generation length of
@@ -326,6 +343,7 @@ class Road:
         w = _validation.positive("width", width)
         p = _validation.non_negative("position", position)
         s = _grid(length, dx)
+        _placed(s, p, w, "bump", "width")
         inside = (s >= p) & (s <= p + w)
         z = np.where(inside, h * np.sin(np.pi * np.clip((s - p) / w, 0.0, 1.0)), 0.0)
         return cls(s, z, name=f"half-sine bump {h * 1e3:g} mm x {w:g} m")
@@ -336,6 +354,7 @@ class Road:
         h = _validation.finite("height", height)
         p = _validation.non_negative("position", position)
         s = _grid(length, dx)
+        _placed(s, p, 0.0, "step", None)
         return cls(s, np.where(s >= p, h, 0.0), name=f"step {h * 1e3:g} mm")
 
     @classmethod
@@ -347,6 +366,7 @@ class Road:
         p = _validation.non_negative("position", position)
         r = _validation.positive("ramp_length", ramp_length)
         s = _grid(length, dx)
+        _placed(s, p, r, "ramp", "ramp_length")
         return cls(s, h * np.clip((s - p) / r, 0.0, 1.0), name=f"ramp {h * 1e3:g} mm / {r:g} m")
 
     @classmethod
@@ -359,6 +379,7 @@ class Road:
         w = _validation.positive("width", width)
         p = _validation.non_negative("position", position)
         s = _grid(length, dx)
+        _placed(s, p, w, "obstacle", "width")
         z = np.where((s >= p) & (s < p + w), h, 0.0)
         return cls(s, z, name=f"obstacle {h * 1e3:g} mm x {w:g} m")
 
