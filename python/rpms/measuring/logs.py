@@ -286,7 +286,11 @@ def read_log(path, columns: LogColumns | None = None) -> SensorLog:
         else:
             bad = np.flatnonzero(~np.isfinite(values))
         if bad.size:
-            raise ValueError(f"{path}:{rows[bad[0]]}: expected a number in column {name!r}, got {df[name].iloc[bad[0]]!r}")
+            # The cell as written: pandas reads "n/a", "null", ... as NaN.
+            line = rows[bad[0]]
+            cells = text.splitlines()[line - 1].split(",")
+            cell = cells[header.index(name)].strip() if len(cells) == len(header) else df[name].iloc[bad[0]]
+            raise ValueError(f"{path}:{line}: expected a number in column {name!r}, got {cell!r}")
         return values * cols.scale(quantity)
 
     acc = column("acceleration", True)
