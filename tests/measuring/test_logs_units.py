@@ -90,3 +90,18 @@ def test_the_agreement_bound_is_a_check_and_a_speed_within_it_passes(tmp_path):
         check_log(read_log(high), LogChecks(speed_agreement=0.03))
     with pytest.raises(ValueError, match=r"^speed_agreement: must be below 1 \(a fraction"):
         LogChecks(speed_agreement=10.0)
+
+
+def test_a_stop_in_a_time_sampled_log_is_no_unit_switch():
+    # 1 kHz: 60 km/h, braking at 3 m/s^2 to a 2 s stop, away at 2 m/s^2. Near
+    # the stop the distance steps shrink by 3.3 (ft to m) within a block, but
+    # the level does not hold.
+    dt, cruise = 1e-3, 60 / 3.6
+    v = np.concatenate([np.full(3000, cruise), np.maximum(cruise - 3.0 * dt * np.arange(1, 6000), 0.0)[:5556],
+                        np.zeros(2000), np.minimum(2.0 * dt * np.arange(1, 9000), cruise)[:8334], np.full(3000, cruise)])
+    t = np.arange(v.size) * dt
+    s = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)))
+    rng = np.random.default_rng(0)
+    log = SensorLog(9.80665 + rng.normal(0.0, 0.5, v.size), 0.3 + rng.normal(0.0, 5e-5, v.size), t, s, v)
+    stats = check_log(log)
+    assert len(stats.warnings) == 1 and stats.warnings[0].startswith("speed: the per-sample speed")

@@ -61,6 +61,13 @@ def acc_switch(log):
     log.loc[5000:, "acc_mps2"] = log.acc_mps2[5000:] / G
 
 
+def switched(column: str, factor: float):
+    """The logger switched ``column`` to another unit from line 7502 on."""
+    def change(log):
+        log.loc[7500:, column] = log[column][7500:] * factor
+    return change
+
+
 def joined(tmp_path: Path, second_header: str) -> Path:
     """The example with ``second_header`` and the rows after it from line 7502."""
     lines = EXAMPLE.read_text().splitlines(keepends=True)
@@ -113,6 +120,12 @@ CASES = [
          ["laser_unit", "switch.csv:7502", "'laser_mm' changes unit", "mm to m", "--laser-unit m"]),
     Case("acc-switch-mid-file", checked(log_of(acc_switch, name="acc.csv")),
          ["acceleration_unit", "acc.csv:5002", "m/s^2 to g", "--acc-unit g"]),
+    Case("distance-switch-mid-file", checked(log_of(switched("distance_m", 1 / FT), name="d.csv")),
+         ["distance_unit", "d.csv:7502", "steps between samples", "m to ft", "--distance-unit ft"]),
+    Case("time-switch-mid-file", checked(log_of(switched("time_s", 1e3), drop=["speed_kmh"], name="t.csv")),
+         ["time_unit", "t.csv:7502", "s to ms", "--time-unit ms"]),
+    Case("speed-switch-mid-file", checked(log_of(switched("speed_kmh", 1 / MPH), name="v.csv")),
+         ["speed_unit", "v.csv:7502", "km/h to mph", "--speed-unit mph"]),
     Case("header-changes-unit", lambda p: read_log(joined(p, HEADER.replace("laser_mm", "laser_m"))),
          ["joined.csv:7502", "'laser_mm' becomes 'laser_m'", "cannot change within a log", "Split the file"]),
     Case("header-repeated", lambda p: read_log(joined(p, HEADER)),

@@ -559,18 +559,19 @@ _SWITCH_BLOCK = 100
 _SWITCH_TOLERANCE = 1.15
 
 
-def _unit_switch(log: SensorLog, quantity: str, cols: LogColumns) -> tuple[int, str, float, float, float] | None:
-    """Where the ``quantity`` column's readings change level by the ratio
-    between its unit and another of that quantity's units and stay there (a
-    logger reconfigured mid-run): ``(first sample after the change, the
-    unit the readings after it look to be in, the level before and after
-    in the column's numbers, the ratio that unit change gives)``, or None.
+def _unit_switch(values: np.ndarray, quantity: str, cols: LogColumns) -> tuple[int, str, float, float, float] | None:
+    """Where ``values`` (per sample, in the ``quantity`` column's numbers:
+    its readings, or for time and distance their steps) change level by the
+    ratio between the column's unit and another of that quantity's units
+    and stay there (a logger reconfigured mid-run): ``(first sample after
+    the change, the unit the readings after it look to be in, the level
+    before and after, the ratio that unit change gives)``, or None.
 
-    Judged on the medians of blocks of :data:`_SWITCH_BLOCK` readings.
-    Only blocks whose median stands well clear of zero (more than three
-    times their interquartile range) are compared: a laser whose readings
-    are zeroed at mid-range has no level to compare."""
-    values = (log.acceleration if quantity == "acceleration" else log.laser) / cols.scale(quantity)
+    Judged on the medians of blocks of :data:`_SWITCH_BLOCK` values: two
+    neighbouring blocks at levels a unit's ratio apart, each level held by
+    the block beyond it. Only blocks whose median stands well clear of zero
+    (more than three times their interquartile range) are compared: a laser
+    whose readings are zeroed at mid-range has no level to compare."""
     idx = np.flatnonzero(np.isfinite(values))
     nb = idx.size // _SWITCH_BLOCK
     if nb < 2:
@@ -582,16 +583,28 @@ def _unit_switch(log: SensorLog, quantity: str, cols: LogColumns) -> tuple[int, 
     current = cols.scale(quantity)
     # The numbers a reading becomes in unit u, over those in the column's unit.
     ratios = {u: current / f for u, f in units.UNITS[COLUMNS[quantity][0]].items() if f != current}
+    def same(i: int, j: int) -> bool:
+        """Blocks i and j at one level (True where one lies outside the record)."""
+        if i < 0 or j >= nb:
+            return True
+        return bool(clear[i] and clear[j] and med[i] * med[j] > 0
+                    and abs(np.log(med[j] / med[i])) < np.log(_SWITCH_TOLERANCE))
+
     for b in range(1, nb):
         if not (clear[b - 1] and clear[b]) or np.sign(med[b]) != np.sign(med[b - 1]):
+            continue
+        # A level held for a block on either side where there is one: a
+        # speed falling towards a stop changes as fast but does not stay.
+        if nb < 3 or not (same(b - 2, b - 1) and same(b, b + 1)):
             continue
         ratio = med[b] / med[b - 1]
         unit = next((u for u, r in ratios.items() if abs(np.log(ratio / r)) < np.log(_SWITCH_TOLERANCE)), None)
         if unit is None:
             continue
         pair = values[idx[(b - 1) * _SWITCH_BLOCK:(b + 1) * _SWITCH_BLOCK]]
-        nearer_new = np.abs(np.log(np.abs(pair / med[b]))) < np.abs(np.log(np.abs(pair / med[b - 1])))
-        # The first reading from which the new level holds (a lone one nearer it is noise).
+        with np.errstate(divide="ignore"):
+            nearer_new = np.abs(np.log(np.abs(pair / med[b]))) < np.abs(np.log(np.abs(pair / med[b - 1])))
+        # The first value from which the new level holds (a lone one nearer it is noise).
         runs = [j for j in range(pair.size) if nearer_new[j:j + 5].all()]
         j = runs[0] if runs else _SWITCH_BLOCK
         return int(idx[(b - 1) * _SWITCH_BLOCK + j]), unit, float(med[b - 1]), float(med[b]), ratios[unit]
@@ -599,17 +612,27 @@ def _unit_switch(log: SensorLog, quantity: str, cols: LogColumns) -> tuple[int, 
 
 
 def _check_unit_switch(log: SensorLog, cols: LogColumns) -> None:
-    """Refuses a log whose accelerometer or laser column changes unit
-    within the file (:func:`_unit_switch`), naming the line."""
-    for quantity in ("acceleration", "laser"):
-        found = _unit_switch(log, quantity, cols)
+    """Refuses a log one of whose columns changes unit within the file
+    (:func:`_unit_switch`), naming the line: the accelerometer's, the
+    laser's and the speed's readings, and the time's and distance's steps
+    (their readings only accumulate)."""
+    judged = {"acceleration": (log.acceleration, "readings"), "laser": (log.laser, "readings"),
+              "speed": (log.speed, "readings")}
+    for quantity, values in (("time", log.time), ("distance", log.distance)):
+        if values is not None:
+            # The step into each sample; the first sample has none.
+            judged[quantity] = (np.concatenate(([np.nan], np.diff(values))), "steps between samples")
+    for quantity, (values, what) in judged.items():
+        if values is None:
+            continue
+        found = _unit_switch(values / cols.scale(quantity), quantity, cols)
         if found is None:
             continue
         k, unit, before, after, expected = found
         declared = getattr(cols, f"{quantity}_unit")
         factor = lambda r: f"{r:.4g}" if r >= 1 else f"1/{1 / r:.4g}"  # noqa: E731
         raise ValueError(
-            f"{quantity}_unit: {log.where(k)}column {getattr(cols, quantity)!r} changes unit here: its readings "
+            f"{quantity}_unit: {log.where(k)}column {getattr(cols, quantity)!r} changes unit here: its {what} "
             f"go from about {before:.4g} to {after:.4g} (x {factor(after / before)}; {declared} to {unit} is "
             f"x {factor(expected)}). A unit cannot change within a log: split the file at this line and read "
             f"the part from it on with {option(quantity, 'unit')} {unit}"
