@@ -16,7 +16,7 @@ import pytest
 
 import rpms
 from rpms.io.profiles import read_profile
-from rpms.measuring.logs import LogColumns, check_log, read_log
+from rpms.measuring.logs import LogColumns, check_log, measure_log, read_log
 from rpms.units import G
 from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
 
@@ -66,6 +66,11 @@ def switched(column: str, factor: float):
     def change(log):
         log.loc[7500:, column] = log[column][7500:] * factor
     return change
+
+
+def time_back(log):
+    """Line 5002's time is line 5000's: the logger's clock stepped back."""
+    log.loc[5000, "time_s"] = log.time_s[4998]
 
 
 def joined(tmp_path: Path, second_header: str) -> Path:
@@ -130,6 +135,8 @@ CASES = [
          ["joined.csv:7502", "'laser_mm' becomes 'laser_m'", "cannot change within a log", "Split the file"]),
     Case("header-repeated", lambda p: read_log(joined(p, HEADER)),
          ["joined.csv:7502", "a second header row", "the same as line 1"]),
+    Case("time-steps-back", lambda p: measure_log(read_log(example(p / "t.csv", time_back))),
+         ["time", "t.csv:5002", "'time_s' must increase", "on line 5001", "a clock reset"]),
     # ---- files that are not logs, or too little of one
     Case("png-as-log", lambda p: read_log(file("run.png.csv", PNG)(p)), ["run.png.csv", "not a readable CSV log",
                                                                           "a PNG image"]),

@@ -321,6 +321,7 @@ def measure_log_valid(log: SensorLog, algorithm: MeasuringAlgorithm | None = Non
     laser is more than :data:`MAX_LASER_INVALID_SHARE` invalid (without a
     reading, or spikes) is refused, naming the column."""
     alg = algorithm or MeasuringAlgorithm(cutoff_wavelength=IRI_CUTOFF_M)
+    _check_increasing(log)
     _check_invalid_share(log, log.laser_valid, "without a reading")
     sampling = {"distance": log.distance, "time": log.time}
     if log.distance is None or log.time is None:
@@ -329,6 +330,26 @@ def measure_log_valid(log: SensorLog, algorithm: MeasuringAlgorithm | None = Non
     profile, used = measure_valid(log.acceleration, log.laser, algorithm=alg, name=log.name, **given)
     _check_invalid_share(log, used, "without a reading or spikes")
     return profile, used
+
+
+def _check_increasing(log: SensorLog) -> None:
+    """Refuses a time or distance column that does not increase strictly
+    from sample to sample (the chain samples by both), naming the line."""
+    cols = LogColumns(**log.source) if log.source else LogColumns()
+    causes = {"time": "a clock reset, or two logs joined",
+              "distance": "the vehicle stood or rolled back (cut that part out), or two logs joined"}
+    for quantity, values, unit in (("time", log.time, "s"), ("distance", log.distance, "m")):
+        if values is None:
+            continue
+        bad = np.flatnonzero(~(np.diff(values) > 0.0))
+        if bad.size:
+            k = int(bad[0]) + 1
+            before = f"line {int(log.lines[k - 1])}" if log.lines is not None else "the sample before"
+            raise ValueError(
+                f"{quantity}: {log.where(k)}column {getattr(cols, quantity)!r} must increase from sample to "
+                f"sample, but {values[k]:.6g} {unit} here does not follow {values[k - 1]:.6g} {unit} on {before} "
+                f"({bad.size} such step{'s' if bad.size > 1 else ''} in the log): {causes[quantity]}"
+            )
 
 
 def _check_invalid_share(log: SensorLog, valid: np.ndarray, what: str) -> None:
@@ -647,10 +668,11 @@ def _check_unit_switch(log: SensorLog, cols: LogColumns) -> None:
 _LASER_STANDOFF_M = (0.05, 1.5)
 
 
-def _check_laser_reading(log: SensorLog, cols: LogColumns, checks: LogChecks) -> None:
+def _check_laser_reading(log: SensorLog, cols: LogColumns, checks: LogChecks, used: np.ndarray) -> None:
     """Refuses laser readings whose spread over the run (1st to 99th
-    percentile, so a few spikes or out-of-range codes do not count) lies
-    outside ``checks.laser_span_m``, naming the unit in which it would not.
+    percentile of the readings the chain used, ``used``: spikes and
+    out-of-range codes it removed do not count) lies outside
+    ``checks.laser_span_m``, naming the unit in which it would not.
 
     The laser reads the distance from the body to the road, which changes
     as the body rides on its suspension: a half car of the paper over a
@@ -662,7 +684,7 @@ def _check_laser_reading(log: SensorLog, cols: LogColumns, checks: LogChecks) ->
     upper bound 0.5 m (our choice) is above the suspension travel of road
     vehicles and any profiler laser's measuring range: readings in mm under
     an m column spread 1000 times more."""
-    reading = log.laser[np.isfinite(log.laser)]
+    reading = log.laser[used]
     if reading.size < 2:
         return
     lo, hi = np.percentile(reading, [1, 99])
@@ -807,7 +829,7 @@ def check_log(log: SensorLog, checks: LogChecks | None = None, used=None) -> Log
     used = log.laser_valid if used is None else np.asarray(used, dtype=bool) & log.laser_valid
     _check_unit_switch(log, cols)
     mean_acc = _check_specific_force(log, cols, checks)
-    _check_laser_reading(log, cols, checks)
+    _check_laser_reading(log, cols, checks, used)
     t, s, v, source = _sampling(log)
     speed = _check_speed(log, cols, checks, t, s, v)
     _check_agreement(log, cols, checks)
