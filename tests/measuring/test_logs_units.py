@@ -97,8 +97,9 @@ def test_a_stop_in_a_time_sampled_log_is_no_unit_switch():
     # the stop the distance steps shrink by 3.3 (ft to m) within a block, but
     # the level does not hold.
     dt, cruise = 1e-3, 60 / 3.6
-    v = np.concatenate([np.full(3000, cruise), np.maximum(cruise - 3.0 * dt * np.arange(1, 6000), 0.0)[:5556],
-                        np.zeros(2000), np.minimum(2.0 * dt * np.arange(1, 9000), cruise)[:8334], np.full(3000, cruise)])
+    braking = np.maximum(cruise - 3.0 * dt * np.arange(1, 6000), 0.0)[:5556]
+    away = np.minimum(2.0 * dt * np.arange(1, 9000), cruise)[:8334]
+    v = np.concatenate([np.full(3000, cruise), braking, np.zeros(2000), away, np.full(3000, cruise)])
     t = np.arange(v.size) * dt
     s = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)))
     rng = np.random.default_rng(0)

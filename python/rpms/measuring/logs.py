@@ -14,9 +14,10 @@ out-of-range code, :attr:`LogColumns.laser_invalid`) and read spikes at
 cracks: :func:`measure_log_valid` measures with the robust chain
 (:func:`rpms.measuring.algorithm.measure_valid`), which fills both, and refuses a log
 whose laser is more than :data:`MAX_LASER_INVALID_SHARE` invalid. :func:`check_log`
-refuses what no road run can give (a mean reading far from 1 g, a speed
-outside 1 to 200 km/h, many laser jumps) naming the unit or option to
-fix, and warns of the rest; :func:`read_log` drops a cut-off last line
+refuses what no road run can give (a mean reading far from 1 g, a laser
+spread no suspension gives, a speed outside 1 to 200 km/h, a speed column
+that contradicts the distance, a unit that changes mid-file, many laser
+jumps) naming the file, the unit or option to fix, and warns of the rest; :func:`read_log` drops a cut-off last line
 with a warning. :func:`process_log` (``rpms measure``) writes its outputs
 into a temporary folder swapped in whole.
 """
@@ -216,6 +217,9 @@ def _data_lines(text: str) -> tuple[int, list[int]]:
     return (rows[0], rows[1:]) if rows else (0, [])
 
 
+_NUMBER_START = frozenset("0123456789+-.")
+
+
 def _second_header(path: Path, text: str, header_line: int, rows: list[int], header: list[str]) -> None:
     """Refuses a header row repeated inside the log (two logs joined, or a
     logger that restarted with other settings), naming its line and, where
@@ -223,7 +227,10 @@ def _second_header(path: Path, text: str, header_line: int, rows: list[int], hea
     lines = text.splitlines()
     names = {split_column_unit(cell)[0].lower() for cell in header}
     for line_no in rows:
-        cells = [c.strip() for c in lines[line_no - 1].split(",")]
+        line = lines[line_no - 1].lstrip()
+        if line[:1] in _NUMBER_START:
+            continue  # a data line (the common case, decided at its first character)
+        cells = [c.strip() for c in line.split(",")]
         if any(parse_number(c) is not None or not c for c in cells):
             continue
         if not names & {split_column_unit(c)[0].lower() for c in cells}:
@@ -531,8 +538,9 @@ def _check_specific_force(log: SensorLog, cols: LogColumns, checks: LogChecks) -
               "and the sensor's mounting (a negative mean: mounted upside down)")
     name = "acceleration_unit" if hints else "acceleration"
     raise ValueError(
-        f"{name}: {log.where()}the mean accelerometer reading (column {cols.acceleration!r}) is {mean:.4g} m/s^2 ({mean / G:.4g} g), but a vertical "
-        f"accelerometer on a road vehicle reads {lo:g} to {hi:g} g on average. {advice}"
+        f"{name}: {log.where()}the mean accelerometer reading (column {cols.acceleration!r}) is {mean:.4g} m/s^2 "
+        f"({mean / G:.4g} g), but a vertical accelerometer on a road vehicle reads {lo:g} to {hi:g} g on average. "
+        f"{advice}"
     )
 
 
@@ -604,6 +612,7 @@ def _unit_switch(values: np.ndarray, quantity: str, cols: LogColumns) -> tuple[i
     current = cols.scale(quantity)
     # The numbers a reading becomes in unit u, over those in the column's unit.
     ratios = {u: current / f for u, f in units.UNITS[COLUMNS[quantity][0]].items() if f != current}
+
     def same(i: int, j: int) -> bool:
         """Blocks i and j at one level (True where one lies outside the record)."""
         if i < 0 or j >= nb:
@@ -698,7 +707,7 @@ def _check_laser_reading(log: SensorLog, cols: LogColumns, checks: LogChecks, us
     standoff = [u for u, r in fits.items() if _LASER_STANDOFF_M[0] <= abs(level) * r <= _LASER_STANDOFF_M[1]]
     hinted = standoff or list(fits)
     unit = cols.laser_unit
-    shown = lambda x, r=1.0: f"{x * r / current:.4g} {unit}"  # noqa: E731
+    shown = lambda x: f"{x / current:.4g} {unit}"  # noqa: E731  (m to the column's numbers)
     found = (f"the readings in column {cols.laser!r} spread over {shown(span)} ({shown(lo)} to {shown(hi)}, "
              f"median {shown(level)}; 1st to 99th percentile)")
     if span < low:
@@ -746,9 +755,6 @@ def _check_agreement(log: SensorLog, cols: LogColumns, checks: LogChecks) -> Non
     lo, hi = checks.speed_kmh
     kmh = units.UNITS["speed"]["km/h"]
     duration = float(t[-1] - t[0])
-
-    def agrees(r: float) -> bool:
-        return abs(ratio * r - 1.0) <= tol
 
     def plausible(distance: float, time: float) -> bool:
         return time > 0 and lo <= distance / time / kmh <= hi
@@ -816,10 +822,13 @@ def _jumps_text(log: SensorLog, s, jumps: tuple[np.ndarray, np.ndarray], steps_j
 
 def check_log(log: SensorLog, checks: LogChecks | None = None, used=None) -> LogStats:
     """Plausibility checks of a real log (:class:`LogChecks` gives the
-    bounds): the mean accelerometer reading against g
-    (:func:`_check_specific_force`), the implied speed
-    (:func:`_check_speed`) and laser jumps (:func:`_laser_jumps`) among the
-    readings the chain used (``used``, per sample, from
+    bounds): no column changing unit within the file
+    (:func:`_check_unit_switch`), the mean accelerometer reading against g
+    (:func:`_check_specific_force`), the laser's spread
+    (:func:`_check_laser_reading`), the implied speed
+    (:func:`_check_speed`), time, distance and speed columns agreeing
+    (:func:`_check_agreement`) and laser jumps (:func:`_laser_jumps`) among
+    the readings the chain used (``used``, per sample, from
     :func:`measure_log_valid`; by default those the log has).
     Refusals raise ValueError naming the unit (of the columns the log was
     read with) or the option to fix; what is only suspect is in
