@@ -320,7 +320,8 @@ def _log_checks(args):
     from rpms.measuring.logs import LogChecks
 
     changes = {k: v for k, v in (("speed_kmh", args.speed_range), ("laser_max_slope", args.laser_max_slope),
-                                 ("laser_max_jump_share", args.laser_max_jump_share)) if v is not None}
+                                 ("laser_max_jump_share", args.laser_max_jump_share),
+                                 ("speed_agreement", args.speed_agreement)) if v is not None}
     return LogChecks(**changes)
 
 
@@ -599,6 +600,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "chain fills such samples")
     me.add_argument("--speed-range", dest="speed_range", type=_pair, metavar="LO,HI",
                     help="plausible mean speed LO,HI, km/h (default %g,%g)" % bounds.speed_kmh)
+    me.add_argument("--speed-agreement", dest="speed_agreement", type=float, metavar="FRACTION",
+                    help="with time, distance and speed columns, how far the distance the speed column gives "
+                         "may differ from the distance column's, fraction (default "
+                         f"{bounds.speed_agreement:g})")
     me.add_argument("--laser-max-slope", dest="laser_max_slope", type=float,
                     help="steepest road slope the laser may see, m/m: larger steps between samples are "
                          f"reported as jumps (default {bounds.laser_max_slope:g})")

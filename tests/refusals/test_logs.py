@@ -51,6 +51,11 @@ def speed_in_mph(log):
     log["speed_kmh"] = log.speed_kmh / MPH
 
 
+def speed_5_percent_high(log):
+    """A wheel-speed column reading 5 % high: real, within the default 10 %."""
+    log["speed_kmh"] = log.speed_kmh * 1.05
+
+
 def laser_switch(log):
     """The logger switched the laser to m halfway (line 7502 on)."""
     log.loc[7500:, "laser_mm"] = log.laser_mm[7500:] / 1e3
@@ -214,6 +219,9 @@ CLI = [
     CliCase("measure-speed-flag-wrong", measure("ft.csv", "--distance-unit", "ft", "--speed-unit", "mph"),
             ["speed_unit", "ft.csv", "ratio 1.609", "--speed-unit km/h"], setup=setup_log("ft.csv", distance_in_ft),
             untouched=["out"]),
+    CliCase("measure-speed-agreement-flag", measure("high.csv", "--speed-agreement", "0.03"),
+            ["speed", "high.csv", "disagree by more than the 3 %", "--speed-agreement"],
+            setup=setup_log("high.csv", speed_5_percent_high), untouched=["out"]),
     CliCase("iri-png", lambda p: ["iri", str(p / "road.csv")], ["road.csv", "a PNG image"],
             setup=file("road.csv", PNG)),
     CliCase("iri-empty", lambda p: ["iri", str(p / "road.csv")], ["road.csv:1", "the file is empty"],

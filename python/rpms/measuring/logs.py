@@ -777,7 +777,8 @@ def _check_agreement(log: SensorLog, cols: LogColumns, checks: LogChecks) -> Non
     hints = [(q, u) for _, q, u in sorted(hints)]
     found = (f"the speed column {cols.speed!r} gives {integrated:.4g} m over the {duration:.4g} s of the log, "
              f"the distance column {cols.distance!r} {travelled:.4g} m (ratio {ratio:.4g}): they disagree by "
-             f"more than the {100 * tol:g} % an encoder and a speed sensor can (speed_agreement)")
+             f"more than the {100 * tol:g} % an encoder and a speed sensor can (speed_agreement, "
+             "--speed-agreement)")
     if hints:
         name = f"{hints[0][0]}_unit"
         advice = ("The log looks to have " + " or ".join(f"its {q} in {u} ({option(q, 'unit')} {u})" for q, u in hints)
