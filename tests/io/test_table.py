@@ -78,3 +78,26 @@ def test_a_unit_given_against_the_header_is_refused_naming_both(tmp_path):
     with pytest.raises(ValueError, match=r"column 'right': no unit.*pass units="):
         read_csv(path)
 
+
+
+# ==================================================================== text
+@pytest.mark.parametrize("content, what", [
+    (b"\x89PNG\r\n\x1a\n" + bytes(200), "it is a PNG image"),
+    (b"PK\x03\x04" + bytes(200), "save the sheet as CSV"),
+    (b"%PDF-1.7\n" + bytes(200), "a PDF document"),
+    (b"distance_m,elevation_m\n0,1\x00\n", "a NUL byte at byte 26"),
+    (bytes(range(1, 32)) * 10, "are control characters"),
+], ids=["png", "xlsx", "pdf", "nul", "control"])
+def test_a_binary_file_is_refused_naming_the_file_and_what_it_is(tmp_path, content, what):
+    path = tmp_path / "road.csv"
+    path.write_bytes(content)
+    with pytest.raises(ValueError) as info:
+        read_csv(path)
+    assert str(info.value).startswith(f"{path}: not a readable CSV profile file: ") and what in str(info.value)
+
+
+@pytest.mark.parametrize("encoding", ["utf-8-sig", "utf-16", "latin-1"])
+def test_text_in_utf8_utf16_or_a_code_page_is_read(tmp_path, encoding):
+    path = tmp_path / "road.csv"
+    path.write_bytes("# Straße, 2 mm\ndistance_m,elevation_mm\n0,1\n0.01,2\n0.02,3\n".encode(encoding))
+    np.testing.assert_allclose(read_csv(path).channels["elevation"], [0.001, 0.002, 0.003])

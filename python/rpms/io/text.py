@@ -78,11 +78,18 @@ def binary_problem(raw: bytes) -> str | None:
 
 
 def read_text(path: Path, what: str = "text file") -> str:
-    """The text of ``path`` (UTF-8, with or without a byte-order mark, or
-    else Latin-1: older profiler software writes titles in a Windows code
-    page). A binary file is refused naming the file and what it looks like:
+    """The text of ``path`` (UTF-8, with or without a byte-order mark;
+    UTF-16 with one; or else Latin-1: older profiler software writes titles
+    in a Windows code page). A binary file is refused naming the file and what it looks like:
     ``what`` says what was expected (``"CSV log"``)."""
     raw = path.read_bytes()
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        # UTF-16 with its byte-order mark: spreadsheets' "Unicode text" export.
+        try:
+            return raw.decode("utf-16")
+        except UnicodeDecodeError:
+            raise ValueError(f"{path}: not a readable {what}: it starts as UTF-16 text but does not decode as it; "
+                             "save it as UTF-8") from None
     problem = binary_problem(raw)
     if problem is not None:
         raise ValueError(f"{path}: not a readable {what}: {problem}")
