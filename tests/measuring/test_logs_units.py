@@ -93,13 +93,14 @@ def test_the_agreement_bound_is_a_check_and_a_speed_within_it_passes(tmp_path):
 
 
 def test_a_stop_in_a_time_sampled_log_is_no_unit_switch():
-    # 1 kHz: 60 km/h, braking at 3 m/s^2 to a 2 s stop, away at 2 m/s^2. Near
-    # the stop the distance steps shrink by 3.3 (ft to m) within a block, but
-    # the level does not hold.
-    dt, cruise = 1e-3, 60 / 3.6
-    braking = np.maximum(cruise - 3.0 * dt * np.arange(1, 6000), 0.0)[:5556]
-    away = np.minimum(2.0 * dt * np.arange(1, 9000), cruise)[:8334]
-    v = np.concatenate([np.full(3000, cruise), braking, np.zeros(2000), away, np.full(3000, cruise)])
+    # 1 kHz: 60 km/h, braking at 3 m/s^2 to 2 s at walking pace (0.05 m/s;
+    # the distance must keep increasing), away at 2 m/s^2. Near the stop the
+    # distance steps shrink by 3.3 (ft to m) within a block, but the level
+    # does not hold.
+    dt, cruise, crawl = 1e-3, 60 / 3.6, 0.05
+    braking = np.maximum(cruise - 3.0 * dt * np.arange(1, 6000), crawl)[:5540]
+    away = np.maximum(np.minimum(2.0 * dt * np.arange(1, 9000), cruise), crawl)[:8334]
+    v = np.concatenate([np.full(3000, cruise), braking, np.full(2000, crawl), away, np.full(3000, cruise)])
     t = np.arange(v.size) * dt
     s = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * dt)))
     rng = np.random.default_rng(0)

@@ -78,6 +78,11 @@ def time_back(log):
     log.loc[5000, "time_s"] = log.time_s[4998]
 
 
+def stop(log):
+    """The speed column reads 0 on lines 102 to 202."""
+    log.loc[100:200, "speed_kmh"] = 0.0
+
+
 def joined(tmp_path: Path, second_header: str) -> Path:
     """The example with ``second_header`` and the rows after it from line 7502."""
     lines = EXAMPLE.read_text().splitlines(keepends=True)
@@ -142,6 +147,9 @@ CASES = [
          ["joined.csv:7502", "a second header row", "the same as line 1"]),
     Case("time-steps-back", lambda p: measure_log(read_log(example(p / "t.csv", time_back))),
          ["time", "t.csv:5002", "'time_s' must increase", "on line 5001", "a clock reset"]),
+    Case("speed-zero-without-time",
+         lambda p: measure_log(read_log(example(p / "v.csv", stop, drop=["time_s"]))),
+         ["speed", "v.csv:102", "'speed_kmh' reads 0 km/h", "without a time column", "--time-column"]),
     # ---- files that are not logs, or too little of one
     Case("png-as-log", lambda p: read_log(file("run.png.csv", PNG)(p)), ["run.png.csv", "not a readable CSV log",
                                                                           "a PNG image"]),

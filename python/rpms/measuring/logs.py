@@ -328,7 +328,7 @@ def measure_log_valid(log: SensorLog, algorithm: MeasuringAlgorithm | None = Non
     laser is more than :data:`MAX_LASER_INVALID_SHARE` invalid (without a
     reading, or spikes) is refused, naming the column."""
     alg = algorithm or MeasuringAlgorithm(cutoff_wavelength=IRI_CUTOFF_M)
-    _check_increasing(log)
+    _check_sampling(log)
     _check_invalid_share(log, log.laser_valid, "without a reading")
     sampling = {"distance": log.distance, "time": log.time}
     if log.distance is None or log.time is None:
@@ -339,9 +339,11 @@ def measure_log_valid(log: SensorLog, algorithm: MeasuringAlgorithm | None = Non
     return profile, used
 
 
-def _check_increasing(log: SensorLog) -> None:
+def _check_sampling(log: SensorLog) -> None:
     """Refuses a time or distance column that does not increase strictly
-    from sample to sample (the chain samples by both), naming the line."""
+    from sample to sample (the chain samples by both), and a speed column
+    the chain samples by (without time or without distance) that is not
+    positive, naming the line."""
     cols = LogColumns(**log.source) if log.source else LogColumns()
     causes = {"time": "a clock reset, or two logs joined",
               "distance": "the vehicle stood or rolled back (cut that part out), or two logs joined"}
@@ -357,6 +359,31 @@ def _check_increasing(log: SensorLog) -> None:
                 f"sample, but {values[k]:.6g} {unit} here does not follow {values[k - 1]:.6g} {unit} on {before} "
                 f"({bad.size} such step{'s' if bad.size > 1 else ''} in the log): {causes[quantity]}"
             )
+    if log.speed is not None and (log.time is None or log.distance is None):
+        bad = np.flatnonzero(~(log.speed > 0.0))
+        if bad.size:
+            k = int(bad[0])
+            missing = "time" if log.time is None else "distance"
+            raise ValueError(
+                f"speed: {log.where(k)}column {cols.speed!r} reads {log.speed[k] / cols.scale('speed'):.6g} "
+                f"{cols.speed_unit} here ({bad.size} such sample{'s' if bad.size > 1 else ''}); without a {missing} "
+                f"column the chain takes the {missing} from the speed, which must be positive: cut the stop out "
+                f"of the log, or add the {missing} column ({option(missing, 'column')})"
+            )
+
+
+def _check_columns(log: SensorLog, cols: LogColumns, checks: LogChecks):
+    """The checks of a log's columns that need no measurement (its units,
+    its sampling, its mean reading and speed), as :func:`check_log` runs
+    them: ``(mean acceleration, (t, s, v, source) from :func:`_sampling`,
+    speed statistics)``."""
+    _check_sampling(log)
+    _check_unit_switch(log, cols)
+    mean_acc = _check_specific_force(log, cols, checks)
+    sampling = _sampling(log)
+    speed = _check_speed(log, cols, checks, *sampling[:3])
+    _check_agreement(log, cols, checks)
+    return mean_acc, sampling, speed
 
 
 def _check_invalid_share(log: SensorLog, valid: np.ndarray, what: str) -> None:
@@ -831,18 +858,15 @@ def check_log(log: SensorLog, checks: LogChecks | None = None, used=None) -> Log
     (:func:`_check_agreement`) and laser jumps (:func:`_laser_jumps`) among
     the readings the chain used (``used``, per sample, from
     :func:`measure_log_valid`; by default those the log has).
-    Refusals raise ValueError naming the unit (of the columns the log was
-    read with) or the option to fix; what is only suspect is in
-    :attr:`LogStats.warnings`."""
+    The time and distance must increase and a speed the chain samples by
+    be positive (:func:`_check_sampling`). Refusals raise ValueError naming
+    the file, the unit (of the columns the log was read with) or the option
+    to fix; what is only suspect is in :attr:`LogStats.warnings`."""
     cols = LogColumns(**log.source) if log.source else LogColumns()
     checks = checks or LogChecks()
     used = log.laser_valid if used is None else np.asarray(used, dtype=bool) & log.laser_valid
-    _check_unit_switch(log, cols)
-    mean_acc = _check_specific_force(log, cols, checks)
+    mean_acc, (t, s, v, source), speed = _check_columns(log, cols, checks)
     _check_laser_reading(log, cols, checks, used)
-    t, s, v, source = _sampling(log)
-    speed = _check_speed(log, cols, checks, t, s, v)
-    _check_agreement(log, cols, checks)
     notes = []
     lo, hi = checks.speed_kmh
     if speed[0] < lo or speed[2] > hi:
@@ -937,6 +961,8 @@ def process_log(
     log = read_log(path, cols)
     for note in log.warnings:
         warn(note)  # now: a refusal below must not hide it
+    # Before measuring: a column in the wrong unit can make the profile a thousand times too long.
+    _check_columns(log, cols, checks or LogChecks())
     profile, used = measure_log_valid(log, alg)
     fill = laser_fill(log, used)
     stats = check_log(log, checks, used)
