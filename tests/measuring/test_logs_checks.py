@@ -110,7 +110,8 @@ def test_time_logged_in_ms_is_refused_naming_time_unit(tmp_path, capsys):
     log = with_column(tmp_path / "in_ms.csv", "time_s", lambda t: t * 1e3)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert f"error: time_unit: {log}: the log implies a mean speed of 0.06 km/h (150 m in 9000 s)" in err
+    assert (f"error: time_unit: {log}: the log implies a mean speed of 0.06 km/h (150 m in 9000 s; columns "
+            "'time_s' and 'distance_m')") in err
     assert "pass --time-unit ms (60 km/h)" in err
     code, printed, _ = run(capsys, log, tmp_path / "out", "--time-unit", "ms")
     assert code == 0 and EXAMPLE_IRI in printed

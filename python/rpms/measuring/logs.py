@@ -598,9 +598,11 @@ def _check_speed(log: SensorLog, cols: LogColumns, checks: LogChecks, t, s, v) -
     hints = [h for q in names for h in hints[q]]
     advice = (f"Its units look wrong: pass {' or '.join(hints)}" if hints else
               f"Check the {' and '.join(names)} columns and their units")
+    columns = " and ".join(repr(getattr(cols, q)) for q in names)
     raise ValueError(
         f"{first}_unit: {log.where()}the log implies a mean speed of {mean:.4g} km/h ({s[-1] - s[0]:.4g} m in "
-        f"{t[-1] - t[0]:.4g} s), outside the {lo:g} to {hi:g} km/h a road profiler runs at. {advice}"
+        f"{t[-1] - t[0]:.4g} s; column{'s' if len(names) > 1 else ''} {columns}), outside the {lo:g} to {hi:g} "
+        f"km/h a road profiler runs at. {advice}"
     )
 
 
