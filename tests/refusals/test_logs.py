@@ -39,38 +39,25 @@ def example(path: Path, change=None, drop=()) -> Path:
     return path
 
 
-def laser_in_m(log):
-    log["laser_mm"] = log.laser_mm / 1e3
-
-
-def distance_in_ft(log):
-    log["distance_m"] = log.distance_m / FT
-
-
-def speed_in_mph(log):
-    log["speed_kmh"] = log.speed_kmh / MPH
-
-
-def speed_5_percent_high(log):
-    """A wheel-speed column reading 5 % high: real, within the default 10 %."""
-    log["speed_kmh"] = log.speed_kmh * 1.05
-
-
-def laser_switch(log):
-    """The logger switched the laser to m halfway (line 7502 on)."""
-    log.loc[7500:, "laser_mm"] = log.laser_mm[7500:] / 1e3
-
-
-def acc_switch(log):
-    """The logger switched the accelerometer to g from line 5002 on."""
-    log.loc[5000:, "acc_mps2"] = log.acc_mps2[5000:] / G
-
-
-def switched(column: str, factor: float):
-    """The logger switched ``column`` to another unit from line 7502 on."""
+def scaled(column: str, factor: float):
+    """``column`` in another unit: its values times ``factor``."""
     def change(log):
-        log.loc[7500:, column] = log[column][7500:] * factor
+        log[column] = log[column] * factor
     return change
+
+
+def switched(column: str, factor: float, line: int = 7502):
+    """The logger switched ``column`` to another unit from ``line`` on."""
+    def change(log):
+        log.loc[line - 2:, column] = log[column][line - 2:] * factor
+    return change
+
+
+laser_in_m = scaled("laser_mm", 1e-3)
+distance_in_ft = scaled("distance_m", 1 / FT)
+speed_in_mph = scaled("speed_kmh", 1 / MPH)
+#: A wheel-speed column reading 5 % high: real, within the default 10 %.
+speed_5_percent_high = scaled("speed_kmh", 1.05)
 
 
 def time_back(log):
@@ -119,21 +106,21 @@ CASES = [
          ["laser_unit", "laser_m.csv", "'laser_mm'", "median 0.3028 mm", "In m they would read", "--laser-unit m"]),
     Case("laser-mm-declared-m", lambda p: check_log(read_log(example(p / "mm.csv"), LogColumns(laser_unit="m"))),
          ["laser_unit", "mm.csv", "within 0.5 m", "--laser-unit mm"]),
-    Case("acc-in-g", checked(log_of(lambda log: log.__setitem__("acc_mps2", log.acc_mps2 / G), name="g.csv")),
+    Case("acc-in-g", checked(log_of(scaled("acc_mps2", 1 / G), name="g.csv")),
          ["acceleration_unit", "g.csv", "'acc_mps2'", "1.011 m/s^2", "--acc-unit g"]),
-    Case("time-in-ms", checked(log_of(lambda log: log.__setitem__("time_s", log.time_s * 1e3), name="ms.csv")),
+    Case("time-in-ms", checked(log_of(scaled("time_s", 1e3), name="ms.csv")),
          ["time_unit", "ms.csv", "0.06 km/h", "--time-unit ms"]),
     # ---- columns that disagree
     Case("distance-in-ft", checked(log_of(distance_in_ft, name="ft.csv")),
          ["distance_unit", "ft.csv", "'distance_m' 492.1 m", "ratio 0.3048", "--distance-unit ft"]),
     Case("speed-in-mph", checked(log_of(speed_in_mph, name="mph.csv")),
          ["speed_unit", "mph.csv", "'speed_kmh' gives 93.21 m", "--speed-unit mph"]),
-    Case("speed-meaningless", checked(log_of(lambda log: log.__setitem__("speed_kmh", 5.0), name="v.csv")),
+    Case("speed-meaningless", checked(log_of(scaled("speed_kmh", 1 / 12), name="v.csv")),
          ["speed", "v.csv", "disagree by more than the 10 %", "--speed-column ''"]),
     # ---- a unit that changes mid-file
-    Case("laser-switch-mid-file", checked(log_of(laser_switch, name="switch.csv")),
+    Case("laser-switch-mid-file", checked(log_of(switched("laser_mm", 1e-3), name="switch.csv")),
          ["laser_unit", "switch.csv:7502", "'laser_mm' changes unit", "mm to m", "--laser-unit m"]),
-    Case("acc-switch-mid-file", checked(log_of(acc_switch, name="acc.csv")),
+    Case("acc-switch-mid-file", checked(log_of(switched("acc_mps2", 1 / G, line=5002), name="acc.csv")),
          ["acceleration_unit", "acc.csv:5002", "m/s^2 to g", "--acc-unit g"]),
     Case("distance-switch-mid-file", checked(log_of(switched("distance_m", 1 / FT), name="d.csv")),
          ["distance_unit", "d.csv:7502", "steps between samples", "m to ft", "--distance-unit ft"]),
@@ -214,7 +201,7 @@ CLI = [
     CliCase("measure-speed-in-mph", measure("mph.csv"), ["speed_unit", "mph.csv", "--speed-unit mph"],
             setup=setup_log("mph.csv", speed_in_mph), untouched=["out"]),
     CliCase("measure-laser-switch", measure("switch.csv"), ["laser_unit", "switch.csv:7502", "mm to m"],
-            setup=setup_log("switch.csv", laser_switch), untouched=["out"]),
+            setup=setup_log("switch.csv", switched("laser_mm", 1e-3)), untouched=["out"]),
     CliCase("measure-header-changes", lambda p: ["measure", str(p / "joined.csv"), "--out", str(p / "out")],
             ["joined.csv:7502", "'laser_mm' becomes 'laser_m'"],
             setup=lambda p: joined(p, HEADER.replace("laser_mm", "laser_m")), untouched=["out"]),
