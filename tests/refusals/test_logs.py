@@ -130,6 +130,8 @@ CASES = [
          ["speed_unit", "v.csv:7502", "km/h to mph", "--speed-unit mph"]),
     Case("header-changes-unit", lambda p: read_log(joined(p, HEADER.replace("laser_mm", "laser_m"))),
          ["joined.csv:7502", "'laser_mm' becomes 'laser_m'", "cannot change within a log", "Split the file"]),
+    Case("units-row", lambda p: read_log(file("u.csv", "time,distance,acc,laser\ns,m,m/s^2,mm\n0,0,9.8,300\n")(p)),
+         ["u.csv:2", "a units row?", "--laser-unit"]),
     Case("header-repeated", lambda p: read_log(joined(p, HEADER)),
          ["joined.csv:7502", "a second header row", "the same as line 1"]),
     Case("time-steps-back", lambda p: measure_log(read_log(example(p / "t.csv", time_back))),

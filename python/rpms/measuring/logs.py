@@ -237,6 +237,11 @@ def _second_header(path: Path, text: str, header_line: int, rows: list[int], hea
         if any(parse_number(c) is not None or not c for c in cells):
             continue
         if not names & {split_column_unit(c)[0].lower() for c in cells}:
+            if line_no == rows[0]:
+                raise ValueError(f"{path}:{line_no}: a row of text under the header ({', '.join(map(repr, cells))}): "
+                                 "a units row? rpms reads a column's unit from its name (time_s, laser_mm) or "
+                                 "from the unit options (--time-unit, --laser-unit, ...): remove the row and name "
+                                 "the units there")
             continue
         changed = [f"{a!r} becomes {b!r}" for a, b in zip(header, cells) if a != b]
         if changed:
