@@ -123,7 +123,8 @@ def test_a_speed_column_in_the_wrong_unit_is_refused_naming_speed_unit(tmp_path)
     # Speed in m/s (16.7) read as the default km/h would be 4.6 m/s: plausible.
     # In mm/s read as km/h it is 16667 km/h.
     log.drop(columns="distance_m").assign(speed_kmh=16666.7).to_csv(path, index=False)
-    with pytest.raises(ValueError, match=r"^speed_unit: \S*speed\.csv: the log implies a mean speed of 1\.667e\+04 km/h"):
+    with pytest.raises(ValueError,
+                       match=r"^speed_unit: \S*speed\.csv: the log implies a mean speed of 1\.667e\+04 km/h"):
         check_log(read_log(path))
 
 
@@ -195,7 +196,8 @@ def test_many_laser_jumps_are_refused_naming_the_option(tmp_path, capsys):
     log = write(tmp_path / "digits.csv", lines)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert re.search(r"error: laser: \S*digits\.csv: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than the 0\.001 of "
+    assert re.search(r"error: laser: \S*digits\.csv: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than "
+                     r"the 0\.001 of "
                      r"the steps allowed \(laser_max_jump_share, --laser-max-jump-share\)", err)
     # The bound is an option: a looser share lets the log through, with the warning.
     code, _, err = run(capsys, log, tmp_path / "out", "--laser-max-jump-share", "0.01")
