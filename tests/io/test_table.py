@@ -101,3 +101,16 @@ def test_text_in_utf8_utf16_or_a_code_page_is_read(tmp_path, encoding):
     path = tmp_path / "road.csv"
     path.write_bytes("# Straße, 2 mm\ndistance_m,elevation_mm\n0,1\n0.01,2\n0.02,3\n".encode(encoding))
     np.testing.assert_allclose(read_csv(path).channels["elevation"], [0.001, 0.002, 0.003])
+
+
+def test_a_last_value_cut_off_mid_number_is_refused_naming_the_line(tmp_path):
+    rows = "".join(f"{k * 0.01:.4f},{np.sin(k):.5f}\n" for k in range(20))
+    path = tmp_path / "road.csv"
+    path.write_text("distance_m,elevation_mm\n" + rows + "0.2000,0.91")  # 0.91294 cut off
+    with pytest.raises(ValueError, match=r"road\.csv:22: the last line '0\.2000,0\.91' looks cut off \(no line break "
+                                         r"at the end of the file; 'elevation_mm' is '0\.91', where the 20 lines "
+                                         r"before all have 5 decimals\)"):
+        read_csv(path)
+    # Whole, without a line break at the end: read.
+    path.write_text("distance_m,elevation_mm\n" + rows + "0.2000,0.91294")
+    assert read_csv(path).n == 21

@@ -22,6 +22,7 @@ from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "logs"
 EXAMPLE = EXAMPLES / "example_run.csv"
+EXAMPLE_ROAD = EXAMPLES / "example_road.csv"
 MPH = 1.609344  # km/h per mph
 FT = 0.3048  # m per ft
 
@@ -174,6 +175,9 @@ CASES = [
     Case("cut-off-road",
          lambda p: rpms.Road.from_csv(file("road.csv", "distance_m,elevation_mm\n0,1\n0.01,2\n0.02")(p)),
          ["road.csv:4", "expected 2 cells"]),
+    Case("cut-off-road-value",
+         lambda p: rpms.Road.from_csv(file("road.csv", EXAMPLE_ROAD.read_text()[:-3])(p)),
+         ["road.csv:15002", "looks cut off", "'elevation_mm' is '-36.501'"]),
     Case("road-unit-contradicts-header",
          lambda p: rpms.Road.from_csv(file("road.csv", "distance_m,elevation_mm\n0,1\n0.01,2\n")(p),
                                       elevation_unit="m"),

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rpms.io.text import file_error, known_units, parse_number, read_lines, unit_scale
+from rpms.io.text import cut_off_reason, file_error, known_units, parse_number, read_text, unit_scale
 
 __all__ = ["read_columns"]
 
@@ -69,7 +69,13 @@ class CsvTable:
 
 
 def read_table(path: Path, delimiter: str = ",") -> CsvTable:
-    text = "\n".join(read_lines(path, "CSV profile file"))
+    """The header and data rows of a CSV profile file. Refused naming the
+    line: a file that is not text, has no header or fewer than two data
+    lines, a row of another length than the header, and a last line cut
+    off mid-value (no line break at the end and a value shorter than its
+    column's fixed format, :func:`rpms.io.text.cut_off_reason`)."""
+    raw = read_text(path, "CSV profile file")
+    text = raw.replace("\r\n", "\n").replace("\r", "\n")
     reader = csv.reader(io.StringIO(text), delimiter=delimiter)
     header = None
     header_line = 0
@@ -92,6 +98,12 @@ def read_table(path: Path, delimiter: str = ",") -> CsvTable:
         raise file_error(path, 1, "expected a header line naming the columns, the file is empty")
     if len(rows) < 2:
         raise file_error(path, header_line, "expected at least two data lines after the header")
+    if not text.endswith("\n"):
+        lines = text.split("\n")
+        cut = cut_off_reason(lines, rows[-1][0] - 1, header, delimiter)
+        if cut is not None:
+            raise file_error(path, rows[-1][0], f"the last line {lines[rows[-1][0] - 1]!r} looks cut off "
+                             f"(no line break at the end of the file; {cut}): restore it or delete it")
     return CsvTable(path, header, header_line, rows)
 
 

@@ -109,6 +109,46 @@ def read_lines(path: Path, what: str = "text file") -> list[str]:
     return lines
 
 
+# ================================================================= cut lines
+# How many lines before the last one show a column's format, and the
+# fewest that do.
+_CUT_LOOKBACK, _CUT_MIN_LINES = 100, 10
+
+
+def _shape(cell: str) -> tuple[int, int]:
+    """(characters, digits after the decimal point; -1 without one)."""
+    return len(cell), len(cell) - cell.index(".") - 1 if "." in cell else -1
+
+
+def cut_off_reason(lines: list[str], last: int, header: list[str], delimiter: str = ",") -> str | None:
+    """Why line ``last`` (0-based, a CSV file's last data line) looks cut
+    off mid-line: fewer fields than the header, or a value with fewer
+    decimals than its column's fixed format in the lines before (a logger
+    stopped while writing ``290.120`` leaves ``29``; in a column of integers
+    all of one width, fewer digits); None if it looks whole. Columns whose
+    format varies (``%g``) cannot tell and are not judged."""
+    cells = [c.strip() for c in lines[last].split(delimiter)]
+    if len(cells) < len(header):
+        return f"{len(cells)} of the header's {len(header)} fields"
+    before = [[c.strip() for c in ln.split(delimiter)] for ln in lines[max(1, last - _CUT_LOOKBACK):last]
+              if ln.strip() and not ln.lstrip().startswith("#")]
+    before = [row for row in before if len(row) == len(cells)]
+    if len(before) < _CUT_MIN_LINES:
+        return None
+    for j, cell in enumerate(cells):
+        shapes = {_shape(row[j]) for row in before}
+        decimals = {d for _, d in shapes}
+        if len(decimals) != 1:
+            continue
+        usual = decimals.pop()
+        width = min(w for w, _ in shapes)
+        size, places = _shape(cell)
+        if (usual >= 0 and places < usual) or (usual < 0 and len(shapes) == 1 and size < width):
+            what = f"{usual} decimals" if usual >= 0 else f"{width} digits"
+            return f"{header[j]!r} is {cell!r}, where the {len(before)} lines before all have {what}"
+    return None
+
+
 # ==================================================================== grids
 # Samples may sit this fraction of a step off the uniform grid: far above
 # the rounding of distances printed with 12 significant digits, far below

@@ -35,7 +35,7 @@ from rpms import _validation
 from rpms import units
 from rpms.io.csv_columns import split_column_unit
 from rpms.io.files import Outputs
-from rpms.io.text import parse_number, read_text
+from rpms.io.text import cut_off_reason, parse_number, read_text
 from rpms.measuring.algorithm import MeasuringAlgorithm, Profile, _cumulative, measure_valid
 from rpms.units import G
 
@@ -151,50 +151,12 @@ class SensorLog:
         return np.isfinite(self.laser)
 
 
-# How many lines before the last one show a column's format, and the
-# fewest that do.
-_CUT_LOOKBACK, _CUT_MIN_LINES = 100, 10
-
-
-def _shape(cell: str) -> tuple[int, int]:
-    """(characters, digits after the decimal point; -1 without one)."""
-    return len(cell), len(cell) - cell.index(".") - 1 if "." in cell else -1
-
-
-def _cut_off_reason(lines: list[str], last: int, header: list[str]) -> str | None:
-    """Why line ``last`` (0-based, the log's last data line) looks cut off
-    mid-line: fewer fields than the header, or a value with fewer decimals
-    than its column's fixed format in the lines before (a logger stopped
-    while writing ``290.120`` leaves ``29``; in a column of integers all
-    of one width, fewer digits); None if it looks whole. Columns whose
-    format varies (``%g``) cannot tell and are not judged."""
-    cells = [c.strip() for c in lines[last].split(",")]
-    if len(cells) < len(header):
-        return f"{len(cells)} of the header's {len(header)} fields"
-    before = [[c.strip() for c in ln.split(",")] for ln in lines[max(1, last - _CUT_LOOKBACK):last]
-              if ln.strip() and not ln.lstrip().startswith("#")]
-    before = [row for row in before if len(row) == len(cells)]
-    if len(before) < _CUT_MIN_LINES:
-        return None
-    for j, cell in enumerate(cells):
-        shapes = {_shape(row[j]) for row in before}
-        decimals = {d for _, d in shapes}
-        if len(decimals) != 1:
-            continue
-        usual = decimals.pop()
-        width = min(w for w, _ in shapes)
-        size, places = _shape(cell)
-        if (usual >= 0 and places < usual) or (usual < 0 and len(shapes) == 1 and size < width):
-            what = f"{usual} decimals" if usual >= 0 else f"{width} digits"
-            return f"{header[j]!r} is {cell!r}, where the {len(before)} lines before all have {what}"
-    return None
-
-
 def _truncated_last_line(path: Path, text: str, header: list[str]) -> str | None:
     """A warning if the log's last data line was cut off (the logger lost
     power or the copy stopped): a file that does not end with a line break,
     or a last line with missing fields or a value shorter than its column's
-    usual digits. None if the last line looks whole."""
+    usual digits (:func:`rpms.io.text.cut_off_reason`). None if the last line
+    looks whole."""
     lines = text.splitlines()
     last = next((k for k in range(len(lines) - 1, 0, -1) if lines[k].strip()), 0)
     if last == 0 or lines[last].lstrip().startswith("#"):
@@ -202,7 +164,7 @@ def _truncated_last_line(path: Path, text: str, header: list[str]) -> str | None
     reasons = []
     if not text.endswith(("\n", "\r")):
         reasons.append("no line break at the end of the file")
-    cut = _cut_off_reason(lines, last, header)
+    cut = cut_off_reason(lines, last, header)
     if cut is not None:
         reasons.append(cut)
     if not reasons:
