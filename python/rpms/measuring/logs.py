@@ -736,8 +736,9 @@ def _check_agreement(log: SensorLog, cols: LogColumns, checks: LogChecks) -> Non
 
     10 % is our choice: an encoder (DMI) calibrated for profiling agrees
     with itself far better, and a speed from the vehicle's wheel-speed
-    sensors errs by its tyres' rolling radius, which tread wear (8 mm of a
-    0.31 m radius, 2.6 %) and pressure change by a few %. The nearest unit
+    sensors errs by its tyres' rolling radius, which tread wear (about
+    8 mm new to the 1.6 mm legal minimum in the EU: 6.4 mm of a 0.31 m
+    radius, 2 %) and pressure change by a few %. The nearest unit
     mix-ups are far beyond it: mph for km/h (1.61), ft for m (3.28), m/s
     for km/h (3.6)."""
     if log.time is None or log.distance is None or log.speed is None:
