@@ -112,3 +112,12 @@ def test_features_on_the_road_are_as_before():
     assert step.elevation[step.distance < 5.0 - 1e-9].max() == 0.0 and step.elevation[-1] == 0.01
     bump = rpms.Road.half_sine_bump(0.05, 0.5, position=9.5, length=10.0)
     assert bump.elevation.max() == pytest.approx(0.05)
+
+
+def test_the_cli_road_file_reads_the_header_units(tmp_path, capsys):
+    capsys.readouterr()
+    assert main(["simulate", "--road", "file", "--road-file", str(EXAMPLE_ROAD), "--vehicle", "quarter",
+                 "--speed", "60", "--out", str(tmp_path / "sim")]) == 0
+    rms_mm = float(re.search(r"road +example_road, 150\.00 m, rms (\d+\.\d+) mm", capsys.readouterr().out).group(1))
+    truth = pd.read_csv(EXAMPLE_ROAD).elevation_mm.std(ddof=0)
+    assert rms_mm == pytest.approx(truth, abs=0.01)
