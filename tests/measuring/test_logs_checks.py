@@ -90,7 +90,8 @@ def test_acceleration_logged_in_g_is_refused_naming_acc_unit(tmp_path, capsys):
     log = with_column(tmp_path / "in_g.csv", "acc_mps2", lambda a: a / G)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert re.search(r"error: acceleration_unit: the mean accelerometer reading is 1\.011 m/s\^2 \(0\.103 g\)", err)
+    assert re.search(r"error: acceleration_unit: \S*in_g\.csv: the mean accelerometer reading \(column 'acc_mps2'\) "
+                     r"is 1\.011 m/s\^2 \(0\.103 g\)", err)
     assert "--acc-unit g (1.01 g)" in err
     assert not (tmp_path / "out").exists()
     # Following the advice gives the example's result.
@@ -109,7 +110,8 @@ def test_time_logged_in_ms_is_refused_naming_time_unit(tmp_path, capsys):
     log = with_column(tmp_path / "in_ms.csv", "time_s", lambda t: t * 1e3)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert "error: time_unit: the log implies a mean speed of 0.06 km/h (150 m in 9000 s)" in err
+    assert (f"error: time_unit: {log}: the log implies a mean speed of 0.06 km/h (150 m in 9000 s; columns "
+            "'time_s' and 'distance_m')") in err
     assert "pass --time-unit ms (60 km/h)" in err
     code, printed, _ = run(capsys, log, tmp_path / "out", "--time-unit", "ms")
     assert code == 0 and EXAMPLE_IRI in printed
@@ -121,13 +123,15 @@ def test_a_speed_column_in_the_wrong_unit_is_refused_naming_speed_unit(tmp_path)
     # Speed in m/s (16.7) read as the default km/h would be 4.6 m/s: plausible.
     # In mm/s read as km/h it is 16667 km/h.
     log.drop(columns="distance_m").assign(speed_kmh=16666.7).to_csv(path, index=False)
-    with pytest.raises(ValueError, match=r"^speed_unit: the log implies a mean speed of 1\.667e\+04 km/h"):
+    with pytest.raises(ValueError,
+                       match=r"^speed_unit: \S*speed\.csv: the log implies a mean speed of 1\.667e\+04 km/h"):
         check_log(read_log(path))
 
 
 def test_the_speed_range_is_an_option(tmp_path, capsys):
     log = with_column(tmp_path / "in_ms.csv", "time_s", lambda t: t * 1e3)
-    code, printed, err = run(capsys, log, tmp_path / "out", "--speed-range", "0.01,200")
+    # Without the speed column, which would contradict the time.
+    code, printed, err = run(capsys, log, tmp_path / "out", "--speed-range", "0.01,200", "--speed-column", "")
     assert code == 0 and "0.06 / 0.06 / 0.06 km/h" in printed
     with pytest.raises(ValueError, match="^speed_kmh: low 5 must be below high 1 km/h"):
         LogChecks(speed_kmh=(5.0, 1.0))
@@ -136,14 +140,13 @@ def test_the_speed_range_is_an_option(tmp_path, capsys):
 # ------------------------------------------------------ cut off mid-line
 def test_a_log_cut_off_mid_line_drops_the_line_with_a_loud_warning(tmp_path, capsys):
     text = EXAMPLE.read_text()
-    assert text.endswith("10.09500,282.960\n")
+    assert text.endswith("10.09500,282.960,60.00\n")
     log = tmp_path / "cut.csv"
-    log.write_text(text[: -len("2.960\n")])  # the laser value 282.960 becomes 28
+    log.write_text(text[: -len("2.960,60.00\n")])  # the laser value 282.960 becomes 28
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 0
     assert re.search(r"WARNING: .*cut\.csv:15002: the last line '9\.000000,150\.0000,10\.09500,28' looks cut off "
-                     r"\(no line break at the end of the file; 'laser_mm' is '28', where the 100 lines before "
-                     r"all have 3 decimals\); it is dropped", err)
+                     r"\(no line break at the end of the file; 4 of the header's 5 fields\); it is dropped", err)
     summary = (tmp_path / "out" / "summary.txt").read_text()
     assert "WARNING      " in summary and "cut.csv:15002" in summary
     assert "(15000 samples)" in summary and "249.54 to 342.65 mm" in summary
@@ -154,8 +157,8 @@ def test_a_cut_line_is_found_by_its_fields_or_decimals_even_with_a_line_break(tm
     lines = example_lines()
     fewer = write(tmp_path / "fewer.csv", lines[:-1] + ["9.000000,150.0000\n"])
     log = read_log(fewer)
-    assert log.n == 15000 and "2 of the header's 4 fields" in log.warnings[0]
-    short = write(tmp_path / "short.csv", lines[:-1] + ["9.000000,150.0000,10.09500,28\n"])
+    assert log.n == 15000 and "2 of the header's 5 fields" in log.warnings[0]
+    short = write(tmp_path / "short.csv", lines[:-1] + ["9.000000,150.0000,10.09500,28,60.00\n"])
     log = read_log(short)
     assert log.n == 15000 and "'laser_mm' is '28'" in log.warnings[0]
     assert "no line break" not in log.warnings[0]
@@ -193,7 +196,8 @@ def test_many_laser_jumps_are_refused_naming_the_option(tmp_path, capsys):
     log = write(tmp_path / "digits.csv", lines)
     code, printed, err = run(capsys, log, tmp_path / "out")
     assert code == 2 and printed == ""
-    assert re.search(r"error: laser: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than the 0\.001 of "
+    assert re.search(r"error: laser: \S*digits\.csv: 40 laser jump\(s\) \(0\.267 % of the steps\).*more than "
+                     r"the 0\.001 of "
                      r"the steps allowed \(laser_max_jump_share, --laser-max-jump-share\)", err)
     # The bound is an option: a looser share lets the log through, with the warning.
     code, _, err = run(capsys, log, tmp_path / "out", "--laser-max-jump-share", "0.01")

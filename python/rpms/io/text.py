@@ -42,18 +42,111 @@ def file_error(path: Path, line_no: int, message: str) -> ValueError:
     return ValueError(f"{path}:{line_no}: {message}")
 
 
-def read_lines(path: Path) -> list[str]:
-    """The file's lines without line ends; line ``k`` (1-based) is ``[k - 1]``."""
+#: Leading bytes of the binary files most often handed to a text reader by
+#: mistake, and what to do instead (each format's published signature).
+_SIGNATURES: tuple[tuple[bytes, str], ...] = (
+    (b"\x89PNG\r\n\x1a\n", "a PNG image"),
+    (b"%PDF", "a PDF document"),
+    (b"PK\x03\x04", "a zip archive (an Excel .xlsx workbook is one: save the sheet as CSV)"),
+    (b"\xd0\xcf\x11\xe0", "an old Office document (an Excel .xls workbook: save the sheet as CSV)"),
+    (b"\x1f\x8b", "a gzip archive: unpack it first"),
+    (b"\xff\xd8\xff", "a JPEG image"),
+)
+
+# Text has no NUL bytes and almost no other C0 control characters (tab,
+# line ends and form feed aside); a share above this is binary. 1 %: far
+# above a stray control character in a hand-edited file, far below the
+# ~12 % of random bytes.
+_MAX_CONTROL_SHARE = 0.01
+_TEXT_CONTROLS = frozenset(b"\t\n\r\f")
+
+
+def binary_problem(raw: bytes) -> str | None:
+    """What makes ``raw`` not a text file (its signature, a NUL byte or
+    many control characters), or None if it reads as text."""
+    for signature, what in _SIGNATURES:
+        if raw.startswith(signature):
+            return f"it is {what}"
+    head = raw[:65536]
+    nul = head.find(b"\0")
+    if nul >= 0:
+        return f"it holds a NUL byte at byte {nul}, which no text file does"
+    controls = sum(1 for b in head if (b < 32 and b not in _TEXT_CONTROLS) or b == 127)
+    if head and controls > _MAX_CONTROL_SHARE * len(head):
+        return f"{100 * controls / len(head):.0f} % of its first {len(head)} bytes are control characters"
+    return None
+
+
+def read_text(path: Path, what: str = "text file") -> str:
+    """The text of ``path`` (UTF-8, with or without a byte-order mark;
+    UTF-16 with one; or else Latin-1: older profiler software writes titles
+    in a Windows code page). A binary file is refused naming the file and what it looks like:
+    ``what`` says what was expected (``"CSV log"``)."""
     raw = path.read_bytes()
+    if raw.startswith((b"\xff\xfe", b"\xfe\xff")):
+        # UTF-16 with its byte-order mark: spreadsheets' "Unicode text" export.
+        try:
+            return raw.decode("utf-16")
+        except UnicodeDecodeError:
+            raise ValueError(f"{path}: not a readable {what}: it starts as UTF-16 text but does not decode as it; "
+                             "save it as UTF-8") from None
+    problem = binary_problem(raw)
+    if problem is not None:
+        raise ValueError(f"{path}: not a readable {what}: {problem}")
     try:
-        text = raw.decode("utf-8-sig")
+        return raw.decode("utf-8-sig")
     except UnicodeDecodeError:
-        # Older profiler software writes titles in a Windows code page.
-        text = raw.decode("latin-1")
+        return raw.decode("latin-1")
+
+
+def read_lines(path: Path, what: str = "text file") -> list[str]:
+    """The file's lines without line ends; line ``k`` (1-based) is ``[k - 1]``
+    (see :func:`read_text`)."""
+    text = read_text(path, what)
     lines = text.replace("\r\n", "\n").replace("\r", "\n").split("\n")
     if lines and lines[-1] == "":
         lines.pop()
     return lines
+
+
+# ================================================================= cut lines
+# How many lines before the last one show a column's format, and the
+# fewest that do.
+_CUT_LOOKBACK, _CUT_MIN_LINES = 100, 10
+
+
+def _shape(cell: str) -> tuple[int, int]:
+    """(characters, digits after the decimal point; -1 without one)."""
+    return len(cell), len(cell) - cell.index(".") - 1 if "." in cell else -1
+
+
+def cut_off_reason(lines: list[str], last: int, header: list[str], delimiter: str = ",") -> str | None:
+    """Why line ``last`` (0-based, a CSV file's last data line) looks cut
+    off mid-line: fewer fields than the header, or a value with fewer
+    decimals than its column's fixed format in the lines before (a logger
+    stopped while writing ``290.120`` leaves ``29``; in a column of integers
+    all of one width, fewer digits); None if it looks whole. Columns whose
+    format varies (``%g``) cannot tell and are not judged."""
+    cells = [c.strip() for c in lines[last].split(delimiter)]
+    if len(cells) < len(header):
+        return f"{len(cells)} of the header's {len(header)} fields"
+    before = [[c.strip() for c in ln.split(delimiter)] for ln in lines[max(1, last - _CUT_LOOKBACK):last]
+              if ln.strip() and not ln.lstrip().startswith("#")]
+    before = [row for row in before if len(row) == len(cells)]
+    if len(before) < _CUT_MIN_LINES:
+        return None
+    for j, cell in enumerate(cells):
+        shapes = {_shape(row[j]) for row in before}
+        decimals = {d for _, d in shapes}
+        if len(decimals) != 1:
+            continue
+        usual = decimals.pop()
+        width = min(w for w, _ in shapes)
+        size, places = _shape(cell)
+        if (usual >= 0 and places < usual) or (usual < 0 and len(shapes) == 1 and size < width):
+            what = f"{usual} decimals" if usual >= 0 else f"{width} digits"
+            return f"{header[j]!r} is {cell!r}, where the {len(before)} lines before all have {what}"
+    return None
 
 
 # ==================================================================== grids
