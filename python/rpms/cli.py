@@ -25,15 +25,27 @@ def _vehicle(name: str):
     return MODELS[name].paper()
 
 
+#: The bump and the obstacle of ``rpms simulate --road``: (height, width) in
+#: m, met this far into the run, m (the seed's validation cases).
+FEATURES = {"bump": (0.05, 0.5), "obstacle": (0.02, 0.1)}
+FEATURE_AT_M = 2.0
+
+
 def _road(args, lead: float) -> Road:
     length = args.length + lead
     if args.road == "iso8608":
         return Road.iso8608(args.road_class, length=length, dx=args.dx, seed=args.seed)
-    if args.road == "bump":
-        # The seed's validation case: a half-sine bump met 2 m into the run.
-        return Road.half_sine_bump(0.05, 0.5, position=lead + 2.0, length=length, dx=args.dx)
-    if args.road == "obstacle":
-        return Road.rectangular_obstacle(0.02, 0.1, position=lead + 2.0, length=length, dx=args.dx)
+    if args.road in FEATURES:
+        height, width = FEATURES[args.road]
+        # Named by the options that place it: the feature's own keywords are not options here.
+        if args.length < FEATURE_AT_M + width:
+            raise ValueError(f"length: the {args.road} lies {FEATURE_AT_M:g} to {FEATURE_AT_M + width:g} m into the "
+                             f"run; give --length {FEATURE_AT_M + width:g} or more, got {args.length:g}")
+        if args.dx > width:
+            raise ValueError(f"dx: {args.dx:g} m cannot resolve the {width:g} m wide {args.road}; "
+                             f"give --dx below {width:g}")
+        make = Road.half_sine_bump if args.road == "bump" else Road.rectangular_obstacle
+        return make(height, width, position=lead + FEATURE_AT_M, length=length, dx=args.dx)
     return Road.from_csv(args.road_file)
 
 

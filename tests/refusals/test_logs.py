@@ -231,6 +231,13 @@ CLI = [
             setup=file("road.csv", "distance_m,elevation_mm\n")),
     CliCase("iri-erd-png", lambda p: ["iri", str(p / "road.erd")], ["road.erd", "not a readable ERD profile file"],
             setup=file("road.erd", PNG)),
+    # The simulated bump and obstacle are placed by --length and --dx, the options the command has.
+    CliCase("simulate-bump-beyond-length", lambda p: ["simulate", "--road", "bump", "--length", "1", "--out",
+                                                      str(p / "out")],
+            ["length: the bump lies 2 to 2.5 m into the run", "--length 2.5"], untouched=["out"]),
+    CliCase("simulate-obstacle-below-dx", lambda p: ["simulate", "--road", "obstacle", "--dx", "0.2", "--out",
+                                                     str(p / "out")],
+            ["dx: 0.2 m cannot resolve the 0.1 m wide obstacle", "--dx below 0.1"], untouched=["out"]),
 ]
 
 
