@@ -5,8 +5,14 @@ from __future__ import annotations
 import numbers
 import os
 import re
+import warnings
 
 import numpy as np
+
+
+class PlausibilityWarning(UserWarning):
+    """A value a real device or vehicle could take but rarely does: the
+    result holds, but check that the value is the one meant."""
 
 
 def real(name: str, value: object) -> float:
@@ -44,6 +50,59 @@ def count(name: str, value: object, low: int = 0) -> int:
         what = {0: "a non-negative integer", 1: "a positive integer"}.get(low, f"an integer of {low} or more")
         raise ValueError(f"{name}: must be {what}, got {value!r}")
     return int(value)
+
+
+#: Speeds, km/h. Inertial profilers are certified and run at traffic speeds
+#: (AASHTO R 56 as commonly described: about 25 to 65 mph, 40 to 105 km/h;
+#: not verified against its text).
+#: Above WARN_SPEED_KMH: beyond 130 km/h, the highest common motorway limit,
+#: which a profiler could reach but rarely does (a warning).
+WARN_SPEED_KMH = 130.0
+#: Above MAX_SPEED_KMH: refused (our choice): no road vehicle that carries a
+#: profiler runs a test section faster; at 300 km/h the 1 cm samples already
+#: come at 8.3 kHz. A larger figure is a unit slip (m/s, mm/s) or a typo.
+MAX_SPEED_KMH = 300.0
+
+
+def speed_kmh(name: str, value: object) -> float:
+    """A vehicle speed, km/h: positive and finite, refused above
+    :data:`MAX_SPEED_KMH` and warned about (:class:`PlausibilityWarning`)
+    above :data:`WARN_SPEED_KMH`. The one speed check of studies,
+    certifications and single runs."""
+    v = positive(name, value)
+    if v > MAX_SPEED_KMH:
+        raise ValueError(f"{name}: {v:g} km/h is beyond any profiler's speed (at most {MAX_SPEED_KMH:g} km/h); "
+                         "speeds are in km/h (1 m/s = 3.6 km/h)")
+    if v > WARN_SPEED_KMH:
+        warnings.warn(f"{name}: {v:g} km/h is above {WARN_SPEED_KMH:g} km/h, faster than profilers usually run "
+                      "(speeds are in km/h)", PlausibilityWarning, stacklevel=3)
+    return v
+
+
+def percentage(name: str, value: object) -> float:
+    """A percentage threshold from 1 to 100, %: a value below 1 is taken for
+    a fraction written where a percentage belongs (0.92 for 92 %) and
+    refused with the percentage it likely means; 0 (no threshold) is kept."""
+    v = finite(name, value)
+    if not 0.0 <= v <= 100.0:
+        raise ValueError(f"{name}: must be a percentage from 0 to 100, got {v:g}")
+    if 0.0 < v < 1.0:
+        raise ValueError(f"{name}: {v:g} is below 1 %; thresholds are percentages: did you mean {100 * v:g} %?")
+    return v
+
+
+def in_table(prefix: str, keys: dict[str, str], build):
+    """``build()``, with a ``ValueError`` or ``TypeError`` whose message starts
+    with a field's name re-raised naming it as the file spells it:
+    ``prefix`` and the field's key (``keys``: field -> key). Errors that
+    name something else pass unchanged."""
+    try:
+        return build()
+    except (ValueError, TypeError) as exc:
+        head, sep, rest = str(exc).partition(":")
+        if sep and head in keys:
+            raise type(exc)(f"{prefix}{keys[head]}:{rest}") from None
+        raise
 
 
 def vector(name: str, value: object, *, min_len: int = 1, finite: bool = True) -> np.ndarray:

@@ -5,12 +5,15 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from rpms import _validation
 from rpms._validation import check_memory, count, memory_limit_bytes, positive
 from rpms.sensors.datasheets import PRESETS
 from rpms.roads.road import GENERATOR_BYTES_PER_SAMPLE, ISO_8608_GD_N0, Road
@@ -138,15 +141,38 @@ def cmd_paper(args) -> int:
 
 
 def _read_study(path):
-    from rpms.io.toml import TomlError
     from rpms.study import Study
 
+    with _printed_warnings():
+        return _read_config("study", path, Study.from_toml)
+
+
+def _read_config(what: str, path, read):
+    """``read(path)``, an error of the file's text or its settings named
+    ``what`` (the argument) and the file."""
+    from rpms.io.toml import TomlError
+
     try:
-        return Study.from_toml(path)
+        return read(path)
     except OSError as exc:
-        raise ValueError(f"study: cannot read {path}: {exc.strerror or exc}") from None
+        raise ValueError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
     except TomlError as exc:
-        raise ValueError(f"study: {exc}") from None
+        raise ValueError(f"{what}: {exc}") from None
+    except (ValueError, TypeError) as exc:
+        raise type(exc)(f"{exc} (in {path})") from None
+
+
+@contextlib.contextmanager
+def _printed_warnings():
+    """Prints each warning issued inside as ``rpms: WARNING: ...`` on
+    stderr, once per message, in order."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            yield
+        finally:
+            for message in dict.fromkeys(str(w.message) for w in caught):
+                print(f"rpms: WARNING: {message}", file=sys.stderr)
 
 
 def _save_figure(fig, path: Path) -> None:
@@ -248,18 +274,14 @@ def cmd_study(args) -> int:
 def cmd_certify(args) -> int:
     import dataclasses
 
-    from rpms.io.toml import TomlError
     from rpms.protocols.certification import Certification, certify
 
-    try:
-        config = Certification.from_toml(args.config)
-    except OSError as exc:
-        raise ValueError(f"config: cannot read {args.config}: {exc.strerror or exc}") from None
-    except TomlError as exc:
-        raise ValueError(f"config: {exc}") from None
-    if args.devices is not None:
-        config = dataclasses.replace(config, devices=args.devices)
-    result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress)
+    with _printed_warnings():
+        config = _read_config("config", args.config, Certification.from_toml)
+        if args.devices is not None:
+            config = _validation.in_table("--", {"devices": "devices"},
+                                          lambda: dataclasses.replace(config, devices=args.devices))
+        result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress)
     if not result.complete:
         print(f"rpms: interrupted after {result.done} of {config.devices} devices; nothing written to {args.out} "
               "(run the same command again)", file=sys.stderr)

@@ -73,8 +73,8 @@ def test_a_calibrated_device_is_left_with_small_residual_errors():
         assert abs(r.residual_acc_scale_error) < 4 * r.acc_scale_sd
         assert abs(r.residual_acc_bias) < 4 * r.acc_bias_sd
         assert r.bounce_passed
-    # No checks: identity corrections, empty report.
-    r = calibrate(Sensors.paper(), Calibration())
+    # The bounce test alone sets no correction: identity corrections, no estimates.
+    r = calibrate(Sensors.paper(), Calibration(bounce=BounceCheck()))
     assert r.corrections == rpms.protocols.calibration.Corrections() and r.laser_scale == 0.0 and r.bounce_passed
 
 
@@ -109,8 +109,9 @@ def _study(**kw):
 
 
 def test_the_identity_calibration_leaves_a_study_bitwise_unchanged():
+    # The bounce test alone sets no correction: its draws must not move the study's.
     plain = run_study(_study(), progress=False).runs
-    none = run_study(_study(calibration=Calibration()), progress=False).runs
+    none = run_study(_study(calibration=Calibration(bounce=BounceCheck())), progress=False).runs
     metrics = ["rms_error_mm", "max_error_mm", "correlation_pct", "reference_rms_mm"]
     np.testing.assert_array_equal(plain[metrics].to_numpy(), none[metrics].to_numpy())
 
@@ -156,15 +157,15 @@ def test_bounce_passes_a_perfect_device_and_fails_one_with_a_large_laser_scale_e
 
 # ----------------------------------------------------------- bad input
 @pytest.mark.parametrize("make, name", [
-    (lambda: Calibration(laser=BlockCheck(tolerance_m=-1e-4)), "laser.tolerance_m"),
-    (lambda: Calibration(laser=BlockCheck(heights_m=())), "laser.heights_m"),
-    (lambda: Calibration(laser=BlockCheck(heights_m=(0.0, float("nan")))), "laser.heights_m"),
-    (lambda: Calibration(laser=BlockCheck(readings=0)), "laser.readings"),
-    (lambda: Calibration(encoder=EncoderCheck(distance_m=0.0)), "encoder.distance_m"),
-    (lambda: Calibration(encoder=EncoderCheck(tolerance_m=float("nan"))), "encoder.tolerance_m"),
-    (lambda: Calibration(accelerometer=FlipCheck(samples=0)), "accelerometer.samples"),
-    (lambda: Calibration(bounce=BounceCheck(speed_kmh=float("nan"))), "bounce.speed_kmh"),
-    (lambda: Calibration(bounce=BounceCheck(limit_m_per_km=-1.0)), "bounce.limit_m_per_km"),
+    (lambda: Calibration(laser=BlockCheck(tolerance_m=-1e-4)), "calibration.laser.tolerance_m"),
+    (lambda: Calibration(laser=BlockCheck(heights_m=())), "calibration.laser.heights_m"),
+    (lambda: Calibration(laser=BlockCheck(heights_m=(0.0, float("nan")))), "calibration.laser.heights_m"),
+    (lambda: Calibration(laser=BlockCheck(readings=0)), "calibration.laser.readings"),
+    (lambda: Calibration(encoder=EncoderCheck(distance_m=0.0)), "calibration.encoder.distance_m"),
+    (lambda: Calibration(encoder=EncoderCheck(tolerance_m=float("nan"))), "calibration.encoder.tolerance_m"),
+    (lambda: Calibration(accelerometer=FlipCheck(samples=0)), "calibration.accelerometer.samples"),
+    (lambda: Calibration(bounce=BounceCheck(speed_kmh=float("nan"))), "calibration.bounce.speed_kmh"),
+    (lambda: Calibration(bounce=BounceCheck(limit_m_per_km=-1.0)), "calibration.bounce.limit_m_per_km"),
     (lambda: Calibration.from_dict({"laser": {"tolerance": 1e-5}}), "calibration.laser.tolerance"),
     (lambda: Calibration.from_dict({"gyro": {}}), "calibration.gyro"),
 ])
@@ -177,10 +178,10 @@ def test_bad_checks_are_refused_naming_the_field(make, name):
 def test_bad_calibration_inputs_reach_no_engine():
     with pytest.raises(TypeError, match="^calibration:"):
         _study(calibration={"laser": {}})
-    with pytest.raises(ValueError, match="^laser.tolerance_m:"):
+    with pytest.raises(ValueError, match="^calibration.laser.tolerance_m:"):
         _core.Batch([(_truth(), np.arange(3000) * 0.01, np.zeros(3000))], Sensors.paper()._spec(),
                     MeasuringAlgorithm(cutoff_wavelength=5.0)._chain, 2, 0, calibration={"laser": {"tolerance_m": -1.0}})
-    with pytest.raises(ValueError, match="^laser.heights_m:"):  # a block outside the laser's range
+    with pytest.raises(ValueError, match="^calibration.laser.heights_m:"):  # a block outside the laser's range
         run_study(_study(calibration=Calibration(laser=BlockCheck(heights_m=(0.0, 0.25)))), progress=False)
     with pytest.raises(ValueError, match="^acc_gain:"):
         _core.read_sensors(_truth(), Sensors.paper()._spec(), 0, 0, corrections={"acc_gain": 0.0})
@@ -205,8 +206,13 @@ def test_calibration_round_trips_through_the_study_file_and_is_part_of_its_ident
                 value = getattr(check, f.name)
                 changed = value[:-1] + (value[-1] * 1.5 + 1e-3,) if isinstance(value, tuple) else \
                     (value + 1 if isinstance(value, int) else value * 1.5 + 1e-3)
+                if f.name == "tolerance_m":  # a looser tolerance could pass the most a check accepts
+                    changed = 0.5 * value if value > 0 else 1e-9
                 other = dataclasses.replace(study.calibration, **{name: dataclasses.replace(check, **{f.name: changed})})
                 assert study.replace(calibration=other).config_hash() != study.config_hash(), (name, f.name)
+            if check is not None and sum(getattr(study.calibration, n) is not None for n in
+                                         rpms.protocols.calibration.CHECKS) == 1:
+                continue  # the only check: dropping it leaves no calibration, refused
             dropped = dataclasses.replace(study.calibration, **{name: None if check is not None else
                                                                 rpms.protocols.calibration.CHECKS[name]()})
             assert study.replace(calibration=dropped).config_hash() != study.config_hash(), name
@@ -401,9 +407,9 @@ def test_bounce_and_block_tests_refuse_bad_input_naming_it():
         bounce_test(Sensors.perfect(), check=BlockCheck())
     with pytest.raises(TypeError, match="^sensors:"):
         bounce_test("paper")
-    with pytest.raises(ValueError, match="^bounce.speed_kmh:"):
+    with pytest.raises(ValueError, match="^calibration.bounce.speed_kmh:"):
         bounce_test(check=BounceCheck(speed_kmh=-1.0))
-    with pytest.raises(ValueError, match="^laser.heights_m:"):
+    with pytest.raises(ValueError, match="^calibration.laser.heights_m:"):
         block_test(check=BlockCheck(heights_m=(0.0, 0.0)))
     with pytest.raises(ValueError, match="^tolerance_mm:"):
         bounce_test().passed(-1.0)
@@ -411,11 +417,11 @@ def test_bounce_and_block_tests_refuse_bad_input_naming_it():
     spec = Sensors.perfect()._spec()
     with pytest.raises(TypeError, match="^check:"):
         _core.calibration_check(spec, "bounce", [], 0, 0)
-    with pytest.raises(ValueError, match="^bounce.force_n: not a field"):
+    with pytest.raises(ValueError, match="^calibration.bounce.force_n: not a field"):
         _core.calibration_check(spec, "bounce", {"force_n": 300.0}, 0, 0)
-    with pytest.raises(TypeError, match="^laser.readings:"):
+    with pytest.raises(TypeError, match="^calibration.laser.readings:"):
         _core.calibration_check(spec, "laser", {"readings": 2.5}, 0, 0)
-    with pytest.raises(ValueError, match="^bounce.dx_m:"):
+    with pytest.raises(ValueError, match="^calibration.bounce.dx_m:"):
         _core.calibration_check(spec, "bounce", {"dx_m": 0.0}, 0, 0)
     with pytest.raises(ValueError, match="^section:"):
         _core.calibration_check(spec, "encoder", {}, 0, 0)

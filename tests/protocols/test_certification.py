@@ -142,7 +142,7 @@ def test_every_certification_field_round_trips_through_toml(tmp_path):
 
     cal = Calibration.from_dict(CALIBRATION)
     cfg = Certification(section_length_m=120.0, road_class="D", road_seed=3, speeds_kmh=(20.0, 70.0), devices=7,
-                        repeat_runs=4, repeatability_pct=91.0, accuracy_pct=88.5, max_lag_m=0.75,
+                        repeat_runs=4, repeatability_pct=91.0, accuracy_pct=88.5, max_lag_m=0.75, method="exact",
                         vehicle=QuarterCar(), sensors=PAPER, reference_sensors=Sensors(laser=LaserSensor(noise_sd=1e-4)),
                         algorithm=MeasuringAlgorithm(cutoff_wavelength=40.0), calibration=cal, seed=11)
     default = Certification()
@@ -159,16 +159,16 @@ def test_every_certification_field_round_trips_through_toml(tmp_path):
 
 
 @pytest.mark.parametrize(("table", "name"), [
-    ({"certification": {"devices": -3}}, "devices"),
-    ({"certification": {"devices": 0}}, "devices"),
-    ({"certification": {"repeat_runs": 1}}, "repeat_runs"),
-    ({"certification": {"speeds_kmh": [30.0, 0.0]}}, "speeds_kmh"),
-    ({"certification": {"speeds_kmh": [-60.0]}}, "speeds_kmh"),
-    ({"certification": {"speeds_kmh": []}}, "speeds_kmh"),
+    ({"certification": {"devices": -3}}, "certification.devices"),
+    ({"certification": {"devices": 0}}, "certification.devices"),
+    ({"certification": {"repeat_runs": 1}}, "certification.repeat_runs"),
+    ({"certification": {"speeds_kmh": [30.0, 0.0]}}, "certification.speeds_kmh"),
+    ({"certification": {"speeds_kmh": [-60.0]}}, "certification.speeds_kmh"),
+    ({"certification": {"speeds_kmh": []}}, "certification.speeds_kmh"),
     ({"certification": {"devicez": 3}}, "certification.devicez"),
-    ({"certification": {"road_class": "Z"}}, "road_class"),
-    ({"certification": {"accuracy_pct": 120.0}}, "accuracy_pct"),
-    ({"certification": {"max_lag_m": -1.0}}, "max_lag_m"),
+    ({"certification": {"road_class": "Z"}}, "certification.road_class"),
+    ({"certification": {"accuracy_pct": 120.0}}, "certification.accuracy_pct"),
+    ({"certification": {"max_lag_m": -1.0}}, "certification.max_lag_m"),
     ({"certification": {}, "calibrtion": {}}, "calibrtion"),
     ({"laser": {"scale_eror": 0.1}}, "laser.scale_eror"),
     ({"vehicle": {"model": "full"}}, "vehicle.model"),

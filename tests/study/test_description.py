@@ -172,7 +172,9 @@ def random_profile(rng) -> SpeedProfile:
 
 
 def random_block(rng) -> BlockCheck:
-    heights = (0.0, *np.sort(rng.uniform(0.001, 0.1, rng.integers(1, 6))).tolist())
+    """Blocks at least 1 mm apart known within 0.1 mm: within a tenth of
+    the smallest step, the most a block check accepts."""
+    heights = (0.0, *np.cumsum(rng.uniform(0.001, 0.03, rng.integers(1, 6))).tolist())
     return BlockCheck(heights_m=heights, tolerance_m=float(rng.uniform(0, 1e-4)), readings=int(rng.integers(1, 500)))
 
 
@@ -185,15 +187,18 @@ def random_distance_check(rng) -> EncoderCheck:
 
 
 def random_bounce(rng) -> BounceCheck:
-    return BounceCheck(speed_kmh=float(rng.uniform(10, 130)), amplitude_m=float(rng.uniform(0, 0.03)),
+    return BounceCheck(speed_kmh=float(rng.uniform(20, 130)), amplitude_m=float(rng.uniform(0, 0.03)),
                        frequency_hz=float(rng.uniform(0.5, 3)), length_m=float(rng.uniform(50, 300)),
                        dx_m=float(rng.choice([0.01, 0.05, 0.25])), limit_m_per_km=float(rng.uniform(0, 1)))
 
 
 def random_calibration(rng) -> Calibration:
-    """Each check run or not (None), every field of a run check random."""
-    return Calibration(laser=_maybe(rng, random_block(rng)), accelerometer=_maybe(rng, random_flip(rng)),
-                       encoder=_maybe(rng, random_distance_check(rng)), bounce=_maybe(rng, random_bounce(rng)))
+    """Each check run or not (None; at least one is run), every field of a run check random."""
+    checks = dict(laser=_maybe(rng, random_block(rng)), accelerometer=_maybe(rng, random_flip(rng)),
+                  encoder=_maybe(rng, random_distance_check(rng)), bounce=_maybe(rng, random_bounce(rng)))
+    if all(c is None for c in checks.values()):
+        checks["laser"] = random_block(rng)
+    return Calibration(**checks)
 
 
 def random_study(rng, files) -> Study:

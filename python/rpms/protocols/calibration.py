@@ -108,7 +108,20 @@ class Calibration:
     """The checks an operator runs on each device (None: that check is not
     run and its correction stays the identity). A study or certification
     without a calibration (``calibration=None``) measures uncalibrated
-    devices."""
+    devices.
+
+    A calibration names at least one check: ``Calibration()`` (in a file, a
+    ``[calibration]`` table without a check's sub-table) is refused rather
+    than taken to change nothing; :meth:`operator` is every check at its
+    default, and in a file an empty sub-table (``[calibration.laser]``)
+    runs that check at its defaults. Errors name the file's key
+    (``calibration.laser.tolerance_m: ...``); figures no operator's check
+    could have are refused (see ``rust/core/src/protocols/calibration.rs``:
+    a block tolerance above a tenth of the smallest step between the
+    positions, a distance tolerance above 1 % of the length, a bounce above
+    0.1 m, a bounce record shorter than its IRI needs) and the bounce's
+    speed is checked as every speed is (:func:`rpms._validation.speed_kmh`).
+    """
 
     laser: BlockCheck | None = None
     accelerometer: FlipCheck | None = None
@@ -119,16 +132,23 @@ class Calibration:
         for name, cls in CHECKS.items():
             v = getattr(self, name)
             if v is not None and not isinstance(v, cls):
-                raise TypeError(f"{name}: expected a {cls.__name__} or None, got {v!r}")
+                raise TypeError(f"calibration.{name}: expected a {cls.__name__} or None, got {v!r}")
+        if all(getattr(self, name) is None for name in CHECKS):
+            raise ValueError(f"calibration: no check named, so it would change nothing; name the checks to run "
+                             f"({', '.join(CHECKS)}), e.g. Calibration.operator() for every check at its default "
+                             "(in a file: a sub-table per check, [calibration.laser] and so on, empty for its "
+                             "defaults), or leave the calibration out for uncalibrated devices")
         if self.laser is not None:
             heights = self.laser.heights_m
             if isinstance(heights, (str, bytes)) or not hasattr(heights, "__iter__"):
-                raise TypeError(f"laser.heights_m: expected a sequence of heights (m), got {heights!r}")
+                raise TypeError(f"calibration.laser.heights_m: expected a sequence of heights (m), got {heights!r}")
             object.__setattr__(self, "laser", dataclasses.replace(self.laser, heights_m=tuple(heights)))
         for name in CHECKS:
             check = getattr(self, name)
             for f in dataclasses.fields(check) if check is not None else ():
-                _check_number(f"{name}.{f.name}", getattr(check, f.name))
+                _check_number(f"calibration.{name}.{f.name}", getattr(check, f.name))
+        if self.bounce is not None and self.bounce.speed_kmh > 0:  # the core refuses the rest by name
+            _validation.speed_kmh("calibration.bounce.speed_kmh", self.bounce.speed_kmh)
         _core.validate_calibration(self.to_dict())
 
     @classmethod
@@ -148,6 +168,10 @@ class Calibration:
         fields are refused by name."""
         if not isinstance(table, dict):
             raise TypeError(f"{prefix.rstrip('.')}: expected a table of checks ({', '.join(CHECKS)})")
+        if not table:
+            raise ValueError(f"{prefix.rstrip('.')}: names no check ([{prefix}laser], [{prefix}accelerometer], "
+                             f"[{prefix}encoder] or [{prefix}bounce], each empty for its defaults), so it would "
+                             "change nothing; name the checks to run, or leave the table out for uncalibrated devices")
         kw = {}
         for name, sub in table.items():
             if name not in CHECKS:

@@ -30,7 +30,8 @@ The configuration file (``rpms certify CONFIG.toml``, see
 ``examples/certify.toml``)::
 
     [certification]   section_length_m, road_class | road_file, road_seed, speeds_kmh,
-                      devices, repeat_runs, repeatability_pct, accuracy_pct, max_lag_m, seed
+                      devices, repeat_runs, repeatability_pct, accuracy_pct, max_lag_m,
+                      method = "rk4" | "exact", seed
     [vehicle]         model = "half" | "quarter", and any of its parameters
     [algorithm]       as in study files
     [accelerometer], [laser], [encoder], [sensors]   as in study files; a section or key
@@ -38,13 +39,15 @@ The configuration file (``rpms certify CONFIG.toml``, see
     [calibration]     rpms.protocols.calibration.Calibration.from_dict (none: uncalibrated)
     [reference.accelerometer], [reference.laser], ...   a reference device (none: the true road)
 
-Units: m, km/h, %.
+A relative ``road_file`` in a file is read from the file's folder. Units:
+m, km/h, %.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -89,15 +92,21 @@ class Certification:
     """A certification (see the module docstring). Units: m, km/h, %.
 
     ``road_class`` is an ISO 8608 class (A to H) of a random road drawn from
-    ``road_seed``; ``road_file`` a profile CSV (``distance_m,elevation_m``)
-    instead. ``sensors`` is the specification every device is drawn from;
+    ``road_seed`` (class C when neither it nor ``road_file`` is given);
+    ``road_file`` a profile CSV (``distance_m,elevation_m``) instead: giving
+    both is refused. Speeds are checked by :func:`rpms._validation.speed_kmh`
+    (refused above 300 km/h, warned above 130); the thresholds are
+    percentages (a value below 1 is refused as a likely fraction).
+    ``method`` is the vehicle simulation's integration (see
+    :func:`rpms.simulate`): ``"exact"`` for a stiff linear vehicle that RK4's
+    1 cm step cannot integrate. ``sensors`` is the specification every device is drawn from;
     ``reference_sensors`` a reference device measuring the reference
     profile (None: the true road); ``calibration`` the checks each device
     goes through before its runs (None: uncalibrated).
     """
 
     section_length_m: float = SECTION_LENGTH_M
-    road_class: str | None = "C"
+    road_class: str | None = None  #: None: class C, unless road_file is given
     road_file: str | None = None
     road_seed: int = 0
     speeds_kmh: tuple[float, ...] = (30.0, 60.0, 90.0)
@@ -106,6 +115,7 @@ class Certification:
     repeatability_pct: float = REPEATABILITY_PCT
     accuracy_pct: float = ACCURACY_PCT
     max_lag_m: float = MAX_LAG_M
+    method: str = "rk4"
     vehicle: HalfCar | QuarterCar = field(default_factory=lambda: _models()["half"]())
     sensors: Sensors = field(default_factory=Sensors.perfect)
     reference_sensors: Sensors | None = None
@@ -114,10 +124,16 @@ class Certification:
     seed: int = 0
 
     def __post_init__(self):
+        from rpms.vehicles.simulation import METHODS
+
         _validation.positive("section_length_m", self.section_length_m)
         if self.road_file is not None:
+            if self.road_class is not None:
+                raise ValueError(f"road_class: {self.road_class!r} is given beside road_file {str(self.road_file)!r}; "
+                                 "a certification runs on one road: give one of them (road_class=None with a file)")
             object.__setattr__(self, "road_file", str(self.road_file))
-            object.__setattr__(self, "road_class", None)  # one description per road
+        elif self.road_class is None:
+            object.__setattr__(self, "road_class", "C")
         elif self.road_class not in ISO_8608_GD_N0:
             raise ValueError(f"road_class: expected one of {', '.join(ISO_8608_GD_N0)} or a road_file, "
                              f"got {self.road_class!r}")
@@ -125,16 +141,16 @@ class Certification:
         v = (v,) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
         if not isinstance(v, (tuple, list, np.ndarray)) or len(v) == 0:
             raise ValueError(f"speeds_kmh: expected one or more speeds (km/h), got {self.speeds_kmh!r}")
-        object.__setattr__(self, "speeds_kmh", tuple(_validation.positive("speeds_kmh", x) for x in v))
+        object.__setattr__(self, "speeds_kmh", tuple(_validation.speed_kmh("speeds_kmh", x) for x in v))
         if len(set(self.speeds_kmh)) != len(self.speeds_kmh):
             raise ValueError(f"speeds_kmh: each speed once, got {self.speeds_kmh}")
         for name, low in (("road_seed", 0), ("devices", 1), ("repeat_runs", 2), ("seed", 0)):
             _validation.count(name, getattr(self, name), low)
         for name in ("repeatability_pct", "accuracy_pct"):
-            value = _validation.finite(name, getattr(self, name))
-            if not 0.0 <= value <= 100.0:
-                raise ValueError(f"{name}: must be a percentage from 0 to 100, got {value}")
+            _validation.percentage(name, getattr(self, name))
         _validation.non_negative("max_lag_m", self.max_lag_m)
+        if self.method not in METHODS:
+            raise ValueError(f"method: expected one of {', '.join(map(repr, METHODS))}, got {self.method!r}")
         if not isinstance(self.vehicle, (_models()["half"], _models()["quarter"])):
             raise TypeError(f"vehicle: expected a HalfCar or QuarterCar (certification measures one wheel path), "
                             f"got {type(self.vehicle).__name__}")
@@ -166,11 +182,26 @@ class Certification:
         return out
 
     @classmethod
-    def from_dict(cls, data: dict) -> Certification:
-        """The certification of a TOML-shaped dict; unknown keys are refused by name."""
+    def from_dict(cls, data: dict, base=None) -> Certification:
+        """The certification of a TOML-shaped dict; unknown keys are refused by name.
+
+        Parameters
+        ----------
+        data : dict
+            The configuration file's tables (see the module docstring).
+        base : path, optional
+            The folder a relative ``road_file`` is read from (the
+            configuration file's; None: kept as given, read from the working
+            folder). Errors of a ``[certification]`` key name it as the file
+            spells it (``certification.repeat_runs: ...``).
+        """
+        if not isinstance(data, dict):
+            raise TypeError(f"config: expected the tables of a certification file as a dict, got {type(data).__name__}")
         refuse_unknown("", data, _TABLES)
         table = data.get("certification", {})
         kw = fields_from("certification.", table, cls, skip=SECTIONS)
+        if base is not None and isinstance(kw.get("road_file"), str) and not Path(kw["road_file"]).is_absolute():
+            kw["road_file"] = str((Path(base) / kw["road_file"]).resolve())
         for k in _INTEGER_KEYS:
             if k in table and (isinstance(table[k], bool) or not isinstance(table[k], int)):
                 raise TypeError(f"certification.{k}: expected an integer, got {type(table[k]).__name__}")
@@ -187,14 +218,16 @@ class Certification:
             from rpms.protocols.calibration import Calibration
 
             kw["calibration"] = Calibration.from_dict(data["calibration"])
-        return cls(**kw)
+        keys = {f.name: f.name for f in dataclasses.fields(cls) if f.name not in SECTIONS}
+        return _validation.in_table("certification.", keys, lambda: cls(**kw))
 
     @classmethod
     def from_toml(cls, path) -> Certification:
-        """Reads a configuration file (see ``examples/certify.toml``)."""
+        """Reads a configuration file (see ``examples/certify.toml``); a
+        relative ``road_file`` is read from the file's folder."""
         from rpms.io.toml import load
 
-        return cls.from_dict(load(path))
+        return cls.from_dict(load(path), base=Path(path).parent)
 
     def to_toml(self, path) -> None:
         """Writes the file :meth:`from_toml` reads back as this certification (atomically)."""
@@ -212,9 +245,12 @@ class Certification:
 
         road = (RoadSpec(file=self.road_file, seed=self.road_seed) if self.road_file is not None
                 else RoadSpec(road_class=self.road_class, seed=self.road_seed))
-        return Study(roads=(road,), vehicles=(("vehicle", self.vehicle),), speeds_kmh=self.speeds_kmh,
-                     sensors=self.sensors, algorithm=self.algorithm, draws=1, seed=self.seed,
-                     length=self.section_length_m)
+        with warnings.catch_warnings():
+            # This certification warned of its speeds when it was made.
+            warnings.simplefilter("ignore", _validation.PlausibilityWarning)
+            return Study(roads=(road,), vehicles=(("vehicle", self.vehicle),), speeds_kmh=self.speeds_kmh,
+                         sensors=self.sensors, algorithm=self.algorithm, draws=1, seed=self.seed,
+                         length=self.section_length_m, method=self.method)
 
     def engine(self):
         """The sections simulated and handed to the Rust core: the
@@ -244,10 +280,12 @@ def _vehicle_from(table: dict):
         raise TypeError("vehicle: expected a table [vehicle]")
     table = dict(table)
     kind = table.pop("model", "half")
-    if kind not in ("half", "quarter"):
+    if not isinstance(kind, str) or kind not in ("half", "quarter"):
         raise ValueError(f"vehicle.model: expected 'half' or 'quarter' (certification measures one wheel path), "
                          f"got {kind!r}")
-    return _models()[kind](**fields_from("vehicle.", table, _models()[kind]))
+    cls = _models()[kind]
+    kw = fields_from("vehicle.", table, cls)
+    return _validation.in_table("vehicle.", {f.name: f.name for f in dataclasses.fields(cls)}, lambda: cls(**kw))
 
 
 #: The drawn terms a device keeps for all its runs (columns of the devices table).
@@ -259,15 +297,23 @@ class CertificationResult:
     and speed (with the device's drawn terms and, when calibrated, its
     calibration estimates as ``cal_*``), ``summary`` one row per speed (the
     ``certification.csv`` table). ``complete`` is False when stopped early
-    (Ctrl-C): the tables then hold the devices finished."""
+    (Ctrl-C): the tables then hold the devices finished. ``warnings`` holds
+    where the physics left the models (:func:`physics_warnings`); each is
+    also issued as a :class:`rpms.vehicles.simulation.PhysicsWarning` and
+    stated in ``report.md``."""
 
     def __init__(self, config: Certification, devices, reference_iri, lift_off, complete: bool):
+        from rpms.vehicles.simulation import PhysicsWarning
+
         self.config = config
         self.devices = devices
         self.complete = complete
         self.reference_iri = tuple(float(v) for v in reference_iri)  #: per speed, m/km
         self.lift_off = tuple(bool(v) for v in lift_off)  #: per speed: a tyre force went to zero or below
         self.summary = summarize(devices, config, self.reference_iri, self.lift_off)
+        self.warnings = tuple(physics_warnings(config, devices, self.lift_off))
+        for line in self.warnings:
+            warnings.warn(line, PhysicsWarning, stacklevel=2)
 
     @property
     def done(self) -> int:
@@ -299,6 +345,32 @@ class CertificationResult:
             (stage / "report.md").write_text(report(self), encoding="utf-8")
             (stage / "certify.toml").write_text(dumps(self.config.to_dict()), encoding="utf-8")
         return [Path(out) / n for n in names]
+
+
+def physics_warnings(config: Certification, devices, lift_off=()) -> list[str]:
+    """One line per way the physics left the models, worded by the study's
+    one table (:data:`rpms.study.answers.PHYSICS_MEANING`), each led by the
+    ``devices.csv`` column it counts: a lift-off is the section's run at a
+    speed (every device drives it); a saturated accelerometer or a laser
+    out of range, how many devices it hit at each speed."""
+    from rpms.study.answers import PHYSICS_MEANING
+
+    lines = []
+    for share, meaning in PHYSICS_MEANING.items():
+        name = share.removeprefix("share_")
+        if name == "lift_off":
+            hit = [f"{v:g}" for v, lifted in zip(config.speeds_kmh, lift_off) if lifted]
+            if hit:
+                lines.append(f"{name}: at {', '.join(hit)} km/h (the section's run, which every device drives) "
+                             f"{meaning}")
+            continue
+        if name not in devices.columns or devices.empty:
+            continue
+        per = [(v, int((g[name] > 0).sum()), len(g)) for v, g in devices.groupby("speed_kmh", sort=True)]
+        if any(k for _, k, _ in per):
+            counts = ", ".join(f"{k} of {n} devices at {v:g} km/h" for v, k, n in per if k)
+            lines.append(f"{name}: {counts}: {meaning}")
+    return lines
 
 
 def _save(fig, path: Path) -> None:
@@ -372,8 +444,7 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
     returns at once with ``complete=False``; nothing is written then."""
     from tqdm.auto import tqdm
 
-    if not isinstance(config, Certification):
-        config = Certification.from_toml(config)
+    config = _config_of(config)
     threads = _validation.count("threads", threads, 0)
     _validation.check_memory("devices", config.devices * len(config.speeds_kmh) * _row_bytes(config),
                          _validation.memory_limit_bytes(None))
@@ -395,6 +466,19 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
     if out is not None and complete:
         result.write(out)
     return result
+
+
+def _config_of(config) -> Certification:
+    """``certify``'s ``config``: a Certification, a TOML-shaped dict
+    (:meth:`Certification.from_dict`) or the path of a file."""
+    if isinstance(config, Certification):
+        return config
+    if isinstance(config, dict):
+        return Certification.from_dict(config)
+    if isinstance(config, (str, os.PathLike)):
+        return Certification.from_toml(config)
+    raise TypeError(f"config: expected a Certification, a dict of its tables or the path of its TOML file, "
+                    f"got {type(config).__name__}")
 
 
 def _row_bytes(config: Certification) -> int:
@@ -508,9 +592,8 @@ def report(result: CertificationResult) -> str:
                                    "iri_repeatability_pct_p95", "iri_bias_pct_p5", "iri_bias_pct_p50",
                                    "iri_bias_pct_p95"]]),
     ]
-    if any(result.lift_off):
-        lifted = ", ".join(f"{v:g}" for v, f in zip(c.speeds_kmh, result.lift_off) if f)
-        lines += ["", f"**A tyre force went to zero or below at {lifted} km/h**: the wheel would leave the road, "
-                      "which the linear vehicle model does not represent."]
+    lines += ["", "## Where the physics leaves the model", ""]
+    lines += [f"- **{w}**" for w in result.warnings] or [
+        "No section's run lifts a wheel; no device saturates its accelerometer or leaves its laser's range."]
     return "\n".join(lines) + "\n"
 

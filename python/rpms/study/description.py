@@ -16,6 +16,11 @@ that differ from their field names. Layout::
     [accelerometer], [laser], [encoder], [sensors]   see rpms.io.config.sensors_from
     [calibration.laser], [calibration.accelerometer], [calibration.encoder], [calibration.bounce]
                            the checks run on each device (rpms.protocols.calibration); none: uncalibrated
+
+A relative road ``file`` in a study file is read from the study file's
+folder (:meth:`Study.from_toml`); a :class:`RoadSpec` made in Python keeps
+its path as given. Errors of a key name it as the file spells it
+(``study.length_m: ...``, ``roads[0].class: ...``).
 """
 
 from __future__ import annotations
@@ -74,6 +79,10 @@ class RoadSpec:
     def __post_init__(self):
         if self.texture_mpd_m is not None:
             _validation.positive("texture_mpd_m", self.texture_mpd_m)
+        if self.file is not None and not isinstance(self.file, (str, Path)):
+            raise TypeError(f"file: expected the path of a profile CSV, got {self.file!r}")
+        if isinstance(self.file, Path):
+            object.__setattr__(self, "file", str(self.file))
         name, cls = self.name, self.road_class
         if name is not None and not (isinstance(name, str) and name):
             raise TypeError(f"name: expected a non-empty string, got {name!r}")
@@ -149,6 +158,7 @@ class SpeedProfile:
             raise ValueError(f"speed_profiles.{self.name}.distance_m: must be finite and strictly increasing")
         if not (np.all(np.isfinite(v)) and np.all(v > 0)):
             raise ValueError(f"speed_profiles.{self.name}.speed_kmh: must be finite and positive")
+        _validation.speed_kmh(f"speed_profiles.{self.name}.speed_kmh", float(v.max()))
         object.__setattr__(self, "distance_m", tuple(float(x) for x in d))
         object.__setattr__(self, "speed_kmh", tuple(float(x) for x in v))
 
@@ -249,7 +259,7 @@ class Study:
         v = (v,) if isinstance(v, numbers.Real) and not isinstance(v, bool) else v
         if not isinstance(v, (tuple, list, np.ndarray)):
             raise TypeError(f"speeds_kmh: expected a number or a tuple of numbers (km/h), got {v!r}")
-        object.__setattr__(self, "speeds_kmh", tuple(_validation.positive("speeds_kmh", x) for x in v))
+        object.__setattr__(self, "speeds_kmh", tuple(_validation.speed_kmh("speeds_kmh", x) for x in v))
         v = self.vehicles
         if not isinstance(v, (tuple, list)) or not all(_is_vehicle_pair(x) for x in v):
             raise TypeError(f'vehicles: expected (name, vehicle) pairs, e.g. (("paper", HalfCar()),), got {v!r}')
@@ -321,9 +331,15 @@ class Study:
         """Everything that decides the results, as plain data: the whole
         study file (:meth:`to_dict`, so whatever is written is hashed), the
         layout version, and the SHA-256 of each road file's bytes (a changed
-        file is a changed study). Numbers are canonical (an integral float
-        as an int), so equal studies give equal configurations."""
-        return _canonical({"format": FORMAT, "study": self.to_dict(),
+        file is a changed study). A road file enters by its bytes alone, not
+        its path: the same file reached by another spelling (relative or
+        absolute, from another working folder) is the same study. Numbers
+        are canonical (an integral float as an int), so equal studies give
+        equal configurations."""
+        study = self.to_dict()
+        for road in study["roads"]:
+            road.pop("file", None)
+        return _canonical({"format": FORMAT, "study": study,
                            "road_files": {r.name: _file_sha256(r) for r in self.roads if r.file is not None}})
 
     def config_hash(self) -> str:
@@ -332,8 +348,9 @@ class Study:
     # -------------------------------------------------------------- TOML
     @classmethod
     def from_toml(cls, path) -> Study:
-        """Reads a study file (see ``examples/*.toml`` and this module's docstring)."""
-        return study_from_dict(toml.load(path))
+        """Reads a study file (see ``examples/*.toml`` and this module's
+        docstring); a relative road ``file`` is read from its folder."""
+        return study_from_dict(toml.load(path), base=Path(path).parent)
 
     def to_toml(self, path) -> None:
         """Writes the study file that :meth:`from_toml` reads back as this
@@ -341,9 +358,11 @@ class Study:
         toml.write(path, _study_dict(self))
 
     @classmethod
-    def from_dict(cls, data: dict) -> Study:
-        """The study of a TOML-shaped dict (the study file's layout, in this module's docstring)."""
-        return study_from_dict(data)
+    def from_dict(cls, data: dict, base=None) -> Study:
+        """The study of a TOML-shaped dict (the study file's layout, in this
+        module's docstring); a relative road ``file`` is read from the folder
+        ``base`` (None: kept as given)."""
+        return study_from_dict(data, base)
 
     def to_dict(self) -> dict:
         """The study as a TOML-shaped dict: ``Study.from_dict(s.to_dict()) == s``."""
@@ -428,11 +447,21 @@ _INTEGER_KEYS = ("draws", "seed")
 
 
 def _vehicle_from(name: str, table: dict):
+    if not isinstance(table, dict):
+        raise TypeError(f"vehicles.{name}: expected a table [vehicles.{name}] of the model and its parameters")
     table = dict(table)
     kind = table.pop("model", "half")
-    if kind not in MODELS:
+    if not isinstance(kind, str) or kind not in MODELS:
         raise ValueError(f"vehicles.{name}.model: expected one of {', '.join(map(repr, MODELS))}, got {kind!r}")
-    return MODELS[kind](**fields_from(f"vehicles.{name}.", table, MODELS[kind]))
+    return built(f"vehicles.{name}.", MODELS[kind], fields_from(f"vehicles.{name}.", table, MODELS[kind]))
+
+
+def built(prefix: str, cls, kw: dict, keys: dict[str, str] | None = None):
+    """``cls(**kw)`` read from the table ``prefix``: an error of a field
+    names it as the file spells it (``keys``: field -> key where they
+    differ)."""
+    names = {f.name: (keys or {}).get(f.name, f.name) for f in dataclasses.fields(cls) if f.init}
+    return _validation.in_table(prefix, names, lambda: cls(**kw))
 
 
 def _study_dict(study: Study) -> dict:
@@ -456,8 +485,14 @@ def _tables(name: str, value) -> list:
     return value
 
 
-def study_from_dict(data: dict) -> Study:
-    """The study of a TOML-shaped dict; unknown keys are refused by name."""
+#: Keys a [[speed_profiles]] table must give (the others have defaults).
+_PROFILE_KEYS = ("name", "distance_m", "speed_kmh")
+
+
+def study_from_dict(data: dict, base=None) -> Study:
+    """The study of a TOML-shaped dict; unknown keys are refused by name; a
+    relative road ``file`` is read from the folder ``base`` (None: kept as
+    given)."""
     refuse_unknown("", data, {"study", "roads", "speed_profiles", "vehicles", "algorithm", "calibration", *SENSOR_SECTIONS})
     table = data.get("study", {})
     kw = fields_from("study.", table, Study, KEYS[Study], skip=SECTIONS)
@@ -466,8 +501,18 @@ def study_from_dict(data: dict) -> Study:
             raise TypeError(f"study.{k}: expected an integer, got {type(table[k]).__name__}")
     for nm, cls in (("roads", RoadSpec), ("speed_profiles", SpeedProfile)):
         if nm in data:
-            kw[nm] = tuple(cls(**fields_from(f"{nm}[{i}].", t, cls, KEYS[cls]))
-                           for i, t in enumerate(_tables(nm, data[nm])))
+            items = []
+            for i, t in enumerate(_tables(nm, data[nm])):
+                fields = fields_from(f"{nm}[{i}].", t, cls, KEYS[cls])
+                if cls is SpeedProfile:
+                    missing = [k for k in _PROFILE_KEYS if k not in fields]
+                    if missing:
+                        raise ValueError(f"{nm}[{i}].{missing[0]}: missing (a speed profile gives "
+                                         f"{', '.join(_PROFILE_KEYS)})")
+                elif base is not None and isinstance(fields.get("file"), str) and not Path(fields["file"]).is_absolute():
+                    fields["file"] = str((Path(base) / fields["file"]).resolve())
+                items.append(built(f"{nm}[{i}].", cls, fields, KEYS[cls]))
+            kw[nm] = tuple(items)
     if "vehicles" in data:
         if not isinstance(data["vehicles"], dict):
             raise TypeError("vehicles: expected tables [vehicles.NAME]")
@@ -478,4 +523,5 @@ def study_from_dict(data: dict) -> Study:
         kw["sensors"] = sensors_from(data)
     if "calibration" in data:
         kw["calibration"] = Calibration.from_dict(data["calibration"])
-    return Study(**kw)
+    names = {f.name: KEYS[Study].get(f.name, f.name) for f in dataclasses.fields(Study) if f.name not in SECTIONS}
+    return _validation.in_table("study.", names, lambda: Study(**kw))

@@ -162,6 +162,21 @@ class SimulationResult:
         return plot_simulation(self, ax=ax, x=x)
 
 
+#: What a user can set against an unstable RK4 step, wherever the run was asked for.
+_UNSTABLE_HINT = ('set method to "exact" (exact at any step for this linear model at constant speed: '
+                  'rpms.simulate(..., method="exact"), rpms simulate --method exact, or method = "exact" under '
+                  '[study] in a study file or [certification] in a certification file), or, in rpms.simulate, '
+                  'a smaller dt or dx or more substeps')
+
+
+def _unstable_hint(message: str) -> str:
+    """The core's refusal of an unstable RK4 step with the hint of
+    :data:`_UNSTABLE_HINT` in place of its own (which names arguments a
+    study or certification file does not have); other messages unchanged."""
+    head, sep, _ = message.partition(". Use a smaller dt")
+    return f"{head}; {_UNSTABLE_HINT}" if sep and "RK4 unstable" in head else message
+
+
 def _check_vehicle(vehicle) -> None:
     models = tuple(MODELS.values())
     if not isinstance(vehicle, models):
@@ -369,7 +384,7 @@ def simulate(
             vehicle.nonlinear_effects) + ")"
         raise ValueError(f"method: 'exact' needs a linear model at constant speed; this run has {why}; use 'rk4'")
     if speed_fn is None:
-        speed_kmh = _validation.positive("speed_kmh", speed_kmh)
+        speed_kmh = _validation.speed_kmh("speed_kmh", speed_kmh)
         step = _time_step(speed_kmh / KMH_PER_MPS, dx, dt)
         _check_run_memory(vehicle, _run_length(vehicle, road, distance) / (speed_kmh / KMH_PER_MPS * step) + 1, memory_limit)
         t, travelled, inputs = wheel_inputs(vehicle, road, speed_kmh, step, distance)
@@ -378,7 +393,10 @@ def simulate(
         if nonlinear:
             out = _core.simulate_time_stepped(vehicle._core_model, inputs, t, None, 0.0, int(substeps))
         else:
-            out = _core.simulate(vehicle._core_model, inputs, step, method, int(substeps))
+            try:
+                out = _core.simulate(vehicle._core_model, inputs, step, method, int(substeps))
+            except ValueError as exc:
+                raise ValueError(_unstable_hint(str(exc))) from None
     else:
         if dt is not None:
             raise ValueError("dt: at varying speed samples come every dx of distance; give dx, not dt")

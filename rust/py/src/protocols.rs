@@ -100,6 +100,7 @@ fn value_of(section: &str, name: &str, kind: &FieldValue, obj: &Bound<'_, PyAny>
 /// The check of section `section` from its dict: the default with the
 /// given fields set.
 fn check_of<T: Default>(section: &str, fields: &[Field<T>], table: &Bound<'_, PyAny>) -> PyResult<T> {
+    let section = &format!("calibration.{section}"); // named as the file spells it
     let table = table.cast::<PyDict>().map_err(|_| PyTypeError::new_err(format!("{section}: must be a table (dict) of fields")))?;
     let mut check = T::default();
     for (key, value) in table.iter() {

@@ -31,8 +31,8 @@ use rand_distr::StandardNormal;
 use crate::chain::filter::detrend;
 use crate::chain::measure::raw_profile;
 use crate::check;
-use crate::error::{invalid, Result};
-use crate::metrics::iri::iri;
+use crate::error::{invalid, Error, Result};
+use crate::metrics::iri::{iri, Golden};
 use crate::sensors::terms::{Accelerometer, Corrections, Sensors};
 use crate::sensors::reading::{acc_output, read};
 use crate::sensors::truth::SensorTruth;
@@ -41,6 +41,27 @@ use crate::vehicle::model::GRAVITY;
 
 /// 1 inch, m.
 const INCH: f64 = 0.0254;
+
+/// Largest block tolerance, as a fraction of the smallest step between the
+/// block check's positions (our choice). A least-squares scale needs each
+/// position to be known well within the steps it is read across: at a
+/// tenth of the smallest step, the default positions give a scale of
+/// standard uncertainty below 1 % from the tolerance alone (GUM type B,
+/// `a / sqrt(3)` over the spread of the positions), about the scale error
+/// the check is there to remove; beyond it the fit corrects the laser by
+/// the blocks' error, not the laser's.
+pub const MAX_BLOCK_TOLERANCE_OF_STEP: f64 = 0.1;
+/// Largest distance-check tolerance, as a fraction of the surveyed length
+/// (our choice): at 1 % the correction's standard uncertainty is already
+/// 0.58 % (`a / sqrt(3)`), coarser than the scale errors of the encoders
+/// modelled (the paper's is exact; a tyre's rolling radius changes by
+/// tenths of a percent with load and pressure: not verified here).
+pub const MAX_ENCODER_TOLERANCE_OF_DISTANCE: f64 = 0.01;
+/// Largest bounce amplitude, m (our choice): a body bounced on the spot
+/// (by hand or a shaker) moves some centimetres about its static height;
+/// 0.1 m is of the order of a car's whole suspension travel, beyond which
+/// the bounce would lift the wheels and is not what the test describes.
+pub const MAX_BOUNCE_AMPLITUDE_M: f64 = 0.1;
 /// 528 ft, m (exactly; written out so that it prints as 160.9344).
 const FEET_528: f64 = 160.9344;
 
@@ -250,19 +271,34 @@ fn mean_variance(sd: f64, step: f64, n: usize) -> f64 {
 }
 
 impl BlockCheck {
+    /// Errors name the `[calibration.laser]` key.
     pub fn validate(&self) -> Result<()> {
+        const HEIGHTS: &str = "calibration.laser.heights_m";
         if self.heights_m.is_empty() {
-            return Err(invalid("laser.heights_m", "needs at least two positions (no blocks given)"));
+            return Err(invalid(HEIGHTS, "needs at least two positions (no blocks given)"));
         }
         for &h in &self.heights_m {
-            check::non_negative("laser.heights_m", h)?;
+            check::non_negative(HEIGHTS, h)?;
         }
         let first = self.heights_m[0];
         if self.heights_m.iter().all(|&h| h == first) {
-            return Err(invalid("laser.heights_m", "needs at least two different heights to fit a scale"));
+            return Err(invalid(HEIGHTS, "needs at least two different heights to fit a scale"));
         }
-        check::non_negative("laser.tolerance_m", self.tolerance_m)?;
-        check::at_least_one("laser.readings", self.readings)
+        check::non_negative("calibration.laser.tolerance_m", self.tolerance_m)?;
+        let mut sorted = self.heights_m.clone();
+        sorted.sort_by(f64::total_cmp);
+        let step = sorted.windows(2).map(|w| w[1] - w[0]).filter(|&d| d > 0.0).fold(f64::INFINITY, f64::min);
+        if self.tolerance_m > MAX_BLOCK_TOLERANCE_OF_STEP * step {
+            return Err(invalid(
+                "calibration.laser.tolerance_m",
+                format!(
+                    "{} m is more than {} of the smallest step between the positions ({step} m): blocks known no \
+                     better cannot set the laser's scale; give the blocks' tolerance in m (0.001 in is 2.54e-5 m)",
+                    self.tolerance_m, MAX_BLOCK_TOLERANCE_OF_STEP
+                ),
+            ));
+        }
+        check::at_least_one("calibration.laser.readings", self.readings)
     }
 
     /// The laser's readings on each position, as the check takes them
@@ -276,7 +312,7 @@ impl BlockCheck {
         let d0 = las.standoff;
         if let Some(bad) = self.heights_m.iter().map(|h| d0 - h).find(|d| !(las.range_min..=las.range_max).contains(d)) {
             return Err(invalid(
-                "laser.heights_m",
+                "calibration.laser.heights_m",
                 format!("a block puts the surface at {bad} m, outside the laser's range [{}, {}] m", las.range_min, las.range_max),
             ));
         }
@@ -323,6 +359,12 @@ impl BlockCheck {
         let sxx: f64 = x.iter().map(|v| (v - mx) * (v - mx)).sum();
         let sxy: f64 = x.iter().zip(&y).map(|(a, b)| (a - mx) * (b - my)).sum();
         let slope = sxy / sxx;
+        if !(slope > 0.0 && slope.is_finite()) {
+            return Err(invalid(
+                "calibration.laser",
+                format!("the block check fitted a laser scale of {slope}: its readings' noise hides the blocks; use more readings or taller blocks"),
+            ));
+        }
         let intercept = my - slope * mx;
         // Per position: the block's height error read through the slope,
         // and the mean reading's noise.
@@ -345,8 +387,9 @@ fn acc_static(acc: &Accelerometer, f: f64, e: f64, step: f64) -> f64 {
 }
 
 impl FlipCheck {
+    /// Errors name the `[calibration.accelerometer]` key.
     pub fn validate(&self) -> Result<()> {
-        check::at_least_one("accelerometer.samples", self.samples)
+        check::at_least_one("calibration.accelerometer.samples", self.samples)
     }
 
     /// Scale error, its sd, bias, its sd, and the corrections' offset and
@@ -356,7 +399,7 @@ impl FlipCheck {
         let peak = acc.gain().abs() * GRAVITY + acc.nonlinearity.abs() * GRAVITY * GRAVITY + acc.bias.abs();
         if peak >= acc.full_scale {
             return Err(invalid(
-                "accelerometer.samples",
+                "calibration.accelerometer",
                 format!("a +/-1 g flip reads up to {peak} m/s^2 and saturates this +/-{} m/s^2 part", acc.full_scale),
             ));
         }
@@ -373,11 +416,22 @@ impl FlipCheck {
 }
 
 impl EncoderCheck {
+    /// Errors name the `[calibration.encoder]` key.
     pub fn validate(&self) -> Result<()> {
-        check::positive("encoder.distance_m", self.distance_m)?;
-        check::non_negative("encoder.tolerance_m", self.tolerance_m)?;
-        if self.tolerance_m >= self.distance_m {
-            return Err(invalid("encoder.tolerance_m", format!("{} m must be below the distance {} m", self.tolerance_m, self.distance_m)));
+        check::positive("calibration.encoder.distance_m", self.distance_m)?;
+        check::non_negative("calibration.encoder.tolerance_m", self.tolerance_m)?;
+        let most = MAX_ENCODER_TOLERANCE_OF_DISTANCE * self.distance_m;
+        if self.tolerance_m > most {
+            return Err(invalid(
+                "calibration.encoder.tolerance_m",
+                format!(
+                    "{} m is more than {} % of the distance {} m (at most {most} m): the check could not set the \
+                     encoder's scale",
+                    self.tolerance_m,
+                    100.0 * MAX_ENCODER_TOLERANCE_OF_DISTANCE,
+                    self.distance_m
+                ),
+            ));
         }
         Ok(())
     }
@@ -402,17 +456,40 @@ impl EncoderCheck {
 }
 
 impl BounceCheck {
+    /// Errors name the `[calibration.bounce]` key.
     pub fn validate(&self) -> Result<()> {
-        check::positive("bounce.speed_kmh", self.speed_kmh)?;
-        check::non_negative("bounce.amplitude_m", self.amplitude_m)?;
-        check::positive("bounce.frequency_hz", self.frequency_hz)?;
-        check::positive("bounce.dx_m", self.dx_m)?;
-        check::positive("bounce.length_m", self.length_m)?;
-        check::non_negative("bounce.limit_m_per_km", self.limit_m_per_km)?;
-        if self.length_m < 20.0 * self.dx_m {
-            return Err(invalid("bounce.length_m", format!("{} m holds fewer than 20 samples of {} m", self.length_m, self.dx_m)));
+        check::positive("calibration.bounce.speed_kmh", self.speed_kmh)?;
+        check::non_negative("calibration.bounce.amplitude_m", self.amplitude_m)?;
+        if self.amplitude_m > MAX_BOUNCE_AMPLITUDE_M {
+            return Err(invalid(
+                "calibration.bounce.amplitude_m",
+                format!("{} m is beyond a bounce on the spot (at most {MAX_BOUNCE_AMPLITUDE_M} m); amplitudes are in m", self.amplitude_m),
+            ));
         }
-        Ok(())
+        check::positive("calibration.bounce.frequency_hz", self.frequency_hz)?;
+        check::positive("calibration.bounce.dx_m", self.dx_m)?;
+        check::positive("calibration.bounce.length_m", self.length_m)?;
+        check::non_negative("calibration.bounce.limit_m_per_km", self.limit_m_per_km)?;
+        // Two samples per bounce cycle at least (Nyquist), else the record aliases the bounce.
+        let wavelength = self.speed_kmh / 3.6 / self.frequency_hz;
+        if wavelength < 2.0 * self.dx_m {
+            return Err(invalid(
+                "calibration.bounce.frequency_hz",
+                format!(
+                    "{} Hz at {} km/h is a bounce every {wavelength} m, under two samples of dx_m = {} m: the record would alias it",
+                    self.frequency_hz, self.speed_kmh, self.dx_m
+                ),
+            ));
+        }
+        // The record is scored by its IRI, which needs its initialisation length.
+        let samples = (self.length_m / self.dx_m).floor() as usize + 1;
+        Golden::new(self.dx_m)?.check_len(samples).map_err(|e| {
+            let reason = match e {
+                Error::Shape { reason, .. } => reason,
+                other => other.to_string(),
+            };
+            invalid("calibration.bounce.length_m", format!("{} m is too short for the bounce's IRI: {reason}", self.length_m))
+        })
     }
 
     /// What the device records of the bounce: specific force and laser

@@ -187,20 +187,30 @@ fn error_of(cal: Calibration) -> String {
 #[test]
 fn bad_checks_are_refused_by_name() {
     let block = |b: BlockCheck| Calibration { laser: Some(b), ..Calibration::default() };
-    assert!(error_of(block(BlockCheck { tolerance_m: -1e-4, ..BlockCheck::default() })).starts_with("laser.tolerance_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![0.01, 0.01], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, f64::NAN], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, 0.25], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { readings: 0, ..BlockCheck::default() })).starts_with("laser.readings:"));
+    assert!(error_of(block(BlockCheck { tolerance_m: -1e-4, ..BlockCheck::default() })).starts_with("calibration.laser.tolerance_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![0.01, 0.01], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, f64::NAN], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, 0.25], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { readings: 0, ..BlockCheck::default() })).starts_with("calibration.laser.readings:"));
     let enc = |e: EncoderCheck| Calibration { encoder: Some(e), ..Calibration::default() };
-    assert!(error_of(enc(EncoderCheck { distance_m: 0.0, ..EncoderCheck::default() })).starts_with("encoder.distance_m:"));
-    assert!(error_of(enc(EncoderCheck { tolerance_m: f64::NAN, ..EncoderCheck::default() })).starts_with("encoder.tolerance_m:"));
+    assert!(error_of(enc(EncoderCheck { distance_m: 0.0, ..EncoderCheck::default() })).starts_with("calibration.encoder.distance_m:"));
+    assert!(error_of(enc(EncoderCheck { tolerance_m: f64::NAN, ..EncoderCheck::default() })).starts_with("calibration.encoder.tolerance_m:"));
     let flip = Calibration { accelerometer: Some(FlipCheck { samples: 0 }), ..Calibration::default() };
-    assert!(error_of(flip).starts_with("accelerometer.samples:"));
+    assert!(error_of(flip).starts_with("calibration.accelerometer.samples:"));
     let bounce = |b: BounceCheck| Calibration { bounce: Some(b), ..Calibration::default() };
-    assert!(error_of(bounce(BounceCheck { speed_kmh: -5.0, ..BounceCheck::default() })).starts_with("bounce.speed_kmh:"));
-    assert!(error_of(bounce(BounceCheck { limit_m_per_km: f64::NAN, ..BounceCheck::default() })).starts_with("bounce.limit_m_per_km:"));
+    assert!(error_of(bounce(BounceCheck { speed_kmh: -5.0, ..BounceCheck::default() })).starts_with("calibration.bounce.speed_kmh:"));
+    assert!(error_of(bounce(BounceCheck { limit_m_per_km: f64::NAN, ..BounceCheck::default() })).starts_with("calibration.bounce.limit_m_per_km:"));
+    // Figures no operator's check could have: each refused by its key.
+    assert!(error_of(block(BlockCheck { tolerance_m: 1.0, ..BlockCheck::default() })).starts_with("calibration.laser.tolerance_m:"));
+    let tenth = BlockCheck { tolerance_m: 0.1 * 0.25 * 0.0254, ..BlockCheck::default() };
+    assert!(block(tenth).validate().is_ok(), "a tenth of the smallest step is accepted");
+    assert!(error_of(enc(EncoderCheck { tolerance_m: 5.0, ..EncoderCheck::default() })).starts_with("calibration.encoder.tolerance_m:"));
+    assert!(error_of(bounce(BounceCheck { amplitude_m: 0.5, ..BounceCheck::default() })).starts_with("calibration.bounce.amplitude_m:"));
+    assert!(error_of(bounce(BounceCheck { frequency_hz: 500.0, ..BounceCheck::default() })).starts_with("calibration.bounce.frequency_hz:"));
+    let short = error_of(bounce(BounceCheck { length_m: 5.0, ..BounceCheck::default() }));
+    assert!(short.starts_with("calibration.bounce.length_m:") && short.contains("11 m"), "{short}");
+    assert!(bounce(BounceCheck { length_m: 11.05, ..BounceCheck::default() }).validate().is_ok());
 }
 
 /// A truth at 12 m/s on a 0.01 m grid: a rolling body over a two-tone road.
