@@ -426,3 +426,35 @@ def test_bounce_and_block_tests_refuse_bad_input_naming_it():
     with pytest.raises(ValueError, match="^section:"):
         _core.calibration_check(spec, "encoder", {}, 0, 0)
 
+
+
+# ------------------------------------------------------------ a calibration names its checks
+def test_a_calibration_without_checks_is_refused_and_the_operator_runs_them_all():
+    with pytest.raises(ValueError, match=r"^calibration: no check named.*Calibration\.operator\(\)"):
+        Calibration()
+    for table in ({}, ):
+        with pytest.raises(ValueError, match=r"^calibration: names no check \(\[calibration\.laser\]"):
+            Calibration.from_dict(table)
+    with pytest.raises(ValueError, match=r"^calibration: names no check"):
+        Study.from_dict({"calibration": {}})
+    operator = Calibration.operator()
+    assert all(getattr(operator, name) == check() for name, check in rpms.protocols.calibration.CHECKS.items())
+    # An empty sub-table runs that check at its defaults.
+    assert Calibration.from_dict({"laser": {}}) == Calibration(laser=BlockCheck())
+    assert Calibration.from_dict(operator.to_dict()) == operator
+
+
+def test_the_defaults_sit_inside_the_plausible_figures():
+    from rpms.protocols.calibration import _DEFAULTS
+
+    block = BlockCheck()
+    steps = np.diff(np.sort(block.heights_m))
+    assert block.tolerance_m <= 0.1 * steps.min()  # 0.001 in against 0.25 in
+    assert EncoderCheck().tolerance_m <= 0.01 * EncoderCheck().distance_m
+    assert BounceCheck().amplitude_m <= 0.1
+    Calibration.operator()  # accepted whole
+    assert set(_DEFAULTS) == set(rpms.protocols.calibration.CHECKS)
+    # A tenth of the smallest step is the most a block check accepts.
+    Calibration(laser=BlockCheck(tolerance_m=0.1 * steps.min()))
+    with pytest.raises(ValueError, match="^calibration.laser.tolerance_m: "):
+        Calibration(laser=BlockCheck(tolerance_m=0.11 * steps.min()))

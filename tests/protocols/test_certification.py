@@ -340,3 +340,87 @@ def test_calibration_removes_the_scale_errors_that_fail_accuracy():
     # The estimate is the drawn scale (the block check's tolerance aside).
     est = cal.devices.cal_laser_scale.to_numpy()
     assert est == pytest.approx(cal.devices.laser_scale_error.to_numpy(), abs=0.01)
+
+
+# ------------------------------------------------------------ what the physics left
+def test_a_saturating_accelerometer_is_warned_of_reported_and_printed(tmp_path, capsys):
+    from rpms.study.answers import PHYSICS_MEANING
+    from rpms.vehicles.simulation import PhysicsWarning
+
+    saturating = Sensors(accelerometer=Accelerometer(full_scale=10.0))
+    cfg = Certification(section_length_m=30.0, speeds_kmh=(40.0, 60.0), devices=2, repeat_runs=2, sensors=saturating)
+    with pytest.warns(PhysicsWarning, match="^acc_saturated: 2 of 2 devices at 40 km/h, 2 of 2 devices at 60 km/h"):
+        r = certify(cfg, out=tmp_path / "out", progress=False)
+    # The study's one wording, counted from the devices table.
+    assert r.warnings == (f"acc_saturated: 2 of 2 devices at 40 km/h, 2 of 2 devices at 60 km/h: "
+                          f"{PHYSICS_MEANING['share_acc_saturated']}",)
+    assert (r.devices.acc_saturated > 0).all()
+    report = (tmp_path / "out" / "report.md").read_text()
+    assert f"- **{r.warnings[0]}**" in report.split("## Where the physics leaves the model")[1]
+    cfg.to_toml(tmp_path / "c.toml")
+    assert main(["certify", str(tmp_path / "c.toml"), "--out", str(tmp_path / "cli"), "--no-progress"]) == 0
+    assert f"rpms: WARNING: {r.warnings[0]}" in capsys.readouterr().err
+
+
+def test_a_lift_off_is_warned_of_per_speed_and_a_clean_certification_says_so(tmp_path):
+    from rpms.study.answers import PHYSICS_MEANING
+    from rpms.vehicles.simulation import PhysicsWarning
+
+    rough = Certification(section_length_m=30.0, road_class="E", speeds_kmh=(60.0,), devices=2, repeat_runs=2)
+    with pytest.warns(PhysicsWarning, match="^lift_off: at 60 km/h"):
+        r = certify(rough, progress=False)
+    assert r.lift_off == (True,) and r.warnings[0].endswith(PHYSICS_MEANING["share_lift_off"])
+    clean = certify(small(devices=2, repeat_runs=2), out=tmp_path / "clean", progress=False)
+    assert clean.warnings == ()
+    assert "No section's run lifts a wheel" in (tmp_path / "clean" / "report.md").read_text()
+
+
+# ------------------------------------------------------------ method, roads, thresholds
+def test_a_stiff_vehicle_refused_by_rk4_certifies_with_the_exact_method():
+    stiff = QuarterCar(kt=1e13, mu=1.0)
+    cfg = Certification(section_length_m=30.0, speeds_kmh=(60.0,), devices=2, repeat_runs=2, vehicle=stiff)
+    with pytest.raises(ValueError, match=r'RK4 unstable.*method = "exact" under .*\[certification\]'):
+        certify(cfg, progress=False)
+    r = certify(cfg.replace(method="exact"), progress=False)
+    assert r.complete and len(r.devices) == 2
+    assert Certification.from_dict(cfg.replace(method="exact").to_dict()).method == "exact"
+    assert Certification.from_dict({}).method == "rk4"  # as before
+
+
+def test_a_relative_road_file_is_read_from_the_configuration_files_folder(tmp_path, monkeypatch):
+    conf = tmp_path / "conf"
+    conf.mkdir()
+    d = np.arange(0.0, 60.0, 0.01)
+    (conf / "road.csv").write_text("distance_m,elevation_m\n" + "".join(f"{x:.2f},{0.003 * np.sin(x):.6f}\n" for x in d))
+    (conf / "c.toml").write_text('[certification]\nroad_file = "road.csv"\nsection_length_m = 30.0\n'
+                                 "speeds_kmh = [60.0]\ndevices = 2\nrepeat_runs = 2\n")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    cfg = Certification.from_toml(Path("..") / "conf" / "c.toml")
+    assert cfg.road_class is None and Path(cfg.road_file) == (conf / "road.csv").resolve()
+    assert main(["certify", str(conf / "c.toml"), "--out", "out", "--no-progress"]) == 0
+    # The configuration written beside the results reads back from anywhere.
+    assert Certification.from_toml(elsewhere / "out" / "certify.toml") == cfg
+    # A dataclass keeps its path as given.
+    assert Certification(road_file="road.csv").road_file == "road.csv"
+    # A file that gives road_file leaves the class out: one road.
+    assert Certification.from_dict({"certification": {"road_file": "x.csv"}}).road_class is None
+    with pytest.raises(ValueError, match="^road_class: .* beside road_file"):
+        cfg.replace(road_class="C")
+
+
+@pytest.mark.parametrize(("value", "meant"), [(0.92, "92"), (0.5, "50"), (0.999, "99.9")])
+def test_a_threshold_written_as_a_fraction_is_refused_with_the_percentage_meant(value, meant):
+    with pytest.raises(ValueError, match=rf"^repeatability_pct: .*did you mean {re.escape(meant)} %\?"):
+        Certification(repeatability_pct=value)
+    assert Certification(accuracy_pct=1.0).accuracy_pct == 1.0
+    assert Certification(accuracy_pct=0.0).accuracy_pct == 0.0  # no threshold
+
+
+def test_certify_takes_a_dict_of_the_file_tables():
+    r = certify({"certification": {"section_length_m": 30.0, "speeds_kmh": [60.0], "devices": 2, "repeat_runs": 2}},
+                progress=False)
+    assert r.complete and r.config.devices == 2
+    with pytest.raises(TypeError, match="^config: expected a Certification, a dict"):
+        certify(None, progress=False)

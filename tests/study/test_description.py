@@ -423,3 +423,33 @@ def test_a_single_speed_road_or_profile_stands_for_a_one_item_tuple():
     s = Study(speeds_kmh=60, roads=RoadSpec("D"), speed_profiles=brake)
     assert s == Study(speeds_kmh=(60.0,), roads=(RoadSpec("D"),), speed_profiles=(brake,))
     assert s.n_cases == 2
+
+
+def test_a_relative_road_file_is_read_from_the_study_files_folder_and_resumes_from_anywhere(tmp_path, monkeypatch,
+                                                                                          road_files):
+    from pathlib import Path
+
+    from rpms.cli import main
+
+    conf = tmp_path / "conf"
+    conf.mkdir()
+    (conf / "road.csv").write_bytes(road_files[0].read_bytes())
+    (conf / "s.toml").write_text("[study]\ndraws = 2\nspeeds_kmh = [60.0]\nlength_m = 12.0\n[algorithm]\ncutoff_wavelength_m = 10.0\n"
+                                 '[[roads]]\nname = "measured"\nfile = "road.csv"\n')
+    one, two = tmp_path / "one", tmp_path / "two"
+    one.mkdir()
+    two.mkdir()
+    monkeypatch.chdir(one)
+    study = Study.from_toml(Path("..") / "conf" / "s.toml")
+    assert Path(study.roads[0].file) == (conf / "road.csv").resolve()
+    # The same bytes by any spelling are the same study; a Python RoadSpec keeps its path as given.
+    assert RoadSpec("measured", file="road.csv").file == "road.csv"
+    same = Study(roads=(RoadSpec("measured", file=str(road_files[0])),), draws=2, speeds_kmh=(60.0,), length=12.0,
+                 algorithm=MeasuringAlgorithm(cutoff_wavelength=10.0))
+    assert same.config_hash() == study.config_hash()
+    out = tmp_path / "out"
+    assert main(["study", "../conf/s.toml", "--out", str(out), "--no-progress"]) == 0
+    # From another working folder the file names the same study: the folder is reused, not refused.
+    monkeypatch.chdir(two)
+    assert main(["study", str(conf / "s.toml"), "--out", str(out), "--no-progress"]) == 0
+    assert main(["study", "../conf/s.toml", "--out", str(out), "--no-progress"]) == 0

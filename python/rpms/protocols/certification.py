@@ -134,7 +134,7 @@ class Certification:
             object.__setattr__(self, "road_file", str(self.road_file))
         elif self.road_class is None:
             object.__setattr__(self, "road_class", "C")
-        elif self.road_class not in ISO_8608_GD_N0:
+        elif not isinstance(self.road_class, str) or self.road_class not in ISO_8608_GD_N0:
             raise ValueError(f"road_class: expected one of {', '.join(ISO_8608_GD_N0)} or a road_file, "
                              f"got {self.road_class!r}")
         v = self.speeds_kmh

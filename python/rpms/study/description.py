@@ -86,6 +86,8 @@ class RoadSpec:
         name, cls = self.name, self.road_class
         if name is not None and not (isinstance(name, str) and name):
             raise TypeError(f"name: expected a non-empty string, got {name!r}")
+        if cls is not None and not isinstance(cls, str):
+            raise TypeError(f"road_class: expected an ISO 8608 class letter ({', '.join(ISO_8608_GD_N0)}), got {cls!r}")
         other = "gd_n0" if self.gd_n0 is not None else "file" if self.file is not None else None
         if other is not None:
             # A class means nothing once Gd(n0) or a file is given; clearing it
@@ -150,8 +152,14 @@ class SpeedProfile:
     speed_kmh: tuple[float, ...]
 
     def __post_init__(self):
-        d = np.asarray(self.distance_m, dtype=float)
-        v = np.asarray(self.speed_kmh, dtype=float)
+        if not (isinstance(self.name, str) and self.name):
+            raise TypeError(f"name: expected a non-empty string, got {self.name!r}")
+        try:
+            d = np.asarray(self.distance_m, dtype=float)
+            v = np.asarray(self.speed_kmh, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"speed_profiles.{self.name}: distance_m and speed_kmh must be lists of numbers, "
+                            f"got {self.distance_m!r} and {self.speed_kmh!r}") from None
         if d.ndim != 1 or d.size < 2 or d.size != v.size:
             raise ValueError(f"speed_profiles.{self.name}: needs matching distance_m and speed_kmh lists of 2 or more")
         if not (np.all(np.isfinite(d)) and np.all(np.diff(d) > 0)):

@@ -4,6 +4,7 @@ the Rust batch engine, locally or as Dask tasks, in chunks."""
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from rpms import _validation
+from rpms._validation import PlausibilityWarning
 from rpms import _core
 from rpms.measuring.system import sensor_truth
 from rpms.sensors.models import Sensors
@@ -162,7 +164,11 @@ def simulate_cases(study: Study) -> tuple[list, np.ndarray]:
             except OSError as exc:
                 raise ValueError(f"roads.{rs.name}.file: cannot read {rs.file}: {exc.strerror or exc}") from None
             for v, profile in study._speeds():
-                sim = simulate(vehicle, road, study._speed_of(profile, v), method=study.method, distance=study.length)
+                with warnings.catch_warnings():
+                    # The study warned of its speeds when it was made.
+                    warnings.simplefilter("ignore", PlausibilityWarning)
+                    sim = simulate(vehicle, road, study._speed_of(profile, v), method=study.method,
+                                   distance=study.length)
                 lifts = not sim.lift_offs().empty
                 for track in vehicle.tracks:
                     truth = sensor_truth(sim, study.sensors, track)

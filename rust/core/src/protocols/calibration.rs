@@ -292,9 +292,10 @@ impl BlockCheck {
             return Err(invalid(
                 "calibration.laser.tolerance_m",
                 format!(
-                    "{} m is more than {} of the smallest step between the positions ({step} m): blocks known no \
+                    "{} m is more than {} % of the smallest step between the positions ({step} m): blocks known no \
                      better cannot set the laser's scale; give the blocks' tolerance in m (0.001 in is 2.54e-5 m)",
-                    self.tolerance_m, MAX_BLOCK_TOLERANCE_OF_STEP
+                    self.tolerance_m,
+                    100.0 * MAX_BLOCK_TOLERANCE_OF_STEP
                 ),
             ));
         }
