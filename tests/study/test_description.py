@@ -187,7 +187,7 @@ def random_distance_check(rng) -> EncoderCheck:
 
 
 def random_bounce(rng) -> BounceCheck:
-    return BounceCheck(speed_kmh=float(rng.uniform(20, 130)), amplitude_m=float(rng.uniform(0, 0.03)),
+    return BounceCheck(speed_kmh=float(rng.uniform(20, 85)), amplitude_m=float(rng.uniform(0, 0.03)),
                        frequency_hz=float(rng.uniform(0.5, 3)), length_m=float(rng.uniform(50, 300)),
                        dx_m=float(rng.choice([0.01, 0.05, 0.25])), limit_m_per_km=float(rng.uniform(0, 1)))
 

@@ -98,11 +98,12 @@ class Certification:
     (refused above 300 km/h, warned above 130); the thresholds are
     percentages (a value below 1 is refused as a likely fraction).
     ``method`` is the vehicle simulation's integration (see
-    :func:`rpms.simulate`): ``"exact"`` for a stiff linear vehicle that RK4's
-    1 cm step cannot integrate. ``sensors`` is the specification every device is drawn from;
-    ``reference_sensors`` a reference device measuring the reference
-    profile (None: the true road); ``calibration`` the checks each device
-    goes through before its runs (None: uncalibrated).
+    :func:`rpms.simulate`): ``"exact"`` for a stiff linear vehicle that
+    RK4's 1 cm step cannot integrate. ``sensors`` is the specification every
+    device is drawn from; ``reference_sensors`` a reference device
+    measuring the reference profile (None: the true road); ``calibration``
+    the checks each device goes through before its runs (None:
+    uncalibrated).
     """
 
     section_length_m: float = SECTION_LENGTH_M
