@@ -76,7 +76,7 @@ def test_paper_study_reads_toml_and_refuses_unknown_keys(tmp_path):
     with pytest.raises(ValueError, match=r"^study\.speed: unknown key"):
         PaperStudy.from_toml(cfg)
     cfg.write_text("[study]\ndraws = -4\n")
-    with pytest.raises(ValueError, match="^draws:"):
+    with pytest.raises(ValueError, match=r"^study\.draws:"):
         PaperStudy.from_toml(cfg)
     cfg.write_text("[accelerometer]\nbias_m_s2 = {triangle = [0, 1]}\n")
     with pytest.raises(ValueError, match=r"^accelerometer\.bias_m_s2:"):

@@ -14,7 +14,7 @@ from rpms._validation import PlausibilityWarning
 from rpms.protocols.calibration import (BlockCheck, BounceCheck, Calibration, EncoderCheck, FlipCheck, bounce_test,
                                         calibrate)
 from rpms.protocols.certification import Certification, certify
-from rpms.sensors.models import Accelerometer, Sensors
+from rpms.sensors.models import Accelerometer, LaserSensor, Sensors
 from rpms.study import SpeedProfile, Study
 from rpms.vehicles.models import QuarterCar
 from rpms.vehicles.simulation import PhysicsWarning
@@ -123,6 +123,9 @@ CASES = [
          ["calibration.encoder.tolerance_m", "1 %"]),
     Case("bounce_amplitude_half_a_metre", lambda t: Calibration(bounce=BounceCheck(amplitude_m=0.5)),
          ["calibration.bounce.amplitude_m", "0.1 m"]),
+    Case("bounce_beyond_the_lasers_range",
+         lambda t: bounce_test(Sensors(laser=LaserSensor(range=(0.25, 0.31))), BounceCheck(amplitude_m=0.01)),
+         ["calibration.bounce.amplitude_m", "0.32 m", "range [0.25, 0.31] m"]),
     Case("bounce_aliased", lambda t: Calibration(bounce=BounceCheck(frequency_hz=500.0)),
          ["calibration.bounce.frequency_hz", "alias"]),
     Case("bounce_too_short_for_its_iri", lambda t: bounce_test(None, BounceCheck(length_m=5.0)),

@@ -119,8 +119,10 @@ class Calibration:
     could have are refused (see ``rust/core/src/protocols/calibration.rs``:
     a block tolerance above a tenth of the smallest step between the
     positions, a distance tolerance above 1 % of the length, a bounce above
-    0.1 m, a bounce record shorter than its IRI needs) and the bounce's
-    speed is checked as every speed is (:func:`rpms._validation.speed_kmh`).
+    0.1 m or, once run on a device, beyond its laser's range, a bounce under
+    two samples per cycle, a bounce record shorter than its IRI needs) and
+    the bounce's speed is checked as every speed is
+    (:func:`rpms._validation.speed_kmh`).
     """
 
     laser: BlockCheck | None = None

@@ -33,7 +33,7 @@ use crate::chain::measure::raw_profile;
 use crate::check;
 use crate::error::{invalid, Error, Result};
 use crate::metrics::iri::{iri, Golden};
-use crate::sensors::terms::{Accelerometer, Corrections, Sensors};
+use crate::sensors::terms::{Accelerometer, Corrections, Laser, Sensors};
 use crate::sensors::reading::{acc_output, read};
 use crate::sensors::truth::SensorTruth;
 use crate::streams::{calibration_rng, check_streams};
@@ -493,6 +493,24 @@ impl BounceCheck {
         })
     }
 
+    /// Refuses a bounce that takes `laser` out of its measuring range: the
+    /// body rises up to `2 a` from the standoff, so the laser reads from its
+    /// standoff to `standoff + 2 a`, all of which must be in range, or the
+    /// test would score the clipping, not the device.
+    pub fn fits(&self, laser: &Laser) -> Result<()> {
+        let far = laser.standoff + 2.0 * self.amplitude_m;
+        if laser.standoff < laser.range_min || far > laser.range_max {
+            return Err(invalid(
+                "calibration.bounce.amplitude_m",
+                format!(
+                    "{} m takes the laser from {} to {far} m, outside its range [{}, {}] m: bounce it less",
+                    self.amplitude_m, laser.standoff, laser.range_min, laser.range_max
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// What the device records of the bounce: specific force and laser
     /// distance at the samples, on a standing vehicle.
     pub fn truth(&self, standoff: f64) -> SensorTruth {
@@ -515,6 +533,7 @@ impl BounceCheck {
     /// both sensors from `rng`. The device is read as given, through its
     /// corrections.
     pub fn record(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<BounceRecord> {
+        self.fits(&s.laser)?;
         let truth = self.truth(s.laser.standoff);
         let r = read(&truth, s, rng);
         let raw = raw_profile(GRAVITY, &r.acceleration, &r.laser, &truth.time)?;

@@ -123,7 +123,7 @@ fn bounce_test_passes_a_perfect_device_and_fails_a_mismatched_one() {
     use rpms_core::chain::filter::detrend;
     let check = BounceCheck::default();
     let only = Calibration { bounce: Some(check.clone()), ..Calibration::default() };
-    let perfect = only.calibrate(&Sensors::default(), &mut calibration_rng(0, 0)).unwrap().report;
+    let perfect = only.calibrate(&device(&[]), &mut calibration_rng(0, 0)).unwrap().report;
     assert!(perfect.bounce_passed && perfect.bounce_iri_m_per_km < 0.01 * check.limit_m_per_km, "{perfect:?}");
     let truth = check.truth(0.3);
     let residual = |mismatch: f64| -> f64 {
@@ -211,6 +211,11 @@ fn bad_checks_are_refused_by_name() {
     let short = error_of(bounce(BounceCheck { length_m: 5.0, ..BounceCheck::default() }));
     assert!(short.starts_with("calibration.bounce.length_m:") && short.contains("11 m"), "{short}");
     assert!(bounce(BounceCheck { length_m: 11.05, ..BounceCheck::default() }).validate().is_ok());
+    // A bounce that takes the laser out of its range would score the clipping.
+    let laser = device(&[("laser_range_min", 0.25), ("laser_range_max", 0.31), ("laser_standoff", 0.3)]).laser;
+    let far = BounceCheck { amplitude_m: 0.01, ..BounceCheck::default() };
+    assert!(far.fits(&laser).unwrap_err().to_string().starts_with("calibration.bounce.amplitude_m:"));
+    assert!(BounceCheck { amplitude_m: 0.005, ..far }.fits(&laser).is_ok());
 }
 
 /// A truth at 12 m/s on a 0.01 m grid: a rolling body over a two-tone road.
