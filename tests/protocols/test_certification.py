@@ -402,8 +402,12 @@ def test_a_relative_road_file_is_read_from_the_configuration_files_folder(tmp_pa
     assert main(["certify", str(conf / "c.toml"), "--out", "out", "--no-progress"]) == 0
     # The configuration written beside the results reads back from anywhere.
     assert Certification.from_toml(elsewhere / "out" / "certify.toml") == cfg
-    # A dataclass keeps its path as given.
-    assert Certification(road_file="road.csv").road_file == "road.csv"
+    # A dataclass keeps its path as given; the file it writes names the same road from anywhere.
+    monkeypatch.chdir(conf)
+    given = Certification(road_file="road.csv", section_length_m=30.0, speeds_kmh=(60.0,), devices=2, repeat_runs=2)
+    assert given.road_file == "road.csv"
+    given.to_toml(elsewhere / "given.toml")
+    assert Certification.from_toml(elsewhere / "given.toml") == cfg
     # A file that gives road_file leaves the class out: one road.
     assert Certification.from_dict({"certification": {"road_file": "x.csv"}}).road_class is None
     with pytest.raises(ValueError, match="^road_class: .* beside road_file"):

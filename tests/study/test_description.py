@@ -442,8 +442,14 @@ def test_a_relative_road_file_is_read_from_the_study_files_folder_and_resumes_fr
     monkeypatch.chdir(one)
     study = Study.from_toml(Path("..") / "conf" / "s.toml")
     assert Path(study.roads[0].file) == (conf / "road.csv").resolve()
-    # The same bytes by any spelling are the same study; a Python RoadSpec keeps its path as given.
+    # The same bytes by any spelling are the same study; a Python RoadSpec keeps its path as given,
+    # and the file it writes names the same road from anywhere.
     assert RoadSpec("measured", file="road.csv").file == "road.csv"
+    monkeypatch.chdir(conf)
+    given = study.replace(roads=(RoadSpec("measured", file="road.csv"),))
+    given.to_toml(two / "given.toml")
+    assert Study.from_toml(two / "given.toml") == study
+    monkeypatch.chdir(one)
     same = Study(roads=(RoadSpec("measured", file=str(road_files[0])),), draws=2, speeds_kmh=(60.0,), length=12.0,
                  algorithm=MeasuringAlgorithm(cutoff_wavelength=10.0))
     assert same.config_hash() == study.config_hash()

@@ -172,8 +172,15 @@ class Certification:
 
     # ------------------------------------------------------------ file
     def to_dict(self) -> dict:
-        """The configuration file as a TOML-shaped dict (read back by :meth:`from_dict`)."""
-        out = {"certification": table_of(self, skip=SECTIONS),
+        """The configuration file as a TOML-shaped dict (read back by
+        :meth:`from_dict`; a relative ``road_file`` is written absolute, so
+        the file names the same road read from any folder)."""
+        from rpms.study.description import absolute_path
+
+        table = table_of(self, skip=SECTIONS)
+        if "road_file" in table:
+            table["road_file"] = absolute_path(table["road_file"])
+        out = {"certification": table,
                "vehicle": {"model": self.vehicle.model_kind, **table_of(self.vehicle)},
                "algorithm": algorithm_to_dict(self.algorithm), **sensors_to_dict(self.sensors)}
         if self.calibration is not None:

@@ -373,7 +373,9 @@ class Study:
         return study_from_dict(data, base)
 
     def to_dict(self) -> dict:
-        """The study as a TOML-shaped dict: ``Study.from_dict(s.to_dict()) == s``."""
+        """The study as a TOML-shaped dict: ``Study.from_dict(s.to_dict()) == s``
+        (a relative road file path comes back absolute: the dict is what a
+        file holds, read from anywhere)."""
         return _study_dict(self)
 
 
@@ -472,10 +474,21 @@ def built(prefix: str, cls, kw: dict, keys: dict[str, str] | None = None):
     return _validation.in_table(prefix, names, lambda: cls(**kw))
 
 
+def absolute_path(path: str) -> str:
+    """``path`` as a file holds it: absolute (a relative one is where the
+    working folder finds it now), so the file names the same file read
+    from anywhere, though a path in a file is read from the file's folder."""
+    return str(Path(path).resolve()) if not Path(path).is_absolute() else path
+
+
 def _study_dict(study: Study) -> dict:
-    """The study as a TOML-shaped dict (round-trips through study_from_dict)."""
-    out = {"study": table_of(study, KEYS[Study], skip=SECTIONS),
-           "roads": [table_of(r, KEYS[RoadSpec]) for r in study.roads]}
+    """The study as a TOML-shaped dict (round-trips through study_from_dict;
+    a relative road file comes back absolute, see :func:`absolute_path`)."""
+    roads = [table_of(r, KEYS[RoadSpec]) for r in study.roads]
+    for road in roads:
+        if "file" in road:
+            road["file"] = absolute_path(road["file"])
+    out = {"study": table_of(study, KEYS[Study], skip=SECTIONS), "roads": roads}
     if study.speed_profiles:
         out["speed_profiles"] = [table_of(p, KEYS[SpeedProfile]) for p in study.speed_profiles]
     out["vehicles"] = {n: {"model": v.model_kind, **table_of(v)} for n, v in study.vehicles}
