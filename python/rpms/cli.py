@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from rpms import _validation
 from rpms._validation import check_memory, count, memory_limit_bytes, positive
 from rpms.io.files import Outputs
 from rpms.sensors.datasheets import PRESETS
@@ -162,15 +163,24 @@ def cmd_paper(args) -> int:
 
 
 def _read_study(path):
-    from rpms.io.toml import TomlError
     from rpms.study import Study
 
+    return _read_config("study", path, Study.from_toml)
+
+
+def _read_config(what: str, path, read):
+    """``read(path)``, an error of the file's text or its settings named
+    ``what`` (the argument) and the file."""
+    from rpms.io.toml import TomlError
+
     try:
-        return Study.from_toml(path)
+        return read(path)
     except OSError as exc:
-        raise ValueError(f"study: cannot read {path}: {exc.strerror or exc}") from None
+        raise ValueError(f"{what}: cannot read {path}: {exc.strerror or exc}") from None
     except TomlError as exc:
-        raise ValueError(f"study: {exc}") from None
+        raise ValueError(f"{what}: {exc}") from None
+    except (ValueError, TypeError) as exc:
+        raise type(exc)(f"{exc} (in {path})") from None
 
 
 def _save_figure(fig, path: Path) -> None:
@@ -275,17 +285,12 @@ def cmd_study(args) -> int:
 def cmd_certify(args) -> int:
     import dataclasses
 
-    from rpms.io.toml import TomlError
     from rpms.protocols.certification import Certification, CertificationResult, certify
 
-    try:
-        config = Certification.from_toml(args.config)
-    except OSError as exc:
-        raise ValueError(f"config: cannot read {args.config}: {exc.strerror or exc}") from None
-    except TomlError as exc:
-        raise ValueError(f"config: {exc}") from None
+    config = _read_config("config", args.config, Certification.from_toml)
     if args.devices is not None:
-        config = dataclasses.replace(config, devices=args.devices)
+        config = _validation.in_table("--", {"devices": "devices"},
+                                      lambda: dataclasses.replace(config, devices=args.devices))
     with CertificationResult.FOLDER.claim(args.out):  # one writer from the start, not only while writing
         result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress)
     if not result.complete:
@@ -693,6 +698,8 @@ def main(argv: list[str] | None = None) -> int:
         build_parser().error("--road file needs --road-file PATH")
     try:
         with warnings.catch_warnings():
+            # Every warning of a command is part of its answer: shown once per place, whatever the filters.
+            warnings.simplefilter("default")
             warnings.showwarning = _show_warning
             return args.func(args)
     except (ValueError, TypeError, OSError) as exc:

@@ -172,7 +172,9 @@ def random_profile(rng) -> SpeedProfile:
 
 
 def random_block(rng) -> BlockCheck:
-    heights = (0.0, *np.sort(rng.uniform(0.001, 0.1, rng.integers(1, 6))).tolist())
+    """Blocks at least 1 mm apart known within 0.1 mm: within a tenth of
+    the smallest step, the most a block check accepts."""
+    heights = (0.0, *np.cumsum(rng.uniform(0.001, 0.03, rng.integers(1, 6))).tolist())
     return BlockCheck(heights_m=heights, tolerance_m=float(rng.uniform(0, 1e-4)), readings=int(rng.integers(1, 500)))
 
 
@@ -185,15 +187,18 @@ def random_distance_check(rng) -> EncoderCheck:
 
 
 def random_bounce(rng) -> BounceCheck:
-    return BounceCheck(speed_kmh=float(rng.uniform(10, 130)), amplitude_m=float(rng.uniform(0, 0.03)),
+    return BounceCheck(speed_kmh=float(rng.uniform(20, 85)), amplitude_m=float(rng.uniform(0, 0.03)),
                        frequency_hz=float(rng.uniform(0.5, 3)), length_m=float(rng.uniform(50, 300)),
                        dx_m=float(rng.choice([0.01, 0.05, 0.25])), limit_m_per_km=float(rng.uniform(0, 1)))
 
 
 def random_calibration(rng) -> Calibration:
-    """Each check run or not (None), every field of a run check random."""
-    return Calibration(laser=_maybe(rng, random_block(rng)), accelerometer=_maybe(rng, random_flip(rng)),
-                       encoder=_maybe(rng, random_distance_check(rng)), bounce=_maybe(rng, random_bounce(rng)))
+    """Each check run or not (None; at least one is run), every field of a run check random."""
+    checks = dict(laser=_maybe(rng, random_block(rng)), accelerometer=_maybe(rng, random_flip(rng)),
+                  encoder=_maybe(rng, random_distance_check(rng)), bounce=_maybe(rng, random_bounce(rng)))
+    if all(c is None for c in checks.values()):
+        checks["laser"] = random_block(rng)
+    return Calibration(**checks)
 
 
 def random_study(rng, files) -> Study:
@@ -418,3 +423,39 @@ def test_a_single_speed_road_or_profile_stands_for_a_one_item_tuple():
     s = Study(speeds_kmh=60, roads=RoadSpec("D"), speed_profiles=brake)
     assert s == Study(speeds_kmh=(60.0,), roads=(RoadSpec("D"),), speed_profiles=(brake,))
     assert s.n_cases == 2
+
+
+def test_a_relative_road_file_is_read_from_the_study_files_folder_and_resumes_from_anywhere(tmp_path, monkeypatch,
+                                                                                          road_files):
+    from pathlib import Path
+
+    from rpms.cli import main
+
+    conf = tmp_path / "conf"
+    conf.mkdir()
+    (conf / "road.csv").write_bytes(road_files[0].read_bytes())
+    (conf / "s.toml").write_text("[study]\ndraws = 2\nspeeds_kmh = [60.0]\nlength_m = 12.0\n[algorithm]\ncutoff_wavelength_m = 10.0\n"
+                                 '[[roads]]\nname = "measured"\nfile = "road.csv"\n')
+    one, two = tmp_path / "one", tmp_path / "two"
+    one.mkdir()
+    two.mkdir()
+    monkeypatch.chdir(one)
+    study = Study.from_toml(Path("..") / "conf" / "s.toml")
+    assert Path(study.roads[0].file) == (conf / "road.csv").resolve()
+    # The same bytes by any spelling are the same study; a Python RoadSpec keeps its path as given,
+    # and the file it writes names the same road from anywhere.
+    assert RoadSpec("measured", file="road.csv").file == "road.csv"
+    monkeypatch.chdir(conf)
+    given = study.replace(roads=(RoadSpec("measured", file="road.csv"),))
+    given.to_toml(two / "given.toml")
+    assert Study.from_toml(two / "given.toml") == study
+    monkeypatch.chdir(one)
+    same = Study(roads=(RoadSpec("measured", file=str(road_files[0])),), draws=2, speeds_kmh=(60.0,), length=12.0,
+                 algorithm=MeasuringAlgorithm(cutoff_wavelength=10.0))
+    assert same.config_hash() == study.config_hash()
+    out = tmp_path / "out"
+    assert main(["study", "../conf/s.toml", "--out", str(out), "--no-progress"]) == 0
+    # From another working folder the file names the same study: the folder is reused, not refused.
+    monkeypatch.chdir(two)
+    assert main(["study", str(conf / "s.toml"), "--out", str(out), "--no-progress"]) == 0
+    assert main(["study", "../conf/s.toml", "--out", str(out), "--no-progress"]) == 0

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from rpms import _validation
+from rpms._validation import PlausibilityWarning
 from rpms import _core
 from rpms.units import G
 
@@ -40,14 +41,6 @@ from rpms.units import G
 #: ``reason`` and the range in words, ``text``) and ``doc``.
 TERMS: tuple[dict, ...] = tuple(_core.sensor_terms())
 _BY_NAME = {t["name"]: t for t in TERMS}
-
-
-class PlausibilityWarning(UserWarning):
-    """A sensor term outside the values real sensors take, where an unusual
-    real device could still sit (``TERMS``' ``plausible`` with ``beyond``
-    ``"warn"``); one outside where none could is refused instead. The
-    message names the term as it was set, its value, the plausible range
-    and the reason."""
 
 
 def user_name(info: dict) -> str:

@@ -123,7 +123,7 @@ fn bounce_test_passes_a_perfect_device_and_fails_a_mismatched_one() {
     use rpms_core::chain::filter::detrend;
     let check = BounceCheck::default();
     let only = Calibration { bounce: Some(check.clone()), ..Calibration::default() };
-    let perfect = only.calibrate(&Sensors::default(), &mut calibration_rng(0, 0)).unwrap().report;
+    let perfect = only.calibrate(&device(&[]), &mut calibration_rng(0, 0)).unwrap().report;
     assert!(perfect.bounce_passed && perfect.bounce_iri_m_per_km < 0.01 * check.limit_m_per_km, "{perfect:?}");
     let truth = check.truth(0.3);
     let residual = |mismatch: f64| -> f64 {
@@ -187,20 +187,35 @@ fn error_of(cal: Calibration) -> String {
 #[test]
 fn bad_checks_are_refused_by_name() {
     let block = |b: BlockCheck| Calibration { laser: Some(b), ..Calibration::default() };
-    assert!(error_of(block(BlockCheck { tolerance_m: -1e-4, ..BlockCheck::default() })).starts_with("laser.tolerance_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![0.01, 0.01], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, f64::NAN], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, 0.25], ..BlockCheck::default() })).starts_with("laser.heights_m:"));
-    assert!(error_of(block(BlockCheck { readings: 0, ..BlockCheck::default() })).starts_with("laser.readings:"));
+    assert!(error_of(block(BlockCheck { tolerance_m: -1e-4, ..BlockCheck::default() })).starts_with("calibration.laser.tolerance_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![0.01, 0.01], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, f64::NAN], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { heights_m: vec![0.0, 0.25], ..BlockCheck::default() })).starts_with("calibration.laser.heights_m:"));
+    assert!(error_of(block(BlockCheck { readings: 0, ..BlockCheck::default() })).starts_with("calibration.laser.readings:"));
     let enc = |e: EncoderCheck| Calibration { encoder: Some(e), ..Calibration::default() };
-    assert!(error_of(enc(EncoderCheck { distance_m: 0.0, ..EncoderCheck::default() })).starts_with("encoder.distance_m:"));
-    assert!(error_of(enc(EncoderCheck { tolerance_m: f64::NAN, ..EncoderCheck::default() })).starts_with("encoder.tolerance_m:"));
+    assert!(error_of(enc(EncoderCheck { distance_m: 0.0, ..EncoderCheck::default() })).starts_with("calibration.encoder.distance_m:"));
+    assert!(error_of(enc(EncoderCheck { tolerance_m: f64::NAN, ..EncoderCheck::default() })).starts_with("calibration.encoder.tolerance_m:"));
     let flip = Calibration { accelerometer: Some(FlipCheck { samples: 0 }), ..Calibration::default() };
-    assert!(error_of(flip).starts_with("accelerometer.samples:"));
+    assert!(error_of(flip).starts_with("calibration.accelerometer.samples:"));
     let bounce = |b: BounceCheck| Calibration { bounce: Some(b), ..Calibration::default() };
-    assert!(error_of(bounce(BounceCheck { speed_kmh: -5.0, ..BounceCheck::default() })).starts_with("bounce.speed_kmh:"));
-    assert!(error_of(bounce(BounceCheck { limit_m_per_km: f64::NAN, ..BounceCheck::default() })).starts_with("bounce.limit_m_per_km:"));
+    assert!(error_of(bounce(BounceCheck { speed_kmh: -5.0, ..BounceCheck::default() })).starts_with("calibration.bounce.speed_kmh:"));
+    assert!(error_of(bounce(BounceCheck { limit_m_per_km: f64::NAN, ..BounceCheck::default() })).starts_with("calibration.bounce.limit_m_per_km:"));
+    // Figures no operator's check could have: each refused by its key.
+    assert!(error_of(block(BlockCheck { tolerance_m: 1.0, ..BlockCheck::default() })).starts_with("calibration.laser.tolerance_m:"));
+    let tenth = BlockCheck { tolerance_m: 0.1 * 0.25 * 0.0254, ..BlockCheck::default() };
+    assert!(block(tenth).validate().is_ok(), "a tenth of the smallest step is accepted");
+    assert!(error_of(enc(EncoderCheck { tolerance_m: 5.0, ..EncoderCheck::default() })).starts_with("calibration.encoder.tolerance_m:"));
+    assert!(error_of(bounce(BounceCheck { amplitude_m: 0.5, ..BounceCheck::default() })).starts_with("calibration.bounce.amplitude_m:"));
+    assert!(error_of(bounce(BounceCheck { frequency_hz: 500.0, ..BounceCheck::default() })).starts_with("calibration.bounce.frequency_hz:"));
+    let short = error_of(bounce(BounceCheck { length_m: 5.0, ..BounceCheck::default() }));
+    assert!(short.starts_with("calibration.bounce.length_m:") && short.contains("11 m"), "{short}");
+    assert!(bounce(BounceCheck { length_m: 11.05, ..BounceCheck::default() }).validate().is_ok());
+    // A bounce that takes the laser out of its range would score the clipping.
+    let laser = device(&[("laser_range_min", 0.25), ("laser_range_max", 0.31), ("laser_standoff", 0.3)]).laser;
+    let far = BounceCheck { amplitude_m: 0.01, ..BounceCheck::default() };
+    assert!(far.fits(&laser).unwrap_err().to_string().starts_with("calibration.bounce.amplitude_m:"));
+    assert!(BounceCheck { amplitude_m: 0.005, ..far }.fits(&laser).is_ok());
 }
 
 /// A truth at 12 m/s on a 0.01 m grid: a rolling body over a two-tone road.
