@@ -213,7 +213,7 @@ CLI = [
     # The warning is printed as read, before a later refusal (which keeps the case quick).
     CliCase("study_drift_warned", lambda tmp: ["study", str(tmp / "s.toml"), "--out", str(tmp / "out")],
             ["rpms: WARNING: accelerometer.bias_drift_rate_m_s3: 0.2 m/s^3 is outside the plausible range",
-             "rpms: error: draws:"],
+             "rpms: error: study.draws:"],
             setup=write("s.toml", STUDY.replace("draws = 2", "draws = -3")
                         + "[accelerometer]\nbias_drift_rate_m_s3 = 0.2\n"), untouched=["s.toml", "out"]),
 ]
