@@ -5,6 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use std::hint::black_box;
 
+use rpms_core::Stop;
 use rpms_core::sensors::reading::read;
 use rpms_core::streams::run_rng;
 use rpms_core::{
@@ -109,7 +110,7 @@ fn bench_batch(c: &mut Criterion) {
         group.throughput(Throughput::Elements(runs));
         group.sample_size(20);
         for threads in [1, 2] {
-            group.bench_function(format!("{threads}_threads"), |b| b.iter(|| batch.run_range(0, runs, threads).unwrap()));
+            group.bench_function(format!("{threads}_threads"), |b| b.iter(|| batch.run_range(0, runs, threads, Stop::never()).unwrap()));
         }
         group.finish();
     }
@@ -120,7 +121,7 @@ fn bench_batch(c: &mut Criterion) {
     group.throughput(Throughput::Elements(runs));
     group.sample_size(20);
     for threads in [1, 2] {
-        group.bench_function(format!("{threads}_threads"), |b| b.iter(|| batch.run_range(0, runs, threads).unwrap()));
+        group.bench_function(format!("{threads}_threads"), |b| b.iter(|| batch.run_range(0, runs, threads, Stop::never()).unwrap()));
     }
     group.finish();
 }
@@ -207,7 +208,7 @@ fn bench_datasheet(c: &mut Criterion) {
     group.throughput(Throughput::Elements(runs * per_run));
     group.sample_size(20);
     for threads in [1, 2] {
-        group.bench_function(format!("batch_{threads}_threads"), |b| b.iter(|| batch.run_range(0, runs, threads).unwrap()));
+        group.bench_function(format!("batch_{threads}_threads"), |b| b.iter(|| batch.run_range(0, runs, threads, Stop::never()).unwrap()));
     }
     group.finish();
 }

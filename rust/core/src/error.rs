@@ -25,6 +25,9 @@ pub enum Error {
     Unsupported(String),
     /// A numerical failure such as a singular matrix.
     Numerical(String),
+    /// The caller asked the call to stop ([`crate::stop::Stop`]) before it
+    /// finished; nothing of its work is returned.
+    Cancelled,
 }
 
 impl fmt::Display for Error {
@@ -40,6 +43,7 @@ impl fmt::Display for Error {
             ),
             Error::Unsupported(msg) => write!(f, "{msg}"),
             Error::Numerical(msg) => write!(f, "numerical failure: {msg}"),
+            Error::Cancelled => write!(f, "stopped on request before the work was finished"),
         }
     }
 }

@@ -5,8 +5,9 @@
 //! see and read), [`chain`] (the measuring algorithm), [`metrics`]
 //! (comparison, IRI, certification correlation), [`protocols`]
 //! (calibration, certification) and the batch [`engine`]; beside them the
-//! one error type ([`error`]), the argument checks ([`check`]) and the
-//! random streams ([`streams`]). All quantities are SI: m, s, kg, N, rad.
+//! one error type ([`error`]), the argument checks ([`check`]), the
+//! cancellation of long calls ([`stop`]) and the random streams
+//! ([`streams`]). All quantities are SI: m, s, kg, N, rad.
 
 pub mod chain;
 pub mod check;
@@ -16,6 +17,7 @@ pub mod metrics;
 pub mod protocols;
 pub mod sensors;
 mod simd;
+pub mod stop;
 pub mod streams;
 pub mod vehicle;
 
@@ -33,6 +35,7 @@ pub use sensors::reading::Readings;
 pub use sensors::terms::{Limit, TermInfo, TermKind, DRAWN_TERMS, N_DRAWN, TERMS};
 pub use sensors::texture::Texture;
 pub use sensors::truth::{sensor_truth_with, Mount, SensorTruth};
+pub use stop::Stop;
 pub use streams::run_rng;
 pub use vehicle::fullcar::{FullCar, Nonlinear};
 pub use vehicle::halfcar::HalfCar;

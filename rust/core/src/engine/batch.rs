@@ -21,6 +21,7 @@ use crate::sensors::terms::Sensors;
 use crate::sensors::draw::SensorSpec;
 use crate::sensors::terms::{check_drawn, N_DRAWN};
 use crate::sensors::truth::SensorTruth;
+use crate::stop::Stop;
 use crate::streams::{calibration_rng, run_rng};
 
 /// Runs measured side by side: enough independent recurrences to keep the
@@ -137,11 +138,13 @@ impl Batch {
     /// and noise draws stay those of the uncalibrated batch. The bounce
     /// test is skipped (it sets no correction, and its sub-stream is its
     /// own, so the corrections are those `calibrate` gives with it).
-    pub fn with_calibration(mut self, calibration: Calibration) -> Result<Self> {
+    /// The first run's device is calibrated here, the bounce test with it,
+    /// polling `stop`.
+    pub fn with_calibration(mut self, calibration: Calibration, stop: Stop<'_>) -> Result<Self> {
         calibration.validate()?;
         // Refused here rather than in the first run: checks the spec's
         // sensors cannot take (a block outside the laser's range).
-        calibration.calibrate(&self.spec.draw(&mut run_rng(self.seed, 0)), &mut calibration_rng(self.seed, 0))?;
+        calibration.calibrate(&self.spec.draw(&mut run_rng(self.seed, 0)), &mut calibration_rng(self.seed, 0), stop)?;
         self.calibration = Some(calibration.without_bounce());
         Ok(self)
     }
@@ -204,14 +207,14 @@ impl Batch {
 
     /// The sensors of run `run`: drawn from its stream, or the plan's row;
     /// then calibrated, if the batch calibrates.
-    fn sensors_of(&self, run: u64, rng: &mut rand_chacha::ChaCha8Rng) -> Result<Sensors> {
+    fn sensors_of(&self, run: u64, rng: &mut rand_chacha::ChaCha8Rng, stop: Stop<'_>) -> Result<Sensors> {
         let drawn = self.spec.draw(rng);
         let device = match &self.plan {
             Some(plan) => drawn.with_drawn(&plan[(run % self.draws) as usize]),
             None => drawn,
         };
         match &self.calibration {
-            Some(c) => Ok(c.calibrate(&device, &mut calibration_rng(self.seed, run))?.sensors),
+            Some(c) => Ok(c.calibrate(&device, &mut calibration_rng(self.seed, run), stop)?.sensors),
             None => Ok(device),
         }
     }
@@ -241,27 +244,34 @@ impl Batch {
 
     /// Run `run` on its own: bitwise the result it has inside any block.
     pub fn run_one(&self, run: u64) -> Result<RunResult> {
-        Ok(self.run_block(run, 1, &mut Scratch::new())?.remove(0))
+        Ok(self.run_block(run, 1, &mut Scratch::new(), Stop::never())?.remove(0))
     }
 
     /// Runs `first..first + count` (count <= LANES). Runs that share a case
     /// and an encoder (hence one sample grid) go through the kernel side by
     /// side; otherwise one by one. A lane's arithmetic never depends on the
     /// other lanes, so either way each run's result is the same, bit for bit.
-    fn run_block(&self, first: u64, count: usize, scratch: &mut Scratch<LANES>) -> Result<Vec<RunResult>> {
+    /// `stop` is polled before each run of the general path and within
+    /// each run's calibration.
+    fn run_block(&self, first: u64, count: usize, scratch: &mut Scratch<LANES>, stop: Stop<'_>) -> Result<Vec<RunResult>> {
         if let Some(general) = &self.general {
             let mut intervals = Intervals::default();
-            return (first..first + count as u64).map(|run| self.run_general(general, run, &mut intervals)).collect();
+            return (first..first + count as u64)
+                .map(|run| {
+                    stop.check()?;
+                    self.run_general(general, run, &mut intervals, stop)
+                })
+                .collect();
         }
         let case = self.case_of(first)?;
         let last_case = self.case_of(first + count as u64 - 1)?;
         let mut rngs: Vec<_> = (first..first + count as u64).map(|r| self.rng_of(r)).collect();
         let sensors: Vec<Sensors> =
-            rngs.iter_mut().zip(first..).map(|(rng, run)| self.sensors_of(run, rng)).collect::<Result<_>>()?;
+            rngs.iter_mut().zip(first..).map(|(rng, run)| self.sensors_of(run, rng, stop)).collect::<Result<_>>()?;
         // Lanes share one sample grid: one encoder and distance correction.
         let key = sensors[0].distance_key();
         if count > 1 && (last_case != case || sensors.iter().any(|s| s.distance_key() != key)) {
-            return (first..first + count as u64).map(|r| Ok(self.run_block(r, 1, scratch)?.remove(0))).collect();
+            return (first..first + count as u64).map(|r| Ok(self.run_block(r, 1, scratch, stop)?.remove(0))).collect();
         }
         let prep = &self.prepared[case];
         let grid = prep.grid(key, self.chain.dx);
@@ -287,11 +297,11 @@ impl Batch {
     /// acquisition into `intervals` (reused), measured by the robust chain
     /// and compared with the case's reference; the validity share is that
     /// of the chain's mask.
-    fn run_general(&self, general: &[(Acquisition, Profile)], run: u64, intervals: &mut Intervals) -> Result<RunResult> {
+    fn run_general(&self, general: &[(Acquisition, Profile)], run: u64, intervals: &mut Intervals, stop: Stop<'_>) -> Result<RunResult> {
         let case = self.case_of(run)?;
         let (acquisition, reference) = &general[case];
         let mut rng = self.rng_of(run);
-        let sensors = self.sensors_of(run, &mut rng)?;
+        let sensors = self.sensors_of(run, &mut rng, stop)?;
         acquisition.read(&sensors, &mut rng, intervals, None)?;
         let (profile, valid) = self.chain.measure_intervals(intervals)?;
         let mut metrics = compare(&profile, reference)?;
@@ -306,21 +316,33 @@ impl Batch {
     }
 
     /// Runs `start..end` on `threads` threads (0: rayon's default), results
-    /// in run order.
-    pub fn run_range(&self, start: u64, end: u64, threads: usize) -> Result<Vec<RunResult>> {
+    /// in run order. `stop` is polled before every block of [`LANES`] runs
+    /// (and within them, see [`Batch::run_block`]): once it is requested
+    /// the call returns [`Error::Cancelled`] within about a block's time.
+    pub fn run_range(&self, start: u64, end: u64, threads: usize, stop: Stop<'_>) -> Result<Vec<RunResult>> {
         if start > end || end > self.n_runs() {
             return Err(invalid("end", format!("run range {start}..{end} is not inside 0..{}", self.n_runs())));
         }
+        // The results are the one allocation that grows with the range:
+        // reserved fallibly, so a range too large for memory is refused.
+        let mut out: Vec<RunResult> = Vec::new();
+        usize::try_from(end - start).ok().filter(|&n| out.try_reserve_exact(n).is_ok()).ok_or_else(|| {
+            invalid("end", format!("the results of runs {start}..{end} do not fit in memory; run the range in chunks"))
+        })?;
         let pool = thread_pool(threads)?;
         let blocks: Vec<u64> = (start..end).step_by(LANES).collect();
         // An indexed parallel map collects in index order, whatever the split.
         let results: Vec<Vec<RunResult>> = pool.install(|| {
             blocks
                 .into_par_iter()
-                .map(|b| SCRATCH.with_borrow_mut(|scratch| self.run_block(b, LANES.min((end - b) as usize), scratch)))
+                .map(|b| {
+                    stop.check()?;
+                    SCRATCH.with_borrow_mut(|scratch| self.run_block(b, LANES.min((end - b) as usize), scratch, stop))
+                })
                 .collect::<Result<_>>()
         })?;
-        Ok(results.into_iter().flatten().collect())
+        out.extend(results.into_iter().flatten());
+        Ok(out)
     }
 }
 

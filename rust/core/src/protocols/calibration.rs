@@ -32,6 +32,7 @@ use crate::chain::filter::detrend;
 use crate::chain::measure::raw_profile;
 use crate::check;
 use crate::error::{invalid, Result};
+use crate::stop::Stop;
 use crate::metrics::iri::iri;
 use crate::sensors::terms::{Accelerometer, Corrections, Sensors};
 use crate::sensors::reading::{acc_output, read};
@@ -231,9 +232,30 @@ pub const REPORT_FIELDS: [ReportField; 11] = [
     ("bounce_iri_m_per_km", |r| r.bounce_iri_m_per_km),
 ];
 
-/// Mean of `n` values of `f`.
-fn mean_of(n: usize, mut f: impl FnMut() -> f64) -> f64 {
-    (0..n).map(|_| f()).sum::<f64>() / n as f64
+/// Mean of `n` values of `f`, summed in order, polling `stop`.
+fn mean_of(n: usize, stop: Stop<'_>, f: impl FnMut() -> f64) -> Result<f64> {
+    Ok(stop.sum(n, f)? / n as f64)
+}
+
+/// The most samples (or readings) a check averages per position: what a
+/// static check records in a day at 40 kHz, the fastest sample rate of the
+/// parts in `rpms.sensors.datasheets` (a laser's; our choice of a bound,
+/// far beyond any operator's check). It keeps a check to about a minute
+/// of computing (measured: about 10 ns a sample) where a typing slip of a
+/// few zeros would otherwise run for days.
+pub const MAX_CHECK_SAMPLES: usize = 40_000 * 86_400;
+
+fn check_samples(name: &str, n: usize) -> Result<()> {
+    if n > MAX_CHECK_SAMPLES {
+        return Err(invalid(
+            name,
+            format!(
+                "{n} is more than a static check records in a day at 40 kHz; use at most {MAX_CHECK_SAMPLES} \
+                 (a few hundred already average the noise down tenfold)"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// Variance of the mean of `n` readings with white noise `sd` and a
@@ -271,7 +293,8 @@ impl BlockCheck {
     /// (NaN for a single reading) of its `readings` readings, m. Each
     /// block's true height is drawn within its tolerance, then its readings'
     /// noise, position by position, from `rng`.
-    pub fn readings(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<Vec<BlockReading>> {
+    pub fn readings(&self, s: &Sensors, rng: &mut ChaCha8Rng, stop: Stop<'_>) -> Result<Vec<BlockReading>> {
+        check_samples("laser.readings", self.readings)?;
         let las = &s.laser;
         let d0 = las.standoff;
         if let Some(bad) = self.heights_m.iter().map(|h| d0 - h).find(|d| !(las.range_min..=las.range_max).contains(d)) {
@@ -282,41 +305,44 @@ impl BlockCheck {
         }
         let tol = self.tolerance_m;
         let n = self.readings;
-        let mut values = vec![0.0; n];
-        Ok(self
-            .heights_m
+        self.heights_m
             .iter()
             .map(|h| {
                 let truth = (d0 - h) - tol * (2.0 * rng.random::<f64>() - 1.0);
-                for v in values.iter_mut() {
-                    *v = las.read(truth, las.noise_sd * rng.sample::<f64, _>(StandardNormal)).0;
-                }
-                // Summed in draw order: the block check fits exactly these
-                // means, so a block test and a calibration agree bit for bit.
-                let mean = values.iter().sum::<f64>() / n as f64;
-                let ss: f64 = values.iter().map(|v| (v - mean) * (v - mean)).sum();
+                // Two passes over the same draws (the second from a copy of
+                // the stream), so no reading is stored however many are
+                // taken: the mean, summed in draw order (the block check
+                // fits exactly these means, so a block test and a
+                // calibration agree bit for bit), then the squares about it.
+                let mut again = rng.clone();
+                let reading = |r: &mut ChaCha8Rng| las.read(truth, las.noise_sd * r.sample::<f64, _>(StandardNormal)).0;
+                let mean = mean_of(n, stop, || reading(rng))?;
+                let ss = stop.sum(n, || {
+                    let v = reading(&mut again);
+                    (v - mean) * (v - mean)
+                })?;
                 let sd = if n > 1 { (ss / (n - 1) as f64).sqrt() } else { f64::NAN };
-                BlockReading { mean_m: mean, sd_m: sd }
+                Ok(BlockReading { mean_m: mean, sd_m: sd })
             })
-            .collect())
+            .collect()
     }
 
     /// The standalone block test of the device drawn for `(seed, run)`: its
     /// readings ([`BlockCheck::readings`]) from the block check's stream of
     /// `calibration_rng(seed, run)`, the very draws
     /// [`Calibration::calibrate`] with the same `(seed, run)` takes.
-    pub fn test(&self, s: &Sensors, seed: u64, run: u64) -> Result<Vec<BlockReading>> {
+    pub fn test(&self, s: &Sensors, seed: u64, run: u64, stop: Stop<'_>) -> Result<Vec<BlockReading>> {
         self.validate()?;
         let [mut rng, ..] = check_streams(&mut calibration_rng(seed, run));
-        self.readings(s, &mut rng)
+        self.readings(s, &mut rng, stop)
     }
 
     /// Scale error, its sd, offset, its sd, and the corrections' laser
     /// offset and gain.
-    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 6]> {
+    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng, stop: Stop<'_>) -> Result<[f64; 6]> {
         let las = &s.laser;
         let x: Vec<f64> = self.heights_m.iter().map(|h| las.standoff - h).collect();
-        let y: Vec<f64> = self.readings(s, rng)?.iter().map(|r| r.mean_m).collect();
+        let y: Vec<f64> = self.readings(s, rng, stop)?.iter().map(|r| r.mean_m).collect();
         let tol = self.tolerance_m;
         let k = x.len() as f64;
         let (mx, my) = (x.iter().sum::<f64>() / k, y.iter().sum::<f64>() / k);
@@ -351,7 +377,7 @@ impl FlipCheck {
 
     /// Scale error, its sd, bias, its sd, and the corrections' offset and
     /// gain.
-    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<[f64; 6]> {
+    fn run(&self, s: &Sensors, rng: &mut ChaCha8Rng, stop: Stop<'_>) -> Result<[f64; 6]> {
         let acc = &s.accelerometer;
         let peak = acc.gain().abs() * GRAVITY + acc.nonlinearity.abs() * GRAVITY * GRAVITY + acc.bias.abs();
         if peak >= acc.full_scale {
@@ -362,8 +388,8 @@ impl FlipCheck {
         }
         let sd = acc.white_sd();
         let step = acc.step();
-        let mut read = |f: f64| mean_of(self.samples, || acc_static(acc, f, sd * rng.sample::<f64, _>(StandardNormal), step));
-        let (up, down) = (read(GRAVITY), read(-GRAVITY));
+        let mut read = |f: f64| mean_of(self.samples, stop, || acc_static(acc, f, sd * rng.sample::<f64, _>(StandardNormal), step));
+        let (up, down) = (read(GRAVITY)?, read(-GRAVITY)?);
         let gain = (up - down) / (2.0 * GRAVITY);
         let bias = 0.5 * (up + down);
         let v = mean_variance(sd, step, self.samples);
@@ -415,32 +441,57 @@ impl BounceCheck {
         Ok(())
     }
 
+    /// Samples of the record: `length_m / dx_m`, rounded down, plus one.
+    pub fn samples(&self) -> f64 {
+        (self.length_m / self.dx_m).floor() + 1.0
+    }
+
     /// What the device records of the bounce: specific force and laser
-    /// distance at the samples, on a standing vehicle.
-    pub fn truth(&self, standoff: f64) -> SensorTruth {
+    /// distance at the samples, on a standing vehicle. Its arrays are
+    /// reserved fallibly: a record larger than memory is refused, naming
+    /// `bounce.length_m`, rather than aborting.
+    pub fn truth(&self, standoff: f64) -> Result<SensorTruth> {
         let v = self.speed_kmh / 3.6;
-        let n = (self.length_m / self.dx_m).floor() as usize + 1;
+        let n = self.samples();
         let w = 2.0 * std::f64::consts::PI * self.frequency_hz;
         let a = self.amplitude_m;
-        let distance: Vec<f64> = (0..n).map(|k| k as f64 * self.dx_m).collect();
-        let time: Vec<f64> = distance.iter().map(|x| x / v).collect();
-        SensorTruth {
-            specific_force: time.iter().map(|t| GRAVITY + a * w * w * (w * t).cos()).collect(),
-            laser_distance: time.iter().map(|t| standoff + a * (1.0 - (w * t).cos())).collect(),
-            time,
-            distance,
+        let array = |f: &dyn Fn(f64) -> f64| -> Result<Vec<f64>> {
+            let mut out = Vec::new();
+            usize::try_from(n as u64)
+                .ok()
+                .filter(|&n| out.try_reserve_exact(n).is_ok())
+                .ok_or_else(|| {
+                    invalid("bounce.length_m", format!("a record of {n} samples of {} m does not fit in memory; shorten it", self.dx_m))
+                })?;
+            out.extend((0..n as usize).map(|k| f(k as f64 * self.dx_m)));
+            Ok(out)
+        };
+        Ok(SensorTruth {
+            // (w * (x / v)): the time first, as the record's clock has it.
+            specific_force: array(&|x| GRAVITY + a * w * w * (w * (x / v)).cos())?,
+            laser_distance: array(&|x| standoff + a * (1.0 - (w * (x / v)).cos()))?,
+            time: array(&|x| x / v)?,
+            distance: array(&|x| x)?,
             ..SensorTruth::default()
-        }
+        })
     }
 
     /// The device's record of the bounce and its verdict, the noise of
     /// both sensors from `rng`. The device is read as given, through its
     /// corrections.
-    pub fn record(&self, s: &Sensors, rng: &mut ChaCha8Rng) -> Result<BounceRecord> {
-        let truth = self.truth(s.laser.standoff);
+    /// `stop` is polled between the record's stages (each one pass over
+    /// the record).
+    pub fn record(&self, s: &Sensors, rng: &mut ChaCha8Rng, stop: Stop<'_>) -> Result<BounceRecord> {
+        stop.check()?;
+        let truth = self.truth(s.laser.standoff)?;
+        stop.check()?;
         let r = read(&truth, s, rng);
+        stop.check()?;
         let raw = raw_profile(GRAVITY, &r.acceleration, &r.laser, &truth.time)?;
+        drop(r);
+        stop.check()?;
         let flat = detrend(&raw, &truth.time, 2)?;
+        stop.check()?;
         let iri_m_per_km = iri(&flat, self.dx_m, None)?.total;
         let (lo, hi) = truth.laser_distance.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &h| (lo.min(h), hi.max(h)));
         Ok(BounceRecord {
@@ -457,10 +508,10 @@ impl BounceCheck {
     /// bounce test alone reads it): its noise from the bounce test's stream
     /// of `calibration_rng(seed, run)`, so the IRI is that calibration's
     /// `bounce_iri_m_per_km`, bit for bit.
-    pub fn test(&self, s: &Sensors, seed: u64, run: u64) -> Result<BounceRecord> {
+    pub fn test(&self, s: &Sensors, seed: u64, run: u64, stop: Stop<'_>) -> Result<BounceRecord> {
         self.validate()?;
         let [.., mut rng] = check_streams(&mut calibration_rng(seed, run));
-        self.record(&Sensors { corrections: Corrections::default(), ..*s }, &mut rng)
+        self.record(&Sensors { corrections: Corrections::default(), ..*s }, &mut rng, stop)
     }
 }
 
@@ -496,6 +547,19 @@ impl Calibration {
         Ok(())
     }
 
+    /// Refuses checks that would run for days: more samples or readings
+    /// per position than [`MAX_CHECK_SAMPLES`], naming the field. Every
+    /// path that runs a check calls it before it starts.
+    pub fn check_sizes(&self) -> Result<()> {
+        if let Some(c) = &self.laser {
+            check_samples("laser.readings", c.readings)?;
+        }
+        if let Some(c) = &self.accelerometer {
+            check_samples("accelerometer.samples", c.samples)?;
+        }
+        Ok(())
+    }
+
     /// Every check at its default: what an operator following R 57 and a
     /// flip calibration runs.
     pub fn operator() -> Self {
@@ -516,21 +580,23 @@ impl Calibration {
     /// Runs the configured checks on `sensors` (the device as drawn; any
     /// corrections it holds are replaced) with the check noise from `rng`,
     /// and returns the device with its corrections set plus the report. The
-    /// bounce test runs last, on the corrected device.
-    pub fn calibrate(&self, sensors: &Sensors, rng: &mut ChaCha8Rng) -> Result<Calibrated> {
+    /// bounce test runs last, on the corrected device. `stop` is polled
+    /// within the checks' long loops.
+    pub fn calibrate(&self, sensors: &Sensors, rng: &mut ChaCha8Rng, stop: Stop<'_>) -> Result<Calibrated> {
         self.validate()?;
+        self.check_sizes()?;
         let mut streams = check_streams(rng);
         let [laser_rng, acc_rng, encoder_rng, bounce_rng] = &mut streams;
         let mut device = Sensors { corrections: Corrections::default(), ..*sensors };
         let mut report = CalibrationReport { bounce_passed: true, ..CalibrationReport::default() };
         let c = &mut device.corrections;
         if let Some(check) = &self.laser {
-            let [scale, scale_sd, offset, offset_sd, corr_offset, gain] = check.run(sensors, laser_rng)?;
+            let [scale, scale_sd, offset, offset_sd, corr_offset, gain] = check.run(sensors, laser_rng, stop)?;
             (report.laser_scale, report.laser_scale_sd, report.laser_offset, report.laser_offset_sd) = (scale, scale_sd, offset, offset_sd);
             (c.laser_offset, c.laser_gain) = (corr_offset, gain);
         }
         if let Some(check) = &self.accelerometer {
-            let [scale, scale_sd, bias, bias_sd, offset, gain] = check.run(sensors, acc_rng)?;
+            let [scale, scale_sd, bias, bias_sd, offset, gain] = check.run(sensors, acc_rng, stop)?;
             (report.acc_scale, report.acc_scale_sd, report.acc_bias, report.acc_bias_sd) = (scale, scale_sd, bias, bias_sd);
             (c.acc_offset, c.acc_gain) = (offset, gain);
         }
@@ -541,7 +607,7 @@ impl Calibration {
         }
         c.validate()?;
         if let Some(check) = &self.bounce {
-            let record = check.record(&device, bounce_rng)?;
+            let record = check.record(&device, bounce_rng, stop)?;
             (report.bounce_iri_m_per_km, report.bounce_passed) = (record.iri_m_per_km, record.passed);
         }
         Ok(Calibrated { sensors: device, report })

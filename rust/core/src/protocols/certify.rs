@@ -27,6 +27,18 @@
 //! the device); against the reference (true distance) a profile is compared
 //! over the samples both have, as [`crate::metrics::compare`] does.
 //!
+//! # Work and memory
+//!
+//! Devices run in parallel, and so do the repeat runs of a device (in
+//! blocks of [`RUN_BLOCK`]) and its pair correlations (in blocks of
+//! [`PAIR_BLOCK`]), so one device with many runs keeps every thread busy.
+//! Results are collected in index order and summed in the order of a
+//! single thread, so they are the same bits for any thread count. A device
+//! holds, per speed in turn, only its runs' IRI-filtered profiles (one
+//! buffer, reserved fallibly: a device too large for memory is refused,
+//! naming `repeat_runs`), plus a block of runs being measured. A [`Stop`]
+//! is polled per device, per run and per block of pairs.
+//!
 //! # Random streams
 //!
 //! A device draws its sensors from [`device_rng`], its calibration checks
@@ -53,6 +65,7 @@ use crate::sensors::reading::read;
 use crate::sensors::terms::{N_DRAWN, TERMS};
 use crate::sensors::truth::{check_truth, SensorTruth};
 use crate::check;
+use crate::stop::Stop;
 use crate::streams::{calibration_rng, device_rng, reference_rng, repeat_rng};
 
 /// Default repeatability threshold, fraction: AASHTO R 56 as commonly
@@ -121,11 +134,84 @@ pub struct DeviceOutcome {
     pub speeds: Vec<SpeedOutcome>,
 }
 
+/// Repeat runs measured side by side: enough to keep every thread busy on
+/// a device of many runs, while the profiles in flight (a few hundred kB
+/// each on a 161 m section) stay a small part of what the device keeps.
+pub const RUN_BLOCK: usize = 64;
+/// Pair correlations per block: a few hundred milliseconds of work between
+/// the points where the order of the sum is fixed.
+pub const PAIR_BLOCK: usize = 4096;
+
 /// A measured profile and its counts of saturated / out-of-range samples.
 struct Measured {
     profile: Profile,
     acc_saturated: usize,
     laser_out_of_range: usize,
+}
+
+/// What is kept of one repeat run besides its filtered profile: its
+/// accuracy (certification correlation with the reference), its IRI (m/km)
+/// and its counts.
+struct Scored {
+    accuracy: f64,
+    iri: f64,
+    acc_saturated: usize,
+    laser_out_of_range: usize,
+}
+
+/// The IRI-filtered profiles of a device's runs at one speed, one after
+/// another in one buffer reserved fallibly.
+struct Filtered {
+    data: Vec<f64>,
+    spans: Vec<std::ops::Range<usize>>,
+    runs: usize,
+}
+
+impl Filtered {
+    /// Room for `runs` profiles of about `samples` samples each.
+    fn reserve(runs: usize, samples: usize) -> Result<Self> {
+        let mut f = Filtered { data: Vec::new(), spans: Vec::new(), runs };
+        if f.spans.try_reserve_exact(runs).is_err() {
+            return Err(Self::too_big(runs, samples));
+        }
+        f.grow(runs.saturating_mul(samples), samples)?;
+        Ok(f)
+    }
+
+    fn too_big(runs: usize, samples: usize) -> Error {
+        let gb = runs as f64 * samples as f64 * 8.0 / 1e9;
+        invalid(
+            "repeat_runs",
+            format!("{runs} runs of a device keep {gb:.3} GB of filtered profiles (about {samples} samples each), \
+                     more than this machine can allocate; use fewer repeat runs or a shorter section"),
+        )
+    }
+
+    fn grow(&mut self, values: usize, samples: usize) -> Result<()> {
+        self.data.try_reserve_exact(values).map_err(|_| Self::too_big(self.runs, samples))
+    }
+
+    fn push(&mut self, profile: &[f64]) -> Result<()> {
+        if self.data.capacity() - self.data.len() < profile.len() {
+            // A profile longer than foreseen: room for the rest at this length.
+            let left = self.runs - self.spans.len();
+            self.grow(left.saturating_mul(profile.len()), profile.len())?;
+        }
+        let start = self.data.len();
+        self.data.extend_from_slice(profile);
+        self.spans.push(start..self.data.len());
+        Ok(())
+    }
+
+    fn get(&self, run: usize) -> &[f64] {
+        &self.data[self.spans[run].clone()]
+    }
+}
+
+/// The pairs `(i, j)`, `i < j < n`, in the order of the loops `for i { for
+/// j in i + 1.. }`.
+fn pairs(n: usize) -> impl Iterator<Item = (usize, usize)> {
+    (0..n).flat_map(move |i| (i + 1..n).map(move |j| (i, j)))
 }
 
 /// A speed's section: what the sensors see, how they read it, and the
@@ -222,6 +308,7 @@ impl Certification {
         chain.validate()?;
         if let Some(c) = &calibration {
             c.validate()?;
+            c.check_sizes()?;
         }
         let max_lag = (max_lag_m / chain.dx).round() as usize;
         let sections = cases
@@ -277,8 +364,9 @@ impl Certification {
     }
 
     /// Device `device` as drawn from its stream; as it measures (calibrated
-    /// when a calibration is given); and its calibration report.
-    fn device_sensors(&self, device: u64) -> Result<(Sensors, Sensors, Option<CalibrationReport>)> {
+    /// when a calibration is given, polling `stop`); and its calibration
+    /// report.
+    fn device_sensors(&self, device: u64, stop: Stop<'_>) -> Result<(Sensors, Sensors, Option<CalibrationReport>)> {
         if device >= self.protocol.devices {
             return Err(invalid("device", format!("{device} is not below the {} devices", self.protocol.devices)));
         }
@@ -286,67 +374,110 @@ impl Certification {
         match &self.calibration {
             None => Ok((drawn, drawn, None)),
             Some(c) => {
-                let done = c.calibrate(&drawn, &mut calibration_rng(self.protocol.seed, device))?;
+                let done = c.calibrate(&drawn, &mut calibration_rng(self.protocol.seed, device), stop)?;
                 Ok((drawn, done.sensors, Some(done.report)))
             }
         }
     }
 
-    /// The repeat runs of `device` (sensors `sensors`) at speed `k`: each
-    /// with its per-run terms redrawn, then measured, from its own stream.
-    fn repeat_runs(&self, device: u64, sensors: &Sensors, k: usize) -> Result<Vec<Measured>> {
+    /// Repeat run `r` of `device` (sensors `sensors`) at speed `k`: its
+    /// per-run terms redrawn, then measured, from its own stream.
+    fn repeat_run(&self, device: u64, sensors: &Sensors, k: usize, r: u32) -> Result<Measured> {
         let section = &self.sections[k];
-        (0..self.protocol.runs)
-            .map(|r| {
-                let mut rng = repeat_rng(self.protocol.seed, device, k as u32, r);
-                let mut run = *sensors;
-                for (t, d) in TERMS.iter().zip(&self.spec.terms) {
-                    if t.per_run {
-                        (t.set)(&mut run, d.sample(&mut rng));
-                    }
-                }
-                measure(&self.chain, &section.truth, section.acquisition.as_ref(), &run, &mut rng)
+        let mut rng = repeat_rng(self.protocol.seed, device, k as u32, r);
+        let mut run = *sensors;
+        for (t, d) in TERMS.iter().zip(&self.spec.terms) {
+            if t.per_run {
+                (t.set)(&mut run, d.sample(&mut rng));
+            }
+        }
+        measure(&self.chain, &section.truth, section.acquisition.as_ref(), &run, &mut rng)
+    }
+
+    /// The measured profiles of `device`: per speed, one per repeat run
+    /// (exactly those [`Certification::run_devices`] scores), polling
+    /// `stop` per run.
+    pub fn device_profiles(&self, device: u64, stop: Stop<'_>) -> Result<Vec<Vec<Profile>>> {
+        let (_, sensors, _) = self.device_sensors(device, stop)?;
+        (0..self.sections.len())
+            .map(|k| {
+                (0..self.protocol.runs)
+                    .into_par_iter()
+                    .map(|r| {
+                        stop.check()?;
+                        Ok(self.repeat_run(device, &sensors, k, r)?.profile)
+                    })
+                    .collect()
             })
             .collect()
     }
 
-    /// The measured profiles of `device`: per speed, one per repeat run
-    /// (exactly those [`Certification::run_devices`] scores).
-    pub fn device_profiles(&self, device: u64) -> Result<Vec<Vec<Profile>>> {
-        let (_, sensors, _) = self.device_sensors(device)?;
-        (0..self.sections.len())
-            .map(|k| Ok(self.repeat_runs(device, &sensors, k)?.into_iter().map(|m| m.profile).collect()))
-            .collect()
-    }
-
-    fn device(&self, device: u64) -> Result<DeviceOutcome> {
-        let (drawn, sensors, calibration) = self.device_sensors(device)?;
-        let speeds = (0..self.sections.len())
-            .map(|k| self.score(k, &self.repeat_runs(device, &sensors, k)?))
-            .collect::<Result<_>>()?;
+    fn device(&self, device: u64, stop: Stop<'_>) -> Result<DeviceOutcome> {
+        stop.check()?;
+        let (drawn, sensors, calibration) = self.device_sensors(device, stop)?;
+        let speeds = (0..self.sections.len()).map(|k| self.score(device, &sensors, k, stop)).collect::<Result<_>>()?;
         Ok(DeviceOutcome { device, drawn: drawn.drawn(), calibration, speeds })
     }
 
-    /// The certification measures of one device's runs at speed `k`.
-    fn score(&self, k: usize, runs: &[Measured]) -> Result<SpeedOutcome> {
+    /// The certification measures of `device`'s runs at speed `k`: the runs
+    /// measured, IRI-filtered and compared with the reference in parallel
+    /// blocks, then their pairs correlated in parallel blocks; every sum
+    /// in run (or pair) order.
+    fn score(&self, device: u64, sensors: &Sensors, k: usize, stop: Stop<'_>) -> Result<SpeedOutcome> {
         let section = &self.sections[k];
         let dx = self.chain.dx;
-        let filtered: Vec<Vec<f64>> = runs.iter().map(|m| iri_filter(&m.profile.elevation, dx)).collect::<Result<_>>()?;
-        let (mut sum, mut pairs) = (0.0, 0usize);
-        for (i, a) in filtered.iter().enumerate() {
-            for b in &filtered[i + 1..] {
-                sum += correlate(a, b, self.max_lag)?;
-                pairs += 1;
+        let runs = self.protocol.runs as usize;
+        let mut filtered = Filtered::reserve(runs, section.reference_filtered.len())?;
+        let mut scored: Vec<Scored> = Vec::new();
+        scored.try_reserve_exact(runs).map_err(|_| Filtered::too_big(runs, section.reference_filtered.len()))?;
+        for first in (0..runs).step_by(RUN_BLOCK) {
+            let block: Vec<(Vec<f64>, Scored)> = (first..runs.min(first + RUN_BLOCK))
+                .into_par_iter()
+                .map(|r| {
+                    stop.check()?;
+                    let m = self.repeat_run(device, sensors, k, r as u32)?;
+                    let f = iri_filter(&m.profile.elevation, dx)?;
+                    let scored = Scored {
+                        accuracy: correlate(&f, &section.reference_filtered, self.max_lag)?,
+                        // The IRI from the filtered profile: the same bits
+                        // as `iri`, without running the golden car again.
+                        iri: iri_of_filtered(&f),
+                        acc_saturated: m.acc_saturated,
+                        laser_out_of_range: m.laser_out_of_range,
+                    };
+                    Ok((f, scored))
+                })
+                .collect::<Result<_>>()?;
+            for (f, s) in block {
+                filtered.push(&f)?;
+                scored.push(s);
             }
         }
-        let repeatability = sum / pairs as f64;
-        let accuracies: Vec<f64> =
-            filtered.iter().map(|f| correlate(f, &section.reference_filtered, self.max_lag)).collect::<Result<_>>()?;
+        let (mut sum, mut n_pairs) = (0.0, 0usize);
+        let mut todo = pairs(runs);
+        loop {
+            stop.check()?;
+            let block: Vec<(usize, usize)> = todo.by_ref().take(PAIR_BLOCK).collect();
+            if block.is_empty() {
+                break;
+            }
+            let correlations: Vec<f64> = block
+                .into_par_iter()
+                .map(|(i, j)| {
+                    stop.check()?;
+                    correlate(filtered.get(i), filtered.get(j), self.max_lag)
+                })
+                .collect::<Result<_>>()?;
+            for c in correlations {
+                sum += c;
+                n_pairs += 1;
+            }
+        }
+        let repeatability = sum / n_pairs as f64;
+        let accuracies: Vec<f64> = scored.iter().map(|s| s.accuracy).collect();
         let accuracy = accuracies.iter().sum::<f64>() / accuracies.len() as f64;
         let accuracy_min = accuracies.iter().copied().fold(f64::INFINITY, f64::min);
-        // The IRI of each run from its filtered profile: the same bits as
-        // `iri`, without running the golden car again.
-        let iris: Vec<f64> = filtered.iter().map(|f| iri_of_filtered(f)).collect();
+        let iris: Vec<f64> = scored.iter().map(|s| s.iri).collect();
         let n = iris.len() as f64;
         let mean = iris.iter().sum::<f64>() / n;
         if mean <= 0.0 {
@@ -361,22 +492,25 @@ impl Certification {
             iri_bias_pct: 100.0 * (mean - section.reference_iri) / section.reference_iri,
             iri: iris,
             passed: repeatability >= self.protocol.thresholds.repeatability && accuracy >= self.protocol.thresholds.accuracy,
-            acc_saturated: runs.iter().map(|m| m.acc_saturated as u64).sum(),
-            laser_out_of_range: runs.iter().map(|m| m.laser_out_of_range as u64).sum(),
+            acc_saturated: scored.iter().map(|s| s.acc_saturated as u64).sum(),
+            laser_out_of_range: scored.iter().map(|s| s.laser_out_of_range as u64).sum(),
         })
     }
 
     /// Devices `start..end` on `threads` threads (0: rayon's default, the
     /// pool kept as the batch engine keeps it), in device order: each
-    /// device's outcome depends on (seed, device) alone.
-    pub fn run_devices(&self, start: u64, end: u64, threads: usize) -> Result<Vec<DeviceOutcome>> {
+    /// device's outcome depends on (seed, device) alone. Every device of
+    /// the range may be in flight at once (see the module's "Work and
+    /// memory"). `stop` is polled per device, run and block of pairs, and
+    /// within the calibration checks: once it is requested the call
+    /// returns [`Error::Cancelled`].
+    pub fn run_devices(&self, start: u64, end: u64, threads: usize, stop: Stop<'_>) -> Result<Vec<DeviceOutcome>> {
         if start > end || end > self.protocol.devices {
             return Err(invalid("end", format!("device range {start}..{end} is not inside 0..{}", self.protocol.devices)));
         }
         let pool = thread_pool(threads)?;
-        let devices: Vec<u64> = (start..end).collect();
         // An indexed parallel map collects in index order, whatever the split.
-        pool.install(|| devices.into_par_iter().map(|d| self.device(d)).collect())
+        pool.install(|| (start..end).into_par_iter().map(|d| self.device(d, stop)).collect())
     }
 }
 

@@ -1,5 +1,6 @@
 //! Sensors and the measuring chain, without Python.
 
+use rpms_core::Stop;
 use rpms_core::chain::filter::{detrend, double_integrate, resample};
 use rpms_core::sensors::reading::read;
 use rpms_core::streams::run_rng;
@@ -167,11 +168,11 @@ fn lane_blocks_equal_single_runs_bitwise() {
     let s = spec(Draw::Uniform { low: -0.5, high: 0.5 }, Draw::Uniform { low: -0.02, high: 0.02 }, Draw::Uniform { low: -0.03, high: 0.03 });
     let s = set(&s, "acc_noise_sd", Draw::Fixed(0.02));
     let batch = Batch::new(vec![Case { truth: truth.clone(), reference: reference.clone() }; 2], s, chain, 13, 5).unwrap();
-    let blocks = batch.run_range(0, 26, 2).unwrap();
+    let blocks = batch.run_range(0, 26, 2, Stop::never()).unwrap();
     for r in 0..26 {
         assert_eq!(blocks[r as usize], batch.run_one(r).unwrap(), "run {r}");
     }
-    assert_eq!(batch.run_range(3, 17, 1).unwrap(), blocks[3..17].to_vec());
+    assert_eq!(batch.run_range(3, 17, 1, Stop::never()).unwrap(), blocks[3..17].to_vec());
     assert!(blocks.iter().all(|r| r.metrics.correlation > 0.99));
 }
 
@@ -230,7 +231,7 @@ fn fused_kernel_equals_the_chain_step_by_step() {
         let reference = chain.finish(&road, &time, &distance).unwrap();
         let case = Case { truth: truth.clone(), reference: reference.clone() };
         let batch = Batch::new(vec![case], s.clone(), chain.clone(), 11, 9).unwrap();
-        for r in batch.run_range(0, 11, 2).unwrap() {
+        for r in batch.run_range(0, 11, 2, Stop::never()).unwrap() {
             let mut rng = run_rng(9, r.run);
             let sensors = s.draw(&mut rng);
             let readings = read(&truth, &sensors, &mut rng);

@@ -3,6 +3,7 @@
 
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rpms_core::Stop;
 use rpms_core::chain::robust::{fill_gaps, hampel};
 use rpms_core::{
     sensor_truth_with, Batch, Case, Chain, Draw, Error, HalfCar, Intervals, Method, Mount, Readings, SensorSpec, Simulator, Sos,
@@ -490,7 +491,7 @@ fn datasheet_runs_are_bitwise_the_recorded_ones() {
         [0.00018792644817478105, 0.0005448401807181917, 0.9997990434750414, 0.9944022391043582],
     ];
     for threads in [1, 2] {
-        let out = batch.run_range(0, 5, threads).unwrap();
+        let out = batch.run_range(0, 5, threads, Stop::never()).unwrap();
         for (r, g) in out.iter().zip(&golden) {
             let m = r.metrics;
             let got = [m.rms_error, m.max_error, m.correlation, m.valid_share];

@@ -1,6 +1,7 @@
 //! The batch engine's general path (time-domain acquisition, robust chain,
 //! metrics) against the fused kernel and against itself.
 
+use rpms_core::Stop;
 use rpms_core::{Batch, Case, Chain, Draw, SensorSpec, GRAVITY};
 
 /// The paper's half car over 25 m at 60 km/h on a three-sine road, and
@@ -36,8 +37,8 @@ fn paper_terms_through_the_general_path_give_the_fused_kernels_metrics() {
     let general = spec.clone().with("encoder_tyre_radius_m", Draw::Fixed(0.35)).unwrap();
     assert!(!spec.needs_acquisition() && general.needs_acquisition());
     let runs = 24;
-    let fused = Batch::new(vec![case.clone()], spec, chain.clone(), runs, 11).unwrap().run_range(0, runs, 1).unwrap();
-    let slow = Batch::new(vec![case], general, chain, runs, 11).unwrap().run_range(0, runs, 1).unwrap();
+    let fused = Batch::new(vec![case.clone()], spec, chain.clone(), runs, 11).unwrap().run_range(0, runs, 1, Stop::never()).unwrap();
+    let slow = Batch::new(vec![case], general, chain, runs, 11).unwrap().run_range(0, runs, 1, Stop::never()).unwrap();
     for (a, b) in fused.iter().zip(&slow) {
         assert_eq!(a.drawn, b.drawn);
         let (m, n) = (&a.metrics, &b.metrics);
@@ -73,10 +74,10 @@ fn general_runs_depend_on_seed_and_run_alone() {
     );
     let runs = 11;
     let batch = Batch::new(vec![case.clone(), case], spec, chain, runs, 3).unwrap();
-    let one = batch.run_range(0, 2 * runs, 1).unwrap();
-    let two = batch.run_range(0, 2 * runs, 2).unwrap();
+    let one = batch.run_range(0, 2 * runs, 1, Stop::never()).unwrap();
+    let two = batch.run_range(0, 2 * runs, 2, Stop::never()).unwrap();
     assert_eq!(one, two);
-    let tail = batch.run_range(5, 2 * runs, 2).unwrap();
+    let tail = batch.run_range(5, 2 * runs, 2, Stop::never()).unwrap();
     assert_eq!(&one[5..], &tail[..]);
     assert_eq!(batch.run_one(13).unwrap(), one[13]);
     assert!(one.iter().any(|r| r.metrics.valid_share < 1.0) && one.iter().all(|r| r.metrics.valid_share > 0.9));
@@ -104,8 +105,8 @@ fn drop_outs_and_spikes_cost_at_most_a_twentieth_of_a_millimetre() {
         ],
     );
     let runs = 16;
-    let a = Batch::new(vec![case.clone()], clean, chain.clone(), runs, 5).unwrap().run_range(0, runs, 2).unwrap();
-    let b = Batch::new(vec![case], dirty, chain, runs, 5).unwrap().run_range(0, runs, 2).unwrap();
+    let a = Batch::new(vec![case.clone()], clean, chain.clone(), runs, 5).unwrap().run_range(0, runs, 2, Stop::never()).unwrap();
+    let b = Batch::new(vec![case], dirty, chain, runs, 5).unwrap().run_range(0, runs, 2, Stop::never()).unwrap();
     for (x, y) in a.iter().zip(&b) {
         assert!(y.metrics.rms_error.is_finite() && y.metrics.max_error.is_finite());
         let growth = y.metrics.rms_error - x.metrics.rms_error;

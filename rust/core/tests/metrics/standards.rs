@@ -1,6 +1,7 @@
 //! The standards' comparison metrics: the IRI filter and the certification
 //! cross-correlation, on their own and in the batch engine.
 
+use rpms_core::Stop;
 use rpms_core::metrics::iri::iri;
 use rpms_core::sensors::reading::read;
 use rpms_core::streams::run_rng;
@@ -182,8 +183,8 @@ fn the_batch_computes_what_the_public_functions_give() {
         assert!(!plain.standard_metrics() && plain.metrics().all(|m| !m.standard));
         let batch = plain.clone().with_standard_metrics(true).unwrap();
         assert!(batch.standard_metrics() && batch.metrics().count() == rpms_core::METRICS.len());
-        let without = plain.run_range(0, 20, 2).unwrap();
-        let with = batch.run_range(0, 20, 2).unwrap();
+        let without = plain.run_range(0, 20, 2, Stop::never()).unwrap();
+        let with = batch.run_range(0, 20, 2, Stop::never()).unwrap();
         let mut spread = (f64::INFINITY, f64::NEG_INFINITY);
         for (r, w) in with.iter().zip(&without) {
             assert!(w.metrics.certification.is_nan() && w.metrics.iri_error.is_nan());
@@ -220,5 +221,5 @@ fn a_batch_too_short_for_the_index_refuses_the_standard_metrics() {
     let batch = Batch::new(vec![case], spec(&[]), chain, 2, 0).unwrap();
     let e = batch.clone().with_standard_metrics(true).unwrap_err().to_string();
     assert!(e.starts_with("standard_metrics: cases[0] reference: IRI needs more than 11 m"), "{e}");
-    assert!(batch.with_standard_metrics(false).unwrap().run_range(0, 2, 1).is_ok());
+    assert!(batch.with_standard_metrics(false).unwrap().run_range(0, 2, 1, Stop::never()).is_ok());
 }

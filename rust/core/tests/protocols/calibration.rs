@@ -3,6 +3,7 @@
 //! corrections as every reading path applies them, the bounce test's IRI
 //! against the IRI of the residual it must leave, and bad input.
 
+use rpms_core::Stop;
 use rpms_core::streams::calibration_rng;
 use rpms_core::protocols::calibration::{BlockCheck, BounceCheck, Calibration, CalibrationReport, EncoderCheck, FlipCheck};
 use rpms_core::sensors::reading::read;
@@ -35,7 +36,7 @@ type Pick = fn(&CalibrationReport) -> (f64, f64);
 /// sd / sqrt(n) of 0.
 fn assert_predicted_spread(cal: &Calibration, sensors: &Sensors, pick: &[(&str, Pick, f64)]) {
     let n = 1000;
-    let reports: Vec<_> = (0..n).map(|k| cal.calibrate(sensors, &mut calibration_rng(5, k)).unwrap().report).collect();
+    let reports: Vec<_> = (0..n).map(|k| cal.calibrate(sensors, &mut calibration_rng(5, k), Stop::never()).unwrap().report).collect();
     for (name, get, planted) in pick {
         let errors: Vec<f64> = reports.iter().map(|r| get(r).0 - planted).collect();
         let predicted = reports.iter().map(|r| get(r).1).sum::<f64>() / n as f64;
@@ -87,7 +88,7 @@ fn encoder_check_recovers_the_scale_within_its_predicted_uncertainty() {
 #[test]
 fn calibrated_device_carries_the_inverse_of_its_estimates() {
     let s = device(&[("acc_scale_error", 0.02), ("acc_bias", 0.3), ("laser_scale_error", -0.025), ("encoder_scale_error", 0.01)]);
-    let out = Calibration::operator().calibrate(&s, &mut calibration_rng(1, 2)).unwrap();
+    let out = Calibration::operator().calibrate(&s, &mut calibration_rng(1, 2), Stop::never()).unwrap();
     let (c, r) = (out.sensors.corrections, out.report);
     assert_eq!(c.acc_gain, 1.0 / (1.0 + r.acc_scale));
     assert_eq!(c.acc_offset, r.acc_bias);
@@ -101,7 +102,7 @@ fn calibrated_device_carries_the_inverse_of_its_estimates() {
     assert!(((1.0 + 0.01) * c.distance_gain - 1.0).abs() < 1e-3);
     assert!(r.bounce_passed, "{r:?}");
     // No checks: identity corrections and an empty report.
-    let none = Calibration::default().calibrate(&s, &mut calibration_rng(1, 2)).unwrap();
+    let none = Calibration::default().calibrate(&s, &mut calibration_rng(1, 2), Stop::never()).unwrap();
     assert_eq!(none.sensors, s);
     assert!(none.report.bounce_passed && none.report.laser_scale == 0.0 && none.report.bounce_iri_m_per_km == 0.0);
 }
@@ -110,8 +111,8 @@ fn calibrated_device_carries_the_inverse_of_its_estimates() {
 fn a_check_draws_the_same_whichever_others_run() {
     let s = device(&[("acc_scale_error", 0.02), ("acc_noise_sd", 0.02), ("laser_scale_error", -0.025), ("laser_noise_sd", 1e-4)]);
     let alone = Calibration { accelerometer: Some(FlipCheck::default()), ..Calibration::default() };
-    let a = alone.calibrate(&s, &mut calibration_rng(3, 9)).unwrap().report;
-    let b = Calibration::operator().calibrate(&s, &mut calibration_rng(3, 9)).unwrap().report;
+    let a = alone.calibrate(&s, &mut calibration_rng(3, 9), Stop::never()).unwrap().report;
+    let b = Calibration::operator().calibrate(&s, &mut calibration_rng(3, 9), Stop::never()).unwrap().report;
     assert_eq!((a.acc_scale, a.acc_bias), (b.acc_scale, b.acc_bias));
 }
 
@@ -123,9 +124,9 @@ fn bounce_test_passes_a_perfect_device_and_fails_a_mismatched_one() {
     use rpms_core::chain::filter::detrend;
     let check = BounceCheck::default();
     let only = Calibration { bounce: Some(check.clone()), ..Calibration::default() };
-    let perfect = only.calibrate(&Sensors::default(), &mut calibration_rng(0, 0)).unwrap().report;
+    let perfect = only.calibrate(&Sensors::default(), &mut calibration_rng(0, 0), Stop::never()).unwrap().report;
     assert!(perfect.bounce_passed && perfect.bounce_iri_m_per_km < 0.01 * check.limit_m_per_km, "{perfect:?}");
-    let truth = check.truth(0.3);
+    let truth = check.truth(0.3).unwrap();
     let residual = |mismatch: f64| -> f64 {
         let z: Vec<f64> = truth.laser_distance.iter().map(|h| -mismatch * (h - 0.3)).collect();
         rpms_core::metrics::iri::iri(&detrend(&z, &truth.time, 2).unwrap(), check.dx_m, None).unwrap().total
@@ -135,7 +136,7 @@ fn bounce_test_passes_a_perfect_device_and_fails_a_mismatched_one() {
     assert!((0.01..0.1).contains(&threshold), "a bounce of 10 mm fails at a mismatch of {threshold}");
     for (laser, acc) in [(0.15, 0.0), (0.5 * threshold, 0.0), (2.0 * threshold, 0.0), (0.03, 0.03), (0.0, -2.0 * threshold)] {
         let s = device(&[("laser_scale_error", laser), ("acc_scale_error", acc)]);
-        let r = only.calibrate(&s, &mut calibration_rng(0, 0)).unwrap().report;
+        let r = only.calibrate(&s, &mut calibration_rng(0, 0), Stop::never()).unwrap().report;
         let expected = residual(laser - acc);
         assert!((r.bounce_iri_m_per_km - expected).abs() <= 0.01 * expected + 5e-4, "{laser}, {acc}: {r:?} vs {expected}");
         assert_eq!(r.bounce_passed, expected <= check.limit_m_per_km, "{laser}, {acc}: {r:?}");
@@ -143,7 +144,7 @@ fn bounce_test_passes_a_perfect_device_and_fails_a_mismatched_one() {
     // Calibrated first, a 15 % laser passes.
     let s = device(&[("laser_scale_error", 0.15)]);
     let both = Calibration { laser: Some(BlockCheck::default()), ..only.clone() };
-    assert!(both.calibrate(&s, &mut calibration_rng(0, 0)).unwrap().report.bounce_passed);
+    assert!(both.calibrate(&s, &mut calibration_rng(0, 0), Stop::never()).unwrap().report.bounce_passed);
 }
 
 /// The standalone tests draw exactly what calibration draws for the same
@@ -156,17 +157,17 @@ fn standalone_tests_are_the_calibration_checks() {
         let device = spec.draw(&mut run_rng(seed, run));
         let bounce = BounceCheck::default();
         let only = Calibration { bounce: Some(bounce.clone()), ..Calibration::default() };
-        let r = only.calibrate(&device, &mut calibration_rng(seed, run)).unwrap().report;
-        let record = bounce.test(&device, seed, run).unwrap();
+        let r = only.calibrate(&device, &mut calibration_rng(seed, run), Stop::never()).unwrap().report;
+        let record = bounce.test(&device, seed, run, Stop::never()).unwrap();
         assert_eq!(record.iri_m_per_km.to_bits(), r.bounce_iri_m_per_km.to_bits());
         assert_eq!(record.passed, r.bounce_passed);
         assert_eq!(record.distance_m.len(), record.elevation_m.len());
         assert!((record.body_motion_m - 2.0 * bounce.amplitude_m).abs() < 1e-6, "{}", record.body_motion_m);
 
         let block = BlockCheck::default();
-        let readings = block.test(&device, seed, run).unwrap();
+        let readings = block.test(&device, seed, run, Stop::never()).unwrap();
         let cal = Calibration { laser: Some(block.clone()), ..Calibration::default() };
-        let est = cal.calibrate(&device, &mut calibration_rng(seed, run)).unwrap().report;
+        let est = cal.calibrate(&device, &mut calibration_rng(seed, run), Stop::never()).unwrap().report;
         // The line through the means is the estimate's, bit for bit.
         let x: Vec<f64> = block.heights_m.iter().map(|h| device.laser.standoff - h).collect();
         let k = x.len() as f64;
@@ -181,7 +182,7 @@ fn standalone_tests_are_the_calibration_checks() {
 }
 
 fn error_of(cal: Calibration) -> String {
-    cal.calibrate(&device(&[]), &mut calibration_rng(0, 0)).unwrap_err().to_string()
+    cal.calibrate(&device(&[]), &mut calibration_rng(0, 0), Stop::never()).unwrap_err().to_string()
 }
 
 #[test]
@@ -278,21 +279,21 @@ fn calibrated_batch_measures_each_run_with_its_own_corrections() {
     // it, every device has its own grid and runs alone.
     let lanes = Calibration { encoder: None, ..Calibration::operator() };
     let fixed_encoder = s.clone().with("encoder_scale_error", Draw::Fixed(0.004)).unwrap();
-    let batch = Batch::new(vec![case.clone()], fixed_encoder.clone(), chain.clone(), runs, 9).unwrap().with_calibration(lanes.clone()).unwrap();
-    for r in &batch.run_range(0, runs, 2).unwrap() {
+    let batch = Batch::new(vec![case.clone()], fixed_encoder.clone(), chain.clone(), runs, 9).unwrap().with_calibration(lanes.clone(), Stop::never()).unwrap();
+    for r in &batch.run_range(0, runs, 2, Stop::never()).unwrap() {
         let mut rng = run_rng(9, r.run);
-        let sensors = lanes.calibrate(&fixed_encoder.draw(&mut rng), &mut calibration_rng(9, r.run)).unwrap().sensors;
+        let sensors = lanes.calibrate(&fixed_encoder.draw(&mut rng), &mut calibration_rng(9, r.run), Stop::never()).unwrap().sensors;
         let m = compare(&chain.measure(&read(&truth, &sensors, &mut rng)).unwrap(), &reference).unwrap();
         assert!((r.metrics.rms_error - m.rms_error).abs() < 1e-10 * m.rms_error, "{:?} vs {:?}", r.metrics, m);
         assert_eq!(batch.run_one(r.run).unwrap(), *r);
     }
     let cal = Calibration::operator();
-    let batch = Batch::new(vec![case.clone()], s.clone(), chain.clone(), runs, 9).unwrap().with_calibration(cal.clone()).unwrap();
-    let results = batch.run_range(0, runs, 2).unwrap();
+    let batch = Batch::new(vec![case.clone()], s.clone(), chain.clone(), runs, 9).unwrap().with_calibration(cal.clone(), Stop::never()).unwrap();
+    let results = batch.run_range(0, runs, 2, Stop::never()).unwrap();
     for r in &results {
         let mut rng = run_rng(9, r.run);
         let drawn = s.draw(&mut rng);
-        let sensors = cal.calibrate(&drawn, &mut calibration_rng(9, r.run)).unwrap().sensors;
+        let sensors = cal.calibrate(&drawn, &mut calibration_rng(9, r.run), Stop::never()).unwrap().sensors;
         let readings = read(&truth, &sensors, &mut rng);
         let m = compare(&chain.measure(&readings).unwrap(), &reference).unwrap();
         assert_eq!(r.drawn, drawn.drawn());
@@ -302,17 +303,17 @@ fn calibrated_batch_measures_each_run_with_its_own_corrections() {
     }
     // Calibrated errors are smaller than the uncalibrated ones, run by run
     // on average.
-    let plain = Batch::new(vec![case.clone()], s.clone(), chain.clone(), runs, 9).unwrap().run_range(0, runs, 2).unwrap();
+    let plain = Batch::new(vec![case.clone()], s.clone(), chain.clone(), runs, 9).unwrap().run_range(0, runs, 2, Stop::never()).unwrap();
     let mean = |v: &[rpms_core::RunResult]| v.iter().map(|r| r.metrics.rms_error).sum::<f64>() / v.len() as f64;
     assert!(mean(&results) < 0.5 * mean(&plain), "{} vs {}", mean(&results), mean(&plain));
     // No checks: bitwise the uncalibrated batch.
-    let none = Batch::new(vec![case.clone()], s.clone(), chain.clone(), runs, 9).unwrap().with_calibration(Calibration::default()).unwrap();
-    assert_eq!(none.run_range(0, runs, 2).unwrap(), plain);
+    let none = Batch::new(vec![case.clone()], s.clone(), chain.clone(), runs, 9).unwrap().with_calibration(Calibration::default(), Stop::never()).unwrap();
+    assert_eq!(none.run_range(0, runs, 2, Stop::never()).unwrap(), plain);
     // The general path calibrates too: a clocked spec.
     let clocked = s.clone().with("acc_sample_rate_hz", Draw::Fixed(1200.0)).unwrap();
     let general = Batch::new(vec![case.clone()], clocked.clone(), chain.clone(), 8, 9).unwrap();
-    let calibrated = general.clone().with_calibration(cal).unwrap();
-    let (a, b) = (general.run_range(0, 8, 1).unwrap(), calibrated.run_range(0, 8, 1).unwrap());
+    let calibrated = general.clone().with_calibration(cal, Stop::never()).unwrap();
+    let (a, b) = (general.run_range(0, 8, 1, Stop::never()).unwrap(), calibrated.run_range(0, 8, 1, Stop::never()).unwrap());
     assert_eq!(a.iter().map(|r| r.drawn).collect::<Vec<_>>(), b.iter().map(|r| r.drawn).collect::<Vec<_>>());
     assert!(mean(&b) < 0.5 * mean(&a), "{} vs {}", mean(&b), mean(&a));
 }

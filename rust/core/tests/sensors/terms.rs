@@ -1,5 +1,6 @@
 //! The tables of sensor terms and metrics, and the record a cut-off needs.
 
+use rpms_core::Stop;
 use rpms_core::sensors::terms::check_drawn;
 use rpms_core::{compare, Batch, Case, Chain, Draw, Profile, SensorSpec, SensorTruth, Sensors, Sos, TermKind, DRAWN_TERMS, GRAVITY, METRICS, N_DRAWN, TERMS};
 
@@ -119,6 +120,6 @@ fn a_record_shorter_than_the_cutoff_is_refused_where_the_chain_meets_it() {
     assert!(msg.starts_with("cutoff_wavelength: 10.5 m is longer than the record (10 m)"), "{msg}");
     // A run whose encoder shrinks the record below the cut-off is refused too.
     let shrunk = SensorSpec::default().with("encoder_scale_error", Draw::Uniform { low: -0.2, high: -0.1 }).unwrap();
-    let msg = Batch::new(vec![case()], shrunk, chain(10.0), 2, 0).unwrap().run_range(0, 2, 1).unwrap_err().to_string();
+    let msg = Batch::new(vec![case()], shrunk, chain(10.0), 2, 0).unwrap().run_range(0, 2, 1, Stop::never()).unwrap_err().to_string();
     assert!(msg.starts_with("cutoff_wavelength: 10 m is longer than the record"), "{msg}");
 }
