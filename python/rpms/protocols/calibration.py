@@ -232,11 +232,32 @@ class CalibrationResult:
         return (1.0 + self._drawn("encoder_scale_error")) * self.corrections.distance_gain - 1.0
 
 
+#: Memory of the bounce test's record per sample, bytes: what the device
+#: sees (4 arrays), its readings, the raw and detrended profiles and the
+#: IRI's buffers, and the arrays returned. Measured: 92 (2 x 10^7 samples).
+BOUNCE_BYTES_PER_SAMPLE = 160
+
+
+def bounce_record_bytes(check: BounceCheck | None) -> float:
+    """Memory of ``check``'s record at its peak, bytes (0 without a check):
+    its samples (``length_m / dx_m + 1``) times :data:`BOUNCE_BYTES_PER_SAMPLE`."""
+    if check is None:
+        return 0.0
+    return (math.floor(check.length_m / check.dx_m) + 1) * BOUNCE_BYTES_PER_SAMPLE
+
+
+def check_bounce_size(check: BounceCheck | None, name: str = "bounce.length_m", memory_limit=None) -> None:
+    """Refuses a bounce record larger than ``memory_limit`` (default
+    ``$RPMS_MEMORY_LIMIT`` or half the machine's memory) before it is
+    built: ``ValueError`` naming ``name`` with the estimate and the limit."""
+    _validation.check_memory(name, bounce_record_bytes(check), _validation.memory_limit_bytes(memory_limit))
+
+
 def calibrate(sensors, calibration: Calibration, seed: int = 0, run: int = 0) -> CalibrationResult:
     """Calibrates run ``run``'s device of a study seeded ``seed``: the
     device drawn from ``sensors`` as the study engine draws it, its checks'
     noise from the run's calibration stream (as ``Study(calibration=...)``
-    calibrates that run)."""
+    calibrates that run). Ctrl-C stops it (``KeyboardInterrupt``)."""
     from rpms.sensors.models import Sensors
 
     if not isinstance(sensors, Sensors):
@@ -245,6 +266,7 @@ def calibrate(sensors, calibration: Calibration, seed: int = 0, run: int = 0) ->
         raise TypeError(f"calibration: expected a Calibration, got {calibration!r}")
     _validation.count("seed", seed)
     _validation.count("run", run)
+    check_bounce_size(calibration.bounce, "calibration.bounce.length_m")
     report, corrections, drawn = _core.calibrate(sensors._spec(), calibration.to_dict(), int(seed), int(run))
     return CalibrationResult(**report, corrections=Corrections(**corrections),
                              drawn=dict(zip(Sensors.drawn_terms(), drawn)))
@@ -347,6 +369,7 @@ def bounce_test(sensors=None, check: BounceCheck | None = None, *, seed: int = 0
 
     sensors = _device(sensors, seed, run)
     check, table = _section("bounce", BounceCheck, check)
+    check_bounce_size(check, "check.length_m")
     record, drawn = _core.calibration_check(sensors._spec(), "bounce", table, int(seed), int(run))
     z = record["elevation"]
     return BounceResult(

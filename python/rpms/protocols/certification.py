@@ -78,10 +78,31 @@ _TABLES = {"certification", "vehicle", "algorithm", "accelerometer", "laser", "e
            "reference"}
 #: [certification] keys that must be TOML integers.
 _INTEGER_KEYS = ("devices", "repeat_runs", "seed", "road_seed")
-#: Devices per chunk per worker thread: a chunk is one core call, between
-#: which the progress bar moves and Ctrl-C is seen (about 0.1 s per device
-#: at 3 speeds x 5 runs of 161 m).
+#: Devices per chunk per worker thread, for a device of the example
+#: protocol's work (:data:`_REFERENCE_WORK`) or less: a chunk is one core
+#: call, between which the progress bar moves (about 0.1 s per device at 3
+#: speeds x 5 runs of 161 m). A heavier device makes the chunk smaller, down
+#: to one device (:func:`chunk_devices`); Ctrl-C stops a chunk within a run.
 DEVICES_PER_THREAD = 4
+#: A device's work in runs measured plus pairs correlated, over its speeds,
+#: for ``examples/certify.toml`` (3 speeds x (5 runs + 10 pairs)).
+_REFERENCE_WORK = 3 * (5 + 10)
+#: Memory a device keeps per repeat run and sample of the section's grid,
+#: bytes: the run's IRI-filtered profile, one float per sample (the core
+#: keeps only these across a speed's runs).
+_KEPT_BYTES_PER_SAMPLE = 8
+#: Memory a device keeps per repeat run besides its profile, bytes (the
+#: run's scores, IRI and counts, its place in the buffer). Measured with
+#: the above: 129.6 kB per run of 161 m (16101 samples), 1200 runs.
+_KEPT_BYTES_PER_RUN = 64
+#: Repeat runs a device measures side by side, whose filtered profiles are
+#: held twice while they join the others (the core's ``RUN_BLOCK``).
+_RUN_BLOCK = 64
+#: Memory of one run being measured, per sample of the grid, bytes: the
+#: readings, the chain's buffers and the profile, freed after the run. An
+#: upper bound (not verified separately: within the noise, under 1 MB at
+#: 161 m, of a measured 16 MB for one device of 64 runs on one thread).
+_MEASURE_BYTES_PER_SAMPLE = 200
 
 
 @dataclass(frozen=True)
@@ -219,12 +240,10 @@ class Certification:
     def engine(self):
         """The sections simulated and handed to the Rust core: the
         ``rpms._core.Certification`` and each section's lift-off flag."""
-        from rpms.study.engine import estimate_size, simulate_cases
+        from rpms.study.engine import simulate_cases
 
-        study = self.study()
-        # The sections' traces, as the study engine estimates them, before any is simulated.
-        _validation.check_memory("section_length_m", estimate_size(study).memory, _validation.memory_limit_bytes(None))
-        cases, lift_off = simulate_cases(study)
+        check_size(self)
+        cases, lift_off = simulate_cases(self.study())
         core = _core.Certification(
             cases, self.sensors._spec(), self.algorithm._chain, self.devices, self.repeat_runs, self.seed,
             self.max_lag_m, self.repeatability_pct / 100.0, self.accuracy_pct / 100.0,
@@ -375,10 +394,9 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
     if not isinstance(config, Certification):
         config = Certification.from_toml(config)
     threads = _validation.count("threads", threads, 0)
-    _validation.check_memory("devices", config.devices * len(config.speeds_kmh) * _row_bytes(config),
-                         _validation.memory_limit_bytes(None))
+    check_size(config, threads)
     core, lift_off = config.engine()
-    size = DEVICES_PER_THREAD * (threads or os.cpu_count() or 1)
+    size = chunk_devices(config, threads)
     tables, complete = [], True
     bar = tqdm(total=config.devices, unit="device", disable=not progress, desc="rpms certify")
     try:
@@ -395,6 +413,64 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
     if out is not None and complete:
         result.write(out)
     return result
+
+
+def chunk_devices(config: Certification, threads: int = 0) -> int:
+    """Devices per core call of :func:`certify` on ``threads`` threads (0:
+    every core): :data:`DEVICES_PER_THREAD` per thread for a device of the
+    example's work or less, proportionally fewer for a heavier one (more
+    runs, whose pairs grow as their square), at least one. The results do
+    not depend on it."""
+    workers = threads or os.cpu_count() or 1
+    r = config.repeat_runs
+    work = len(config.speeds_kmh) * (r + r * (r - 1) // 2)
+    size = DEVICES_PER_THREAD * workers
+    return max(1, min(size, size * _REFERENCE_WORK // work))
+
+
+def memory_parts(config: Certification, threads: int = 0) -> dict[str, float]:
+    """What running ``config`` on ``threads`` threads (0: every core) holds
+    at its peak, bytes, by the parameter that sets each part, estimated
+    from the sizes alone (nothing is built):
+
+    - ``section_length_m``: the sections' traces, as the study engine
+      estimates them (:func:`rpms.study.engine.estimate_size`, with the
+      acquisition's raw samples at datasheet rates), and each thread's run
+      being measured;
+    - ``repeat_runs``: the filtered profiles of every device in flight (a
+      chunk's devices, :func:`chunk_devices`), one speed at a time, all its
+      runs, and the block of runs joining them;
+    - ``calibration.bounce.length_m``: the bounce record of each device in
+      flight (:func:`rpms.protocols.calibration.bounce_record_bytes`);
+    - ``devices``: the table rows (:func:`_row_bytes`).
+    """
+    from rpms.protocols.calibration import bounce_record_bytes
+    from rpms.study.engine import estimate_size
+
+    workers = threads or os.cpu_count() or 1
+    samples = config.section_length_m / config.algorithm.dx + 1
+    in_flight = min(config.devices, chunk_devices(config, threads))
+    runs = config.repeat_runs
+    bounce = 0.0 if config.calibration is None else bounce_record_bytes(config.calibration.bounce)
+    return {
+        "section_length_m": estimate_size(config.study()).memory + workers * samples * _MEASURE_BYTES_PER_SAMPLE,
+        "repeat_runs": in_flight * ((runs + min(runs, _RUN_BLOCK)) * samples * _KEPT_BYTES_PER_SAMPLE
+                                    + runs * _KEPT_BYTES_PER_RUN),
+        "calibration.bounce.length_m": in_flight * bounce,
+        "devices": config.devices * len(config.speeds_kmh) * _row_bytes(config),
+    }
+
+
+def check_size(config: Certification, threads: int = 0, memory_limit=None) -> float:
+    """Refuses a certification whose memory (:func:`memory_parts`) exceeds
+    ``memory_limit`` (default ``$RPMS_MEMORY_LIMIT`` or half the machine's
+    memory) before anything is built: ``ValueError`` naming the parameter
+    of the largest part, with the estimate and the limit. Returns the
+    estimate, bytes."""
+    parts = memory_parts(config, threads)
+    total = float(sum(parts.values()))
+    _validation.check_memory(max(parts, key=parts.__getitem__), total, _validation.memory_limit_bytes(memory_limit))
+    return total
 
 
 def _row_bytes(config: Certification) -> int:

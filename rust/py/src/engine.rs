@@ -10,7 +10,8 @@ use rpms_core::{Batch, Case, Profile, N_DRAWN};
 
 use crate::chain::PyChain;
 use crate::convert::{arr1, inputs_rows, rows, vec1};
-use crate::errors::{detached, to_py};
+use crate::errors::to_py;
+use crate::interrupt::interruptible;
 use crate::protocols::calibration_of;
 use crate::sensors::{truth_of, PySensorSpec};
 
@@ -40,11 +41,13 @@ impl PyBatch {
     /// `standard_metrics`: also compute the certification correlation and
     /// the IRI error of every run; `calibration`: the checks each run's
     /// device goes through before it is read
-    /// (`rpms.calibration.Calibration.to_dict()`; None: none).
+    /// (`rpms.calibration.Calibration.to_dict()`; None: none; the first
+    /// run's device is calibrated here, which Ctrl-C stops).
     #[new]
     #[pyo3(signature = (cases, spec, chain, draws, seed, plan = None, *, standard_metrics = false, calibration = None))]
     #[allow(clippy::too_many_arguments)] // the Python constructor's arguments, one for one
     fn new(
+        py: Python<'_>,
         cases: Vec<CaseArrays<'_>>,
         spec: &Bound<'_, PySensorSpec>,
         chain: &Bound<'_, PyChain>,
@@ -62,7 +65,7 @@ impl PyBatch {
             batch = batch.with_plan(rows).map_err(to_py)?;
         }
         if let Some(c) = calibration {
-            batch = batch.with_calibration(c).map_err(to_py)?;
+            batch = interruptible(py, move |stop| batch.with_calibration(c, stop))?;
         }
         Ok(PyBatch(batch.with_standard_metrics(standard_metrics).map_err(to_py)?))
     }
@@ -81,10 +84,11 @@ impl PyBatch {
 
     /// Runs `start..end` on `threads` threads (0: all cores); a dict of
     /// per-run columns in run order (errors in mm, correlation in %).
+    /// Ctrl-C stops it within a block of runs (`KeyboardInterrupt`).
     #[pyo3(signature = (start, end, threads = 0))]
     fn run_range<'py>(&self, py: Python<'py>, start: u64, end: u64, threads: usize) -> PyResult<Bound<'py, PyDict>> {
         let batch = &self.0;
-        let results = detached(py, move || batch.run_range(start, end, threads))?;
+        let results = interruptible(py, move |stop| batch.run_range(start, end, threads, stop))?;
         let d = PyDict::new(py);
         d.set_item("run", results.iter().map(|r| r.run).collect::<Vec<u64>>().into_pyarray(py))?;
         d.set_item("case", results.iter().map(|r| r.case).collect::<Vec<u32>>().into_pyarray(py))?;

@@ -12,6 +12,7 @@ mod chain;
 mod convert;
 mod engine;
 mod errors;
+mod interrupt;
 mod metrics;
 mod protocols;
 mod sensors;

@@ -18,7 +18,8 @@ use rpms_core::{run_rng, Corrections};
 use crate::chain::PyChain;
 use crate::convert::{arr1, profile_tuple, rows, ArrayPair};
 use crate::engine::{cases_of, CaseArrays};
-use crate::errors::{detached, to_py};
+use crate::errors::to_py;
+use crate::interrupt::interruptible;
 use crate::sensors::PySensorSpec;
 
 /// One field of a check: its name, and how it is read from and written to
@@ -137,6 +138,7 @@ pub(crate) fn calibration_of(obj: &Bound<'_, PyAny>) -> PyResult<Calibration> {
         bounce: section(table, "bounce", BOUNCE)?,
     };
     c.validate().map_err(to_py)?;
+    c.check_sizes().map_err(to_py)?;
     Ok(c)
 }
 
@@ -216,6 +218,7 @@ fn corrections_dict<'py>(py: Python<'py>, c: &Corrections) -> PyResult<Bound<'py
 /// stream (as the batch draws it), calibrated from `calibration_rng(seed,
 /// run)`. Returns `(report, corrections, drawn)`: the report's estimates
 /// and predicted uncertainties, the corrections set, and the drawn terms.
+/// Ctrl-C stops it (`KeyboardInterrupt`).
 #[pyfunction]
 #[pyo3(signature = (spec, calibration, seed = 0, run = 0))]
 pub(crate) fn calibrate<'py>(
@@ -227,7 +230,7 @@ pub(crate) fn calibrate<'py>(
 ) -> PyResult<(Bound<'py, PyDict>, Bound<'py, PyDict>, Vec<f64>)> {
     let calibration = calibration_of(calibration)?;
     let (out, drawn) =
-        on_drawn_device(py, spec, seed, run, move |device| calibration.calibrate(device, &mut calibration_rng(seed, run)))?;
+        on_drawn_device(py, spec, seed, run, move |device, stop| calibration.calibrate(device, &mut calibration_rng(seed, run), stop))?;
     let r = &out.report;
     let d = PyDict::new(py);
     for (name, get) in REPORT_FIELDS {
@@ -244,18 +247,18 @@ fn drawn_device(spec: &rpms_core::SensorSpec, seed: u64, run: u64) -> rpms_core:
 }
 
 /// `test` of run `run`'s device of `spec` (study seed `seed`), without the
-/// GIL, and the device's drawn terms.
+/// GIL and stopped by Ctrl-C, and the device's drawn terms.
 fn on_drawn_device<T: Send>(
     py: Python<'_>,
     spec: &Bound<'_, PySensorSpec>,
     seed: u64,
     run: u64,
-    test: impl FnOnce(&rpms_core::Sensors) -> rpms_core::Result<T> + Send,
+    test: impl FnOnce(&rpms_core::Sensors, rpms_core::Stop<'_>) -> rpms_core::Result<T> + Send,
 ) -> PyResult<(T, Vec<f64>)> {
     let spec = spec.get().0.clone();
-    detached(py, move || {
+    interruptible(py, move |stop| {
         let device = drawn_device(&spec, seed, run);
-        Ok((test(&device)?, device.drawn().to_vec()))
+        Ok((test(&device, stop)?, device.drawn().to_vec()))
     })
 }
 
@@ -278,7 +281,8 @@ fn standalone_check<T: Default>(section: &str, fields: &[Field<T>], check: &Boun
 /// and the drawn terms; the bounce test's record holds `distance` and
 /// `elevation` (m) of the detrended profile, `body_motion_m`,
 /// `iri_m_per_km` and `passed`, the block test's the readings' `mean_m`
-/// and `sd_m` (m) per position of `heights_m`.
+/// and `sd_m` (m) per position of `heights_m`. Ctrl-C stops it
+/// (`KeyboardInterrupt`).
 #[pyfunction]
 #[pyo3(signature = (spec, section, check, seed = 0, run = 0))]
 pub(crate) fn calibration_check<'py>(
@@ -293,7 +297,7 @@ pub(crate) fn calibration_check<'py>(
     let drawn = match section {
         "bounce" => {
             let check = standalone_check("bounce", BOUNCE, check)?;
-            let (record, drawn) = on_drawn_device(py, spec, seed, run, move |device| check.test(device, seed, run))?;
+            let (record, drawn) = on_drawn_device(py, spec, seed, run, move |device, stop| check.test(device, seed, run, stop))?;
             d.set_item("distance", arr1(py, record.distance_m))?;
             d.set_item("elevation", arr1(py, record.elevation_m))?;
             d.set_item("body_motion_m", record.body_motion_m)?;
@@ -303,7 +307,7 @@ pub(crate) fn calibration_check<'py>(
         }
         "laser" => {
             let check = standalone_check("laser", BLOCK, check)?;
-            let (readings, drawn) = on_drawn_device(py, spec, seed, run, move |device| check.test(device, seed, run))?;
+            let (readings, drawn) = on_drawn_device(py, spec, seed, run, move |device, stop| check.test(device, seed, run, stop))?;
             d.set_item("mean_m", arr1(py, readings.iter().map(|r| r.mean_m).collect()))?;
             d.set_item("sd_m", arr1(py, readings.iter().map(|r| r.sd_m).collect()))?;
             drawn
@@ -389,11 +393,12 @@ impl PyCertification {
     /// columns with one row per device and speed, device-major; percent
     /// for the correlations, m/km for IRI (the runs' mean); `drawn` (rows,
     /// drawn terms); `calibration` (a dict of the calibration report's
-    /// columns) when the devices are calibrated.
+    /// columns) when the devices are calibrated. Ctrl-C stops it within a
+    /// run or a block of pairs (`KeyboardInterrupt`).
     #[pyo3(signature = (start, end, threads = 0))]
     fn run_devices<'py>(&self, py: Python<'py>, start: u64, end: u64, threads: usize) -> PyResult<Bound<'py, PyDict>> {
         let cert = &self.0;
-        let outcomes = detached(py, move || cert.run_devices(start, end, threads))?;
+        let outcomes = interruptible(py, move |stop| cert.run_devices(start, end, threads, stop))?;
         let rows_of: Vec<(&DeviceOutcome, usize, &SpeedOutcome)> =
             outcomes.iter().flat_map(|d| d.speeds.iter().enumerate().map(move |(k, s)| (d, k, s))).collect();
         let col = |f: &dyn Fn(&SpeedOutcome) -> f64| arr1(py, rows_of.iter().map(|(_, _, s)| f(s)).collect());
@@ -419,9 +424,10 @@ impl PyCertification {
 
     /// The measured profiles of device `device`: per speed, one
     /// `(distance, elevation)` per repeat run (those `run_devices` scores).
+    /// Ctrl-C stops it (`KeyboardInterrupt`).
     fn device_profiles<'py>(&self, py: Python<'py>, device: u64) -> PyResult<Vec<Vec<ArrayPair<'py>>>> {
         let cert = &self.0;
-        let profiles = detached(py, move || cert.device_profiles(device))?;
+        let profiles = interruptible(py, move |stop| cert.device_profiles(device, stop))?;
         Ok(profiles.into_iter().map(|per| per.into_iter().map(|p| profile_tuple(py, p)).collect()).collect())
     }
 }
