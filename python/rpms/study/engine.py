@@ -67,6 +67,7 @@ class SizeEstimate:
     memory: float
     disk: float
     of_runs: float  #: the part of ``memory`` that grows with the number of runs (the rest: the cases' traces)
+    of_calibration: float = 0.0  #: the part of ``memory`` the calibration holds (its bounce record)
 
 
 def _row_bytes(study: Study) -> int:
@@ -95,7 +96,12 @@ def estimate_size(study: Study, *, out=None, table_in_memory: bool | None = None
     """What running ``study`` takes, estimated from its sizes alone (nothing
     is built): the cases' traces, the runs table when it is assembled in
     memory (``table_in_memory``, by default when there is no ``out``), one
-    chunk in flight, and with ``out`` the chunk files on disk."""
+    chunk in flight, the calibration's bounce record (the engine calibrates
+    the first run's device with it when the batch is built; the runs skip
+    it, and the other checks hold no samples), and with ``out`` the chunk
+    files on disk."""
+    from rpms.protocols.calibration import bounce_record_bytes
+
     if table_in_memory is None:
         table_in_memory = out is None
     n, row = float(study.n_runs), _row_bytes(study)
@@ -109,7 +115,8 @@ def estimate_size(study: Study, *, out=None, table_in_memory: bool | None = None
     in_flight = TABLE_COPIES * min(n, chunk_size) * (row + CASE_COLUMN_BYTES)
     bookkeeping = -(-n // chunk_size) * CHUNK_BOOKKEEPING_BYTES
     of_runs = plan + table + in_flight + bookkeeping
-    return SizeEstimate(traces + of_runs, 0.0 if out is None else n * row, of_runs)
+    calibration = 0.0 if study.calibration is None else bounce_record_bytes(study.calibration.bounce)
+    return SizeEstimate(traces + of_runs + calibration, 0.0 if out is None else n * row, of_runs, calibration)
 
 
 def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bool | None = None,
@@ -118,13 +125,16 @@ def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bo
     ``"4GB"``; default ``$RPMS_MEMORY_LIMIT`` or half the machine's memory)
     or, with ``out``, for the free space of that folder's disk, before
     anything is allocated: ``ValueError`` naming ``draws`` (or ``length``
-    when the cases' traces dominate) with the estimate and the limit. See
+    when the cases' traces dominate, ``calibration.bounce.length_m`` when
+    the bounce record does) with the estimate and the limit. See
     :func:`estimate_size`."""
     import shutil
 
     limit = _validation.memory_limit_bytes(memory_limit)
     est = estimate_size(study, out=out, table_in_memory=table_in_memory, chunk_size=chunk_size)
-    name = "draws" if est.of_runs >= est.memory - est.of_runs else "length"
+    parts = {"draws": est.of_runs, "calibration.bounce.length_m": est.of_calibration,
+             "length": est.memory - est.of_runs - est.of_calibration}
+    name = max(parts, key=parts.__getitem__)
     _validation.check_memory(name, est.memory, limit)
     if out is not None:
         root = Path(out).absolute()
