@@ -1,9 +1,10 @@
 """How long ``rpms study`` takes to stop after Ctrl-C (SIGINT) part-way
 through a study: the time from the signal to the process's exit, over
-several attempts at random moments. The stop waits for the chunk in flight
-(the engine releases the GIL and is not interrupted inside a chunk), then
-prints one line and exits 130, without reading the chunks back or writing
-the answers.
+several attempts at random moments. The chunk in flight stops within a
+block of runs (the binding looks at Python's signals every 20 ms while the
+core works, and the core polls its stop flag between blocks), then the
+command prints one line and exits 130, without reading the chunks back or
+writing the answers.
 
 Run: ``python benches/ctrl_c_latency.py [attempts] [chunk_size]``
 """

@@ -8,9 +8,10 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use crate::error::{Error, Result};
 
 /// Work between two polls of a [`Stop`] in the per-sample loops of the
-/// calibration checks, samples: at about 10 ns a sample, 10^5 samples take
-/// about a millisecond, so a stop is seen well within the bindings' 20 ms
-/// wait, while the poll (one relaxed load) costs nothing measurable.
+/// calibration checks, samples: at about 7 ns a sample (measured: the
+/// flip, 2 x 10^8 samples in 1.4 s), 2^17 samples take about a
+/// millisecond, so a stop is seen well within the bindings' 20 ms wait,
+/// while the poll (one relaxed load) costs nothing measurable.
 pub const POLL_SAMPLES: usize = 1 << 17;
 
 /// A request to stop, as the long calls of the core take it: a `Copy`

@@ -240,9 +240,9 @@ fn mean_of(n: usize, stop: Stop<'_>, f: impl FnMut() -> f64) -> Result<f64> {
 /// The most samples (or readings) a check averages per position: what a
 /// static check records in a day at 40 kHz, the fastest sample rate of the
 /// parts in `rpms.sensors.datasheets` (a laser's; our choice of a bound,
-/// far beyond any operator's check). It keeps a check to about a minute
-/// of computing (measured: about 10 ns a sample) where a typing slip of a
-/// few zeros would otherwise run for days.
+/// far beyond any operator's check). It keeps a flip to under a minute of
+/// computing per device (measured: about 7 ns a sample, two orientations)
+/// where a typing slip of a few zeros would otherwise run for days.
 pub const MAX_CHECK_SAMPLES: usize = 40_000 * 86_400;
 
 fn check_samples(name: &str, n: usize) -> Result<()> {

@@ -29,11 +29,13 @@
 //!
 //! # Work and memory
 //!
-//! Devices run in parallel, and so do the repeat runs of a device (in
-//! blocks of [`RUN_BLOCK`]) and its pair correlations (in blocks of
-//! [`PAIR_BLOCK`]), so one device with many runs keeps every thread busy.
-//! Results are collected in index order and summed in the order of a
-//! single thread, so they are the same bits for any thread count. A device
+//! Devices run in parallel; when a call has too few devices to keep every
+//! thread busy (fewer than [`SPLIT_BELOW`] per thread), so do the repeat
+//! runs of each device (in blocks of [`RUN_BLOCK`]) and its pair
+//! correlations (in blocks of [`PAIR_BLOCK`]), so that one device of many
+//! runs is not one thread's work. Results are collected in index order and
+//! summed in the order of a single thread, so they are the same bits for
+//! any thread count and either split. A device
 //! holds, per speed in turn, only its runs' IRI-filtered profiles (one
 //! buffer, reserved fallibly: a device too large for memory is refused,
 //! naming `repeat_runs`), plus a block of runs being measured. A [`Stop`]
@@ -141,6 +143,22 @@ pub const RUN_BLOCK: usize = 64;
 /// Pair correlations per block: a few hundred milliseconds of work between
 /// the points where the order of the sum is fixed.
 pub const PAIR_BLOCK: usize = 4096;
+/// Devices per thread below which a call also splits each device's runs
+/// and pairs over the threads. Above it the devices alone balance the load,
+/// and splitting them further cost about a third more time (measured: 200
+/// devices of 3 speeds x 5 runs on 2 threads), the runs' profiles moving
+/// between the cores' caches.
+pub const SPLIT_BELOW: u64 = 2;
+
+/// `f` of every index of `range`, in index order: over the pool's threads
+/// when `split`, else on this one.
+fn in_order<R: Send>(range: std::ops::Range<usize>, split: bool, f: impl Fn(usize) -> Result<R> + Sync + Send) -> Result<Vec<R>> {
+    if split {
+        range.into_par_iter().map(f).collect()
+    } else {
+        range.map(f).collect()
+    }
+}
 
 /// A measured profile and its counts of saturated / out-of-range samples.
 struct Measured {
@@ -401,21 +419,21 @@ impl Certification {
         let (_, sensors, _) = self.device_sensors(device, stop)?;
         (0..self.sections.len())
             .map(|k| {
-                (0..self.protocol.runs)
-                    .into_par_iter()
-                    .map(|r| {
-                        stop.check()?;
-                        Ok(self.repeat_run(device, &sensors, k, r)?.profile)
-                    })
-                    .collect()
+                in_order(0..self.protocol.runs as usize, true, |r| {
+                    stop.check()?;
+                    Ok(self.repeat_run(device, &sensors, k, r as u32)?.profile)
+                })
             })
             .collect()
     }
 
-    fn device(&self, device: u64, stop: Stop<'_>) -> Result<DeviceOutcome> {
+    /// Device `device`, its runs and pairs split over the threads when
+    /// `split`.
+    fn device(&self, device: u64, split: bool, stop: Stop<'_>) -> Result<DeviceOutcome> {
         stop.check()?;
         let (drawn, sensors, calibration) = self.device_sensors(device, stop)?;
-        let speeds = (0..self.sections.len()).map(|k| self.score(device, &sensors, k, stop)).collect::<Result<_>>()?;
+        let speeds =
+            (0..self.sections.len()).map(|k| self.score(device, &sensors, k, split, stop)).collect::<Result<_>>()?;
         Ok(DeviceOutcome { device, drawn: drawn.drawn(), calibration, speeds })
     }
 
@@ -423,7 +441,7 @@ impl Certification {
     /// measured, IRI-filtered and compared with the reference in parallel
     /// blocks, then their pairs correlated in parallel blocks; every sum
     /// in run (or pair) order.
-    fn score(&self, device: u64, sensors: &Sensors, k: usize, stop: Stop<'_>) -> Result<SpeedOutcome> {
+    fn score(&self, device: u64, sensors: &Sensors, k: usize, split: bool, stop: Stop<'_>) -> Result<SpeedOutcome> {
         let section = &self.sections[k];
         let dx = self.chain.dx;
         let runs = self.protocol.runs as usize;
@@ -431,23 +449,20 @@ impl Certification {
         let mut scored: Vec<Scored> = Vec::new();
         scored.try_reserve_exact(runs).map_err(|_| Filtered::too_big(runs, section.reference_filtered.len()))?;
         for first in (0..runs).step_by(RUN_BLOCK) {
-            let block: Vec<(Vec<f64>, Scored)> = (first..runs.min(first + RUN_BLOCK))
-                .into_par_iter()
-                .map(|r| {
-                    stop.check()?;
-                    let m = self.repeat_run(device, sensors, k, r as u32)?;
-                    let f = iri_filter(&m.profile.elevation, dx)?;
-                    let scored = Scored {
-                        accuracy: correlate(&f, &section.reference_filtered, self.max_lag)?,
-                        // The IRI from the filtered profile: the same bits
-                        // as `iri`, without running the golden car again.
-                        iri: iri_of_filtered(&f),
-                        acc_saturated: m.acc_saturated,
-                        laser_out_of_range: m.laser_out_of_range,
-                    };
-                    Ok((f, scored))
-                })
-                .collect::<Result<_>>()?;
+            let block: Vec<(Vec<f64>, Scored)> = in_order(first..runs.min(first + RUN_BLOCK), split, |r| {
+                stop.check()?;
+                let m = self.repeat_run(device, sensors, k, r as u32)?;
+                let f = iri_filter(&m.profile.elevation, dx)?;
+                let scored = Scored {
+                    accuracy: correlate(&f, &section.reference_filtered, self.max_lag)?,
+                    // The IRI from the filtered profile: the same bits
+                    // as `iri`, without running the golden car again.
+                    iri: iri_of_filtered(&f),
+                    acc_saturated: m.acc_saturated,
+                    laser_out_of_range: m.laser_out_of_range,
+                };
+                Ok((f, scored))
+            })?;
             for (f, s) in block {
                 filtered.push(&f)?;
                 scored.push(s);
@@ -461,13 +476,11 @@ impl Certification {
             if block.is_empty() {
                 break;
             }
-            let correlations: Vec<f64> = block
-                .into_par_iter()
-                .map(|(i, j)| {
-                    stop.check()?;
-                    correlate(filtered.get(i), filtered.get(j), self.max_lag)
-                })
-                .collect::<Result<_>>()?;
+            let correlations = in_order(0..block.len(), split, |p| {
+                stop.check()?;
+                let (i, j) = block[p];
+                correlate(filtered.get(i), filtered.get(j), self.max_lag)
+            })?;
             for c in correlations {
                 sum += c;
                 n_pairs += 1;
@@ -509,8 +522,9 @@ impl Certification {
             return Err(invalid("end", format!("device range {start}..{end} is not inside 0..{}", self.protocol.devices)));
         }
         let pool = thread_pool(threads)?;
+        let split = end - start < SPLIT_BELOW * pool.current_num_threads() as u64;
         // An indexed parallel map collects in index order, whatever the split.
-        pool.install(|| (start..end).into_par_iter().map(|d| self.device(d, stop)).collect())
+        pool.install(|| (start..end).into_par_iter().map(|d| self.device(d, split, stop)).collect())
     }
 }
 
