@@ -16,7 +16,7 @@ import pytest
 from rpms import _core
 from rpms.protocols.calibration import (BlockCheck, BounceCheck, Calibration, FlipCheck, block_test, bounce_test,
                                         calibrate)
-from rpms.protocols.certification import Certification, certify
+from rpms.protocols.certification import Certification, certify, device_profiles
 from rpms.sensors.models import Sensors
 from rpms.study import Study, check_size, run_study
 from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
@@ -50,6 +50,8 @@ CASES = [
     Case("certify-repeat-runs-default-section",
          lambda tmp: certify(Certification(repeat_runs=100_000), progress=False), ["repeat_runs: needs about"]),
     Case("certify-devices", _certify(devices=10**8), ["devices: needs about"]),
+    Case("device-profiles-repeat-runs", lambda tmp: device_profiles(small(repeat_runs=10**6), 0),
+         ["repeat_runs: needs about"]),
     Case("certify-bounce-length", _certify(calibration=Calibration(bounce=BounceCheck(length_m=HUGE_BOUNCE_M))),
          ["calibration.bounce.length_m: needs about"]),
     Case("flip-samples", lambda tmp: Calibration(accelerometer=FlipCheck(samples=HUGE_SAMPLES)),

@@ -95,6 +95,9 @@ _KEPT_BYTES_PER_SAMPLE = 8
 #: run's scores, IRI and counts, its place in the buffer). Measured with
 #: the above: 129.6 kB per run of 161 m (16101 samples), 1200 runs.
 _KEPT_BYTES_PER_RUN = 64
+#: Memory of one returned profile per sample, bytes: distance and
+#: elevation in the core, as numpy arrays, and as the Profile's own copies.
+_PROFILE_BYTES_PER_SAMPLE = 48
 #: Repeat runs a device measures side by side, whose filtered profiles are
 #: held twice while they join the others (the core's ``RUN_BLOCK``).
 _RUN_BLOCK = 64
@@ -387,8 +390,11 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
     path of its TOML file) on ``threads`` threads (0: all cores), in chunks of
     devices with a progress bar; with ``out``, writes the outputs there
     (:meth:`CertificationResult.write`). Results are identical for any
-    thread count and chunking. Ctrl-C stops after the chunk in flight and
-    returns at once with ``complete=False``; nothing is written then."""
+    thread count and chunking. Ctrl-C stops the chunk in flight within a
+    run (or a block of pair correlations, or of a calibration's samples)
+    and returns at once with ``complete=False``; nothing is written then.
+    Too large a certification is refused before anything is built
+    (:func:`check_size`)."""
     from tqdm.auto import tqdm
 
     if not isinstance(config, Certification):
@@ -499,8 +505,12 @@ def device_profiles(config: Certification, device: int):
     and the reference profile per speed."""
     from rpms.measuring.algorithm import Profile
 
+    device = _validation.count("device", device)
+    samples = config.section_length_m / config.algorithm.dx + 1
+    _validation.check_memory("repeat_runs", len(config.speeds_kmh) * config.repeat_runs * samples
+                             * _PROFILE_BYTES_PER_SAMPLE, _validation.memory_limit_bytes(None))
     core, _ = config.engine()
-    runs = core.device_profiles(_validation.count("device", device))
+    runs = core.device_profiles(device)
     refs = [Profile(d, z, name=f"reference {v:g} km/h") for (d, z), v in zip(core.reference_profiles(), config.speeds_kmh)]
     return [[Profile(d, z, name=f"device {device} run {r}") for r, (d, z) in enumerate(per)] for per in runs], refs
 

@@ -313,9 +313,9 @@ def run_study(
     Before anything is written: the study's size is checked against
     ``memory_limit`` and the disk (see :func:`check_size`), and every case
     is simulated and handed to the engine, so a study that fails changes
-    nothing. Ctrl-C stops after the chunk in flight and returns at once
-    (``complete=False``; keep chunks small enough to take well under a
-    second). ``max_chunks`` stops after that many new chunks (for tests and
+    nothing. Ctrl-C stops the chunk in flight within a block of runs and
+    returns at once (``complete=False``; the chunks published stay).
+    ``max_chunks`` stops after that many new chunks (for tests and
     partial runs).
 
     ``client`` (a ``dask.distributed.Client`` or a scheduler address) runs
