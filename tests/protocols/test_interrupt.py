@@ -149,10 +149,12 @@ def test_ctrl_c_stops_a_study_mid_chunk_and_keeps_the_finished_chunks(tmp_path):
     out = tmp_path / "out"
     run = Running(rpms_cli("study", study, "--out", out, "--chunk-size", 16, "--threads", "2", "--no-sensitivity"),
                   tmp_path)
-    run.wait_for(lambda: any(out.rglob("chunk-*.parquet")), "first chunk")
+    # Looked for anywhere in tmp_path: the study may be computed in a
+    # staging folder beside --out until it is complete.
+    run.wait_for(lambda: any(tmp_path.rglob("chunk-*.parquet")), "first chunk")
     code, took = run.interrupt()
     assert code == 130, run.text()
     assert took < BOUND_S, f"took {took:.2f} s to stop:\n{run.text()}"
     assert "Traceback" not in run.text()
-    kept = sorted(p.name for p in out.rglob("chunk-*.parquet"))
+    kept = sorted(p.name for p in tmp_path.rglob("chunk-*.parquet"))
     assert 1 <= len(kept) < 4, kept

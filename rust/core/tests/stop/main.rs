@@ -78,8 +78,8 @@ fn a_raised_flag_stops_every_long_call() {
     assert_eq!(BounceCheck::default().test(&device, 0, 0, stop), Err(Error::Cancelled));
 }
 
-/// A flag raised from another thread stops a flip of 10^10 samples (about
-/// a minute and a half of work) within a poll.
+/// A flag raised from another thread stops a flip of 3 x 10^9 samples per
+/// orientation (about 40 s of work in a release build) within a poll.
 #[test]
 fn a_flag_raised_while_a_check_runs_stops_it() {
     let flag = AtomicBool::new(false);
