@@ -12,6 +12,7 @@ __all__ = [
     "Batch",
     "CERTIFY_ACCURACY",
     "CERTIFY_REPEATABILITY",
+    "CERTIFY_RUN_BLOCK",
     "Certification",
     "Chain",
     "DEFAULT_MAX_LAG_M",
@@ -58,6 +59,7 @@ GRAVITY: float
 #: Default certification thresholds, fractions (rpms_core::protocols::certify: AASHTO R 56 as commonly quoted).
 CERTIFY_REPEATABILITY: float
 CERTIFY_ACCURACY: float
+CERTIFY_RUN_BLOCK: int
 #: Default lag search of the certification correlation, m (rpms_core::metrics::standards).
 DEFAULT_MAX_LAG_M: float
 #: ASTM E1926's golden quarter car as the core runs it (rpms_core::metrics::iri), per unit

@@ -99,8 +99,8 @@ _KEPT_BYTES_PER_RUN = 64
 #: elevation in the core, as numpy arrays, and as the Profile's own copies.
 _PROFILE_BYTES_PER_SAMPLE = 48
 #: Repeat runs a device measures side by side, whose filtered profiles are
-#: held twice while they join the others (the core's ``RUN_BLOCK``).
-_RUN_BLOCK = 64
+#: held twice while they join the others.
+_RUN_BLOCK = _core.CERTIFY_RUN_BLOCK
 #: Memory of one run being measured, per sample of the grid, bytes: the
 #: readings, the chain's buffers and the profile, freed after the run. An
 #: upper bound (not verified separately: within the noise, under 1 MB at

@@ -43,6 +43,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The certification's default thresholds, fractions (R 56 as commonly quoted).
     m.add("CERTIFY_REPEATABILITY", rpms_core::protocols::certify::DEFAULT_REPEATABILITY)?;
     m.add("CERTIFY_ACCURACY", rpms_core::protocols::certify::DEFAULT_ACCURACY)?;
+    // Repeat runs a certification measures side by side (its memory estimate counts them).
+    m.add("CERTIFY_RUN_BLOCK", rpms_core::protocols::certify::RUN_BLOCK)?;
     // ASTM E1926's golden quarter car, per unit sprung mass, as the core runs it.
     m.add("GOLDEN_CAR_K1", golden::K1)?;
     m.add("GOLDEN_CAR_K2", golden::K2)?;
