@@ -292,7 +292,8 @@ def cmd_certify(args) -> int:
         config = _validation.in_table("--", {"devices": "devices"},
                                       lambda: dataclasses.replace(config, devices=args.devices))
     with CertificationResult.FOLDER.claim(args.out):  # one writer from the start, not only while writing
-        result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress)
+        result = certify(config, out=args.out, threads=args.threads, progress=not args.no_progress,
+                         memory_limit=args.memory_limit)
     if not result.complete:
         print(f"rpms: interrupted after {result.done} of {config.devices} devices; nothing written to {args.out} "
               "(run the same command again)", file=sys.stderr)
@@ -580,6 +581,9 @@ def build_parser() -> argparse.ArgumentParser:
     ce.add_argument("--out", required=True, metavar="DIR",
                     help="output folder, new or holding an earlier certification's outputs only")
     ce.add_argument("--devices", type=int, metavar="M", help="number of devices, in place of the file's")
+    ce.add_argument("--memory-limit", dest="memory_limit",
+                    help="refuse certifications estimated to need more memory, e.g. 4GB "
+                         "(default $RPMS_MEMORY_LIMIT or half the machine's memory)")
     _engine_options(ce)
     ce.set_defaults(func=cmd_certify)
 

@@ -285,12 +285,14 @@ class Certification:
                          sensors=self.sensors, algorithm=self.algorithm, draws=1, seed=self.seed,
                          length=self.section_length_m, method=self.method)
 
-    def engine(self):
+    def engine(self, *, threads: int = 0, memory_limit=None):
         """The sections simulated and handed to the Rust core: the
-        ``rpms._core.Certification`` and each section's lift-off flag."""
+        ``rpms._core.Certification`` and each section's lift-off flag, once
+        the certification run on ``threads`` threads is known to fit in
+        ``memory_limit`` (:func:`check_size`)."""
         from rpms.study.engine import simulate_cases
 
-        check_size(self)
+        check_size(self, threads, memory_limit)
         cases, lift_off = simulate_cases(self.study())
         core = _core.Certification(
             cases, self.sensors._spec(), self.algorithm._chain, self.devices, self.repeat_runs, self.seed,
@@ -469,7 +471,7 @@ def summarize(devices, config: Certification, reference_iri=(), lift_off=()):
     return pd.DataFrame(rows)
 
 
-def certify(config, out=None, threads: int = 0, progress: bool = True) -> CertificationResult:
+def certify(config, out=None, threads: int = 0, progress: bool = True, memory_limit=None) -> CertificationResult:
     """Runs the certification ``config`` (a :class:`Certification`, or the
     path of its TOML file) on ``threads`` threads (0: all cores), in chunks of
     devices with a progress bar; with ``out``, writes the outputs there
@@ -477,7 +479,9 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
     thread count and chunking. Ctrl-C stops the chunk in flight within a
     run (or a block of pair correlations, or of a calibration's samples)
     and returns at once with ``complete=False``; nothing is written then.
-    Too large a certification is refused before anything is built
+    A certification estimated to need more than ``memory_limit`` (bytes or
+    a size such as ``"4GB"``; default ``$RPMS_MEMORY_LIMIT`` or half the
+    machine's memory) is refused before anything is built
     (:func:`check_size`)."""
     from tqdm.auto import tqdm
 
@@ -485,8 +489,7 @@ def certify(config, out=None, threads: int = 0, progress: bool = True) -> Certif
     if out is not None:
         CertificationResult.FOLDER.check(out)  # before the work, not after it
     threads = _validation.count("threads", threads, 0)
-    check_size(config, threads)
-    core, lift_off = config.engine()
+    core, lift_off = config.engine(threads=threads, memory_limit=memory_limit)
     size = chunk_devices(config, threads)
     tables, complete = [], True
     bar = tqdm(total=config.devices, unit="device", disable=not progress, desc="rpms certify")
