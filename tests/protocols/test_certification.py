@@ -181,7 +181,7 @@ def test_a_bad_config_is_refused_naming_the_key(table, name):
 
 def test_a_certification_too_big_for_memory_is_refused_before_it_starts(monkeypatch):
     monkeypatch.setenv("RPMS_MEMORY_LIMIT", "1GB")
-    monkeypatch.setattr(Certification, "engine", lambda self: pytest.fail("simulated before the size was checked"))
+    monkeypatch.setattr(Certification, "engine", lambda self, **kw: pytest.fail("simulated before the size was checked"))
     with pytest.raises(ValueError, match="^devices: needs about"):
         certify(Certification(devices=10**6), progress=False)
 
@@ -258,8 +258,8 @@ def test_ctrl_c_stops_after_the_chunk_in_flight_and_leaves_the_folder(tmp_path, 
     (out / "report.md").write_text("an earlier certification's, kept")
     engine = Certification.engine
 
-    def interrupted(self):
-        core, lift_off = engine(self)
+    def interrupted(self, **kw):
+        core, lift_off = engine(self, **kw)
 
         class Stops:
             calls = 0

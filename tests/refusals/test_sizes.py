@@ -94,6 +94,10 @@ def _study_file(tmp, extra: str) -> str:
 
 
 CLI = [
+    CliCase("certify-memory-limit-flag",
+            lambda tmp: ["certify", _certify_file(tmp, repeat_runs=2000, length=161.0), "--out", str(tmp / "out"),
+                         "--memory-limit", "200MB"],
+            ["repeat_runs: needs about", "over the limit of 191 MiB"], untouched=["out"]),
     CliCase("certify-repeat-runs",
             lambda tmp: ["certify", _certify_file(tmp, repeat_runs=100_000, length=161.0), "--out", str(tmp / "out")],
             ["repeat_runs: needs about", "over the limit"], untouched=["out"]),

@@ -489,6 +489,7 @@ def certify(config, out=None, threads: int = 0, progress: bool = True, memory_li
     if out is not None:
         CertificationResult.FOLDER.check(out)  # before the work, not after it
     threads = _validation.count("threads", threads, 0)
+    check_size(config, threads, memory_limit)  # before the engine simulates anything
     core, lift_off = config.engine(threads=threads, memory_limit=memory_limit)
     size = chunk_devices(config, threads)
     tables, complete = [], True
