@@ -317,8 +317,13 @@ def cmd_checks(args) -> int:
     sensors = getattr(Sensors, SENSOR_PRESETS[args.sensors])()
     changes = {"amplitude_m": None if args.amplitude is None else args.amplitude / 1e3,
                "frequency_hz": args.frequency, "speed_kmh": args.speed, "limit_m_per_km": args.limit}
-    check = dataclasses.replace(BounceCheck(), **{k: v for k, v in changes.items() if v is not None})
-    b = bounce_test(sensors, check, seed=args.seed, run=args.run)
+    # A refusal names the option that set the figure, not the check's field.
+    flags = {f"calibration.bounce.{field}": flag for field, flag in
+             (("amplitude_m", "amplitude"), ("frequency_hz", "frequency"), ("speed_kmh", "speed"),
+              ("limit_m_per_km", "limit"))}
+    check = _validation.in_table("--", flags, lambda: dataclasses.replace(
+        BounceCheck(), **{k: v for k, v in changes.items() if v is not None}))
+    b = _validation.in_table("--", flags, lambda: bounce_test(sensors, check, seed=args.seed, run=args.run))
     verdict = "PASS" if b.passed() else "FAIL"
     print(f"bounce test ({args.sensors} sensors, {1e3 * check.amplitude_m:g} mm at {check.frequency_hz:g} Hz, "
           f"{check.speed_kmh:g} km/h): body moved {b.body_motion_mm:.1f} mm peak to peak; profile max |z| "

@@ -220,6 +220,26 @@ CLI = [
             setup=lambda t: study_file(t, "\n" + toml_table("vehicles", {"stiff": STIFF}))),
     CliCase("simulate_speed_1e6", lambda t: ["simulate", "--speed", "1e6", "--out", str(t / "out")],
             ["speed_kmh", "300 km/h"], untouched=["out"]),
+    # road.csv holds 60 m: shorter than the section and the wheelbase before it.
+    CliCase("certify_road_file_shorter_than_the_section",
+            lambda t: ["certify", str(t / "cert.toml"), "--out", str(t / "out")],
+            ["certification.road_file", "holds 59.99 m of road", "certification.section_length_m = 100 m"],
+            setup=lambda t: (road_csv(t), cert_file(t, road_file="road.csv", section_length_m=100.0)),
+            untouched=["out"]),
+    CliCase("study_road_file_shorter_than_the_run",
+            lambda t: ["study", str(t / "study.toml"), "--out", str(t / "out")],
+            ["roads.r.file", "holds 59.99 m of road", "study.length_m = 100 m"],
+            setup=lambda t: (road_csv(t), study_file(t, "\n[[roads]]\nname = 'r'\nfile = 'road.csv'\n",
+                                                     length_m=100.0)),
+            untouched=["out"]),
+    CliCase("certify_cutoff_named_by_its_key",
+            lambda t: ["certify", str(t / "cert.toml"), "--out", str(t / "out")],
+            ["algorithm.cutoff_wavelength_m", "Nyquist"],
+            setup=lambda t: cert_file(t, "\n[algorithm]\ncutoff_wavelength_m = 0.001\n"), untouched=["out"]),
+    # rpms checks names its options, not the check's fields.
+    CliCase("checks_speed_1e6", lambda t: ["checks", "--speed", "1e6"], ["--speed: ", "300 km/h"]),
+    CliCase("checks_frequency_0", lambda t: ["checks", "--frequency", "0"], ["--frequency: must be positive"]),
+    CliCase("checks_limit_negative", lambda t: ["checks", "--limit", "-1"], ["--limit: must not be negative"]),
 ]
 
 

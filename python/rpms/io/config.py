@@ -9,6 +9,7 @@ import math
 import re
 import warnings
 
+from rpms._validation import in_table
 from rpms.measuring.algorithm import MeasuringAlgorithm
 from rpms.sensors.models import TERMS, Normal, PlausibilityWarning, Sensors, Uniform, user_name
 
@@ -54,7 +55,10 @@ def algorithm_from(table: dict) -> MeasuringAlgorithm:
     """``[algorithm]``: cutoff_wavelength_m (default 20), order, lowpass_wavelength_m, dx_m,
     detrend_degree, padlen (samples), gravity_m_s2, and the spike detector's hampel_half_window
     (samples), hampel_sigmas (robust standard deviations) and hampel_floor_m."""
-    return MeasuringAlgorithm(**fields_from("algorithm.", table, MeasuringAlgorithm, ALGORITHM_KEYS))
+    kw = fields_from("algorithm.", table, MeasuringAlgorithm, ALGORITHM_KEYS)
+    # A refusal names the key as the file spells it, not the field.
+    keys = {f.name: ALGORITHM_KEYS.get(f.name, f.name) for f in dataclasses.fields(MeasuringAlgorithm)}
+    return in_table("algorithm.", keys, lambda: MeasuringAlgorithm(**kw))
 
 
 def algorithm_to_dict(algorithm: MeasuringAlgorithm) -> dict:

@@ -293,7 +293,8 @@ class Certification:
         from rpms.study.engine import simulate_cases
 
         check_size(self, threads, memory_limit)
-        cases, lift_off = simulate_cases(self.study())
+        cases, lift_off = simulate_cases(self.study(), road_file_key="certification.road_file",
+                                         length_key="certification.section_length_m")
         core = _core.Certification(
             cases, self.sensors._spec(), self.algorithm._chain, self.devices, self.repeat_runs, self.seed,
             self.max_lag_m, self.repeatability_pct / 100.0, self.accuracy_pct / 100.0,

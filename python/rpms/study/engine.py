@@ -158,21 +158,28 @@ class Prepared:
     lift_off: np.ndarray  #: per case: a tyre force went to zero or below (the wheel would leave the road)
 
 
-def simulate_cases(study: Study) -> tuple[list, np.ndarray]:
+def simulate_cases(study: Study, *, road_file_key=None, length_key: str = "study.length_m") -> tuple[list, np.ndarray]:
     """Simulates every case once (a full car once for both its tracks), in
     case order: per case ``(truth arrays, reference distance, reference
     elevation)`` as the Rust engines take them, and per case whether a tyre
-    force went to zero or below."""
+    force went to zero or below. A road file that cannot be read, or holds
+    less road than a run needs, is refused naming ``road_file_key`` (by
+    default ``roads.NAME.file``) and ``length_key``, the settings that meet."""
     cases, lift_off = [], []
     for _, vehicle in study.vehicles:
         lead = float(vehicle.wheel_lags.max())
         two = len(vehicle.tracks) == 2
         for rs in study.roads:
+            key = road_file_key or f"roads.{rs.name}.file"
             length = study.length + lead + 0.05
             try:
                 road = rs.build_two_track(length, vehicle.track_front) if two else rs.build(length)
             except OSError as exc:
-                raise ValueError(f"roads.{rs.name}.file: cannot read {rs.file}: {exc.strerror or exc}") from None
+                raise ValueError(f"{key}: cannot read {rs.file}: {exc.strerror or exc}") from None
+            if rs.file is not None and road.length < length:
+                raise ValueError(f"{key}: {rs.file} holds {road.length:.4g} m of road; a run of {length_key} = "
+                                 f"{study.length:g} m needs {length:.4g} m (the wheelbase, {lead:.4g} m, and a "
+                                 f"margin of 0.05 m before it); give a longer file or a shorter {length_key}")
             for v, profile in study._speeds():
                 with warnings.catch_warnings():
                     # The study warned of its speeds when it was made.
