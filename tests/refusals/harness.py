@@ -2,7 +2,7 @@
 
 Each ``tests/refusals/test_<area>.py`` holds a table of :class:`Case`
 (a bad input through the API) and :class:`CliCase` (the same through the
-command line) and runs them here. A case holds the input to exactly one
+command line) and runs them here (:func:`table_tests`). A case holds the input to exactly one
 outcome: a named error (its type and the words the message must contain:
 the parameter, the file, the hint) or a named warning, and never a
 traceback, an abort, a hang, a silent result or a changed file.
@@ -115,3 +115,18 @@ def _quiet(argv: list[str]) -> list[str]:
 
 def ids(cases) -> list[str]:
     return [c.id for c in cases]
+
+
+def table_tests(cases: Sequence[Case], cli: Sequence[CliCase]):
+    """The two tests of a refusal table, one per case: a module binds them
+    as ``test_api, test_cli = table_tests(CASES, CLI)``."""
+
+    @pytest.mark.parametrize("case", cases, ids=ids(cases))
+    def test_api(case, tmp_path):
+        run_case(case, tmp_path)
+
+    @pytest.mark.parametrize("case", cli, ids=ids(cli))
+    def test_cli(case, tmp_path, capsys, monkeypatch):
+        run_cli_case(case, tmp_path, capsys, monkeypatch)
+
+    return test_api, test_cli

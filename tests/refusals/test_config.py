@@ -18,7 +18,7 @@ from rpms.sensors.models import Accelerometer, LaserSensor, Sensors
 from rpms.study import SpeedProfile, Study
 from rpms.vehicles.models import QuarterCar
 from rpms.vehicles.simulation import PhysicsWarning
-from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
+from tests.refusals.harness import Case, CliCase, table_tests
 
 #: A small certification: two devices, two runs, 30 m, one speed.
 SMALL = {"section_length_m": 30.0, "speeds_kmh": [60.0], "devices": 2, "repeat_runs": 2}
@@ -243,11 +243,4 @@ CLI = [
 ]
 
 
-@pytest.mark.parametrize("case", CASES, ids=ids(CASES))
-def test_api(case, tmp_path):
-    run_case(case, tmp_path)
-
-
-@pytest.mark.parametrize("case", CLI, ids=ids(CLI))
-def test_cli(case, tmp_path, capsys, monkeypatch):
-    run_cli_case(case, tmp_path, capsys, monkeypatch)
+test_api, test_cli = table_tests(CASES, CLI)

@@ -22,7 +22,7 @@ from rpms.measuring.logs import process_log
 from rpms.protocols.certification import CertificationResult, certify
 from rpms.study.paper import write_outputs
 from rpms.study import Study, run_study
-from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
+from tests.refusals.harness import Case, CliCase, ids, run_cli_case, table_tests
 
 EXAMPLE_LOG = Path(__file__).resolve().parents[2] / "examples" / "logs" / "example_run.csv"
 
@@ -210,9 +210,7 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("case", CASES, ids=ids(CASES))
-def test_api(case, tmp_path):
-    run_case(case, tmp_path)
+test_api = table_tests(CASES, CLI)[0]
 
 
 @pytest.mark.parametrize("case", CLI, ids=ids(CLI))

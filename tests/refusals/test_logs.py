@@ -18,7 +18,7 @@ import rpms
 from rpms.io.profiles import read_profile
 from rpms.measuring.logs import LogColumns, check_log, measure_log, read_log
 from rpms.units import G
-from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
+from tests.refusals.harness import Case, CliCase, table_tests
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples" / "logs"
 EXAMPLE = EXAMPLES / "example_run.csv"
@@ -241,11 +241,4 @@ CLI = [
 ]
 
 
-@pytest.mark.parametrize("case", CASES, ids=ids(CASES))
-def test_api(case, tmp_path):
-    run_case(case, tmp_path)
-
-
-@pytest.mark.parametrize("case", CLI, ids=ids(CLI))
-def test_cli(case, tmp_path, capsys, monkeypatch):
-    run_cli_case(case, tmp_path, capsys, monkeypatch)
+test_api, test_cli = table_tests(CASES, CLI)

@@ -18,7 +18,7 @@ from rpms.protocols.certification import Certification
 from rpms.sensors.models import (Accelerometer, DistanceEncoder, Gyro, LaserSensor, Normal, PlausibilityWarning,
                                  Sensors, Uniform)
 from rpms.study import Study
-from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
+from tests.refusals.harness import Case, CliCase, table_tests
 
 
 def acc(**kw):
@@ -173,9 +173,6 @@ CASES = [
 ]
 
 
-@pytest.mark.parametrize("case", CASES, ids=ids(CASES))
-def test_api(case, tmp_path):
-    run_case(case, tmp_path)
 
 
 def write(name: str, text: str):
@@ -219,9 +216,7 @@ CLI = [
 ]
 
 
-@pytest.mark.parametrize("case", CLI, ids=ids(CLI))
-def test_cli(case, tmp_path, capsys, monkeypatch):
-    run_cli_case(case, tmp_path, capsys, monkeypatch)
+test_api, test_cli = table_tests(CASES, CLI)
 
 
 @pytest.mark.parametrize("name", sorted(rpms.sensors.PRESETS))

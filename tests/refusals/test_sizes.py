@@ -19,7 +19,7 @@ from rpms.protocols.calibration import (BlockCheck, BounceCheck, Calibration, Fl
 from rpms.protocols.certification import Certification, certify, device_profiles
 from rpms.sensors.models import Sensors
 from rpms.study import Study, check_size, run_study
-from tests.refusals.harness import Case, CliCase, ids, run_case, run_cli_case
+from tests.refusals.harness import Case, CliCase, run_case, run_cli_case, table_tests
 
 #: The memory limit every case is judged against.
 LIMIT = "8GB"
@@ -129,14 +129,7 @@ def _limit(monkeypatch):
     monkeypatch.setenv("RPMS_MEMORY_LIMIT", LIMIT)
 
 
-@pytest.mark.parametrize("case", CASES, ids=ids(CASES))
-def test_api(case, tmp_path):
-    run_case(case, tmp_path)
-
-
-@pytest.mark.parametrize("case", CLI, ids=ids(CLI))
-def test_cli(case, tmp_path, capsys, monkeypatch):
-    run_cli_case(case, tmp_path, capsys, monkeypatch)
+test_api, test_cli = table_tests(CASES, CLI)
 
 
 @pytest.mark.parametrize("case", [c for c in CASES if c.id in ("certify-repeat-runs-default-section", "flip-samples")]
