@@ -103,16 +103,10 @@ def cmd_simulate(args) -> int:
         print(f"warning      {lift_off}")
     print(f"compute      {elapsed * 1e3:.2f} ms")
     print(_modes_table(vehicle))
-    import matplotlib.pyplot as plt
-
-    from rpms.plotting import plot_response
+    from rpms.plotting import plot_response, save_figure
 
     with SIMULATE_FOLDER.staged(out) as stage:
-        fig = plot_response(res)
-        try:
-            fig.savefig(stage / "simulation.png", dpi=110)
-        finally:
-            plt.close(fig)
+        save_figure(plot_response(res), stage / "simulation.png")
         res.to_pandas().to_csv(stage / "simulation.csv", index=False)
     print(f"wrote        {out / 'simulation.png'}, {out / 'simulation.csv'}")
     return 0
@@ -184,14 +178,10 @@ def _read_config(what: str, path, read):
 
 
 def _save_figure(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
     from rpms.io.files import publish
+    from rpms.plotting import save_figure
 
-    try:
-        publish(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
-    finally:
-        plt.close(fig)
+    publish(path, lambda tmp: save_figure(fig, tmp, format="png"))
 
 
 def _study_sensitivity(study, result, args):
@@ -428,14 +418,12 @@ def cmd_classify(args) -> int:
         print(f"{name}: ISO 8608 class {c.road_class}, Gd(n0) = {c.gd_n0 * 1e6:.2f}e-6 m^3, "
               f"waviness {c.waviness:.2f} (r^2 {c.r_squared:.3f})")
         if args.plot:
-            import matplotlib.pyplot as plt
+            from rpms.plotting import save_figure
 
             target = Path(args.plot)
             if len(channels) > 1:
                 target = target.with_name(f"{target.stem}_{name}{target.suffix}")
-            fig = c.plot()
-            fig.savefig(target, dpi=110)
-            plt.close(fig)
+            save_figure(c.plot(), target)
             print(f"wrote {target}")
     return 0
 

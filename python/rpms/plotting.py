@@ -1,6 +1,6 @@
 """Figures. Every function takes ``ax=None`` (or ``fig=None``), draws, and
 returns the matplotlib figure; none calls ``show()``. Save with
-``fig.savefig(path)``."""
+``fig.savefig(path)``, or :func:`save_figure` as the commands do."""
 
 from __future__ import annotations
 
@@ -8,6 +8,22 @@ import numpy as np
 
 from rpms import _validation
 from rpms.units import KMH_PER_MPS
+
+
+#: Resolution of the figures the commands write, dots per inch.
+FIGURE_DPI = 110
+
+
+def save_figure(fig, path, format: str | None = None) -> None:
+    """Writes ``fig`` to ``path`` at :data:`FIGURE_DPI` (``format``: as
+    matplotlib's ``savefig``; None: from the suffix) and closes it, also
+    when writing fails: a command's figures are written, never shown."""
+    import matplotlib.pyplot as plt
+
+    try:
+        fig.savefig(path, dpi=FIGURE_DPI, format=format)
+    finally:
+        plt.close(fig)
 
 
 def _axes(ax, figsize=(9, 4)):

@@ -901,13 +901,11 @@ def process_log(
     ``summary.txt``) goes to ``on_warning(message)``, by default
     :func:`warnings.warn` with :class:`LogWarning`.
     """
-    import matplotlib.pyplot as plt
-
     from rpms.roads import iso8608
     from rpms.io import crg, erd, table
     from rpms.io.profile_set import ProfileSet
     from rpms.metrics.roughness import iri
-    from rpms.plotting import plot_iri, plot_road
+    from rpms.plotting import plot_iri, plot_road, save_figure
 
     segment = _validation.positive("segment", segment)
     crg_width = _validation.positive("crg_width", crg_width)
@@ -964,11 +962,7 @@ def process_log(
             write(stage / name)
             written.append(name)
         for name, draw in figures.items():
-            fig = draw()
-            try:
-                fig.savefig(stage / name, dpi=110)
-            finally:
-                plt.close(fig)
+            save_figure(draw(), stage / name)
             written.append(name)
         (stage / "summary.txt").write_text("\n".join(lines) + "\n", encoding="utf-8")
         written.append("summary.txt")

@@ -369,6 +369,7 @@ class CertificationResult:
         (:data:`FOLDER`) and is replaced whole only once everything is
         written, by one writer at a time. Refuses an incomplete result."""
         from rpms.io.toml import dumps
+        from rpms.plotting import save_figure
 
         if not self.complete:
             raise ValueError(f"out: the certification stopped after {self.done} of {self.config.devices} devices; "
@@ -376,9 +377,9 @@ class CertificationResult:
         with self.FOLDER.staged(out) as stage:
             self.summary.to_csv(stage / "certification.csv", index=False)
             self.devices.to_csv(stage / "devices.csv", index=False)
-            _save(plot_pass_probability(self.summary), stage / "pass_probability.png")
+            save_figure(plot_pass_probability(self.summary), stage / "pass_probability.png")
             for which in ("repeatability", "accuracy"):
-                _save(plot_margins(self.devices, which), stage / f"margins_{which}.png")
+                save_figure(plot_margins(self.devices, which), stage / f"margins_{which}.png")
             (stage / "report.md").write_text(report(self), encoding="utf-8")
             (stage / "certify.toml").write_text(dumps(self.config.to_dict()), encoding="utf-8")
         return [Path(out) / n for n in self.FOLDER.names]
@@ -409,14 +410,6 @@ def physics_warnings(config: Certification, devices, lift_off=()) -> list[str]:
             lines.append(f"{name}: {counts}: {meaning}")
     return lines
 
-
-def _save(fig, path: Path) -> None:
-    import matplotlib.pyplot as plt
-
-    try:
-        fig.savefig(path, dpi=110)
-    finally:
-        plt.close(fig)
 
 
 def _device_table(columns: dict, config: Certification):

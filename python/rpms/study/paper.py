@@ -319,9 +319,8 @@ def write_outputs(result: PaperResult, out_dir) -> list[Path]:
     hold only an earlier paper study's outputs (:data:`FOLDER`); they are
     written into a staged folder that replaces it whole once complete, by
     one writer at a time (:meth:`rpms.io.files.Outputs.staged`)."""
-    import matplotlib.pyplot as plt
-
     from rpms import plotting
+    from rpms.plotting import save_figure
 
     out = Path(out_dir)
     tables = dict(zip(_TABLES, (result.summary, result.runs, result.budget, result.sweep)))
@@ -345,12 +344,8 @@ def write_outputs(result: PaperResult, out_dir) -> list[Path]:
         for name, df in tables.items():
             df.to_csv(stage / name, index=False)
             written.append(name)
-        for name, make in figures.items():
-            fig = make()
-            try:
-                fig.savefig(stage / name, dpi=110)
-            finally:
-                plt.close(fig)
+        for name, draw in figures.items():
+            save_figure(draw(), stage / name)
             written.append(name)
         if figures:
             (stage / "report.md").write_text(report_markdown(result))

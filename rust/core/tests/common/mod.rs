@@ -3,7 +3,7 @@
 
 #![allow(dead_code)] // each test crate uses its own part
 
-use rpms_core::{sensor_truth_with, Case, Chain, HalfCar, Method, Mount, SensorTruth, Simulator, Sos, GRAVITY};
+use rpms_core::{sensor_truth_with, Case, Chain, Draw, HalfCar, Method, Mount, SensorSpec, SensorTruth, Simulator, Sos, GRAVITY};
 
 /// The paper's half car at 60 km/h over `inputs` (road under the front and
 /// the rear wheel, one row every 1 cm), its sensor truth, and the paper's
@@ -46,4 +46,20 @@ pub fn two_tone_truth(n: usize, speed: f64) -> (SensorTruth, Vec<f64>) {
         ..SensorTruth::default()
     };
     (truth, road)
+}
+
+/// Table 2 of the paper as a spec: scale errors and biases drawn
+/// uniformly within their limits, fixed noise levels, the laser's 10 um step.
+pub fn paper_spec() -> SensorSpec {
+    let fs = 2.0 * GRAVITY;
+    [
+        ("acc_scale_error", Draw::Uniform { low: -0.02, high: 0.02 }),
+        ("acc_bias", Draw::Uniform { low: -0.04 * fs, high: 0.04 * fs }),
+        ("acc_noise_sd", Draw::Fixed(0.001 * fs)),
+        ("laser_scale_error", Draw::Uniform { low: -0.03, high: 0.03 }),
+        ("laser_noise_sd", Draw::Fixed(5e-5)),
+        ("laser_resolution", Draw::Fixed(1e-5)),
+    ]
+    .into_iter()
+    .fold(SensorSpec::default(), |s, (n, d)| s.with(n, d).unwrap())
 }

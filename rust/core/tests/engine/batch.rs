@@ -2,7 +2,7 @@
 //! metrics) against the fused kernel and against itself.
 
 use rpms_core::Stop;
-use rpms_core::{Batch, Case, Chain, Draw, SensorSpec, GRAVITY};
+use rpms_core::{Batch, Case, Chain, Draw, SensorSpec};
 
 /// The paper's half car over 25 m at 60 km/h on a three-sine road, and
 /// the paper's chain.
@@ -13,19 +13,6 @@ fn paper_case() -> (Case, Chain) {
     crate::common::paper_case(&inputs, 20.0)
 }
 
-fn paper_spec() -> SensorSpec {
-    let fs = 2.0 * GRAVITY;
-    [
-        ("acc_scale_error", Draw::Uniform { low: -0.02, high: 0.02 }),
-        ("acc_bias", Draw::Uniform { low: -0.04 * fs, high: 0.04 * fs }),
-        ("acc_noise_sd", Draw::Fixed(0.001 * fs)),
-        ("laser_scale_error", Draw::Uniform { low: -0.03, high: 0.03 }),
-        ("laser_noise_sd", Draw::Fixed(5e-5)),
-        ("laser_resolution", Draw::Fixed(1e-5)),
-    ]
-    .into_iter()
-    .fold(SensorSpec::default(), |s, (n, d)| s.with(n, d).unwrap())
-}
 
 /// A tyre radius of 0.35 m changes nothing without pulses, but sends the
 /// runs through the time-domain acquisition (triggered) and the robust
@@ -33,7 +20,7 @@ fn paper_spec() -> SensorSpec {
 #[test]
 fn paper_terms_through_the_general_path_give_the_fused_kernels_metrics() {
     let (case, chain) = paper_case();
-    let spec = paper_spec();
+    let spec = crate::common::paper_spec();
     let general = spec.clone().with("encoder_tyre_radius_m", Draw::Fixed(0.35)).unwrap();
     assert!(!spec.needs_acquisition() && general.needs_acquisition());
     let runs = 24;
@@ -69,7 +56,7 @@ fn datasheet_spec(spec: SensorSpec, extra: &[(&str, Draw)]) -> SensorSpec {
 fn general_runs_depend_on_seed_and_run_alone() {
     let (case, chain) = paper_case();
     let spec = datasheet_spec(
-        paper_spec(),
+        crate::common::paper_spec(),
         &[("laser_dropout_probability", Draw::Uniform { low: 0.0, high: 0.05 }), ("laser_dropout_length_m", Draw::Fixed(0.03))],
     );
     let runs = 11;
@@ -93,9 +80,9 @@ fn general_runs_depend_on_seed_and_run_alone() {
 #[test]
 fn drop_outs_and_spikes_cost_at_most_a_twentieth_of_a_millimetre() {
     let (case, chain) = paper_case();
-    let clean = datasheet_spec(paper_spec(), &[]);
+    let clean = datasheet_spec(crate::common::paper_spec(), &[]);
     let dirty = datasheet_spec(
-        paper_spec(),
+        crate::common::paper_spec(),
         &[
             ("laser_dropout_probability", Draw::Fixed(0.05)),
             ("laser_dropout_length_m", Draw::Fixed(0.02)),
@@ -119,7 +106,7 @@ fn drop_outs_and_spikes_cost_at_most_a_twentieth_of_a_millimetre() {
 #[test]
 fn a_general_batch_refuses_a_short_record_and_a_flat_reference_by_name() {
     let (case, chain) = paper_case();
-    let spec = datasheet_spec(paper_spec(), &[]);
+    let spec = datasheet_spec(crate::common::paper_spec(), &[]);
     let long = Chain { cutoff_wavelength: 40.0, ..chain.clone() };
     let e = Batch::new(vec![case.clone()], spec.clone(), long, 4, 0).unwrap_err().to_string();
     assert!(e.starts_with("cutoff_wavelength:"), "{e}");

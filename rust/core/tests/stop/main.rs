@@ -10,7 +10,7 @@ use std::sync::atomic::AtomicBool;
 use rpms_core::protocols::calibration::{BlockCheck, BounceCheck, Calibration, FlipCheck};
 use rpms_core::protocols::certify::{Certification, Protocol, Thresholds};
 use rpms_core::streams::{calibration_rng, run_rng};
-use rpms_core::{Batch, Case, Chain, Draw, Error, SensorSpec, Sensors, Stop, GRAVITY};
+use rpms_core::{Batch, Case, Chain, Error, SensorSpec, Sensors, Stop};
 
 /// The paper's half car over 25 m at 60 km/h on a three-sine road, and the
 /// paper's chain.
@@ -21,25 +21,13 @@ fn paper_case() -> (Case, Chain) {
     common::paper_case(&inputs, 20.0)
 }
 
-fn paper_spec() -> SensorSpec {
-    let fs = 2.0 * GRAVITY;
-    [
-        ("acc_scale_error", Draw::Uniform { low: -0.02, high: 0.02 }),
-        ("acc_bias", Draw::Uniform { low: -0.04 * fs, high: 0.04 * fs }),
-        ("acc_noise_sd", Draw::Fixed(0.001 * fs)),
-        ("laser_scale_error", Draw::Uniform { low: -0.03, high: 0.03 }),
-        ("laser_noise_sd", Draw::Fixed(5e-5)),
-    ]
-    .into_iter()
-    .fold(SensorSpec::default(), |s, (n, d)| s.with(n, d).unwrap())
-}
 
 /// `devices` of `runs` runs each, lags searched within 2 cm (a short search
 /// keeps the many pairs quick).
 fn certification(devices: u64, runs: u32, calibration: Option<Calibration>) -> Certification {
     let (case, chain) = paper_case();
     let protocol = Protocol { devices, runs, seed: 3, max_lag_m: 0.02, thresholds: Thresholds::default() };
-    Certification::new(vec![case], paper_spec(), chain, calibration, protocol).unwrap()
+    Certification::new(vec![case], common::paper_spec(), chain, calibration, protocol).unwrap()
 }
 
 /// A device of the terms' defaults (a working laser and accelerometer).
@@ -56,7 +44,7 @@ fn a_raised_flag_stops_every_long_call() {
     let flag = raised();
     let stop = Stop::on(&flag);
     let (case, chain) = paper_case();
-    let batch = Batch::new(vec![case], paper_spec(), chain, 40, 1).unwrap();
+    let batch = Batch::new(vec![case], common::paper_spec(), chain, 40, 1).unwrap();
     assert_eq!(batch.run_range(0, 40, 2, stop), Err(Error::Cancelled));
     let calibrated = batch.clone().with_calibration(Calibration::operator(), stop);
     assert_eq!(calibrated.unwrap_err(), Error::Cancelled);
@@ -110,7 +98,7 @@ fn a_check_of_more_samples_than_a_day_records_is_refused_by_name() {
     // Refused when the certification is built, before any device runs.
     let (case, chain) = paper_case();
     let protocol = Protocol { devices: 1, runs: 2, seed: 0, max_lag_m: 0.5, thresholds: Thresholds::default() };
-    let msg = Certification::new(vec![case], paper_spec(), chain, Some(flip), protocol).unwrap_err().to_string();
+    let msg = Certification::new(vec![case], common::paper_spec(), chain, Some(flip), protocol).unwrap_err().to_string();
     assert!(msg.starts_with("accelerometer.samples:"), "{msg}");
 }
 
@@ -125,7 +113,7 @@ fn work_larger_than_memory_is_refused_by_name() {
 
     let (case, chain) = paper_case();
     let draws = 1u64 << 50;
-    let batch = Batch::new(vec![case], paper_spec(), chain, draws, 0).unwrap();
+    let batch = Batch::new(vec![case], common::paper_spec(), chain, draws, 0).unwrap();
     let msg = batch.run_range(0, draws, 1, Stop::never()).unwrap_err().to_string();
     assert!(msg.starts_with("end: the results of runs"), "{msg}");
 
