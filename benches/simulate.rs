@@ -31,15 +31,15 @@ fn bench_runs(c: &mut Criterion) {
         let sim = Simulator::new(&car, dt, method).unwrap();
         let mut states = Vec::with_capacity(inputs.len());
         group.bench_function(format!("{name}_states"), |b| {
-            b.iter(|| sim.states_into(black_box(&inputs), &mut states).unwrap())
+            b.iter(|| sim.states_into(black_box(&inputs), &mut states, Stop::never()).unwrap())
         });
         let mut out = Response::default();
         group.bench_function(format!("{name}_full_response"), |b| {
-            b.iter(|| sim.run_into(black_box(&inputs), &mut out).unwrap())
+            b.iter(|| sim.run_into(black_box(&inputs), &mut out, Stop::never()).unwrap())
         });
         group.bench_function(format!("{name}_setup_and_states"), |b| {
             b.iter(|| {
-                Simulator::new(&car, black_box(dt), method).unwrap().states_into(&inputs, &mut states).unwrap()
+                Simulator::new(&car, black_box(dt), method).unwrap().states_into(&inputs, &mut states, Stop::never()).unwrap()
             })
         });
     }

@@ -60,7 +60,7 @@ pub(crate) fn simulate_states<'py>(
         let rows_in = inputs_of(&inputs)?;
         let states = detached(py, move || {
             let mut states = Vec::new();
-            Simulator::new(&m, dt, method)?.states_into(&rows_in, &mut states)?;
+            Simulator::new(&m, dt, method)?.states_into(&rows_in, &mut states, rpms_core::Stop::never())?;
             Ok(states)
         })?;
         Ok(rows(py, states))

@@ -14,7 +14,8 @@ use rpms_core::{
 };
 
 use crate::convert::{inputs_of, matrix, method_of, rows, vec1};
-use crate::errors::{detached, to_py};
+use crate::errors::to_py;
+use crate::interrupt::interruptible;
 
 /// Half-car parameters, validated (SI units; see `rpms.HalfCar`).
 #[pyclass(frozen, name = "HalfCar", module = "rpms._core")]
@@ -184,8 +185,10 @@ pub(crate) fn simulate<'py>(
     let method = method_of(method)?;
     with_model!(vehicle, m => {
         let rows_in = inputs_of(&inputs)?;
-        let r = detached(py, move || {
-            Simulator::with_substeps(&m, dt, method, substeps)?.run(&rows_in)
+        let r = interruptible(py, move |stop| {
+            let mut out = Response::default();
+            Simulator::with_substeps(&m, dt, method, substeps)?.run_into(&rows_in, &mut out, stop)?;
+            Ok(out)
         })?;
         response_dict(py, r)
     })
@@ -212,8 +215,8 @@ pub(crate) fn simulate_time_stepped<'py>(
     with_model!(vehicle, m => {
         let rows_in = inputs_of(&inputs)?;
         let col = m.longitudinal_column(cg_height);
-        let r = detached(py, move || {
-            simulate_stepped(&m, &rows_in, &t, ax.as_deref().map(|a| (a, col)), substeps)
+        let r = interruptible(py, move |stop| {
+            simulate_stepped(&m, &rows_in, &t, ax.as_deref().map(|a| (a, col)), substeps, stop)
         })?;
         response_dict(py, r)
     })

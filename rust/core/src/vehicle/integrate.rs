@@ -16,6 +16,7 @@ use std::str::FromStr;
 
 use nalgebra::{Complex, DMatrix};
 
+use crate::stop::{Stop, POLL_SAMPLES};
 use crate::check;
 use crate::error::{Error, Result};
 use crate::vehicle::model::{eigenvalues, VehicleModel};
@@ -262,8 +263,9 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
     }
 
     /// Runs from `x0` over `inputs` (one row of wheel heights per sample)
-    /// into `states` (same length; `states[0] = x0`).
-    pub fn integrate(&self, x0: &[f64; S], inputs: &[[f64; U]], states: &mut [[f64; S]]) -> Result<()> {
+    /// into `states` (same length; `states[0] = x0`), polling `stop` every
+    /// [`POLL_SAMPLES`] steps.
+    pub fn integrate(&self, x0: &[f64; S], inputs: &[[f64; U]], states: &mut [[f64; S]], stop: Stop<'_>) -> Result<()> {
         if states.len() != inputs.len() {
             return Err(Error::Shape {
                 name: "states".into(),
@@ -273,6 +275,9 @@ impl<const S: usize, const U: usize> DiscreteMap<S, U> {
         let Some(first) = states.first_mut() else { return Ok(()) };
         *first = *x0;
         for k in 1..inputs.len() {
+            if k % POLL_SAMPLES == 0 {
+                stop.check()?;
+            }
             states[k] = self.step(&states[k - 1], &inputs[k - 1], &inputs[k]);
         }
         Ok(())

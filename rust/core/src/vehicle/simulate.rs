@@ -1,6 +1,7 @@
 //! A whole run: static equilibrium on the first road heights, integration,
 //! then the derived outputs (accelerations, tyre forces, deflections).
 
+use crate::stop::{Stop, POLL_SAMPLES};
 use crate::check;
 use crate::error::{Error, Result};
 use crate::vehicle::integrate::{DiscreteMap, Method};
@@ -69,17 +70,20 @@ impl<'m, V: VehicleModel<S, U> + ?Sized, const S: usize, const U: usize> Simulat
         &self.map
     }
 
-    /// States only, starting from static equilibrium on `inputs[0]`.
-    pub fn states_into(&self, inputs: &[[f64; U]], states: &mut Vec<[f64; S]>) -> Result<()> {
+    /// States only, starting from static equilibrium on `inputs[0]`,
+    /// polling `stop` between blocks of steps.
+    pub fn states_into(&self, inputs: &[[f64; U]], states: &mut Vec<[f64; S]>, stop: Stop<'_>) -> Result<()> {
         check_inputs(inputs)?;
         let x0 = self.model.static_state(&inputs[0])?;
         states.resize(inputs.len(), [0.0; S]);
-        self.map.integrate(&x0, inputs, states)
+        self.map.integrate(&x0, inputs, states, stop)
     }
 
-    /// The full response, reusing `out`'s buffers.
-    pub fn run_into(&self, inputs: &[[f64; U]], out: &mut Response<S, U>) -> Result<()> {
-        self.states_into(inputs, &mut out.states)?;
+    /// The full response, reusing `out`'s buffers, polling `stop` between
+    /// blocks of steps.
+    pub fn run_into(&self, inputs: &[[f64; U]], out: &mut Response<S, U>, stop: Stop<'_>) -> Result<()> {
+        self.states_into(inputs, &mut out.states, stop)?;
+        stop.check()?;
         central_rates(inputs, self.map.dt(), &mut out.road_rates);
         let dof = S / 2;
         out.accelerations.clear();
@@ -96,7 +100,7 @@ impl<'m, V: VehicleModel<S, U> + ?Sized, const S: usize, const U: usize> Simulat
 
     pub fn run(&self, inputs: &[[f64; U]]) -> Result<Response<S, U>> {
         let mut out = Response::default();
-        self.run_into(inputs, &mut out)?;
+        self.run_into(inputs, &mut out, Stop::never())?;
         Ok(out)
     }
 }
@@ -123,13 +127,14 @@ where
 /// longitudinal acceleration per sample (m/s^2, linear over each step) and
 /// the model's [`VehicleModel::longitudinal_column`]. Each step is split
 /// into `substeps` RK4 steps. Starts from static equilibrium on
-/// `inputs[0]`.
+/// `inputs[0]`. `stop` is polled between blocks of samples.
 pub fn simulate_stepped<V, const S: usize, const U: usize>(
     model: &V,
     inputs: &[[f64; U]],
     time: &[f64],
     longitudinal: Option<(&[f64], [f64; S])>,
     substeps: usize,
+    stop: Stop<'_>,
 ) -> Result<Response<S, U>>
 where
     V: VehicleModel<S, U> + ?Sized,
@@ -163,6 +168,9 @@ where
     out.states.reserve(n);
     out.states.push(model.static_state(&inputs[0])?);
     for k in 1..n {
+        if k % POLL_SAMPLES == 0 {
+            stop.check()?;
+        }
         let h = (time[k] - time[k - 1]) / substeps as f64;
         let ydot: [f64; U] = std::array::from_fn(|i| (inputs[k][i] - inputs[k - 1][i]) / (time[k] - time[k - 1]));
         let at = |w: f64| -> ([f64; U], f64) {

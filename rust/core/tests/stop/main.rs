@@ -10,7 +10,8 @@ use std::sync::atomic::AtomicBool;
 use rpms_core::protocols::calibration::{BlockCheck, BounceCheck, Calibration, FlipCheck};
 use rpms_core::protocols::certify::{Certification, Protocol, Thresholds};
 use rpms_core::streams::{calibration_rng, run_rng};
-use rpms_core::{Batch, Case, Chain, Error, SensorSpec, Sensors, Stop};
+use rpms_core::stop::POLL_SAMPLES;
+use rpms_core::{simulate_stepped, Batch, Case, Chain, Error, HalfCar, Method, Response, SensorSpec, Sensors, Simulator, Stop};
 
 /// The paper's half car over 25 m at 60 km/h on a three-sine road, and the
 /// paper's chain.
@@ -68,6 +69,24 @@ fn a_raised_flag_stops_every_long_call() {
 
 /// A flag raised from another thread stops a flip of 3 x 10^9 samples per
 /// orientation (about 40 s of work in a release build) within a poll.
+/// A single run stops too: the vehicle's step maps poll between blocks of
+/// steps, and a run's response between its passes.
+#[test]
+fn a_raised_flag_stops_a_long_vehicle_run() {
+    let flag = raised();
+    let car = HalfCar::paper();
+    let dt = 0.01 / (60.0 / 3.6);
+    let long: Vec<[f64; 2]> = (0..POLL_SAMPLES + 10).map(|k| [1e-3 * (k as f64 * 0.01).sin(), 0.0]).collect();
+    let sim = Simulator::new(&car, dt, Method::Rk4).unwrap();
+    let mut out = Response::default();
+    assert_eq!(sim.run_into(&long, &mut out, Stop::on(&flag)), Err(Error::Cancelled));
+    let time: Vec<f64> = (0..long.len()).map(|k| k as f64 * dt).collect();
+    let stepped = simulate_stepped(&car, &long, &time, None, 1, Stop::on(&flag));
+    assert_eq!(stepped.err(), Some(Error::Cancelled));
+    sim.run_into(&long, &mut out, Stop::never()).unwrap();
+    assert_eq!(out.states.len(), long.len());
+}
+
 #[test]
 fn a_flag_raised_while_a_check_runs_stops_it() {
     let flag = AtomicBool::new(false);

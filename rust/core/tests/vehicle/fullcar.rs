@@ -1,7 +1,7 @@
 //! The 7-DOF full car against its assembled matrices, the half car, and
 //! its nonlinear effects.
 
-use rpms_core::{simulate_stepped, FullCar, HalfCar, Method, Nonlinear, Simulator, VehicleModel};
+use rpms_core::{simulate_stepped, FullCar, HalfCar, Method, Nonlinear, Simulator, Stop, VehicleModel};
 
 fn road(s: f64) -> f64 {
     0.01 * (1.3 * s).sin() + 0.004 * (4.7 * s + 0.3).sin() + 0.001 * (23.0 * s).cos()
@@ -87,7 +87,7 @@ fn bump_run(lift_off: bool, height: f64) -> rpms_core::Response<14, 4> {
         let s = k as f64 * 0.01;
         [bump(s), 0.0, bump(s - l), 0.0]
     }).collect();
-    simulate_stepped(&car, &inputs, &time, None, 4).unwrap()
+    simulate_stepped(&car, &inputs, &time, None, 4, Stop::never()).unwrap()
 }
 
 #[test]
@@ -145,7 +145,7 @@ fn stops_and_progressive_damper_stiffen_the_suspension() {
         let s = k as f64 * 0.01;
         [bump(s), 0.0, bump(s - l), 0.0]
     }).collect();
-    let stiff = simulate_stepped(&car, &inputs, &time, None, 4).unwrap();
+    let stiff = simulate_stepped(&car, &inputs, &time, None, 4, Stop::never()).unwrap();
     let travel = |r: &rpms_core::Response<14, 4>| r.suspension_deflections.iter().map(|d| -d[0]).fold(0.0, f64::max);
     assert!(travel(&base) > 0.005, "the bump should close the gap: {}", travel(&base));
     assert!(travel(&stiff) < travel(&base), "{} vs {}", travel(&stiff), travel(&base));

@@ -2,7 +2,7 @@
 
 use rpms_core::nalgebra::DVector;
 use rpms_core::{
-    rk4_step, simulate, DiscreteMap, Error, HalfCar, Method, QuarterCar, Simulator, VehicleModel,
+    rk4_step, simulate, DiscreteMap, Error, HalfCar, Method, QuarterCar, Simulator, Stop, VehicleModel,
 };
 
 /// Free response from a displaced body: x(t) = expm(A t) x0.
@@ -14,7 +14,7 @@ fn free_response_error(method: Method, dt: f64, t_end: f64) -> f64 {
     let map = DiscreteMap::new(&car, dt, method).unwrap();
     let inputs = vec![[0.0; 2]; steps + 1];
     let mut states = vec![[0.0; 8]; steps + 1];
-    map.integrate(&x0, &inputs, &mut states).unwrap();
+    map.integrate(&x0, &inputs, &mut states, Stop::never()).unwrap();
     let exact = (&sys.a * (steps as f64 * dt)).exp() * DVector::from_column_slice(&x0);
     (0..8).map(|i| (states[steps][i] - exact[i]).abs()).fold(0.0, f64::max) / exact.amax()
 }
@@ -160,7 +160,7 @@ fn run_into_reuses_buffers_and_matches_run() {
     let inputs: Vec<[f64; 2]> = (0..500).map(|k| [(k as f64 * 0.01).sin() * 0.01, 0.0]).collect();
     let mut out = sim.run(&inputs).unwrap();
     let first = out.clone();
-    sim.run_into(&inputs, &mut out).unwrap();
+    sim.run_into(&inputs, &mut out, Stop::never()).unwrap();
     assert_eq!(out, first);
     assert_eq!(out.accelerations.len(), 500 * 4);
     // Accelerations are the rate of the rate states.
