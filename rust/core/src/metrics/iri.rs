@@ -145,16 +145,27 @@ impl Golden {
 
     /// [`Golden::run`] writing the rates over the profile: sample `i`
     /// becomes slope sample `i`'s rate (it is read before it is written, and
-    /// later steps read only later samples). Returns the number of rates,
-    /// `n - base`; the last `base` samples are left as they were.
+    /// later steps read only later samples; the last `base` samples are
+    /// left as they were). Returns the number of rates, `n - base`, and per
+    /// lane the rates' IRI (m/km, the bits of [`iri_of_rates`]) and their
+    /// sum, added in the same pass: the filter's arithmetic leaves the
+    /// adders room for them, where a pass of their own waits on each
+    /// addition.
     #[inline(always)]
-    pub(crate) fn filter_in_place<const K: usize>(&self, x: &mut [Lanes<K>]) -> usize {
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn filter_and_sum<const K: usize>(&self, x: &mut [Lanes<K>]) -> (usize, Lanes<K>, Lanes<K>) {
         let mut state = self.start(x);
         let slopes = x.len() - self.base;
+        let (mut total, mut sum) = ([0.0; K], [0.0; K]);
         for i in 0..slopes {
-            x[i] = self.step(&mut state, &x[i], &x[i + self.base]);
+            let rate = self.step(&mut state, &x[i], &x[i + self.base]);
+            for l in 0..K {
+                total[l] += rate[l].abs();
+                sum[l] += rate[l];
+            }
+            x[i] = rate;
         }
-        slopes
+        (slopes, iri_of_total(total, slopes), sum)
     }
 
     /// The initial state per lane: both masses at the mean slope of the
@@ -224,7 +235,13 @@ pub(crate) fn iri_of_rates<const K: usize>(rates: &[Lanes<K>]) -> Lanes<K> {
             total[l] += r[l].abs();
         }
     }
-    std::array::from_fn(|l| 1000.0 * total[l] / rates.len() as f64)
+    iri_of_total(total, rates.len())
+}
+
+/// The IRI (m/km) of `n` rates whose absolute values sum to `total`.
+#[inline(always)]
+fn iri_of_total<const K: usize>(total: Lanes<K>, n: usize) -> Lanes<K> {
+    std::array::from_fn(|l| 1000.0 * total[l] / n as f64)
 }
 
 /// The IRI (m/km) of a series [`iri_filter`] gave.
