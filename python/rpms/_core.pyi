@@ -2,6 +2,7 @@
 against the compiled module by ``python -m mypy.stubtest rpms._core``."""
 
 from types import ModuleType
+from collections.abc import Sequence
 from typing import Any, final
 
 import numpy as np
@@ -339,5 +340,8 @@ class _Testing(ModuleType):
     def double_integrate(acc: _F64, time: _F64) -> _F64: ...
     @staticmethod
     def detrend(x: _F64, time: _F64, degree: int) -> _F64: ...
+    @staticmethod
+    def lag_searches(a: Sequence[_F64], b: Sequence[_F64], max_lag: int) -> tuple[_F64, _F64]:
+        """Each pair's certification correlation by the bounded and by the full lag search."""
 
 _testing: _Testing

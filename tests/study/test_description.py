@@ -6,6 +6,7 @@ import dataclasses
 import tomllib
 
 import numpy as np
+import pandas as pd
 import pytest
 
 import rpms
@@ -223,7 +224,8 @@ def random_study(rng, files) -> Study:
                  speeds_kmh=speeds, speed_profiles=tuple(profiles.values()), sensors=sensors,
                  algorithm=random_algorithm(rng), draws=int(rng.integers(1, 10**6)), seed=int(rng.integers(0, 2**63)),
                  length=float(rng.uniform(5, 200)), method=METHODS[rng.integers(len(METHODS))],
-                 plan="sobol" if sobol else "random", calibration=_maybe(rng, random_calibration(rng)))
+                 plan="sobol" if sobol else "random", calibration=_maybe(rng, random_calibration(rng)),
+                 standard_metrics=bool(rng.random() < 0.5))
 
 
 @pytest.fixture
@@ -373,6 +375,34 @@ def test_rerunning_a_folder_with_another_speed_profile_is_not_the_old_table(tmp_
     assert again.rms_error_mm.tolist() == fresh.rms_error_mm.tolist()
     # Harder braking pitches the body more: a different, larger error.
     assert np.median(again.rms_error_mm) > 5 * np.median(first.rms_error_mm)  # about 17 mm against 1.5 mm
+
+
+def test_the_standard_metrics_switch_is_part_of_the_identity_and_its_default_keeps_earlier_hashes(tmp_path):
+    study = Study(speeds_kmh=(60,), draws=3)
+    off = study.replace(standard_metrics=False)
+    assert off.config_hash() != study.config_hash()
+    # The default is what every study computed before the switch: its
+    # identity is the configuration without the key, so earlier folders
+    # keep their hash and resume.
+    assert "standard_metrics" not in study.config()["study"]["study"]
+    assert off.config()["study"]["study"]["standard_metrics"] is False
+    path = tmp_path / "study.toml"
+    off.to_toml(path)
+    assert "standard_metrics = false" in path.read_text()
+    assert Study.from_toml(path) == off and Study.from_toml(path).config_hash() == off.config_hash()
+    with pytest.raises(TypeError, match="standard_metrics"):
+        Study(standard_metrics="yes")
+    with pytest.raises(TypeError, match="study.standard_metrics"):
+        Study.from_dict({"study": {"standard_metrics": 1}})
+
+
+def test_a_study_without_the_standard_metrics_has_the_same_runs_without_their_columns(tmp_path):
+    study = Study(speeds_kmh=(60,), draws=40, length=20.0)
+    on = rpms.study.run_study(study, threads=1).runs
+    off = rpms.study.run_study(study.replace(standard_metrics=False), threads=1).runs
+    assert {"certification_pct", "iri_error_pct"} <= set(on.columns)
+    assert not {"certification_pct", "iri_error_pct"} & set(off.columns)
+    pd.testing.assert_frame_equal(on[off.columns], off)
 
 
 def test_a_changed_road_file_changes_the_hash(tmp_path, road_files):

@@ -8,7 +8,7 @@ iterate the dataclass fields (:func:`rpms.io.config.table_of`,
 :func:`rpms.io.config.fields_from`); :data:`KEYS` holds the only TOML keys
 that differ from their field names. Layout::
 
-    [study]                draws, seed, speeds_kmh, length_m, method, plan
+    [study]                draws, seed, speeds_kmh, length_m, method, plan, standard_metrics
     [[roads]]              name, class | gd_n0 (+ waviness), seed; or file
     [[speed_profiles]]     name, distance_m, speed_kmh
     [vehicles.NAME]        model = "half" | "quarter" | "full", and any of its parameters
@@ -263,6 +263,14 @@ class Study:
     #: (seed, case): common random numbers make the metric a deterministic
     #: function of the planned terms (plan ``acc_noise_sd`` to study noise).
     plan: str = "random"
+    #: Whether every run also gets the standard metrics, ``certification_pct``
+    #: (the certification cross-correlation of the IRI-filtered profiles,
+    #: AASHTO R 56 / ASTM E950) and ``iri_error_pct`` (ASTM E1926): on by
+    #: default, computed on every case at least as long as the IRI needs
+    #: (rpms.metrics.correlation.MIN_LENGTH_M, 11.25 m at 1 cm); a study of
+    #: shorter cases has no such columns. Off leaves the four distance-domain
+    #: metrics, at the basic chain's speed (docs/performance.md).
+    standard_metrics: bool = True
     #: The checks each run's device goes through before it is measured (see
     #: :mod:`rpms.protocols.calibration`; run ``r`` calibrates from its own calibration
     #: stream, so its sensor and noise draws stay those of the uncalibrated
@@ -290,6 +298,9 @@ class Study:
         _validation.positive("length", self.length)
         if self.method not in METHODS:
             raise ValueError(f"method: expected one of {METHODS}, got {self.method!r}")
+        if not isinstance(self.standard_metrics, (bool, np.bool_)):
+            raise TypeError(f"standard_metrics: expected true or false, got {self.standard_metrics!r}")
+        object.__setattr__(self, "standard_metrics", bool(self.standard_metrics))
         if self.plan not in ("random", "sobol"):
             raise ValueError(f"plan: expected 'random' or 'sobol', got {self.plan!r}")
         if self.plan == "sobol" and not sobol_problem(self.sensors)["names"]:
@@ -396,6 +407,10 @@ class Study:
         study = self.to_dict()
         for road in study["roads"]:
             road.pop("file", None)
+        if study["study"].get("standard_metrics") is True:
+            # The default, what every study computed before the switch
+            # existed: left out so that their folders keep their hash.
+            del study["study"]["standard_metrics"]
         return _canonical({"format": FORMAT, "study": study,
                            "road_files": {r.name: _file_sha256(r) for r in self.roads if r.file is not None}})
 

@@ -200,12 +200,12 @@ def prepare(study: Study, *, standard_metrics: bool | None = None) -> Prepared:
     """Simulates every case once (:func:`simulate_cases`) and hands the
     cases to the Rust engine, which checks them and the chain.
     ``standard_metrics``: whether the runs also get ``certification_pct``
-    and ``iri_error_pct`` (None: whenever every case is long enough, see
-    :func:`_standard_metrics`; False leaves the four metrics the numpy
-    pipeline of the benchmarks computes)."""
+    and ``iri_error_pct`` (None: as the study says, ``Study.standard_metrics``,
+    on cases long enough for them, see :func:`_standard_metrics`; False
+    leaves the four metrics the numpy pipeline of the benchmarks computes)."""
     cases, lift_off = simulate_cases(study)
     if standard_metrics is None:
-        standard_metrics = _standard_metrics(cases)
+        standard_metrics = study.standard_metrics and _standard_metrics(cases)
     spec = study.sensors._spec()
     plan = study.plan_matrix()
     batch = _core.Batch(cases, spec, study.algorithm._chain, int(study.draws_per_case), int(study.seed),
@@ -216,7 +216,7 @@ def prepare(study: Study, *, standard_metrics: bool | None = None) -> Prepared:
 
 
 def _standard_metrics(cases: list) -> bool:
-    """Whether a study's batch computes the standard metrics: always, unless
+    """Whether a study that asks for the standard metrics gets them: unless
     a case's reference is shorter than the IRI needs
     (:data:`rpms.metrics.correlation.MIN_LENGTH_M`); its table then has no
     ``certification_pct`` and ``iri_error_pct`` columns."""

@@ -1,7 +1,8 @@
 //! `rpms._core._testing`: functions that exist only for the tests (no
 //! module of the Python package calls them): a panic inside the core call
 //! path, the core's own eigen-solver, step map and state integration, and
-//! the chain's filters, integration and detrending on their own.
+//! the chain's filters, integration and detrending on their own, and the
+//! certification correlation's two lag searches side by side.
 
 use numpy::{PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
@@ -115,4 +116,28 @@ pub(crate) fn detrend<'py>(
         return Err(PyValueError::new_err("time: must have as many samples as x"));
     }
     Ok(arr1(py, rpms_core::chain::filter::detrend(&x, &t, degree).map_err(to_py)?))
+}
+
+/// The certification correlation of each pair `(a[i], b[i])` of
+/// IRI-filtered series (equal lengths within a pair) by the bounded lag
+/// search (many pairs at once) and by the full search of every lag (one
+/// pair at a time): `(bounded, full)`, fractions.
+#[pyfunction]
+pub(crate) fn lag_searches<'py>(
+    py: Python<'py>,
+    a: Vec<PyReadonlyArray1<'py, f64>>,
+    b: Vec<PyReadonlyArray1<'py, f64>>,
+    max_lag: usize,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    if a.len() != b.len() {
+        return Err(PyValueError::new_err(format!("b: {} series for {} in a", b.len(), a.len())));
+    }
+    let (a, b): (Vec<Vec<f64>>, Vec<Vec<f64>>) = (a.iter().map(vec1).collect(), b.iter().map(vec1).collect());
+    let (bounded, full) = detached(py, move || -> rpms_core::Result<(Vec<f64>, Vec<f64>)> {
+        use rpms_core::metrics::standards::{filtered_correlation, filtered_correlations};
+        let pairs: Vec<(&[f64], &[f64])> = a.iter().zip(&b).map(|(x, y)| (&x[..], &y[..])).collect();
+        let full = pairs.iter().map(|(x, y)| filtered_correlation(x, y, max_lag)).collect::<rpms_core::Result<_>>()?;
+        Ok((filtered_correlations(&pairs, max_lag)?, full))
+    })?;
+    Ok((arr1(py, bounded), arr1(py, full)))
 }

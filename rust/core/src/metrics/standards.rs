@@ -64,6 +64,69 @@ pub fn filtered_correlation(a: &[f64], b: &[f64], max_lag: usize) -> Result<f64>
     Ok(one_lane(&centred(a), &centred(b), max_lag))
 }
 
+/// [`filtered_correlation`] of each pair `(a, b)` (equal lengths within a
+/// pair), the same bits: pairs of one length go sixteen side by side
+/// through the bounded lag search ([`bounded_search`]), which evaluates a
+/// few lags of the sixteen together where one pair alone needs every lag.
+/// Refuses what [`filtered_correlation`] refuses, naming the pair.
+pub fn filtered_correlations(pairs: &[(&[f64], &[f64])], max_lag: usize) -> Result<Vec<f64>> {
+    for (i, (a, b)) in pairs.iter().enumerate() {
+        check_filtered(a, b, max_lag, "max_lag").map_err(|e| rename(rename(e, "a", &format!("pairs[{i}].a")), "b", &format!("pairs[{i}].b")))?;
+    }
+    let mut order: Vec<usize> = (0..pairs.len()).collect();
+    order.sort_by_key(|&i| pairs[i].0.len());
+    let mut out = vec![0.0; pairs.len()];
+    for same in order.chunk_by(|&i, &j| pairs[i].0.len() == pairs[j].0.len()) {
+        for block in same.chunks(PAIR_LANES) {
+            let scores = sixteen_pairs(&block.iter().map(|&i| pairs[i]).collect::<Vec<_>>(), max_lag);
+            for (&i, score) in block.iter().zip(scores) {
+                out[i] = score;
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Pairs a bounded search takes side by side.
+const PAIR_LANES: usize = 16;
+
+/// Up to [`PAIR_LANES`] checked pairs of one length, centred in lanes (the
+/// last pair repeated in the lanes left over) and searched; the first
+/// `pairs.len()` scores are theirs. Compiled for the widest vectors the
+/// processor has, as [`one_lane`] is and for its reason.
+fn sixteen_pairs(pairs: &[(&[f64], &[f64])], max_lag: usize) -> Lanes<PAIR_LANES> {
+    let n = pairs[0].0.len();
+    let pick = |l: usize| pairs[l.min(pairs.len() - 1)];
+    let mut a: Vec<Lanes<PAIR_LANES>> = (0..n).map(|i| std::array::from_fn(|l| pick(l).0[i])).collect();
+    let mut b: Vec<Lanes<PAIR_LANES>> = (0..n).map(|i| std::array::from_fn(|l| pick(l).1[i])).collect();
+    #[inline(always)]
+    fn search(a: &mut [Lanes<PAIR_LANES>], b: &mut [Lanes<PAIR_LANES>], max_lag: usize) -> Lanes<PAIR_LANES> {
+        let totals = centre(a);
+        centre(b);
+        bounded_search(a, totals, b, &Target::new(b), max_lag)
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn avx512(a: &mut [Lanes<PAIR_LANES>], b: &mut [Lanes<PAIR_LANES>], max_lag: usize) -> Lanes<PAIR_LANES> {
+            search(a, b, max_lag)
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(a: &mut [Lanes<PAIR_LANES>], b: &mut [Lanes<PAIR_LANES>], max_lag: usize) -> Lanes<PAIR_LANES> {
+            search(a, b, max_lag)
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            return unsafe { avx512(&mut a, &mut b, max_lag) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { avx2(&mut a, &mut b, max_lag) };
+        }
+    }
+    search(&mut a, &mut b, max_lag)
+}
+
 /// [`full_search`] of one lane, compiled for the widest vectors the
 /// processor has (as the batch kernel is: the same operations, so the same
 /// bits). One lane sums 32 lags to a pass over the samples, so that every

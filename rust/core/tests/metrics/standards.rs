@@ -5,7 +5,7 @@ use rpms_core::Stop;
 use rpms_core::metrics::iri::iri;
 use rpms_core::sensors::reading::read;
 use rpms_core::streams::run_rng;
-use rpms_core::metrics::standards::{certification_correlation, filtered_correlation, DEFAULT_MAX_LAG_M};
+use rpms_core::metrics::standards::{certification_correlation, filtered_correlation, filtered_correlations, DEFAULT_MAX_LAG_M};
 use rpms_core::metrics::iri::iri_filter;
 use rpms_core::{Batch, Case, Chain, Draw, SensorSpec, GRAVITY};
 
@@ -112,6 +112,36 @@ fn white_noise_does_not_correlate_with_a_road() {
         let c = certification_correlation(&noise, &r, DX, DEFAULT_MAX_LAG_M).unwrap();
         assert!(c.abs() < 0.05, "seed {seed}: {c}");
     }
+}
+
+/// Many pairs at once (sixteen side by side, lengths mixed, a block left
+/// part empty) give each pair's own correlation bit for bit: runs against
+/// the road and against each other, shifted up to the search window's edge.
+#[test]
+fn many_pairs_at_once_give_each_pairs_own_bits() {
+    let dx = 0.01;
+    let mut state = 5u64;
+    let mut series: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+    for k in 0..37u64 {
+        let n = [1500, 2400, 1500][k as usize % 3];
+        let road = class_c(n + 200, dx, k);
+        let max_shift = 50.0;
+        let shift = ((uniform(&mut state) - 0.5) * 2.0 * max_shift) as isize;
+        let noise = white(n + 200, 1e-4 * uniform(&mut state), k + 100);
+        let gain = 0.9 + 0.2 * uniform(&mut state);
+        let reference: Vec<f64> = road[100..100 + n].to_vec();
+        let measured: Vec<f64> = (0..n).map(|i| gain * road[(100 + i as isize + shift) as usize] + noise[i]).collect();
+        series.push((iri_filter(&measured, dx).unwrap(), iri_filter(&reference, dx).unwrap()));
+    }
+    let pairs: Vec<(&[f64], &[f64])> = series.iter().map(|(a, b)| (&a[..], &b[..])).collect();
+    let many = filtered_correlations(&pairs, 50).unwrap();
+    for (i, ((a, b), fast)) in pairs.iter().zip(&many).enumerate() {
+        assert_eq!(fast.to_bits(), filtered_correlation(a, b, 50).unwrap().to_bits(), "pair {i}");
+    }
+    let short: Vec<f64> = series[0].0[..10].to_vec();
+    let err = filtered_correlations(&[pairs[1], (&short, &short)], 50).unwrap_err().to_string();
+    assert!(err.contains("max_lag"), "{err}");
+    assert!(filtered_correlations(&[(&series[0].0, &series[1].1)], 50).unwrap_err().to_string().contains("pairs[0].b"));
 }
 
 #[test]
