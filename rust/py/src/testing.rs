@@ -128,7 +128,7 @@ pub(crate) fn lag_searches<'py>(
     a: Vec<PyReadonlyArray1<'py, f64>>,
     b: Vec<PyReadonlyArray1<'py, f64>>,
     max_lag: usize,
-) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<Bound<'py, PyAny>> {
     if a.len() != b.len() {
         return Err(PyValueError::new_err(format!("b: {} series for {} in a", b.len(), a.len())));
     }
@@ -139,5 +139,5 @@ pub(crate) fn lag_searches<'py>(
         let full = pairs.iter().map(|(x, y)| filtered_correlation(x, y, max_lag)).collect::<rpms_core::Result<_>>()?;
         Ok((filtered_correlations(&pairs, max_lag)?, full))
     })?;
-    Ok((arr1(py, bounded), arr1(py, full)))
+    (arr1(py, bounded), arr1(py, full)).into_pyobject(py).map(|t| t.into_any())
 }
