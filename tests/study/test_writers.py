@@ -143,13 +143,13 @@ def test_a_killed_studys_lock_is_taken_over_with_a_warning_and_the_study_resumes
 
     import rpms.study.engine as engine
 
-    real, computed = engine._chunk_table, []
+    real, computed = engine._chunk_columns, []
 
     def counting(study, out_):
         computed.append(len(out_["run"]))
         return real(study, out_)
 
-    monkeypatch.setattr(engine, "_chunk_table", counting)
+    monkeypatch.setattr(engine, "_chunk_columns", counting)
     assert main(["study", str(study), "--out", str(out), "--chunk-size", "2", "--no-progress",
                  "--no-sensitivity"]) == 0
     err = capsys.readouterr().err
@@ -175,14 +175,14 @@ def test_a_lock_file_naming_a_dead_process_is_taken_over_by_run_study(tmp_path):
 def test_a_study_whose_first_chunk_fails_leaves_no_folder(tmp_path, monkeypatch):
     import rpms.study.engine as engine
 
-    real = engine._chunk_table
+    real = engine._chunk_columns
 
     def fails(study, out_):
         if len(out_["run"]):  # the runs of a chunk, not the empty table that sizes a row
             raise ValueError("laser_gain: must be positive")  # as a device's check refuses in the first chunk
         return real(study, out_)
 
-    monkeypatch.setattr(engine, "_chunk_table", fails)
+    monkeypatch.setattr(engine, "_chunk_columns", fails)
     study = Study.from_toml(study_file(tmp_path, "s.toml"))
     with pytest.raises(ValueError, match="^laser_gain"):
         run_study(study, tmp_path / "a" / "out", progress=False)
@@ -192,7 +192,7 @@ def test_a_study_whose_first_chunk_fails_leaves_no_folder(tmp_path, monkeypatch)
     out = tmp_path / "b"
     run_study(study, out, progress=False)
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    monkeypatch.setattr(engine, "_chunk_table", fails)
+    monkeypatch.setattr(engine, "_chunk_columns", fails)
     with pytest.raises(ValueError, match="^laser_gain"):
         run_study(study.replace(seed=1), out, progress=False, new=True)
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

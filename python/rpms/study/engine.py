@@ -22,7 +22,7 @@ from rpms.metrics.correlation import MIN_LENGTH_M
 from rpms.study import storage
 from rpms.study.answers import summarize
 from rpms.study.description import Study
-from rpms.study.storage import MANIFEST, _chunk_table, _empty_out, _read_json, _Store
+from rpms.study.storage import MANIFEST, Publisher, _chunk_columns, _chunk_table, _empty_out, _read_json, _Store
 from rpms.study.description import _study_dict
 
 #: Version of the engine's per-run random streams and per-run results. A
@@ -378,23 +378,29 @@ def _run_study(study: Study, out, *, threads: int, chunk_size: int | None, progr
     if max_chunks is not None:
         todo = todo[:max_chunks]
     tables: dict[int, pd.DataFrame] = {}
+    publisher = None if store is None else Publisher(store)
 
-    def keep(k: int, table: pd.DataFrame) -> None:
+    def keep(k: int, table: pd.DataFrame | dict) -> None:
         nonlocal done
-        if store is None:
+        if publisher is None:
             tables[k] = table
         else:
-            store.publish(k, table)
-        done += len(table)
+            publisher.put(k, table)
+        done += len(table["run"])
 
     bar = tqdm(total=n, initial=done, unit="run", disable=not progress, desc="rpms study")
     try:
-        if client is not None and todo:
-            _run_on_dask(study, todo, threads, client, keep, bar)
-        elif todo:
-            for k, start, end in todo:
-                keep(k, _chunk_table(study, prepared.batch.run_range(start, end, threads)))
-                bar.update(end - start)
+        try:
+            if client is not None and todo:
+                _run_on_dask(study, todo, threads, client, keep, bar)
+            elif todo:
+                for k, start, end in todo:
+                    out = prepared.batch.run_range(start, end, threads)
+                    keep(k, _chunk_columns(study, out) if publisher else _chunk_table(study, out))
+                    bar.update(end - start)
+        finally:
+            if publisher is not None:
+                publisher.close()  # the chunk in flight is written, on every path
     except KeyboardInterrupt:
         # What is published stays; the caller learns it from ``complete``.
         # The stop may come between a chunk's entry and its count here.

@@ -152,12 +152,18 @@ class _Store:
         """Per case: whether a tyre force went to zero or below."""
         return np.asarray(self.manifest["lift_off"], dtype=bool)
 
-    def publish(self, k: int, table: pd.DataFrame) -> None:
+    def publish(self, k: int, table: pd.DataFrame | dict) -> None:
+        """Writes chunk ``k``, a table or its columns (name: array, as
+        :func:`_chunk_columns` gives them), and records it."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        _publish(self._file(k), lambda tmp: pq.write_table(pa.Table.from_pandas(table, preserve_index=False), tmp))
-        self.manifest["chunks"][str(k)] = {"file": self._file(k).name, "rows": len(table)}
+        at = pa.table(table) if isinstance(table, dict) else pa.Table.from_pandas(table, preserve_index=False)
+        # No dictionary pages: the measured and drawn values are almost all
+        # distinct, so parquet would build each dictionary only to drop it
+        # (four times the writing time, and larger files).
+        _publish(self._file(k), lambda tmp: pq.write_table(at, tmp, use_dictionary=False))
+        self.manifest["chunks"][str(k)] = {"file": self._file(k).name, "rows": at.num_rows}
         self._write_manifest()
 
     def _write_manifest(self) -> None:
@@ -307,6 +313,11 @@ def start(folder: Folder, study: Study, streams: int, lift_off) -> Folder:
 
 
 def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
+    return pd.DataFrame(_chunk_columns(study, out))
+
+
+def _chunk_columns(study: Study, out: dict) -> dict[str, np.ndarray]:
+    """A chunk's columns (name: array) from what the engine returns."""
     cols = {"run": out["run"].astype(np.int64), "case": out["case"].astype(np.int32)}
     cols["draw"] = (cols["run"] % study.draws_per_case).astype(np.int32)
     for i, name in enumerate(Sensors.drawn_terms()):
@@ -316,7 +327,38 @@ def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
             cols[name] = out[name]
     for name in FLAG_COLUMNS:
         cols[name] = out[name].astype(np.int32)
-    return pd.DataFrame(cols)
+    return cols
+
+
+class Publisher:
+    """Publishes a store's chunks from a thread of its own, one chunk in
+    flight, so that the engine computes the next chunk while the last is
+    written: :meth:`put` first waits for the chunk before it (and raises
+    its error), :meth:`wait` for the last."""
+
+    def __init__(self, store: _Store):
+        from concurrent.futures import ThreadPoolExecutor
+
+        self._store = store
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpms-publish")
+        self._pending = None
+
+    def put(self, k: int, columns: dict) -> None:
+        self.wait()
+        self._pending = self._pool.submit(self._store.publish, k, columns)
+
+    def wait(self) -> None:
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
+
+    def close(self) -> None:
+        """Waits for the chunk in flight, whatever happens to it, and
+        stops the thread (an error of the chunk is raised)."""
+        try:
+            self.wait()
+        finally:
+            self._pool.shutdown(wait=True)
 
 
 def _empty_out() -> dict:
