@@ -210,6 +210,36 @@ def test_rust_engine_with_standard_metrics_runs_per_second_2_threads(benchmark, 
 
 
 @bench
+def test_standard_metrics_cost_side_by_side(benchmark):
+    """The default study of the paper case (standard metrics on) and the
+    same study with ``standard_metrics=False``, each built as a study
+    builds it and timed round after round on 1 and 2 threads in one
+    session (so both see the same machine load). Records, per thread count,
+    both rates and the metrics' cost as a share of the basic chain's time
+    (``metrics_share``). A report, not a check: no bound is asserted."""
+    with_metrics = rpms.study.build_batch(paper_study(4 * ENGINE_RUNS))
+    without = rpms.study.build_batch(paper_study(4 * ENGINE_RUNS).replace(standard_metrics=False))
+    assert "certification_pct" in with_metrics.run_range(0, 16, 1)
+    assert "certification_pct" not in without.run_range(0, 16, 1)
+    times: dict[tuple[str, int], list[float]] = {}
+
+    def side_by_side():
+        for threads in (1, 2):
+            for name, batch in (("with", with_metrics), ("without", without)):
+                timed(batch.run_range, times.setdefault((name, threads), []))(0, batch.n_runs, threads)
+
+    benchmark.pedantic(side_by_side, rounds=5, iterations=1)
+    for threads in (1, 2):
+        rate = {name: 4 * ENGINE_RUNS / min(times[(name, threads)]) for name in ("with", "without")}
+        share = rate["without"] / rate["with"] - 1.0
+        benchmark.extra_info[f"with_metrics_{threads}_threads"] = rate["with"]
+        benchmark.extra_info[f"without_metrics_{threads}_threads"] = rate["without"]
+        benchmark.extra_info[f"metrics_share_{threads}_threads"] = share
+        print(f"\n{threads} thread(s): {rate['with']:,.0f} runs/s with the standard metrics, "
+              f"{rate['without']:,.0f} without; the metrics cost {100 * share:.0f} % of the basic chain's time")
+
+
+@bench
 def test_numpy_pipeline_runs_per_second(benchmark, case, engine_numpy_runs):
     drawn = engine_numpy_runs["drawn"]
     n = case.time.size
