@@ -23,7 +23,11 @@
 //! are filled from the raw profile around them (cubics, or chords; see
 //! [`crate::chain::robust`]); [`Chain::measure`] has no such step.
 
-use crate::chain::filter::{detrend_lanes, double_integrate_lanes, resample_lanes, Lanes, Sos};
+use nalgebra::{DMatrix, DVector};
+
+use crate::chain::filter::{
+    detrend_lanes, double_integrate_lanes, edge_maps, legendre, resample_lanes, resample_weights, Lanes, Sos,
+};
 use crate::chain::robust::{fill_gaps, hampel, HAMPEL_FLOOR_M, HAMPEL_HALF_WINDOW, HAMPEL_SIGMAS};
 use crate::check;
 use crate::error::{invalid, Error, Result};
@@ -180,6 +184,53 @@ impl Chain {
         self.finish(&raw, &r.time, &r.distance)
     }
 
+    /// [`Chain::measure`] on `K` records side by side, whose readings
+    /// are in `buffers` ([`LaneBuffers::set`]) and which share their sample
+    /// `time` (s) and reported `distance` (m): the profiles (m, on the
+    /// grid `distance[0] + j dx`) one lane per record, in `buffers`. Each
+    /// lane is bitwise the profile [`Chain::measure`] gives its record
+    /// alone, the checks are its checks on every lane, and the steps work
+    /// in place, as [`Chain::raw_lanes`] and [`Chain::finish_lanes`] do
+    /// them with new series.
+    pub(crate) fn measure_lanes<'a, const K: usize>(
+        &self,
+        buffers: &'a mut LaneBuffers,
+        time: &[f64],
+        distance: &[f64],
+    ) -> Result<&'a mut [Lanes<K>]> {
+        let n = buffers.samples;
+        let (x, laser) = buffers.readings::<K>();
+        check::series("acceleration", x.as_flattened(), n * K)?;
+        check::series("laser", laser.as_flattened(), n * K)?;
+        check::series("time", time, n)?;
+        raw_in_place(self.gravity, x, laser, time);
+        if n < self.detrend_degree + 2 {
+            return Err(Error::Shape { name: "profile".into(), reason: format!("needs at least {} samples, got {n}", self.detrend_degree + 2) });
+        }
+        check::series("profile", x.as_flattened(), n * K)?;
+        check::series("distance", distance, n)?;
+        check::increasing("time", time)?;
+        check::increasing("distance", distance)?;
+        detrend_in_place(x, time, self.detrend_degree)?;
+        let plan = resample_weights(distance, self.dx);
+        buffers.profile.resize(plan.len() * K, 0.0);
+        let x = buffers.readings[..n * K].as_chunks::<K>().0;
+        let out = buffers.profile[..plan.len() * K].as_chunks_mut::<K>().0;
+        for (o, &(k, w)) in out.iter_mut().zip(&plan) {
+            *o = std::array::from_fn(|l| (1.0 - w) * x[k][l] + w * x[k + 1][l]);
+        }
+        if out.len() < 2 {
+            return Err(invalid("distance", format!("covers less than one grid step of {} m", self.dx)));
+        }
+        self.check_record(out.len())?;
+        let pad = self.padlen.min(out.len() - 1);
+        filtfilt_in_place(&self.highpass, out, pad)?;
+        if let Some(lp) = &self.lowpass {
+            filtfilt_in_place(lp, out, pad)?;
+        }
+        Ok(out)
+    }
+
     /// The whole algorithm with the robust step, on readings whose laser may
     /// be missing (`iv.valid` false: a drop-out; its `iv.laser` is not
     /// used, whatever it holds): steps 1 to 3 give the raw profile `z - h`
@@ -246,6 +297,55 @@ impl Chain {
     }
 }
 
+/// The series of [`Chain::measure_lanes`], kept from one call to the next:
+/// a certification measures thousands of groups of runs, and series of
+/// several lanes (several hundred kB apiece) allocated anew for each group
+/// go back to the system when freed and are faulted in again, which costs
+/// about what measuring the runs side by side saves. Any lane count uses
+/// the same buffers.
+#[derive(Debug, Default)]
+pub(crate) struct LaneBuffers {
+    /// Samples per record.
+    samples: usize,
+    /// The accelerometer's readings (m/s^2), then the raw and the detrended
+    /// profile (m).
+    readings: Vec<f64>,
+    /// The laser's readings, m.
+    laser: Vec<f64>,
+    /// The profile on the output grid, m.
+    profile: Vec<f64>,
+}
+
+impl LaneBuffers {
+    /// Room for `K` records of `samples` samples.
+    pub(crate) fn start<const K: usize>(&mut self, samples: usize) {
+        self.samples = samples;
+        self.readings.resize(samples * K, 0.0);
+        self.laser.resize(samples * K, 0.0);
+    }
+
+    /// Lane `l` of `K` holds the accelerometer's (m/s^2) and the laser's
+    /// (m) readings of one record, one per sample ([`LaneBuffers::start`]'s
+    /// count).
+    pub(crate) fn set<const K: usize>(&mut self, l: usize, acceleration: &[f64], laser: &[f64]) -> Result<()> {
+        for (name, v) in [("acceleration", acceleration), ("laser", laser)] {
+            if v.len() != self.samples {
+                return Err(Error::Shape { name: name.into(), reason: format!("has {} samples, expected {}", v.len(), self.samples) });
+            }
+        }
+        let (acc, las) = self.readings::<K>();
+        acc.iter_mut().zip(acceleration).for_each(|(v, a)| v[l] = *a);
+        las.iter_mut().zip(laser).for_each(|(v, h)| v[l] = *h);
+        Ok(())
+    }
+
+    /// The readings and the laser as `K` lanes.
+    fn readings<const K: usize>(&mut self) -> (&mut [Lanes<K>], &mut [Lanes<K>]) {
+        let n = self.samples * K;
+        (self.readings[..n].as_chunks_mut::<K>().0, self.laser[..n].as_chunks_mut::<K>().0)
+    }
+}
+
 /// Steps 1 to 3 with gravity `gravity` (m/s^2): `z - h` from accelerometer
 /// (m/s^2) and laser (m) readings at `time` (s). The calibration's bounce
 /// test runs these steps without a [`Chain`]'s filters.
@@ -262,4 +362,97 @@ fn raw_lanes<const K: usize>(gravity: f64, acc: &[Lanes<K>], laser: &[Lanes<K>],
     let a: Vec<Lanes<K>> = acc.iter().map(|v| std::array::from_fn(|l| v[l] - gravity)).collect();
     let z = double_integrate_lanes(&a, time);
     z.iter().zip(laser).map(|(z, h)| std::array::from_fn(|l| z[l] - h[l])).collect()
+}
+
+/// [`raw_lanes`] over the accelerometer's readings `x`, in place: each lane
+/// becomes its raw profile `z - h` (m), with the same arithmetic.
+#[allow(clippy::needless_range_loop)] // lane loops over fixed K vectorise best
+fn raw_in_place<const K: usize>(gravity: f64, x: &mut [Lanes<K>], laser: &[Lanes<K>], time: &[f64]) {
+    let Some(first) = x.first().copied() else {
+        return;
+    };
+    let mut prev: Lanes<K> = std::array::from_fn(|l| first[l] - gravity);
+    let (mut pos, mut vel) = ([0.0; K], [0.0; K]);
+    x[0] = std::array::from_fn(|l| pos[l] - laser[0][l]);
+    for k in 1..x.len() {
+        let a: Lanes<K> = std::array::from_fn(|l| x[k][l] - gravity);
+        let h = time[k] - time[k - 1];
+        let (h2_6, h_2) = (h * h / 6.0, 0.5 * h);
+        for l in 0..K {
+            pos[l] += h * vel[l] + h2_6 * (2.0 * prev[l] + a[l]);
+            vel[l] += h_2 * (prev[l] + a[l]);
+        }
+        x[k] = std::array::from_fn(|l| pos[l] - laser[k][l]);
+        prev = a;
+    }
+}
+
+/// [`detrend_lanes`] in place, with the same arithmetic.
+#[allow(clippy::needless_range_loop)] // lane loops over fixed K vectorise best
+fn detrend_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64], degree: usize) -> Result<()> {
+    let n = x.len();
+    if degree > 3 {
+        return Err(invalid("detrend_degree", format!("must be 0 to 3, got {degree}")));
+    }
+    if n <= degree {
+        return Err(Error::Shape {
+            name: "signal".into(),
+            reason: format!("detrending to degree {degree} needs more than {degree} samples, got {n}"),
+        });
+    }
+    let (t0, t1) = (t[0], t[n - 1]);
+    let (mid, half) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+    if half <= 0.0 {
+        return Err(invalid("time", "must span a positive interval"));
+    }
+    let m = degree + 1;
+    let mut gram = DMatrix::<f64>::zeros(m, m);
+    let mut rhs = [[0.0; K]; 4];
+    for (xi, ti) in x.iter().zip(t) {
+        let p = legendre((ti - mid) / half);
+        for a in 0..m {
+            for l in 0..K {
+                rhs[a][l] += p[a] * xi[l];
+            }
+            for b in 0..=a {
+                gram[(a, b)] += p[a] * p[b];
+            }
+        }
+    }
+    for a in 0..m {
+        for b in 0..a {
+            gram[(b, a)] = gram[(a, b)];
+        }
+    }
+    let chol = gram
+        .cholesky()
+        .ok_or_else(|| Error::Numerical("detrending basis is singular (too few distinct times)".into()))?;
+    let mut coef = [[0.0; K]; 4];
+    for l in 0..K {
+        let c = chol.solve(&DVector::from_fn(m, |a, _| rhs[a][l]));
+        for a in 0..m {
+            coef[a][l] = c[a];
+        }
+    }
+    for (xi, ti) in x.iter_mut().zip(t) {
+        let p = legendre((ti - mid) / half);
+        *xi = std::array::from_fn(|l| xi[l] - (0..m).map(|a| coef[a][l] * p[a]).sum::<f64>());
+    }
+    Ok(())
+}
+
+/// [`Sos::filtfilt_lanes`] in place, with the same arithmetic.
+fn filtfilt_in_place<const K: usize>(sos: &Sos, x: &mut [Lanes<K>], padlen: usize) -> Result<()> {
+    if padlen == 0 || padlen >= x.len() {
+        let y = sos.filtfilt_lanes(x, padlen)?;
+        x.copy_from_slice(&y);
+        return Ok(());
+    }
+    let maps = edge_maps(sos, padlen);
+    let start = maps.left_state(x.iter().copied());
+    let edge = maps.right_edge(x.iter().rev().copied());
+    let end = sos.filter_lanes(x, Some(&start));
+    let back = maps.right_state(edge, &end);
+    sos.filter_iter(x.iter_mut().rev(), Some(&back));
+    Ok(())
 }

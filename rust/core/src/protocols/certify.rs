@@ -55,18 +55,18 @@ use std::sync::Arc;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
-use crate::chain::measure::{Chain, Profile};
+use crate::chain::measure::{Chain, LaneBuffers, Profile};
 use crate::engine::batch::{thread_pool, Case};
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::check_reference;
-use crate::metrics::iri::{iri_filter, iri_of_filtered};
+use crate::metrics::iri::{iri_filter, iri_filter_lanes, iri_of_filtered, iri_of_rates};
 use crate::metrics::standards::filtered_correlation;
 use crate::protocols::calibration::{Calibration, CalibrationReport};
 use crate::protocols::variation::{LateralPath, Variation, SPEED_STEPS};
 use crate::sensors::acquire::{Acquisition, Intervals, RunConditions, SurfaceUnder};
 use crate::sensors::terms::Sensors;
 use crate::sensors::draw::SensorSpec;
-use crate::sensors::reading::read;
+use crate::sensors::reading::{read, Readings};
 use crate::sensors::terms::{N_DRAWN, TERMS};
 use crate::sensors::truth::{check_truth, SensorTruth};
 use crate::check;
@@ -204,6 +204,11 @@ pub struct DeviceOutcome {
 /// a device of many runs, while the profiles in flight (a few hundred kB
 /// each on a 161 m section) stay a small part of what the device keeps.
 pub const RUN_BLOCK: usize = 64;
+/// Most repeat runs measured side by side, one lane each, through the
+/// chain and the golden car: their recurrences wait on their own previous
+/// sample, so one run at a time leaves most of the core's arithmetic idle,
+/// and 8 lanes fill two 4-wide vectors per step.
+pub const LANES: usize = 8;
 /// Pair correlations per block: a few hundred milliseconds of work between
 /// the points where the order of the sum is fixed.
 pub const PAIR_BLOCK: usize = 4096;
@@ -240,6 +245,9 @@ struct Scored {
     acc_saturated: usize,
     laser_out_of_range: usize,
 }
+
+/// A repeat run's IRI-filtered profile and what is kept of it besides.
+type ScoredRun = (Vec<f64>, Scored);
 
 /// The IRI-filtered profiles of a device's runs at one speed, one after
 /// another in one buffer reserved fallibly.
@@ -546,19 +554,13 @@ impl Certification {
     /// per-run terms redrawn, then measured, from its own stream.
     fn repeat_run(&self, device: u64, sensors: &Sensors, k: usize, r: u32) -> Result<Measured> {
         let section = &self.sections[k];
-        let key = self.stream_key(k);
-        let mut rng = repeat_rng(self.protocol.seed, device, key, r);
-        let mut run = *sensors;
-        for (t, d) in TERMS.iter().zip(&self.spec.terms) {
-            if t.per_run {
-                (t.set)(&mut run, d.sample(&mut rng));
-            }
-        }
+        let (run, mut rng) = self.run_sensors(device, sensors, k, r);
         let c = &self.conditions;
         if !c.active() {
             return measure(&self.chain, &section.truth, section.acquisition.as_ref(), &run, &mut rng, RunConditions::default());
         }
         let length = section.truth.distance.last().copied().unwrap_or(0.0);
+        let key = self.stream_key(k);
         let draw = c.variation.run(length, c.margin, &mut variation_rng(self.protocol.seed, device, key, r));
         let on = c.surface.as_deref().map(|surface| OnPath { surface, path: &draw.path });
         let conditions = RunConditions { surface: on.as_ref().map(|o| o as &dyn SurfaceUnder), start_m: draw.start_m };
@@ -570,6 +572,35 @@ impl Certification {
             (t, a.as_ref())
         };
         measure(&self.chain, truth, acquisition, &run, &mut rng, conditions)
+    }
+
+    /// Repeat run `r`'s sensors (`sensors` with its per-run terms redrawn)
+    /// and its stream, drawn as far as those terms.
+    fn run_sensors(&self, device: u64, sensors: &Sensors, k: usize, r: u32) -> (Sensors, ChaCha8Rng) {
+        let mut rng = repeat_rng(self.protocol.seed, device, self.stream_key(k), r);
+        let mut run = *sensors;
+        for (t, d) in TERMS.iter().zip(&self.spec.terms) {
+            if t.per_run {
+                (t.set)(&mut run, d.sample(&mut rng));
+            }
+        }
+        (run, rng)
+    }
+
+    /// Whether the runs at speed `k` are read by the fused path ([`read`]):
+    /// nothing varies between them but their sensors' per-run terms and
+    /// noise, so they share the section's sample grid and may be measured
+    /// side by side.
+    fn fused(&self, k: usize) -> bool {
+        !self.conditions.active() && self.sections[k].acquisition.is_none()
+    }
+
+    /// The readings of repeat run `r` at speed `k` by the fused path
+    /// (see [`Certification::fused`]), from the stream [`Certification::repeat_run`]
+    /// draws, in its order.
+    fn fused_reading(&self, device: u64, sensors: &Sensors, k: usize, r: u32) -> Readings {
+        let (run, mut rng) = self.run_sensors(device, sensors, k, r);
+        read(&self.sections[k].truth, &run, &mut rng)
     }
 
     /// The same certification with each run's speed drawn about its
@@ -642,40 +673,36 @@ impl Certification {
 
     /// Device `device`, its runs and pairs split over the threads when
     /// `split`.
-    fn device(&self, device: u64, split: bool, stop: Stop<'_>) -> Result<DeviceOutcome> {
+    fn device(&self, device: u64, split: bool, stop: Stop<'_>, buffers: &mut LaneBuffers) -> Result<DeviceOutcome> {
         stop.check()?;
         let (drawn, sensors, calibration) = self.device_sensors(device, stop)?;
-        let speeds =
-            (0..self.sections.len()).map(|k| self.score(device, &sensors, k, split, stop)).collect::<Result<_>>()?;
+        let speeds = (0..self.sections.len())
+            .map(|k| self.score(device, &sensors, k, split, stop, buffers))
+            .collect::<Result<_>>()?;
         Ok(DeviceOutcome { device, drawn: drawn.drawn(), calibration, speeds })
     }
 
     /// The certification measures of `device`'s runs at speed `k`: the runs
-    /// measured, IRI-filtered and compared with the reference in parallel
-    /// blocks, then their pairs correlated in parallel blocks; every sum
+    /// measured (side by side where they share a grid), IRI-filtered and
+    /// compared with the reference in parallel blocks, then their pairs correlated in parallel blocks; every sum
     /// in run (or pair) order.
-    fn score(&self, device: u64, sensors: &Sensors, k: usize, split: bool, stop: Stop<'_>) -> Result<SpeedOutcome> {
+    fn score(&self, device: u64, sensors: &Sensors, k: usize, split: bool, stop: Stop<'_>,
+             buffers: &mut LaneBuffers) -> Result<SpeedOutcome> {
         let section = &self.sections[k];
-        let dx = self.chain.dx;
         let runs = self.protocol.runs as usize;
         let mut filtered = Filtered::reserve(runs, section.reference_filtered.len())?;
         let mut scored: Vec<Scored> = Vec::new();
         scored.try_reserve_exact(runs).map_err(|_| Filtered::too_big(runs, section.reference_filtered.len()))?;
         for first in (0..runs).step_by(RUN_BLOCK) {
-            let block: Vec<(Vec<f64>, Scored)> = in_order(first..runs.min(first + RUN_BLOCK), split, |r| {
-                stop.check()?;
-                let m = self.repeat_run(device, sensors, k, r as u32)?;
-                let f = iri_filter(&m.profile.elevation, dx)?;
-                let scored = Scored {
-                    accuracy: correlate(&f, &section.reference_filtered, self.max_lag)?,
-                    // The IRI from the filtered profile: the same bits
-                    // as `iri`, without running the golden car again.
-                    iri: iri_of_filtered(&f),
-                    acc_saturated: m.acc_saturated,
-                    laser_out_of_range: m.laser_out_of_range,
-                };
-                Ok((f, scored))
-            })?;
+            let block = first..runs.min(first + RUN_BLOCK);
+            let block = if self.fused(k) {
+                self.score_in_lanes(device, sensors, k, block, split, stop, buffers)?
+            } else {
+                in_order(block, split, |r| {
+                    stop.check()?;
+                    self.score_run(device, sensors, k, r)
+                })?
+            };
             for (f, s) in block {
                 filtered.push(&f)?;
                 scored.push(s);
@@ -723,6 +750,120 @@ impl Certification {
         })
     }
 
+    /// Repeat run `r` at speed `k` measured, IRI-filtered and compared with
+    /// the reference on its own.
+    fn score_run(&self, device: u64, sensors: &Sensors, k: usize, r: usize) -> Result<ScoredRun> {
+        let m = self.repeat_run(device, sensors, k, r as u32)?;
+        let f = iri_filter(&m.profile.elevation, self.chain.dx)?;
+        let scored = Scored {
+            accuracy: correlate(&f, &self.sections[k].reference_filtered, self.max_lag)?,
+            // The IRI from the filtered profile: the same bits as `iri`,
+            // without running the golden car again.
+            iri: iri_of_filtered(&f),
+            acc_saturated: m.acc_saturated,
+            laser_out_of_range: m.laser_out_of_range,
+        };
+        Ok((f, scored))
+    }
+
+    /// What [`Certification::score_run`] gives each run of `block` at
+    /// speed `k` (fused: see [`Certification::fused`]), in run order, the
+    /// runs measured in groups of up to [`LANES`] side by side in
+    /// `buffers`. When `split`, the groups are small enough to go over
+    /// every thread, each with buffers of its own.
+    #[allow(clippy::too_many_arguments)]
+    fn score_in_lanes(&self, device: u64, sensors: &Sensors, k: usize, block: std::ops::Range<usize>, split: bool,
+                      stop: Stop<'_>, buffers: &mut LaneBuffers) -> Result<Vec<ScoredRun>> {
+        let size = if split { block.len().div_ceil(rayon::current_num_threads()).clamp(1, LANES) } else { LANES };
+        let end = block.end;
+        let groups: Vec<std::ops::Range<usize>> = block.step_by(size).map(|r| r..end.min(r + size)).collect();
+        let scored: Vec<Vec<ScoredRun>> = if split {
+            groups
+                .into_par_iter()
+                .map_init(LaneBuffers::default, |buffers, g| self.score_group(device, sensors, k, g, stop, buffers))
+                .collect::<Result<_>>()?
+        } else {
+            groups.into_iter().map(|g| self.score_group(device, sensors, k, g, stop, buffers)).collect::<Result<_>>()?
+        };
+        Ok(scored.into_iter().flatten().collect())
+    }
+
+    /// [`Certification::score_in_lanes`] of one group of at most [`LANES`]
+    /// runs, polling `stop` per run. When a check of the lanes fails, the
+    /// group is scored again run by run, so that the error is the one the
+    /// runs give in their order.
+    fn score_group(&self, device: u64, sensors: &Sensors, k: usize, runs: std::ops::Range<usize>, stop: Stop<'_>,
+                   buffers: &mut LaneBuffers) -> Result<Vec<ScoredRun>> {
+        let group = (device, sensors, k, runs.clone(), stop);
+        let lanes = match runs.len() {
+            1 => self.score_lanes::<1>(group, buffers),
+            2 => self.score_lanes::<2>(group, buffers),
+            3 => self.score_lanes::<3>(group, buffers),
+            4 => self.score_lanes::<4>(group, buffers),
+            5 => self.score_lanes::<5>(group, buffers),
+            6 => self.score_lanes::<6>(group, buffers),
+            7 => self.score_lanes::<7>(group, buffers),
+            _ => self.score_lanes::<LANES>(group, buffers),
+        };
+        match lanes {
+            Ok(Some(scored)) => Ok(scored),
+            Ok(None) | Err(_) => runs
+                .map(|r| {
+                    stop.check()?;
+                    self.score_run(device, sensors, k, r)
+                })
+                .collect(),
+        }
+    }
+
+    /// What [`Certification::score_run`] gives each run of a group of `K`
+    /// (device, its sensors, speed, runs, stop), in order: each run read
+    /// as it is alone, then the chain and the golden car run once over `K`
+    /// lanes (bitwise each run's own). None when the group is not `K` runs
+    /// or they do not share one sample grid.
+    fn score_lanes<const K: usize>(&self, (device, sensors, k, runs, stop): Group<'_>,
+                                   buffers: &mut LaneBuffers) -> Result<Option<Vec<ScoredRun>>> {
+        if runs.len() != K {
+            return Ok(None);
+        }
+        stop.check()?;
+        let first = self.fused_reading(device, sensors, k, runs.start as u32);
+        buffers.start::<K>(first.time.len());
+        let mut counts = [(0, 0); K];
+        for (l, r) in runs.enumerate() {
+            let other;
+            let reading = if l == 0 {
+                &first
+            } else {
+                stop.check()?;
+                other = self.fused_reading(device, sensors, k, r as u32);
+                if !shares_grid(&other, &first) {
+                    return Ok(None);
+                }
+                &other
+            };
+            buffers.set::<K>(l, &reading.acceleration, &reading.laser)?;
+            counts[l] = (reading.acc_saturated, reading.laser_out_of_range);
+        }
+        let profiles = self.chain.measure_lanes::<K>(buffers, &first.time, &first.distance)?;
+        let rates = iri_filter_lanes(profiles, self.chain.dx)?;
+        let iri = iri_of_rates(rates);
+        let reference = &self.sections[k].reference_filtered;
+        (0..K)
+            .map(|l| {
+                let f: Vec<f64> = rates.iter().map(|v| v[l]).collect();
+                let scored = Scored {
+                    accuracy: correlate(&f, reference, self.max_lag)?,
+                    iri: iri[l],
+                    acc_saturated: counts[l].0,
+                    laser_out_of_range: counts[l].1,
+                };
+                Ok((f, scored))
+            })
+            .collect::<Result<_>>()
+            .map(Some)
+    }
+
     /// Devices `start..end` on `threads` threads (0: rayon's default, the
     /// pool kept as the batch engine keeps it), in device order: each
     /// device's outcome depends on (seed, device) alone. Every device of
@@ -737,8 +878,24 @@ impl Certification {
         let pool = thread_pool(threads)?;
         let split = end - start < SPLIT_BELOW * pool.current_num_threads() as u64;
         // An indexed parallel map collects in index order, whatever the split.
-        pool.install(|| (start..end).into_par_iter().map(|d| self.device(d, split, stop)).collect())
+        pool.install(|| {
+            (start..end)
+                .into_par_iter()
+                .map_init(LaneBuffers::default, |buffers, d| self.device(d, split, stop, buffers))
+                .collect()
+        })
     }
+}
+
+/// A group of runs measured side by side: the device, its sensors, the
+/// speed, the runs and the stop polled per run.
+type Group<'a> = (u64, &'a Sensors, usize, std::ops::Range<usize>, Stop<'a>);
+
+/// Whether readings `r` are sampled on `first`'s grid (time and reported
+/// distance), bit for bit.
+fn shares_grid(r: &Readings, first: &Readings) -> bool {
+    let same = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+    same(&r.time, &first.time) && same(&r.distance, &first.distance)
 }
 
 /// `profile` without its samples before `margin` m (the point where the
