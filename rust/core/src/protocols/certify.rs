@@ -10,7 +10,10 @@
 //! single-run path [`crate::sensors::reading::read`] + [`Chain::measure`], or the
 //! time-domain [`Acquisition::read`] + [`Chain::measure_intervals`] for
 //! datasheet sensors, as the batch engine chooses), and IRI-filtered once
-//! ([`iri_filter`]). Per device and speed:
+//! ([`iri_filter`]). Runs of the fused path at one speed share the
+//! device's sample grid, so up to [`LANES`] of them go through the chain
+//! and the golden car side by side, one lane each, each lane bitwise its
+//! run measured alone. Per device and speed:
 //!
 //! - **repeatability**: the mean of [`filtered_correlation`] over the
 //!   `N (N - 1) / 2` pairs of runs;
@@ -38,8 +41,9 @@
 //! any thread count and either split. A device
 //! holds, per speed in turn, only its runs' IRI-filtered profiles (one
 //! buffer, reserved fallibly: a device too large for memory is refused,
-//! naming `repeat_runs`), plus a block of runs being measured. A [`Stop`]
-//! is polled per device, per run and per block of pairs.
+//! naming `repeat_runs`), plus a block of runs being measured; each worker
+//! keeps the lane buffers of one group of runs from device to device. A
+//! [`Stop`] is polled per device, per run and per block of pairs.
 //!
 //! # Random streams
 //!
@@ -200,14 +204,15 @@ pub struct DeviceOutcome {
     pub speeds: Vec<SpeedOutcome>,
 }
 
-/// Repeat runs measured side by side: enough to keep every thread busy on
-/// a device of many runs, while the profiles in flight (a few hundred kB
-/// each on a 161 m section) stay a small part of what the device keeps.
+/// Repeat runs measured per parallel block: enough to keep every thread
+/// busy on a device of many runs, while the profiles in flight (a few
+/// hundred kB each on a 161 m section) stay a small part of what the
+/// device keeps.
 pub const RUN_BLOCK: usize = 64;
 /// Most repeat runs measured side by side, one lane each, through the
 /// chain and the golden car: their recurrences wait on their own previous
-/// sample, so one run at a time leaves most of the core's arithmetic idle,
-/// and 8 lanes fill two 4-wide vectors per step.
+/// sample, so one run at a time leaves most of the core's arithmetic idle.
+/// 8 takes the default 5 runs in one group.
 pub const LANES: usize = 8;
 /// Pair correlations per block: a few hundred milliseconds of work between
 /// the points where the order of the sum is fixed.
