@@ -224,17 +224,18 @@ pub fn iri_filter(elevation: &[f64], dx: f64) -> Result<Vec<f64>> {
 
 /// [`iri_filter`] on `K` profiles side by side (m, every `dx` m, one lane
 /// per profile), the rates written over them: returns the rates, the
-/// first `n - base` samples. Each lane's rates are bitwise [`iri_filter`]'s
-/// of that profile, and the checks are its checks on every lane. The
-/// golden car's step waits on the one before it, so one profile at a time
-/// leaves most of the core's arithmetic idle.
-pub(crate) fn iri_filter_lanes<const K: usize>(elevation: &mut [Lanes<K>], dx: f64) -> Result<&[Lanes<K>]> {
+/// first `n - base` samples, and each lane's IRI (m/km, the bits of
+/// [`iri_of_rates`]). Each lane's rates are bitwise [`iri_filter`]'s of that
+/// profile, and the checks are its checks on every lane. The golden car's
+/// step waits on the one before it, so one profile at a time leaves most
+/// of the core's arithmetic idle.
+pub(crate) fn iri_filter_lanes<const K: usize>(elevation: &mut [Lanes<K>], dx: f64) -> Result<(&[Lanes<K>], Lanes<K>)> {
     check::positive("dx", dx)?;
     check::all_finite("elevation", elevation.as_flattened())?;
     let golden = Golden::new(dx)?;
     golden.check_len(elevation.len())?;
-    let slopes = golden.filter_in_place(elevation);
-    Ok(&elevation[..slopes])
+    let (slopes, iri, _) = golden.filter_and_sum(elevation);
+    Ok((&elevation[..slopes], iri))
 }
 
 /// The IRI (m/km) per lane of rates the golden car gave ([`iri_filter`]'s

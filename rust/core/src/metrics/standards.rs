@@ -70,8 +70,11 @@ pub fn filtered_correlation(a: &[f64], b: &[f64], max_lag: usize) -> Result<f64>
 /// few lags of the sixteen together where one pair alone needs every lag.
 /// Refuses what [`filtered_correlation`] refuses, naming the pair.
 pub fn filtered_correlations(pairs: &[(&[f64], &[f64])], max_lag: usize) -> Result<Vec<f64>> {
+    let mut checked = std::collections::HashSet::new();
     for (i, (a, b)) in pairs.iter().enumerate() {
-        check_filtered(a, b, max_lag, "max_lag").map_err(|e| rename(rename(e, "a", &format!("pairs[{i}].a")), "b", &format!("pairs[{i}].b")))?;
+        let finite = |name: &str, v: &[f64]| if checked.insert((v.as_ptr(), v.len())) { check::all_finite(name, v) } else { Ok(()) };
+        check_pair(a, b, max_lag, "max_lag", finite)
+            .map_err(|e| rename(rename(e, "a", &format!("pairs[{i}].a")), "b", &format!("pairs[{i}].b")))?;
     }
     let mut order: Vec<usize> = (0..pairs.len()).collect();
     order.sort_by_key(|&i| pairs[i].0.len());
@@ -97,8 +100,21 @@ const PAIR_LANES: usize = 16;
 fn sixteen_pairs(pairs: &[(&[f64], &[f64])], max_lag: usize) -> Lanes<PAIR_LANES> {
     let n = pairs[0].0.len();
     let pick = |l: usize| pairs[l.min(pairs.len() - 1)];
-    let mut a: Vec<Lanes<PAIR_LANES>> = (0..n).map(|i| std::array::from_fn(|l| pick(l).0[i])).collect();
-    let mut b: Vec<Lanes<PAIR_LANES>> = (0..n).map(|i| std::array::from_fn(|l| pick(l).1[i])).collect();
+    // Tiles of samples, so that the lanes written stay in the first-level
+    // cache while each series fills its lane.
+    let lanes = |side: [&[f64]; PAIR_LANES]| -> Vec<Lanes<PAIR_LANES>> {
+        let mut out = vec![[0.0; PAIR_LANES]; n];
+        for (t, tile) in out.chunks_mut(64).enumerate() {
+            for (l, series) in side.iter().enumerate() {
+                for (v, &x) in tile.iter_mut().zip(&series[64 * t..]) {
+                    v[l] = x;
+                }
+            }
+        }
+        out
+    };
+    let mut a = lanes(std::array::from_fn(|l| pick(l).0));
+    let mut b = lanes(std::array::from_fn(|l| pick(l).1));
     #[inline(always)]
     fn search(a: &mut [Lanes<PAIR_LANES>], b: &mut [Lanes<PAIR_LANES>], max_lag: usize) -> Lanes<PAIR_LANES> {
         let totals = centre(a);
@@ -215,12 +231,18 @@ fn rename(e: Error, from: &str, to: &str) -> Error {
 
 /// What [`filtered_correlation`] refuses; `lag_name` names the lag search.
 fn check_filtered(a: &[f64], b: &[f64], max_lag: usize, lag_name: &str) -> Result<()> {
+    check_pair(a, b, max_lag, lag_name, check::all_finite)
+}
+
+/// [`check_filtered`] with `finite(name, series)` checking each series'
+/// values, so that a series in many pairs is checked once.
+fn check_pair(a: &[f64], b: &[f64], max_lag: usize, lag_name: &str, mut finite: impl FnMut(&str, &[f64]) -> Result<()>) -> Result<()> {
     let n = a.len();
     if b.len() != n {
         return Err(Error::Shape { name: "b".into(), reason: format!("has {} samples, a has {n}; they must share one grid", b.len()) });
     }
     for (name, v) in [("a", a), ("b", b)] {
-        check::all_finite(name, v)?;
+        finite(name, v)?;
     }
     if n < 2 || n - max_lag.min(n) < 2 || 2 * max_lag > n {
         return Err(invalid(

@@ -15,9 +15,10 @@
 //! and the golden car side by side, one lane each, each lane bitwise its
 //! run measured alone. Per device and speed:
 //!
-//! - **repeatability**: the mean of [`filtered_correlation`] over the
-//!   `N (N - 1) / 2` pairs of runs;
-//! - **accuracy**: [`filtered_correlation`] of each run with the reference
+//! - **repeatability**: the mean of the certification correlation
+//!   ([`filtered_correlations`], sixteen at a time) over the `N (N - 1) / 2`
+//!   pairs of runs;
+//! - **accuracy**: the same correlation of each run with the reference
 //!   profile; the pass uses their mean (R 56 as commonly described: the
 //!   average of the runs' correlations with the reference; its text was not
 //!   at hand to verify), the worst run is reported beside it;
@@ -63,8 +64,8 @@ use crate::chain::measure::{Chain, LaneBuffers, Profile};
 use crate::engine::batch::{thread_pool, Case};
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::check_reference;
-use crate::metrics::iri::{iri_filter, iri_filter_lanes, iri_of_filtered, iri_of_rates};
-use crate::metrics::standards::filtered_correlation;
+use crate::metrics::iri::{iri_filter, iri_filter_lanes, iri_of_filtered};
+use crate::metrics::standards::filtered_correlations;
 use crate::protocols::calibration::{Calibration, CalibrationReport};
 use crate::protocols::variation::{LateralPath, Variation, SPEED_STEPS};
 use crate::sensors::acquire::{Acquisition, Intervals, RunConditions, SurfaceUnder};
@@ -214,6 +215,9 @@ pub const RUN_BLOCK: usize = 64;
 /// sample, so one run at a time leaves most of the core's arithmetic idle.
 /// 8 takes the default 5 runs in one group.
 pub const LANES: usize = 8;
+/// Correlations handed to the lag search at once (one thread's share when
+/// the pairs are split): sixteen side by side, as the search takes them.
+const CORRELATED_TOGETHER: usize = 16;
 /// Pair correlations per block: a few hundred milliseconds of work between
 /// the points where the order of the sum is fixed.
 pub const PAIR_BLOCK: usize = 4096;
@@ -241,11 +245,9 @@ struct Measured {
     laser_out_of_range: usize,
 }
 
-/// What is kept of one repeat run besides its filtered profile: its
-/// accuracy (certification correlation with the reference), its IRI (m/km)
-/// and its counts.
+/// What is kept of one repeat run besides its filtered profile: its IRI
+/// (m/km) and its counts.
 struct Scored {
-    accuracy: f64,
     iri: f64,
     acc_saturated: usize,
     laser_out_of_range: usize,
@@ -377,10 +379,10 @@ fn measure(chain: &Chain, truth: &SensorTruth, acquisition: Option<&Acquisition>
     }
 }
 
-/// [`filtered_correlation`] over the samples both filtered profiles have.
-fn correlate(a: &[f64], b: &[f64], max_lag: usize) -> Result<f64> {
+/// Two filtered profiles over the samples both have.
+fn shared<'a>(a: &'a [f64], b: &'a [f64]) -> (&'a [f64], &'a [f64]) {
     let n = a.len().min(b.len());
-    filtered_correlation(&a[..n], &b[..n], max_lag)
+    (&a[..n], &b[..n])
 }
 
 fn acquisition_of(spec: &SensorSpec, truth: &SensorTruth, dx: f64, always: bool) -> Result<Option<Acquisition>> {
@@ -713,26 +715,24 @@ impl Certification {
                 scored.push(s);
             }
         }
-        let (mut sum, mut n_pairs) = (0.0, 0usize);
-        let mut todo = pairs(runs);
-        loop {
+        // Every run against the reference, then every pair of runs, in
+        // blocks: sixteen correlations at a time through the bounded search.
+        let reference = &section.reference_filtered[..];
+        let compared: Vec<(usize, Option<usize>)> =
+            (0..runs).map(|i| (i, None)).chain(pairs(runs).map(|(i, j)| (i, Some(j)))).collect();
+        let mut scores = Vec::with_capacity(compared.len());
+        for block in compared.chunks(PAIR_BLOCK) {
             stop.check()?;
-            let block: Vec<(usize, usize)> = todo.by_ref().take(PAIR_BLOCK).collect();
-            if block.is_empty() {
-                break;
-            }
-            let correlations = in_order(0..block.len(), split, |p| {
+            let series = |&(i, j): &(usize, Option<usize>)| shared(filtered.get(i), j.map_or(reference, |j| filtered.get(j)));
+            let groups: Vec<&[(usize, Option<usize>)]> = block.chunks(CORRELATED_TOGETHER).collect();
+            let done = in_order(0..groups.len(), split, |g| {
                 stop.check()?;
-                let (i, j) = block[p];
-                correlate(filtered.get(i), filtered.get(j), self.max_lag)
+                filtered_correlations(&groups[g].iter().map(series).collect::<Vec<_>>(), self.max_lag)
             })?;
-            for c in correlations {
-                sum += c;
-                n_pairs += 1;
-            }
+            scores.extend(done.into_iter().flatten());
         }
-        let repeatability = sum / n_pairs as f64;
-        let accuracies: Vec<f64> = scored.iter().map(|s| s.accuracy).collect();
+        let (accuracies, repeat) = scores.split_at(runs);
+        let repeatability = repeat.iter().sum::<f64>() / repeat.len() as f64;
         let accuracy = accuracies.iter().sum::<f64>() / accuracies.len() as f64;
         let accuracy_min = accuracies.iter().copied().fold(f64::INFINITY, f64::min);
         let iris: Vec<f64> = scored.iter().map(|s| s.iri).collect();
@@ -761,7 +761,6 @@ impl Certification {
         let m = self.repeat_run(device, sensors, k, r as u32)?;
         let f = iri_filter(&m.profile.elevation, self.chain.dx)?;
         let scored = Scored {
-            accuracy: correlate(&f, &self.sections[k].reference_filtered, self.max_lag)?,
             // The IRI from the filtered profile: the same bits as `iri`,
             // without running the golden car again.
             iri: iri_of_filtered(&f),
@@ -851,14 +850,11 @@ impl Certification {
             counts[l] = (reading.acc_saturated, reading.laser_out_of_range);
         }
         let profiles = self.chain.measure_lanes::<K>(buffers, &first.time, &first.distance)?;
-        let rates = iri_filter_lanes(profiles, self.chain.dx)?;
-        let iri = iri_of_rates(rates);
-        let reference = &self.sections[k].reference_filtered;
+        let (rates, iri) = iri_filter_lanes(profiles, self.chain.dx)?;
         (0..K)
             .map(|l| {
                 let f: Vec<f64> = rates.iter().map(|v| v[l]).collect();
                 let scored = Scored {
-                    accuracy: correlate(&f, reference, self.max_lag)?,
                     iri: iri[l],
                     acc_saturated: counts[l].0,
                     laser_out_of_range: counts[l].1,
