@@ -13,9 +13,10 @@ from rpms.metrics.roughness import iri_filter
 PAIRS = 10_000
 
 
-def _pairs(rng: np.random.Generator):
-    """(a, b, max_lag) triples of filtered series, in groups of one length
-    and lag search (the bounded search takes a group sixteen at a time)."""
+def _groups(rng: np.random.Generator):
+    """Groups of (a, b) pairs of filtered series of one length, with their
+    lag search (the bounded search takes a group sixteen at a time), until
+    there are PAIRS pairs."""
     roads = [rpms.Road.iso8608(c, length=400.0, seed=s) for s, c in enumerate("ABCDABCD")]
     grid = np.arange(0.0, 399.0, 0.01)
     elevations = [np.interp(grid, r.distance, r.elevation) for r in roads]
@@ -26,8 +27,7 @@ def _pairs(rng: np.random.Generator):
         max_lag = int(rng.choice([2, 10, 50, 50, 50, 120]))
         z = elevations[rng.integers(len(elevations))]
         start = int(rng.integers(200, z.size - n - 200))
-        truth = z[start:start + n]
-        group = []
+        runs = []
         for _ in range(int(rng.integers(8, 40))):
             u = rng.random()
             shift = (max_lag if u < 0.15 else -max_lag if u < 0.3 else max_lag + 5 if u < 0.35
@@ -36,28 +36,25 @@ def _pairs(rng: np.random.Generator):
             noise = 10.0 ** rng.uniform(-6, -3.5)
             drift = rng.uniform(0, 2e-3) * np.sin(np.arange(n) * 0.01 / rng.uniform(3, 30) + rng.uniform(0, 6.3))
             measured = gain * z[start + shift:start + shift + n] + rng.normal(0, noise, n) + drift
-            group.append(iri_filter(measured, 0.01))
-        reference = iri_filter(truth, 0.01)
-        for k, run in enumerate(group):
-            # Against the reference, and every third against another run.
-            yield run, reference, max_lag
-            if k % 3 == 0:
-                yield run, group[(k + 1) % len(group)], max_lag
-        made += len(group) + (len(group) + 2) // 3
+            runs.append(iri_filter(measured, 0.01))
+        reference = iri_filter(z[start:start + n], 0.01)
+        # Every run against the reference, and every third against another run.
+        pairs = [(run, reference) for run in runs] + [(run, runs[(k + 1) % len(runs)]) for k, run in
+                                                      enumerate(runs) if k % 3 == 0]
+        made += len(pairs)
+        yield max_lag, pairs
 
 
 def test_the_bounded_search_gives_the_full_searchs_bits_on_ten_thousand_pairs():
     rng = np.random.default_rng(2026_12_24)
-    by_lag: dict[int, list] = {}
-    for a, b, max_lag in _pairs(rng):
-        by_lag.setdefault(max_lag, []).append((a, b))
-    total = 0
-    for max_lag, pairs in by_lag.items():
+    total, scores = 0, []
+    for max_lag, pairs in _groups(rng):
         bounded, full = _core._testing.lag_searches([a for a, _ in pairs], [b for _, b in pairs], max_lag)
         np.testing.assert_array_equal(bounded.view(np.uint64), full.view(np.uint64), err_msg=f"max_lag {max_lag}")
         assert np.all((full > -1.0) & (full <= 1.0))
         total += len(pairs)
+        scores.append(full)
     assert total >= PAIRS
     # The pairs span the verdict's range, not only near-perfect ones.
-    scores = np.concatenate([_core._testing.lag_searches([a], [b], m)[1] for m, p in by_lag.items() for a, b in p[:50]])
+    scores = np.concatenate(scores)
     assert scores.min() < 0.5 and scores.max() > 0.99

@@ -168,14 +168,17 @@ def test_cli_study_runs_and_resumes(tmp_path, capsys):
 
 
 MEMORY_STUDY = textwrap.dedent("""
-    import resource, sys
+    import sys
     from rpms import MeasuringAlgorithm
     from rpms.study import Study, run_study
     study = Study(draws=250_000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=1.0,
                   algorithm=MeasuringAlgorithm(cutoff_wavelength=1.0))
     res = run_study(study, sys.argv[1], chunk_size=50_000, threads=2, progress=False)
     assert res.complete and len(res.runs) == 1_000_000
-    print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+    # This process's own peak: getrusage's also counts the peak of the
+    # process that started it, which Linux carries over the exec.
+    status = open("/proc/self/status").read()
+    print(next(int(line.split()[1]) for line in status.splitlines() if line.startswith("VmHWM:")))
 """)
 
 

@@ -183,7 +183,15 @@ impl Sos {
     /// two small matrices instead of filtering `n + 2 padlen` samples twice.
     /// The result equals the padded computation up to round-off.
     pub fn filtfilt_lanes<const K: usize>(&self, x: &[Lanes<K>], padlen: usize) -> Result<Vec<Lanes<K>>> {
-        let n = x.len();
+        let mut y = x.to_vec();
+        self.filtfilt_in_place(&mut y, padlen)?;
+        Ok(y)
+    }
+
+    /// [`Sos::filtfilt_lanes`] over the samples themselves, with the same
+    /// arithmetic.
+    pub(crate) fn filtfilt_in_place<const K: usize>(&self, y: &mut [Lanes<K>], padlen: usize) -> Result<()> {
+        let n = y.len();
         if n < 2 {
             return Err(Error::Shape { name: "signal".into(), reason: format!("needs at least 2 samples, got {n}") });
         }
@@ -193,22 +201,21 @@ impl Sos {
         if padlen == 0 {
             // Without padding the backward start depends on the last forward
             // output itself; run the passes directly.
-            let mut y = x.to_vec();
-            self.filter_lanes(&mut y, Some(&self.zi_lanes(&x[0])));
+            let start = self.zi_lanes(&y[0]);
+            self.filter_lanes(y, Some(&start));
             y.reverse();
             let start = self.zi_lanes(&y[0]);
-            self.filter_lanes(&mut y, Some(&start));
+            self.filter_lanes(y, Some(&start));
             y.reverse();
-            return Ok(y);
+            return Ok(());
         }
         let maps = edge_maps(self, padlen);
-        let start = maps.left_state(x.iter().copied());
-        let edge = maps.right_edge(x.iter().rev().copied());
-        let mut y = x.to_vec();
-        let end = self.filter_lanes(&mut y, Some(&start));
+        let start = maps.left_state(y.iter().copied());
+        let edge = maps.right_edge(y.iter().rev().copied());
+        let end = self.filter_lanes(y, Some(&start));
         let back = maps.right_state(edge, &end);
         self.filter_iter(y.iter_mut().rev(), Some(&back));
-        Ok(y)
+        Ok(())
     }
 
     /// The padded computation of [`Sos::filtfilt`], written out: odd
@@ -482,21 +489,32 @@ pub fn double_integrate(acc: &[f64], t: &[f64]) -> Vec<f64> {
 }
 
 /// [`double_integrate`] on every lane.
-#[allow(clippy::needless_range_loop)]
 pub fn double_integrate_lanes<const K: usize>(acc: &[Lanes<K>], t: &[f64]) -> Vec<Lanes<K>> {
-    let mut z = Vec::with_capacity(acc.len());
-    let (mut pos, mut vel) = ([0.0; K], [0.0; K]);
-    z.push(pos);
-    for k in 1..acc.len() {
+    let mut z = acc.to_vec();
+    double_integrate_in_place(&mut z, t);
+    z
+}
+
+/// [`double_integrate_lanes`] over the accelerations themselves: each
+/// sample becomes its position, with the same arithmetic.
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn double_integrate_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64]) {
+    let Some(&first) = x.first() else {
+        return;
+    };
+    let (mut prev, mut pos, mut vel) = (first, [0.0; K], [0.0; K]);
+    x[0] = pos;
+    for k in 1..x.len() {
+        let acc = x[k];
         let h = t[k] - t[k - 1];
         let (h2_6, h_2) = (h * h / 6.0, 0.5 * h);
         for l in 0..K {
-            pos[l] += h * vel[l] + h2_6 * (2.0 * acc[k - 1][l] + acc[k][l]);
-            vel[l] += h_2 * (acc[k - 1][l] + acc[k][l]);
+            pos[l] += h * vel[l] + h2_6 * (2.0 * prev[l] + acc[l]);
+            vel[l] += h_2 * (prev[l] + acc[l]);
         }
-        z.push(pos);
+        x[k] = pos;
+        prev = acc;
     }
-    z
 }
 
 /// Legendre polynomials `P0..=P3` at `tau` in [-1, 1].
@@ -514,8 +532,15 @@ pub fn detrend(x: &[f64], t: &[f64], degree: usize) -> Result<Vec<f64>> {
 }
 
 /// [`detrend`] on every lane (one fit per lane, one shared basis).
-#[allow(clippy::needless_range_loop)]
 pub fn detrend_lanes<const K: usize>(x: &[Lanes<K>], t: &[f64], degree: usize) -> Result<Vec<Lanes<K>>> {
+    let mut y = x.to_vec();
+    detrend_in_place(&mut y, t, degree)?;
+    Ok(y)
+}
+
+/// [`detrend_lanes`] over the samples themselves, with the same arithmetic.
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn detrend_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64], degree: usize) -> Result<()> {
     let n = x.len();
     if degree > 3 {
         return Err(invalid("detrend_degree", format!("must be 0 to 3, got {degree}")));
@@ -560,13 +585,11 @@ pub fn detrend_lanes<const K: usize>(x: &[Lanes<K>], t: &[f64], degree: usize) -
             coef[a][l] = c[a];
         }
     }
-    Ok(x.iter()
-        .zip(t)
-        .map(|(xi, ti)| {
-            let p = legendre((ti - mid) / half);
-            std::array::from_fn(|l| xi[l] - (0..m).map(|a| coef[a][l] * p[a]).sum::<f64>())
-        })
-        .collect())
+    for (xi, ti) in x.iter_mut().zip(t) {
+        let p = legendre((ti - mid) / half);
+        *xi = std::array::from_fn(|l| xi[l] - (0..m).map(|a| coef[a][l] * p[a]).sum::<f64>());
+    }
+    Ok(())
 }
 
 /// `x` sampled at strictly increasing `s`, linearly interpolated onto the

@@ -23,10 +23,9 @@
 //! are filled from the raw profile around them (cubics, or chords; see
 //! [`crate::chain::robust`]); [`Chain::measure`] has no such step.
 
-use nalgebra::{DMatrix, DVector};
-
 use crate::chain::filter::{
-    detrend_lanes, double_integrate_lanes, edge_maps, legendre, resample_lanes, resample_weights, Lanes, Sos,
+    detrend_in_place, detrend_lanes, double_integrate_in_place, double_integrate_lanes, resample_lanes, resample_weights,
+    Lanes, Sos,
 };
 use crate::chain::robust::{fill_gaps, hampel, HAMPEL_FLOOR_M, HAMPEL_HALF_WINDOW, HAMPEL_SIGMAS};
 use crate::check;
@@ -224,9 +223,9 @@ impl Chain {
         }
         self.check_record(out.len())?;
         let pad = self.padlen.min(out.len() - 1);
-        filtfilt_in_place(&self.highpass, out, pad)?;
+        self.highpass.filtfilt_in_place(out, pad)?;
         if let Some(lp) = &self.lowpass {
-            filtfilt_in_place(lp, out, pad)?;
+            lp.filtfilt_in_place(out, pad)?;
         }
         Ok(out)
     }
@@ -359,100 +358,15 @@ pub fn raw_profile(gravity: f64, acceleration: &[f64], laser: &[f64], time: &[f6
 
 /// [`raw_profile`] on every lane (inputs already checked).
 fn raw_lanes<const K: usize>(gravity: f64, acc: &[Lanes<K>], laser: &[Lanes<K>], time: &[f64]) -> Vec<Lanes<K>> {
-    let a: Vec<Lanes<K>> = acc.iter().map(|v| std::array::from_fn(|l| v[l] - gravity)).collect();
-    let z = double_integrate_lanes(&a, time);
-    z.iter().zip(laser).map(|(z, h)| std::array::from_fn(|l| z[l] - h[l])).collect()
+    let mut z = acc.to_vec();
+    raw_in_place(gravity, &mut z, laser, time);
+    z
 }
 
 /// [`raw_lanes`] over the accelerometer's readings `x`, in place: each lane
 /// becomes its raw profile `z - h` (m), with the same arithmetic.
-#[allow(clippy::needless_range_loop)] // lane loops over fixed K vectorise best
 fn raw_in_place<const K: usize>(gravity: f64, x: &mut [Lanes<K>], laser: &[Lanes<K>], time: &[f64]) {
-    let Some(first) = x.first().copied() else {
-        return;
-    };
-    let mut prev: Lanes<K> = std::array::from_fn(|l| first[l] - gravity);
-    let (mut pos, mut vel) = ([0.0; K], [0.0; K]);
-    x[0] = std::array::from_fn(|l| pos[l] - laser[0][l]);
-    for k in 1..x.len() {
-        let a: Lanes<K> = std::array::from_fn(|l| x[k][l] - gravity);
-        let h = time[k] - time[k - 1];
-        let (h2_6, h_2) = (h * h / 6.0, 0.5 * h);
-        for l in 0..K {
-            pos[l] += h * vel[l] + h2_6 * (2.0 * prev[l] + a[l]);
-            vel[l] += h_2 * (prev[l] + a[l]);
-        }
-        x[k] = std::array::from_fn(|l| pos[l] - laser[k][l]);
-        prev = a;
-    }
-}
-
-/// [`detrend_lanes`] in place, with the same arithmetic.
-#[allow(clippy::needless_range_loop)] // lane loops over fixed K vectorise best
-fn detrend_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64], degree: usize) -> Result<()> {
-    let n = x.len();
-    if degree > 3 {
-        return Err(invalid("detrend_degree", format!("must be 0 to 3, got {degree}")));
-    }
-    if n <= degree {
-        return Err(Error::Shape {
-            name: "signal".into(),
-            reason: format!("detrending to degree {degree} needs more than {degree} samples, got {n}"),
-        });
-    }
-    let (t0, t1) = (t[0], t[n - 1]);
-    let (mid, half) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
-    if half <= 0.0 {
-        return Err(invalid("time", "must span a positive interval"));
-    }
-    let m = degree + 1;
-    let mut gram = DMatrix::<f64>::zeros(m, m);
-    let mut rhs = [[0.0; K]; 4];
-    for (xi, ti) in x.iter().zip(t) {
-        let p = legendre((ti - mid) / half);
-        for a in 0..m {
-            for l in 0..K {
-                rhs[a][l] += p[a] * xi[l];
-            }
-            for b in 0..=a {
-                gram[(a, b)] += p[a] * p[b];
-            }
-        }
-    }
-    for a in 0..m {
-        for b in 0..a {
-            gram[(b, a)] = gram[(a, b)];
-        }
-    }
-    let chol = gram
-        .cholesky()
-        .ok_or_else(|| Error::Numerical("detrending basis is singular (too few distinct times)".into()))?;
-    let mut coef = [[0.0; K]; 4];
-    for l in 0..K {
-        let c = chol.solve(&DVector::from_fn(m, |a, _| rhs[a][l]));
-        for a in 0..m {
-            coef[a][l] = c[a];
-        }
-    }
-    for (xi, ti) in x.iter_mut().zip(t) {
-        let p = legendre((ti - mid) / half);
-        *xi = std::array::from_fn(|l| xi[l] - (0..m).map(|a| coef[a][l] * p[a]).sum::<f64>());
-    }
-    Ok(())
-}
-
-/// [`Sos::filtfilt_lanes`] in place, with the same arithmetic.
-fn filtfilt_in_place<const K: usize>(sos: &Sos, x: &mut [Lanes<K>], padlen: usize) -> Result<()> {
-    if padlen == 0 || padlen >= x.len() {
-        let y = sos.filtfilt_lanes(x, padlen)?;
-        x.copy_from_slice(&y);
-        return Ok(());
-    }
-    let maps = edge_maps(sos, padlen);
-    let start = maps.left_state(x.iter().copied());
-    let edge = maps.right_edge(x.iter().rev().copied());
-    let end = sos.filter_lanes(x, Some(&start));
-    let back = maps.right_state(edge, &end);
-    sos.filter_iter(x.iter_mut().rev(), Some(&back));
-    Ok(())
+    x.iter_mut().for_each(|v| *v = std::array::from_fn(|l| v[l] - gravity));
+    double_integrate_in_place(x, time);
+    x.iter_mut().zip(laser).for_each(|(z, h)| *z = std::array::from_fn(|l| z[l] - h[l]));
 }

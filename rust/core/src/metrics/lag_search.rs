@@ -523,16 +523,7 @@ fn lag_sums<const K: usize, const KB: usize, const B: usize, const LEAD_A: bool>
             }
         }
     }
-    for j in 0..B {
-        let k = k0 + j;
-        for i in common..n - k {
-            for l in 0..K {
-                let bl = lane_of::<KB>(l);
-                acc[j][l] += if LEAD_A { a[i + k][l] * b[i][bl] } else { a[i][l] * b[i + k][bl] };
-            }
-        }
-        out[j] = acc[j];
-    }
+    finish_sums::<K, KB, B, LEAD_A>(a, b, std::array::from_fn(|j| k0 + j), common, acc, out);
 }
 
 /// The cross sums `sum_i a[i + k] b[i]` (`LEAD_A`) or `sum_i a[i] b[i + k]`
@@ -574,6 +565,23 @@ fn lag_sums_at<const K: usize, const KB: usize, const B: usize, const LEAD_A: bo
             }
         }
     }
+    finish_sums::<K, KB, B, LEAD_A>(a, b, ks, common, acc, out);
+}
+
+/// Adds to the cross sums `acc` of the lags `ks` the samples of each
+/// overlap past `common` (the lags share `0..common`), in sample order, and
+/// writes them into `out[..B]`.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn finish_sums<const K: usize, const KB: usize, const B: usize, const LEAD_A: bool>(
+    a: &[Lanes<K>],
+    b: &[Lanes<KB>],
+    ks: [usize; B],
+    common: usize,
+    mut acc: [Lanes<K>; B],
+    out: &mut [Lanes<K>],
+) {
+    let n = a.len();
     for j in 0..B {
         let k = ks[j];
         for i in common..n - k {
