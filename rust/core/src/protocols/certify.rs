@@ -799,16 +799,10 @@ impl Certification {
     fn score_group(&self, device: u64, sensors: &Sensors, k: usize, runs: std::ops::Range<usize>, stop: Stop<'_>,
                    buffers: &mut LaneBuffers) -> Result<Vec<ScoredRun>> {
         let group = (device, sensors, k, runs.clone(), stop);
-        let lanes = match runs.len() {
-            1 => self.score_lanes::<1>(group, buffers),
-            2 => self.score_lanes::<2>(group, buffers),
-            3 => self.score_lanes::<3>(group, buffers),
-            4 => self.score_lanes::<4>(group, buffers),
-            5 => self.score_lanes::<5>(group, buffers),
-            6 => self.score_lanes::<6>(group, buffers),
-            7 => self.score_lanes::<7>(group, buffers),
-            _ => self.score_lanes::<LANES>(group, buffers),
-        };
+        // Eight lanes whatever the group's size (the lanes left over repeat
+        // its first run): the golden car then goes through whole AVX-512
+        // vectors, and each lane's bits are its run's alone.
+        let lanes = self.score_lanes::<LANES>(group, buffers);
         match lanes {
             Ok(Some(scored)) => Ok(scored),
             Ok(None) | Err(_) => runs
@@ -823,13 +817,15 @@ impl Certification {
     /// What [`Certification::score_run`] gives each run of a group of `K`
     /// (device, its sensors, speed, runs, stop), in order: each run read
     /// as it is alone, then the chain and the golden car run once over `K`
-    /// lanes (bitwise each run's own). None when the group is not `K` runs
-    /// or they do not share one sample grid.
+    /// lanes (bitwise each run's own; lanes beyond the group's runs repeat
+    /// its first). None when the group is empty or more than `K` runs, or
+    /// they do not share one sample grid.
     fn score_lanes<const K: usize>(&self, (device, sensors, k, runs, stop): Group<'_>,
                                    buffers: &mut LaneBuffers) -> Result<Option<Vec<ScoredRun>>> {
-        if runs.len() != K {
+        if runs.is_empty() || runs.len() > K {
             return Ok(None);
         }
+        let used = runs.len();
         stop.check()?;
         let first = self.fused_reading(device, sensors, k, runs.start as u32);
         buffers.start::<K>(first.time.len());
@@ -849,9 +845,12 @@ impl Certification {
             buffers.set::<K>(l, &reading.acceleration, &reading.laser)?;
             counts[l] = (reading.acc_saturated, reading.laser_out_of_range);
         }
+        for l in used..K {
+            buffers.set::<K>(l, &first.acceleration, &first.laser)?;
+        }
         let profiles = self.chain.measure_lanes::<K>(buffers, &first.time, &first.distance)?;
         let (rates, iri) = iri_filter_lanes(profiles, self.chain.dx)?;
-        (0..K)
+        (0..used)
             .map(|l| {
                 let f: Vec<f64> = rates.iter().map(|v| v[l]).collect();
                 let scored = Scored {
