@@ -603,8 +603,17 @@ pub fn resample(s: &[f64], x: &[f64], dx: f64) -> (Vec<f64>, Vec<f64>) {
 pub fn resample_lanes<const K: usize>(s: &[f64], x: &[Lanes<K>], dx: f64) -> (Vec<f64>, Vec<Lanes<K>>) {
     let plan = resample_weights(s, dx);
     let grid = (0..plan.len()).map(|j| s[0] + j as f64 * dx).collect();
-    let out = plan.iter().map(|&(k, w)| std::array::from_fn(|l| (1.0 - w) * x[k][l] + w * x[k + 1][l])).collect();
+    let mut out = vec![[0.0; K]; plan.len()];
+    resample_into(&plan, x, &mut out);
     (grid, out)
+}
+
+/// `x` at the grid points of `plan` ([`resample_weights`]) into `out`, one
+/// per point.
+pub(crate) fn resample_into<const K: usize>(plan: &[(usize, f64)], x: &[Lanes<K>], out: &mut [Lanes<K>]) {
+    for (o, &(k, w)) in out.iter_mut().zip(plan) {
+        *o = std::array::from_fn(|l| (1.0 - w) * x[k][l] + w * x[k + 1][l]);
+    }
 }
 
 /// For each point `s[0] + j dx` of the grid up to `s[last]`: the interval

@@ -24,7 +24,8 @@
 //! [`crate::chain::robust`]); [`Chain::measure`] has no such step.
 
 use crate::chain::filter::{
-    detrend_in_place, detrend_lanes, double_integrate_in_place, double_integrate_lanes, resample_lanes, resample_weights,
+    detrend_in_place, detrend_lanes, double_integrate_in_place, double_integrate_lanes, resample_into, resample_lanes,
+    resample_weights,
     Lanes, Sos,
 };
 use crate::chain::robust::{fill_gaps, hampel, HAMPEL_FLOOR_M, HAMPEL_HALF_WINDOW, HAMPEL_SIGMAS};
@@ -215,9 +216,7 @@ impl Chain {
         buffers.profile.resize(plan.len() * K, 0.0);
         let x = buffers.readings[..n * K].as_chunks::<K>().0;
         let out = buffers.profile[..plan.len() * K].as_chunks_mut::<K>().0;
-        for (o, &(k, w)) in out.iter_mut().zip(&plan) {
-            *o = std::array::from_fn(|l| (1.0 - w) * x[k][l] + w * x[k + 1][l]);
-        }
+        resample_into(&plan, x, out);
         if out.len() < 2 {
             return Err(invalid("distance", format!("covers less than one grid step of {} m", self.dx)));
         }

@@ -195,9 +195,9 @@ struct Search<'a, const K: usize, const KB: usize> {
     stats: Vec<OverlapStats<K, KB>>,
     raw: Vec<Lanes<K>>,
     best: Lanes<K>,
-    /// `alpha` per lane and `G` per lag (zeros without an autocorrelation).
+    /// `alpha` per lane (0 without an autocorrelation) and `G` per lag.
     alpha: Lanes<K>,
-    g: Vec<f64>,
+    g: Option<&'a [f64]>,
     /// `|r| |D2 interior|` per lane, and the end terms per lag and lane.
     interior: Lanes<K>,
     ends: Vec<Lanes<K>>,
@@ -211,13 +211,10 @@ struct Search<'a, const K: usize, const KB: usize> {
 
 impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
     #[inline(always)]
-    fn new(a: &'a [Lanes<K>], totals: (Lanes<K>, Lanes<K>), b: &'a [Lanes<KB>], max_lag: usize, target: &Target<KB>) -> Self {
+    fn new(a: &'a [Lanes<K>], totals: (Lanes<K>, Lanes<K>), b: &'a [Lanes<KB>], max_lag: usize, target: &'a Target<KB>) -> Self {
         let stats = overlap_stats(a, totals, b, target.totals, max_lag);
         let lags = 2 * max_lag + 1;
-        let g = match &target.autocorrelation {
-            Some(g) if KB == 1 && g.len() == lags => g.clone(),
-            _ => vec![0.0; lags],
-        };
+        let g = target.autocorrelation.as_deref().filter(|g| KB == 1 && g.len() == lags);
         let scale = stats
             .iter()
             .map(|(over_a, over_b, m)| {
@@ -246,13 +243,19 @@ impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
         }
     }
 
+    /// `G` at lag index `j` (0 without an autocorrelation).
+    #[inline(always)]
+    fn g(&self, j: usize) -> f64 {
+        self.g.map_or(0.0, |g| g[j])
+    }
+
     /// Sets `alpha` from lag 0's cross sums (once they are evaluated) and
     /// the residual's curvature bound per lane and lag.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
     fn split_off(&mut self, target: &Target<KB>) {
         let (z, n) = (self.max_lag, self.a.len());
-        let g0 = self.g[z];
+        let g0 = self.g(z);
         let saa = self.stats[z].0[1];
         for l in 0..K {
             let r0 = self.raw[z][l];
@@ -267,11 +270,12 @@ impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
         let (sbb, z_stats) = (self.stats[z].1[1], &self.stats[z]);
         let margin: Lanes<K> =
             std::array::from_fn(|l| (SKIP_MARGIN + 8.0 * n_f * f64::EPSILON) * (z_stats.0[1][l] * sbb[lane_of::<KB>(l)]).sqrt());
+        let g = self.g;
         for (j, (base, (over_a, over_b, m))) in self.base.iter_mut().zip(&self.stats).enumerate() {
             // A bound, so a product with 1 / m serves (the margin covers it).
             let per = 1.0 / m;
             for l in 0..K {
-                base[l] = self.alpha[l] * self.g[j] + margin[l] - over_a[0][l] * over_b[0][lane_of::<KB>(l)] * per;
+                base[l] = self.alpha[l] * g.map_or(0.0, |g| g[j]) + margin[l] - over_a[0][l] * over_b[0][lane_of::<KB>(l)] * per;
             }
         }
         let [e0, e1, e2, e3] = target.ends;
@@ -312,8 +316,8 @@ impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
                 curv[l] = curv[l].max(self.interior[l] + self.ends[j][l]);
             }
         }
-        let e_lo: Lanes<K> = std::array::from_fn(|l| self.raw[lo][l] - self.alpha[l] * self.g[lo]);
-        let e_hi: Lanes<K> = std::array::from_fn(|l| self.raw[hi][l] - self.alpha[l] * self.g[hi]);
+        let e_lo: Lanes<K> = std::array::from_fn(|l| self.raw[lo][l] - self.alpha[l] * self.g(lo));
+        let e_hi: Lanes<K> = std::array::from_fn(|l| self.raw[hi][l] - self.alpha[l] * self.g(hi));
         let width = (hi - lo) as f64;
         let (mut at, mut furthest) = (None, 0.0);
         for j in lo + 1..hi {
