@@ -343,5 +343,8 @@ class _Testing(ModuleType):
     @staticmethod
     def lag_searches(a: Sequence[_F64], b: Sequence[_F64], max_lag: int) -> tuple[_F64, _F64]:
         """Each pair's certification correlation by the bounded and by the full lag search."""
+    @staticmethod
+    def certification_searches(runs: Sequence[_F64], reference: _F64, max_lag: int) -> tuple[_F64, _F64]:
+        """Each run against the reference, then every pair, through the reference and by the full search."""
 
 _testing: _Testing

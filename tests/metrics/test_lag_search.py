@@ -2,7 +2,9 @@
 search of every lag, bit for bit, on 10,000 random pairs of IRI-filtered
 profiles: runs against their reference and against each other, with scale
 errors, white noise, slow drift and lag errors up to and past the search
-window's edge, on short and long records."""
+window's edge, on short and long records; and the certification's
+search, whose pairs are bounded through their reference, on each group's
+runs."""
 
 import numpy as np
 
@@ -42,13 +44,13 @@ def _groups(rng: np.random.Generator):
         pairs = [(run, reference) for run in runs] + [(run, runs[(k + 1) % len(runs)]) for k, run in
                                                       enumerate(runs) if k % 3 == 0]
         made += len(pairs)
-        yield max_lag, pairs
+        yield max_lag, pairs, runs, reference
 
 
 def test_the_bounded_search_gives_the_full_searchs_bits_on_ten_thousand_pairs():
     rng = np.random.default_rng(2026_12_24)
     total, scores = 0, []
-    for max_lag, pairs in _groups(rng):
+    for max_lag, pairs, _, _ in _groups(rng):
         bounded, full = _core._testing.lag_searches([a for a, _ in pairs], [b for _, b in pairs], max_lag)
         np.testing.assert_array_equal(bounded.view(np.uint64), full.view(np.uint64), err_msg=f"max_lag {max_lag}")
         assert np.all((full > -1.0) & (full <= 1.0))
@@ -56,5 +58,21 @@ def test_the_bounded_search_gives_the_full_searchs_bits_on_ten_thousand_pairs():
         scores.append(full)
     assert total >= PAIRS
     # The pairs span the verdict's range, not only near-perfect ones.
+    scores = np.concatenate(scores)
+    assert scores.min() < 0.5 and scores.max() > 0.99
+
+
+def test_the_certifications_search_through_the_reference_gives_the_full_searchs_bits():
+    # Each group's first dozen runs as a device's repeat runs: every run
+    # against the reference and every pair of runs, as certification takes
+    # them (more than 10,000 comparisons in all).
+    rng = np.random.default_rng(2026_12_25)
+    total, scores = 0, []
+    for max_lag, _, runs, reference in _groups(rng):
+        through, full = _core._testing.certification_searches(runs[:12], reference, max_lag)
+        np.testing.assert_array_equal(through.view(np.uint64), full.view(np.uint64), err_msg=f"max_lag {max_lag}")
+        total += len(full)
+        scores.append(full)
+    assert total >= PAIRS
     scores = np.concatenate(scores)
     assert scores.min() < 0.5 and scores.max() > 0.99

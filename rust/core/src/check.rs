@@ -41,10 +41,25 @@ pub fn at_least_one(name: &str, n: usize) -> Result<()> {
 
 /// Every sample of `v` must be finite.
 pub fn all_finite(name: &str, v: &[f64]) -> Result<()> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(k) => Err(invalid(name, format!("not finite at sample {k}"))),
+    match crate::simd::widest(#[inline(always)] || first_bad_block(v)) {
+        Some(b) => {
+            let k = v[b * BLOCK..].iter().position(|x| !x.is_finite()).unwrap_or(0);
+            Err(invalid(name, format!("not finite at sample {}", b * BLOCK + k)))
+        }
         None => Ok(()),
     }
+}
+
+/// Samples [`first_bad_block`] tests at a time.
+const BLOCK: usize = 64;
+
+/// The first block of [`BLOCK`] samples holding a value that is not
+/// finite (exponent bits all set): whole blocks tested without an early
+/// exit go through vector instructions.
+#[inline(always)]
+fn first_bad_block(v: &[f64]) -> Option<usize> {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    v.chunks(BLOCK).position(|block| block.iter().fold(0u64, |bad, x| bad | u64::from(x.to_bits() & EXPONENT == EXPONENT)) != 0)
 }
 
 /// `v` must hold `n` samples, every one finite.

@@ -26,7 +26,7 @@ use metrics::{compare, iri, iri_filter, metric_terms, standard_metrics};
 use protocols::{calibrate, calibration_check, calibration_defaults, certify_grid, validate_calibration, PyCertification};
 use sensors::{read_sensors, sensor_terms, sensor_truth_of, PySensorSpec};
 use surface::{footprint_grid, surface_heights, surface_kinds, surface_mpd, surface_raster};
-use testing::{_panic_for_test, core_modes, detrend, double_integrate, lag_searches, simulate_states, sos_filter, step_map};
+use testing::{_panic_for_test, certification_searches, core_modes, detrend, double_integrate, lag_searches, simulate_states, sos_filter, step_map};
 use vehicle::{
     layout, linear_system, max_stable_step, second_order, simulate, simulate_time_stepped, PyFullCar,
     PyHalfCar, PyQuarterCar,
@@ -72,7 +72,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     );
     add_functions!(m, surface_kinds, surface_heights, surface_raster, footprint_grid, surface_mpd);
     let testing = PyModule::new(m.py(), "_testing")?;
-    add_functions!(&testing, _panic_for_test, core_modes, step_map, simulate_states, sos_filter, double_integrate, detrend, lag_searches);
+    add_functions!(&testing, _panic_for_test, core_modes, step_map, simulate_states, sos_filter, double_integrate, detrend, lag_searches, certification_searches);
     m.add_submodule(&testing)?;
     Ok(())
 }

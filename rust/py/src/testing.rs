@@ -141,3 +141,36 @@ pub(crate) fn lag_searches<'py>(
     })?;
     (arr1(py, bounded), arr1(py, full)).into_pyobject(py).map(|t| t.into_any())
 }
+
+/// The certification correlations of `runs` (IRI-filtered, each as long as
+/// `reference`) as certification takes them (each run against the
+/// reference, then every pair `i < j`), by the bounded search through the
+/// reference and by the full search of every lag: `(through, full)`,
+/// fractions.
+#[pyfunction]
+pub(crate) fn certification_searches<'py>(
+    py: Python<'py>,
+    runs: Vec<PyReadonlyArray1<'py, f64>>,
+    reference: PyReadonlyArray1<'py, f64>,
+    max_lag: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let runs: Vec<Vec<f64>> = runs.iter().map(vec1).collect();
+    let reference = vec1(&reference);
+    let (through, full) = detached(py, move || -> rpms_core::Result<(Vec<f64>, Vec<f64>)> {
+        use rpms_core::metrics::standards::{certification_correlations, filtered_correlation};
+        let series: Vec<&[f64]> = runs.iter().map(|r| &r[..]).collect();
+        let through = certification_correlations(&series, &reference, max_lag)
+            .ok_or_else(|| rpms_core::Error::InvalidParameter { name: "runs".into(), reason: "do not suit the search through the reference".into() })?;
+        let mut full = Vec::with_capacity(through.len());
+        for r in &series {
+            full.push(filtered_correlation(r, &reference, max_lag)?);
+        }
+        for (i, a) in series.iter().enumerate() {
+            for b in &series[i + 1..] {
+                full.push(filtered_correlation(a, b, max_lag)?);
+            }
+        }
+        Ok((through, full))
+    })?;
+    (arr1(py, through), arr1(py, full)).into_pyobject(py).map(|t| t.into_any())
+}

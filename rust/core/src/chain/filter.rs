@@ -190,6 +190,7 @@ impl Sos {
 
     /// [`Sos::filtfilt_lanes`] over the samples themselves, with the same
     /// arithmetic.
+#[inline(always)]
     pub(crate) fn filtfilt_in_place<const K: usize>(&self, y: &mut [Lanes<K>], padlen: usize) -> Result<()> {
         let n = y.len();
         if n < 2 {
@@ -498,6 +499,7 @@ pub fn double_integrate_lanes<const K: usize>(acc: &[Lanes<K>], t: &[f64]) -> Ve
 /// [`double_integrate_lanes`] over the accelerations themselves: each
 /// sample becomes its position, with the same arithmetic.
 #[allow(clippy::needless_range_loop)]
+#[inline(always)]
 pub(crate) fn double_integrate_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64]) {
     let Some(&first) = x.first() else {
         return;
@@ -540,11 +542,23 @@ pub fn detrend_lanes<const K: usize>(x: &[Lanes<K>], t: &[f64], degree: usize) -
 
 /// [`detrend_lanes`] over the samples themselves, with the same arithmetic.
 #[allow(clippy::needless_range_loop)]
+#[inline(always)]
 pub(crate) fn detrend_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64], degree: usize) -> Result<()> {
-    let n = x.len();
-    if degree > 3 {
-        return Err(invalid("detrend_degree", format!("must be 0 to 3, got {degree}")));
+    // A fixed basis size unrolls the per-sample loops over it.
+    match degree {
+        0 => detrend_fixed::<K, 1>(x, t),
+        1 => detrend_fixed::<K, 2>(x, t),
+        2 => detrend_fixed::<K, 3>(x, t),
+        3 => detrend_fixed::<K, 4>(x, t),
+        _ => Err(invalid("detrend_degree", format!("must be 0 to 3, got {degree}"))),
     }
+}
+
+/// [`detrend_in_place`] with a basis of `M` polynomials.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn detrend_fixed<const K: usize, const M: usize>(x: &mut [Lanes<K>], t: &[f64]) -> Result<()> {
+    let (n, degree) = (x.len(), M - 1);
     if n <= degree {
         return Err(Error::Shape {
             name: "signal".into(),
@@ -556,8 +570,8 @@ pub(crate) fn detrend_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64], de
     if half <= 0.0 {
         return Err(invalid("time", "must span a positive interval"));
     }
-    let m = degree + 1;
-    let mut gram = DMatrix::<f64>::zeros(m, m);
+    let m = M;
+    let mut sums = [[0.0; 4]; 4];
     let mut rhs = [[0.0; K]; 4];
     for (xi, ti) in x.iter().zip(t) {
         let p = legendre((ti - mid) / half);
@@ -566,15 +580,11 @@ pub(crate) fn detrend_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64], de
                 rhs[a][l] += p[a] * xi[l];
             }
             for b in 0..=a {
-                gram[(a, b)] += p[a] * p[b];
+                sums[a][b] += p[a] * p[b];
             }
         }
     }
-    for a in 0..m {
-        for b in 0..a {
-            gram[(b, a)] = gram[(a, b)];
-        }
-    }
+    let gram = DMatrix::<f64>::from_fn(m, m, |a, b| if b <= a { sums[a][b] } else { sums[b][a] });
     let chol = gram
         .cholesky()
         .ok_or_else(|| Error::Numerical("detrending basis is singular (too few distinct times)".into()))?;
@@ -587,7 +597,19 @@ pub(crate) fn detrend_in_place<const K: usize>(x: &mut [Lanes<K>], t: &[f64], de
     }
     for (xi, ti) in x.iter_mut().zip(t) {
         let p = legendre((ti - mid) / half);
-        *xi = std::array::from_fn(|l| xi[l] - (0..m).map(|a| coef[a][l] * p[a]).sum::<f64>());
+        // Each lane's fit summed from its first term (as a sum from -0 is).
+        let mut fit = [0.0; K];
+        for l in 0..K {
+            fit[l] = coef[0][l] * p[0];
+        }
+        for a in 1..m {
+            for l in 0..K {
+                fit[l] += coef[a][l] * p[a];
+            }
+        }
+        for l in 0..K {
+            xi[l] -= fit[l];
+        }
     }
     Ok(())
 }
@@ -610,6 +632,7 @@ pub fn resample_lanes<const K: usize>(s: &[f64], x: &[Lanes<K>], dx: f64) -> (Ve
 
 /// `x` at the grid points of `plan` ([`resample_weights`]) into `out`, one
 /// per point.
+#[inline(always)]
 pub(crate) fn resample_into<const K: usize>(plan: &[(usize, f64)], x: &[Lanes<K>], out: &mut [Lanes<K>]) {
     for (o, &(k, w)) in out.iter_mut().zip(plan) {
         *o = std::array::from_fn(|l| (1.0 - w) * x[k][l] + w * x[k + 1][l]);

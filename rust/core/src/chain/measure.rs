@@ -192,6 +192,7 @@ impl Chain {
     /// alone, the checks are its checks on every lane, and the steps work
     /// in place, as [`Chain::raw_lanes`] and [`Chain::finish_lanes`] do
     /// them with new series.
+#[inline(always)]
     pub(crate) fn measure_lanes<'a, const K: usize>(
         &self,
         buffers: &'a mut LaneBuffers,
@@ -322,18 +323,27 @@ impl LaneBuffers {
         self.laser.resize(samples * K, 0.0);
     }
 
-    /// Lane `l` of `K` holds the accelerometer's (m/s^2) and the laser's
-    /// (m) readings of one record, one per sample ([`LaneBuffers::start`]'s
-    /// count).
-    pub(crate) fn set<const K: usize>(&mut self, l: usize, acceleration: &[f64], laser: &[f64]) -> Result<()> {
-        for (name, v) in [("acceleration", acceleration), ("laser", laser)] {
-            if v.len() != self.samples {
-                return Err(Error::Shape { name: name.into(), reason: format!("has {} samples, expected {}", v.len(), self.samples) });
+    /// Lane `l` of `K` holds `records[l]`, (the accelerometer's readings,
+    /// m/s^2; the laser's, m), one per sample ([`LaneBuffers::start`]'s
+    /// count), every lane filled in one pass.
+    pub(crate) fn set<const K: usize>(&mut self, records: [(&[f64], &[f64]); K]) -> Result<()> {
+        let n = self.samples;
+        for (acceleration, laser) in records {
+            for (name, v) in [("acceleration", acceleration), ("laser", laser)] {
+                if v.len() != n {
+                    return Err(Error::Shape { name: name.into(), reason: format!("has {} samples, expected {n}", v.len()) });
+                }
             }
         }
         let (acc, las) = self.readings::<K>();
-        acc.iter_mut().zip(acceleration).for_each(|(v, a)| v[l] = *a);
-        las.iter_mut().zip(laser).for_each(|(v, h)| v[l] = *h);
+        let accs = records.map(|r| &r.0[..n]);
+        let lasers = records.map(|r| &r.1[..n]);
+        for (k, v) in acc.iter_mut().enumerate() {
+            *v = accs.map(|s| s[k]);
+        }
+        for (k, v) in las.iter_mut().enumerate() {
+            *v = lasers.map(|s| s[k]);
+        }
         Ok(())
     }
 
@@ -364,6 +374,7 @@ fn raw_lanes<const K: usize>(gravity: f64, acc: &[Lanes<K>], laser: &[Lanes<K>],
 
 /// [`raw_lanes`] over the accelerometer's readings `x`, in place: each lane
 /// becomes its raw profile `z - h` (m), with the same arithmetic.
+#[inline(always)]
 fn raw_in_place<const K: usize>(gravity: f64, x: &mut [Lanes<K>], laser: &[Lanes<K>], time: &[f64]) {
     x.iter_mut().for_each(|v| *v = std::array::from_fn(|l| v[l] - gravity));
     double_integrate_in_place(x, time);

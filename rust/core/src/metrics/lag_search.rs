@@ -128,6 +128,13 @@ impl<const KB: usize> Target<KB> {
     }
 }
 
+impl<const KB: usize> Target<KB> {
+    /// The series' per-lane sum and sum of squares.
+    pub(crate) fn totals(&self) -> (Lanes<KB>, Lanes<KB>) {
+        self.totals
+    }
+}
+
 impl Target<1> {
     /// With the autocorrelation of `b` over `+-max_lag`, so that searches
     /// against `b` bound only what a series does not share with it.
@@ -139,6 +146,112 @@ impl Target<1> {
             .collect();
         self.autocorrelation = Some(g);
         self
+    }
+}
+
+/// What bounds the cross sums of pairs of series that both follow one
+/// reference `c` (centred, with its autocorrelation `G`): with
+/// `a = alpha c + r_a` and `b = beta c + r_b` (any `alpha`, `beta` per
+/// lane), `R = alpha beta G + E` and
+///
+/// ```text
+/// E(s) = beta sum_j r_a[j] c[j - s] + sum_j a[j] r_b[j - s]
+/// ```
+///
+/// so the second difference of `E` is bounded as for a run against `c`
+/// (first term) plus a run against the residual `r_b` (second term), each
+/// by its interior norms and its end terms at the lag. With `alpha` and
+/// `beta` the series' projections on `c`, both residuals are what the runs
+/// do not share with the reference, far smaller than the runs.
+#[derive(Debug, Clone)]
+pub(crate) struct Through<'a, const K: usize> {
+    g: &'a [f64],
+    /// `alpha beta` per lane.
+    product: Lanes<K>,
+    /// The bound on `|second difference of E|` from interior samples.
+    interior: Lanes<K>,
+    /// Per lag index, the end terms' part of that bound.
+    ends: Vec<Lanes<K>>,
+}
+
+impl<'a, const K: usize> Through<'a, K> {
+    /// For lanes `a` and `b` (centred, as long as `c`, at least 3 samples;
+    /// `(sa, sb)` their sums of squares as [`sums`] adds them),
+    /// the reference `c` and its `target` (with its autocorrelation over
+    /// `max_lag`, else None), and each lane's projections `alpha` (of `a`)
+    /// and `beta` (of `b`) on `c`. Every norm is raised by more than its
+    /// rounding, so the bound holds for the computed sums.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+    pub(crate) fn new(a: &[Lanes<K>], b: &[Lanes<K>], (sa, sb): (Lanes<K>, Lanes<K>), c: &[Lanes<1>], target: &'a Target<1>,
+                      alpha: Lanes<K>, beta: Lanes<K>, max_lag: usize) -> Option<Self> {
+        let g = target.autocorrelation.as_deref().filter(|g| g.len() == 2 * max_lag + 1)?;
+        let n = a.len();
+        if b.len() != n || c.len() != n || n < 3 || n <= 2 * max_lag {
+            return None;
+        }
+        let rb = |i: usize| -> Lanes<K> { std::array::from_fn(|l| b[i][l] - beta[l] * c[i][0]) };
+        let (mut ra2, mut d2) = ([0.0; K], [0.0; K]);
+        for (x, y) in a.iter().zip(c) {
+            for l in 0..K {
+                let r = x[l] - alpha[l] * y[0];
+                ra2[l] += r * r;
+            }
+        }
+        let (mut before, mut here) = (rb(0), rb(1));
+        for i in 2..n {
+            let next = rb(i);
+            for l in 0..K {
+                let d = before[l] - 2.0 * here[l] + next[l];
+                d2[l] += d * d;
+            }
+            (before, here) = (here, next);
+        }
+        let sc = target.totals.1[0];
+        // Absolute slack per lane on the residuals' samples and norms: a few
+        // roundings of the magnitudes they are made from.
+        let slack_a: Lanes<K> = std::array::from_fn(|l| 1e-12 * (sa[l].sqrt() + alpha[l].abs() * sc.sqrt()));
+        let slack_b: Lanes<K> = std::array::from_fn(|l| 1e-12 * (sb[l].sqrt() + beta[l].abs() * sc.sqrt()));
+        let raise = 1.0 + 1e-9;
+        let interior = std::array::from_fn(|l| {
+            let r_a = ra2[l].sqrt() * raise + slack_a[l];
+            let d_b = d2[l].sqrt() * raise + slack_b[l];
+            (beta[l].abs() * r_a * target.interior[0] + sa[l].sqrt() * raise * d_b) * raise
+        });
+        let (r0, r1, rn2, rn1) = (rb(0), rb(1), rb(n - 2), rb(n - 1));
+        let eb: [Lanes<K>; 4] = [
+            std::array::from_fn(|l| r0[l].abs() + slack_b[l]),
+            std::array::from_fn(|l| (r1[l] - 2.0 * r0[l]).abs() + slack_b[l]),
+            std::array::from_fn(|l| (rn2[l] - 2.0 * rn1[l]).abs() + slack_b[l]),
+            std::array::from_fn(|l| rn1[l].abs() + slack_b[l]),
+        ];
+        let ec = target.ends.map(|e| e[0]);
+        // |r_a| and |a| at sample i, raised by their rounding.
+        let at = |i: usize| -> (Lanes<K>, Lanes<K>) {
+            let r: Lanes<K> = std::array::from_fn(|l| {
+                let (x, y) = (a[i][l], alpha[l] * c[i][0]);
+                (x - y).abs() + 1e-12 * (x.abs() + y.abs())
+            });
+            (r, a[i].map(f64::abs))
+        };
+        // The end terms (one of c's, indexed 0..4, and the same of r_b) met
+        // at samples i1 and i2 of a.
+        let join = |(i1, e1): (usize, usize), (i2, e2): (usize, usize)| -> Lanes<K> {
+            let ((r1, a1), (r2, a2)) = (at(i1), at(i2));
+            std::array::from_fn(|l| {
+                let through_c = beta[l].abs() * (r1[l] * ec[e1] + r2[l] * ec[e2]);
+                let through_b = a1[l] * eb[e1][l] + a2[l] * eb[e2][l];
+                (through_c + through_b) * raise
+            })
+        };
+        let z = max_lag;
+        let mut ends = vec![[0.0; K]; 2 * z + 1];
+        ends[z] = join((0, 1), (n - 1, 2));
+        for s in 1..=z {
+            ends[z + s] = join((s - 1, 0), (s, 1));
+            ends[z - s] = join((n - 1 - s, 2), (n - s, 3));
+        }
+        Some(Through { g, product: std::array::from_fn(|l| alpha[l] * beta[l]), interior, ends })
     }
 }
 
@@ -164,10 +277,39 @@ pub(crate) fn bounded_search<const K: usize, const KB: usize>(
     if max_lag < 2 {
         return full_search(a, b, max_lag);
     }
-    let mut s = Search::new(a, totals, b, max_lag, target);
-    let (last, zero) = (2 * max_lag, max_lag);
+    let g = target.autocorrelation.as_deref().filter(|g| KB == 1 && g.len() == 2 * max_lag + 1);
+    let s = Search::new(a, totals, b, target.totals, max_lag, g);
+    search_from(s, |s| s.split_off(target))
+}
+
+/// [`bounded_search`] of pairs of series that both follow one reference:
+/// lane `l` of `a` against lane `l` of `b` (as long, centred; `totals` each
+/// one's per-lane sums as [`sums`] adds them), the residuals' curvature
+/// bounded through the reference as `through` (made from these `a` and `b`
+/// over this `max_lag`) prepared it. The full search's scores, bit for bit.
+#[inline(always)]
+pub(crate) fn bounded_search_through<const K: usize>(
+    a: &[Lanes<K>],
+    totals: (Lanes<K>, Lanes<K>),
+    b: &[Lanes<K>],
+    b_totals: (Lanes<K>, Lanes<K>),
+    through: &Through<'_, K>,
+    max_lag: usize,
+) -> Lanes<K> {
+    if max_lag < 2 || through.ends.len() != 2 * max_lag + 1 {
+        return full_search(a, b, max_lag);
+    }
+    let s = Search::new(a, totals, b, b_totals, max_lag, Some(through.g));
+    search_from(s, |s| s.take_through(through))
+}
+
+/// The bounded search's driver: both ends and lag 0 evaluated, the bound
+/// set by `bound`, then every interval split where it still reaches.
+#[inline(always)]
+fn search_from<const K: usize, const KB: usize>(mut s: Search<'_, K, KB>, bound: impl FnOnce(&mut Search<'_, K, KB>)) -> Lanes<K> {
+    let (last, zero) = (2 * s.max_lag, s.max_lag);
     s.evaluate(&[0, zero, last]);
-    s.split_off(target);
+    bound(&mut s);
     let mut gaps = vec![(0, zero), (zero, last)];
     while !gaps.is_empty() {
         let mut todo = Vec::with_capacity(gaps.len());
@@ -211,10 +353,10 @@ struct Search<'a, const K: usize, const KB: usize> {
 
 impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
     #[inline(always)]
-    fn new(a: &'a [Lanes<K>], totals: (Lanes<K>, Lanes<K>), b: &'a [Lanes<KB>], max_lag: usize, target: &'a Target<KB>) -> Self {
-        let stats = overlap_stats(a, totals, b, target.totals, max_lag);
+    fn new(a: &'a [Lanes<K>], totals: (Lanes<K>, Lanes<K>), b: &'a [Lanes<KB>], b_totals: (Lanes<KB>, Lanes<KB>), max_lag: usize,
+           g: Option<&'a [f64]>) -> Self {
+        let stats = overlap_stats(a, totals, b, b_totals, max_lag);
         let lags = 2 * max_lag + 1;
-        let g = target.autocorrelation.as_deref().filter(|g| KB == 1 && g.len() == lags);
         let scale = stats
             .iter()
             .map(|(over_a, over_b, m)| {
@@ -266,18 +408,7 @@ impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
             self.alpha[l] = alpha;
             self.interior[l] = r2.max(0.0).sqrt() * target.interior[lane_of::<KB>(l)] * (1.0 + 1e-9);
         }
-        let n_f = n as f64;
-        let (sbb, z_stats) = (self.stats[z].1[1], &self.stats[z]);
-        let margin: Lanes<K> =
-            std::array::from_fn(|l| (SKIP_MARGIN + 8.0 * n_f * f64::EPSILON) * (z_stats.0[1][l] * sbb[lane_of::<KB>(l)]).sqrt());
-        let g = self.g;
-        for (j, (base, (over_a, over_b, m))) in self.base.iter_mut().zip(&self.stats).enumerate() {
-            // A bound, so a product with 1 / m serves (the margin covers it).
-            let per = 1.0 / m;
-            for l in 0..K {
-                base[l] = self.alpha[l] * g.map_or(0.0, |g| g[j]) + margin[l] - over_a[0][l] * over_b[0][lane_of::<KB>(l)] * per;
-            }
-        }
+        self.set_base();
         let [e0, e1, e2, e3] = target.ends;
         // |r| at the samples that meet b's end terms at some lag: the
         // first and the last max_lag + 1, raised by more than their rounding.
@@ -302,6 +433,35 @@ impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
         for s in 1..=z {
             self.ends[z + s] = join(&head[s - 1], &e0, &head[s], &e1);
             self.ends[z - s] = join(last(s), &e2, last(s - 1), &e3);
+        }
+    }
+
+    /// The bound of pairs through their reference, as [`Through`] made it.
+    #[inline(always)]
+    fn take_through(&mut self, t: &Through<'_, K>) {
+        self.alpha = t.product;
+        self.interior = t.interior;
+        self.ends.copy_from_slice(&t.ends);
+        self.set_base();
+    }
+
+    /// `base` per lag and lane from `alpha` (with `G`) and the skip test's
+    /// margin.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn set_base(&mut self) {
+        let z = self.max_lag;
+        let n_f = self.a.len() as f64;
+        let (sbb, z_stats) = (self.stats[z].1[1], &self.stats[z]);
+        let margin: Lanes<K> =
+            std::array::from_fn(|l| (SKIP_MARGIN + 8.0 * n_f * f64::EPSILON) * (z_stats.0[1][l] * sbb[lane_of::<KB>(l)]).sqrt());
+        let g = self.g;
+        for (j, (base, (over_a, over_b, m))) in self.base.iter_mut().zip(&self.stats).enumerate() {
+            // A bound, so a product with 1 / m serves (the margin covers it).
+            let per = 1.0 / m;
+            for l in 0..K {
+                base[l] = self.alpha[l] * g.map_or(0.0, |g| g[j]) + margin[l] - over_a[0][l] * over_b[0][lane_of::<KB>(l)] * per;
+            }
         }
     }
 
@@ -676,6 +836,7 @@ mod tests {
     fn the_bounded_search_gives_the_full_searchs_bits() {
         let mut rng = ChaCha8Rng::seed_from_u64(21);
         let (mut pairs, mut evaluated, mut lags) = (0, 0, 0);
+        let (mut plain_pairs, mut through_pairs) = (0, 0);
         for _ in 0..24 {
             let (n, max_lag, shifts) = case(&mut rng);
             let truth = road(n + 2 * max_lag + 600, &mut rng);
@@ -696,15 +857,32 @@ mod tests {
             let others: Vec<Vec<f64>> = (0..16).map(|l| runs[(l + 1) % 16].clone()).collect();
             let bl: Vec<Lanes<16>> = lanes(&others);
             let pair_full = full_search(&a, &bl, max_lag);
+            let before = EVALUATED.load(Ordering::Relaxed);
             assert_eq!(bounded_search(&a, sums(&a), &bl, &Target::new(&bl), max_lag).map(f64::to_bits), pair_full.map(f64::to_bits));
+            plain_pairs += EVALUATED.load(Ordering::Relaxed) - before;
+            // The same pairs through the reference, with the runs'
+            // projections on it and with poor ones.
+            let project = |x: &[Lanes<16>]| -> Lanes<16> {
+                std::array::from_fn(|l| x.iter().zip(&b).map(|(v, c)| v[l] * c[0]).sum::<f64>() / with_g.totals.1[0])
+            };
+            let (alpha, beta) = (project(&a), project(&bl));
+            let through = Through::new(&a, &bl, (sums(&a).1, sums(&bl).1), &b, &with_g, alpha, beta, max_lag).unwrap();
+            let before = EVALUATED.load(Ordering::Relaxed);
+            let fast = bounded_search_through(&a, sums(&a), &bl, sums(&bl), &through, max_lag);
+            through_pairs += EVALUATED.load(Ordering::Relaxed) - before;
+            assert_eq!(fast.map(f64::to_bits), pair_full.map(f64::to_bits), "through: n {n}, max lag {max_lag}, shifts {shifts:?}");
+            let off = Through::new(&a, &bl, (sums(&a).1, sums(&bl).1), &b, &with_g, alpha.map(|v| 0.7 * v), beta.map(|v| 1.2 * v + 0.1), max_lag).unwrap();
+            assert_eq!(bounded_search_through(&a, sums(&a), &bl, sums(&bl), &off, max_lag).map(f64::to_bits), pair_full.map(f64::to_bits));
             let a4: Vec<Lanes<4>> = lanes(&runs[..4]);
             let b4: Vec<Lanes<4>> = lanes(&others[..4]);
             assert_eq!(bounded_search(&a4, sums(&a4), &b4, &Target::new(&b4), max_lag).map(f64::to_bits), full_search(&a4, &b4, max_lag).map(f64::to_bits));
             assert_eq!(pair_full[..4].iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
                        full_search(&a4, &b4, max_lag).map(f64::to_bits).to_vec(), "a lane is itself");
-            pairs += 16 * 3 + 4;
+            pairs += 16 * 5 + 4;
         }
-        eprintln!("{pairs} pairs; the bounded search evaluated {evaluated} of {lags} lags against the reference");
+        eprintln!("{pairs} pairs; the bounded search evaluated {evaluated} of {lags} lags against the reference, \
+                   {plain_pairs} for pairs alone, {through_pairs} for pairs through the reference");
+
         // Sixteen lanes of scattered shifts (a fifth of them at the window's
         // edge) share one set of lags, so this is the search at its worst.
         assert!(evaluated * 3 < lags, "{evaluated} of {lags} lags evaluated");

@@ -42,7 +42,7 @@ use crate::check;
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::Metrics;
 use crate::metrics::iri::{iri_filter, iri_of_filtered, Golden};
-use crate::metrics::lag_search::{add_sample, bounded_search, full_search, Target};
+use crate::metrics::lag_search::{add_sample, bounded_search, bounded_search_through, full_search, sums, Target, Through};
 
 /// Default lag search of the certification correlation, m. Our choice (not
 /// verified against ProVAL's default): the synchronisation error of a
@@ -287,6 +287,223 @@ fn centre_with<const K: usize>(x: &mut [Lanes<K>], sum: Lanes<K>) -> (Lanes<K>, 
     totals
 }
 
+/// A certification section's IRI-filtered reference prepared once for the
+/// comparisons of many runs with it and with each other
+/// ([`CentredRuns::scores`]): centred, with its autocorrelation over the
+/// lag search.
+#[derive(Debug, Clone)]
+pub(crate) struct CertificationReference {
+    centred: Vec<Lanes<1>>,
+    target: Target<1>,
+    max_lag: usize,
+}
+
+impl CertificationReference {
+    /// `filtered` (m/m) for searches of `max_lag` samples; None when it is
+    /// too short for them, or not finite, or constant (its comparisons
+    /// then take [`filtered_correlations`], which names what is wrong).
+    pub(crate) fn new(filtered: &[f64], max_lag: usize) -> Option<Self> {
+        check_filtered(filtered, filtered, max_lag, "max_lag").ok()?;
+        if filtered.len() < 3 || filtered.windows(2).all(|w| w[0] == w[1]) {
+            return None;
+        }
+        let centred = centred(filtered);
+        let target = Target::new(&centred).with_autocorrelation(&centred, max_lag);
+        Some(CertificationReference { centred, target, max_lag })
+    }
+}
+
+/// Runs side by side that certification compares with their reference
+/// and with each other, centred in lanes of [`RUN_LANES`] (the lanes left
+/// over repeat the group's first run), with each run's projection on the
+/// reference.
+pub(crate) struct CentredRuns<'a> {
+    reference: &'a CertificationReference,
+    groups: Vec<Vec<Lanes<RUN_LANES>>>,
+    alpha: Vec<f64>,
+}
+
+/// Runs a group of [`CentredRuns`] holds.
+const RUN_LANES: usize = 8;
+
+impl<'a> CentredRuns<'a> {
+    /// `runs` (IRI-filtered, m/m) for comparison with `reference` by
+    /// [`CentredRuns::scores`]; None unless every run is as long as the
+    /// reference, finite and not constant (the comparisons then take
+    /// [`filtered_correlations`] on the samples each pair shares).
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn new(runs: &[&[f64]], reference: &'a CertificationReference) -> Option<Self> {
+        let n = reference.centred.len();
+        if runs.is_empty() || runs.iter().any(|r| r.len() != n || !r.iter().all(|v| v.is_finite()) || r.iter().all(|&v| v == r[0])) {
+            return None;
+        }
+        let groups: Vec<Vec<Lanes<RUN_LANES>>> = runs
+            .chunks(RUN_LANES)
+            .map(|group| {
+                let series: [&[f64]; RUN_LANES] = std::array::from_fn(|l| &group[if l < group.len() { l } else { 0 }][..n]);
+                let mut lanes: Vec<Lanes<RUN_LANES>> = (0..n).map(|k| series.map(|s| s[k])).collect();
+                centre(&mut lanes);
+                lanes
+            })
+            .collect();
+        let (c, cc) = (&reference.centred, reference.target.totals().1[0]);
+        let mut alpha = Vec::with_capacity(runs.len());
+        for (g, lanes) in groups.iter().enumerate() {
+            let mut dot = [0.0; RUN_LANES];
+            for (v, c) in lanes.iter().zip(c) {
+                for l in 0..RUN_LANES {
+                    dot[l] += v[l] * c[0];
+                }
+            }
+            let used = (runs.len() - g * RUN_LANES).min(RUN_LANES);
+            alpha.extend(dot[..used].iter().map(|d| if cc > 0.0 { d / cc } else { 0.0 }));
+        }
+        Some(CentredRuns { reference, groups, alpha })
+    }
+
+    /// Run `i`'s centred samples as (values, first index, stride), or the
+    /// reference's for None.
+    fn source(&self, i: Option<usize>) -> (&[f64], usize, usize) {
+        match i {
+            Some(i) => (self.groups[i / RUN_LANES].as_flattened(), i % RUN_LANES, RUN_LANES),
+            None => (self.reference.centred.as_flattened(), 0, 1),
+        }
+    }
+
+    /// The certification correlation of each of at most [`RUN_LANES`]
+    /// comparisons `(i, j)`: run `i` against run `j`, or against the
+    /// reference for None. The bits of [`filtered_correlation`] of the two
+    /// series, from the bounded search with every pair's curvature bounded
+    /// through the reference ([`Through`]).
+    pub(crate) fn scores(&self, compared: &[(usize, Option<usize>)]) -> Vec<f64> {
+        assert!(!compared.is_empty() && compared.len() <= RUN_LANES, "one group of comparisons");
+        // The lanes past the comparisons repeat the last one.
+        let pick = |l: usize| compared[l.min(compared.len() - 1)];
+        let first = compared[0].0;
+        let group = first / RUN_LANES;
+        let in_lanes = first.is_multiple_of(RUN_LANES) && (0..RUN_LANES).all(|l| pick(l).0 == first + l.min(compared.len() - 1));
+        let out = if compared.iter().all(|c| c.1.is_none()) && in_lanes && compared.len() == RUN_LANES {
+            against_reference(&self.groups[group], self.reference)
+        } else {
+            let (a, b) = if compared.iter().all(|&(i, j)| i / RUN_LANES == group && j.is_none_or(|j| j / RUN_LANES == group)) {
+                // One group's lanes rearranged, a sample's row at a time.
+                let ia: [usize; RUN_LANES] = std::array::from_fn(|l| pick(l).0 % RUN_LANES);
+                let jb: [Option<usize>; RUN_LANES] = std::array::from_fn(|l| pick(l).1.map(|j| j % RUN_LANES));
+                // The reference as a ninth column of each row.
+                let jb: [usize; RUN_LANES] = jb.map(|j| j.unwrap_or(RUN_LANES));
+                let n = self.reference.centred.len();
+                let (mut a, mut b) = (vec![[0.0; RUN_LANES]; n], vec![[0.0; RUN_LANES]; n]);
+                let rows = self.groups[group].iter().zip(&self.reference.centred);
+                crate::simd::widest(#[inline(always)] || {
+                    for ((row, c), (x, y)) in rows.zip(a.iter_mut().zip(b.iter_mut())) {
+                        let mut wide = [c[0]; RUN_LANES + 1];
+                        wide[..RUN_LANES].copy_from_slice(row);
+                        for l in 0..RUN_LANES {
+                            x[l] = wide[ia[l] & 7];
+                            y[l] = wide[jb[l].min(RUN_LANES)];
+                        }
+                    }
+                });
+                (a, b)
+            } else {
+                let n = self.reference.centred.len();
+                let lanes = |side: [(&[f64], usize, usize); RUN_LANES]| -> Vec<Lanes<RUN_LANES>> {
+                    (0..n).map(|k| side.map(|(v, first, stride)| v[first + k * stride])).collect()
+                };
+                (lanes(std::array::from_fn(|l| self.source(Some(pick(l).0)))), lanes(std::array::from_fn(|l| self.source(pick(l).1))))
+            };
+            let alpha: Lanes<RUN_LANES> = std::array::from_fn(|l| self.alpha[pick(l).0]);
+            let beta: Lanes<RUN_LANES> = std::array::from_fn(|l| pick(l).1.map_or(1.0, |j| self.alpha[j]));
+            search_through(&a, &b, self.reference, alpha, beta)
+        };
+        out[..compared.len()].to_vec()
+    }
+}
+
+/// The certification correlations of `runs` (IRI-filtered, m/m, each as
+/// long as `reference`) as a certification takes them: every run against
+/// `reference`, then every pair `(i, j)`, `i < j`, in the order of the
+/// loops `for i { for j in i + 1.. }`; each pair's bound through the
+/// reference. The bits of [`filtered_correlation`] of each. None when this
+/// path does not apply (lengths differ, a series is not finite or is
+/// constant, or the lag search is too long for the record): the caller
+/// then takes [`filtered_correlations`], which names what is wrong.
+pub fn certification_correlations(runs: &[&[f64]], reference: &[f64], max_lag: usize) -> Option<Vec<f64>> {
+    let prepared = CertificationReference::new(reference, max_lag)?;
+    let centred = CentredRuns::new(runs, &prepared)?;
+    let compared: Vec<(usize, Option<usize>)> = (0..runs.len())
+        .map(|i| (i, None))
+        .chain((0..runs.len()).flat_map(|i| (i + 1..runs.len()).map(move |j| (i, Some(j)))))
+        .collect();
+    Some(compared.chunks(RUN_LANES).flat_map(|g| centred.scores(g)).collect())
+}
+
+/// Lanes `a` against the reference (KB = 1, bounded through its
+/// autocorrelation), compiled for the widest vectors the processor has.
+fn against_reference(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
+    #[inline(always)]
+    fn search(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
+        bounded_search(a, sums(a), &r.centred, &r.target, r.max_lag)
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn avx512(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
+            search(a, r)
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
+            search(a, r)
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            return unsafe { avx512(a, r) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { avx2(a, r) };
+        }
+    }
+    search(a, r)
+}
+
+/// The bounded search of lanes `a` against `b` through `reference`, compiled
+/// for the widest vectors the processor has (as [`one_lane`] is).
+fn search_through(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], reference: &CertificationReference, alpha: Lanes<RUN_LANES>,
+                  beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
+    #[inline(always)]
+    fn search(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], r: &CertificationReference, alpha: Lanes<RUN_LANES>,
+              beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
+        let (ta, tb) = (sums(a), sums(b));
+        match Through::new(a, b, (ta.1, tb.1), &r.centred, &r.target, alpha, beta, r.max_lag) {
+            Some(through) => bounded_search_through(a, ta, b, tb, &through, r.max_lag),
+            None => bounded_search(a, sums(a), b, &Target::new(b), r.max_lag),
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx512f")]
+        fn avx512(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], r: &CertificationReference, alpha: Lanes<RUN_LANES>,
+                  beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
+            search(a, b, r, alpha, beta)
+        }
+        #[target_feature(enable = "avx2")]
+        fn avx2(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], r: &CertificationReference, alpha: Lanes<RUN_LANES>,
+                beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
+            search(a, b, r, alpha, beta)
+        }
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the processor has AVX-512F, checked just above.
+            return unsafe { avx512(a, b, reference, alpha, beta) };
+        }
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            return unsafe { avx2(a, b, reference, alpha, beta) };
+        }
+    }
+    search(a, b, reference, alpha, beta)
+}
+
 /// A series centred, as one lane.
 fn centred(x: &[f64]) -> Vec<Lanes<1>> {
     let mut v: Vec<Lanes<1>> = x.as_chunks::<1>().0.to_vec();
@@ -374,4 +591,3 @@ impl StandardReference {
         Ok(())
     }
 }
-

@@ -65,7 +65,7 @@ use crate::engine::batch::{thread_pool, Case};
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::check_reference;
 use crate::metrics::iri::{iri_filter, iri_filter_lanes, iri_of_filtered};
-use crate::metrics::standards::filtered_correlations;
+use crate::metrics::standards::{filtered_correlations, CentredRuns, CertificationReference};
 use crate::protocols::calibration::{Calibration, CalibrationReport};
 use crate::protocols::variation::{LateralPath, Variation, SPEED_STEPS};
 use crate::sensors::acquire::{Acquisition, Intervals, RunConditions, SurfaceUnder};
@@ -218,6 +218,11 @@ pub const LANES: usize = 8;
 /// Correlations handed to the lag search at once (one thread's share when
 /// the pairs are split): sixteen side by side, as the search takes them.
 const CORRELATED_TOGETHER: usize = 16;
+
+/// Comparisons that go side by side when every pair is bounded through the
+/// reference.
+const COMPARED_THROUGH: usize = 8;
+
 /// Pair correlations per block: a few hundred milliseconds of work between
 /// the points where the order of the sum is fixed.
 pub const PAIR_BLOCK: usize = 4096;
@@ -323,6 +328,9 @@ struct Section {
     others: Vec<(SensorTruth, Option<Acquisition>)>,
     reference: Profile,
     reference_filtered: Vec<f64>,
+    /// `reference_filtered` ready for the runs' comparisons (None when it
+    /// cannot be: they then go pair by pair and name what is wrong).
+    reference_prepared: Option<CertificationReference>,
     reference_iri: f64,
 }
 
@@ -440,7 +448,7 @@ impl Certification {
                 check_truth(&c.truth).map_err(|e| invalid(&format!("cases[{k}]"), e.to_string()))?;
                 check_reference(&c.reference.elevation)?;
                 let acquisition = acquisition_of(&spec, &c.truth, chain.dx, false)?;
-                Section::new(c.truth, acquisition, c.reference, chain.dx)
+                Section::new(c.truth, acquisition, c.reference, chain.dx, max_lag)
             })
             .collect::<Result<_>>()?;
         if sections.len() > MAX_SPEEDS {
@@ -466,7 +474,7 @@ impl Certification {
         if surface_index as usize >= MAX_SPEEDS {
             return Err(invalid("surface_index", format!("{surface_index} is not below {MAX_SPEEDS}")));
         }
-        let dx = self.chain.dx;
+        let (dx, max_lag) = (self.chain.dx, self.max_lag);
         let has_variants = self.sections.iter().any(|s| !s.others.is_empty());
         if variation.speed_varies != has_variants {
             return Err(invalid("speed_sd_kmh", "a varying speed needs the sections at the speeds about each target (with_speed_variants), and they need it"));
@@ -484,7 +492,7 @@ impl Certification {
                 if reference.elevation.len() < 2 {
                     return Err(invalid("trigger_sd_m", format!("its margin of {margin} m leaves no section to measure")));
                 }
-                section.judge_by(reference, dx)?;
+                section.judge_by(reference, dx, max_lag)?;
             }
         }
         Ok(self)
@@ -506,7 +514,7 @@ impl Certification {
                 measure(&self.chain, &section.truth, acquisition.as_ref(), &sensors, &mut rng, RunConditions::default())?.profile;
             trim(&mut profile, self.conditions.margin, dx);
             check_reference(&profile.elevation)?;
-            section.judge_by(profile, dx)?;
+            section.judge_by(profile, dx, self.max_lag)?;
         }
         Ok(self)
     }
@@ -721,7 +729,19 @@ impl Certification {
         let compared: Vec<(usize, Option<usize>)> =
             (0..runs).map(|i| (i, None)).chain(pairs(runs).map(|(i, j)| (i, Some(j)))).collect();
         let mut scores = Vec::with_capacity(compared.len());
-        for block in compared.chunks(PAIR_BLOCK) {
+        let runs_filtered: Vec<&[f64]> = (0..runs).map(|i| filtered.get(i)).collect();
+        let centred = section.reference_prepared.as_ref().and_then(|r| CentredRuns::new(&runs_filtered, r));
+        if let Some(centred) = centred {
+            // Every run as long as the reference: eight comparisons at a
+            // time, every pair's bound through the reference.
+            let groups: Vec<&[(usize, Option<usize>)]> = compared.chunks(COMPARED_THROUGH).collect();
+            let done = in_order(0..groups.len(), split, |g| {
+                stop.check()?;
+                Ok(centred.scores(groups[g]))
+            })?;
+            scores.extend(done.into_iter().flatten());
+        }
+        for block in compared[scores.len()..].chunks(PAIR_BLOCK) {
             stop.check()?;
             let series = |&(i, j): &(usize, Option<usize>)| shared(filtered.get(i), j.map_or(reference, |j| filtered.get(j)));
             let groups: Vec<&[(usize, Option<usize>)]> = block.chunks(CORRELATED_TOGETHER).collect();
@@ -828,28 +848,24 @@ impl Certification {
         let used = runs.len();
         stop.check()?;
         let first = self.fused_reading(device, sensors, k, runs.start as u32);
+        let mut others = Vec::with_capacity(used - 1);
+        for r in runs.skip(1) {
+            stop.check()?;
+            let other = self.fused_reading(device, sensors, k, r as u32);
+            if !shares_grid(&other, &first) {
+                return Ok(None);
+            }
+            others.push(other);
+        }
+        let reading = |l: usize| if l == 0 || l >= used { &first } else { &others[l - 1] };
+        let counts: [(usize, usize); K] = std::array::from_fn(|l| (reading(l).acc_saturated, reading(l).laser_out_of_range));
         buffers.start::<K>(first.time.len());
-        let mut counts = [(0, 0); K];
-        for (l, r) in runs.enumerate() {
-            let other;
-            let reading = if l == 0 {
-                &first
-            } else {
-                stop.check()?;
-                other = self.fused_reading(device, sensors, k, r as u32);
-                if !shares_grid(&other, &first) {
-                    return Ok(None);
-                }
-                &other
-            };
-            buffers.set::<K>(l, &reading.acceleration, &reading.laser)?;
-            counts[l] = (reading.acc_saturated, reading.laser_out_of_range);
-        }
-        for l in used..K {
-            buffers.set::<K>(l, &first.acceleration, &first.laser)?;
-        }
-        let profiles = self.chain.measure_lanes::<K>(buffers, &first.time, &first.distance)?;
-        let (rates, iri) = iri_filter_lanes(profiles, self.chain.dx)?;
+        buffers.set::<K>(std::array::from_fn(|l| (&reading(l).acceleration[..], &reading(l).laser[..])))?;
+        // The chain's loops compiled for the widest vectors (the same bits).
+        let (rates, iri) = crate::simd::widest(#[inline(always)] || -> Result<_> {
+            let profiles = self.chain.measure_lanes::<K>(buffers, &first.time, &first.distance)?;
+            iri_filter_lanes(profiles, self.chain.dx)
+        })?;
         (0..used)
             .map(|l| {
                 let f: Vec<f64> = rates.iter().map(|v| v[l]).collect();
@@ -911,26 +927,29 @@ fn trim(profile: &mut Profile, margin: f64, dx: f64) {
 }
 
 impl Section {
-    fn new(truth: SensorTruth, acquisition: Option<Acquisition>, reference: Profile, dx: f64) -> Result<Self> {
+    fn new(truth: SensorTruth, acquisition: Option<Acquisition>, reference: Profile, dx: f64, max_lag: usize) -> Result<Self> {
         let mut s = Section {
             truth,
             acquisition,
             others: Vec::new(),
             reference: Profile::default(),
             reference_filtered: Vec::new(),
+            reference_prepared: None,
             reference_iri: 0.0,
         };
-        s.judge_by(reference, dx)?;
+        s.judge_by(reference, dx, max_lag)?;
         Ok(s)
     }
 
-    /// Makes `reference` (on the grid of `dx` m) the profile runs are judged by.
-    fn judge_by(&mut self, reference: Profile, dx: f64) -> Result<()> {
+    /// Makes `reference` (on the grid of `dx` m) the profile runs are judged
+    /// by, with lag searches of `max_lag` samples.
+    fn judge_by(&mut self, reference: Profile, dx: f64, max_lag: usize) -> Result<()> {
         let filtered = iri_filter(&reference.elevation, dx)?;
         let iri_ref = iri_of_filtered(&filtered);
         if iri_ref <= 0.0 {
             return Err(invalid("reference", "has an IRI of 0, so no IRI bias is defined against it; use a rougher road"));
         }
+        self.reference_prepared = CertificationReference::new(&filtered, max_lag);
         self.reference_filtered = filtered;
         self.reference_iri = iri_ref;
         self.reference = reference;

@@ -246,18 +246,24 @@ pub fn read_signals(
     let acc = &sensors.accelerometer;
     let las = &sensors.laser;
     let (mut saturated, mut out_of_range) = (0, 0);
-    let mut acc_noise = vec![0.0; acc_out.len()];
-    white_noise(acc.noise_sd, rng, &mut acc_noise);
-    let mut laser_noise = vec![0.0; laser_out.len()];
-    white_noise(las.noise_sd, rng, &mut laser_noise);
+    // Each output slot holds its noise deviate until the reading replaces it.
+    white_noise(acc.noise_sd, rng, acc_out);
+    white_noise(las.noise_sd, rng, laser_out);
     let c = &sensors.corrections;
-    for ((&f, slot), e) in lagged_force(truth, acc.bandwidth_hz).iter().zip(acc_out.iter_mut()).zip(acc_noise) {
-        let (a, clipped) = acc.read(f, e);
+    let lagged;
+    let force = if acc.bandwidth_hz > 0.0 {
+        lagged = lagged_force(truth, acc.bandwidth_hz);
+        &lagged[..]
+    } else {
+        &truth.specific_force[..]
+    };
+    for (&f, slot) in force.iter().zip(acc_out.iter_mut()) {
+        let (a, clipped) = acc.read(f, *slot);
         saturated += usize::from(clipped);
         *slot = c.acc(a);
     }
-    for ((&h, slot), e) in truth.laser_distance.iter().zip(laser_out.iter_mut()).zip(laser_noise) {
-        let (r, clipped) = las.read(h, e);
+    for (&h, slot) in truth.laser_distance.iter().zip(laser_out.iter_mut()) {
+        let (r, clipped) = las.read(h, *slot);
         out_of_range += usize::from(clipped);
         *slot = c.laser(r);
     }
