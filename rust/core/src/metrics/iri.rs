@@ -287,13 +287,13 @@ pub fn iri_filter(elevation: &[f64], dx: f64) -> Result<Vec<f64>> {
 /// profile, and the checks are its checks on every lane. The golden car's
 /// step waits on the one before it, so one profile at a time leaves most
 /// of the core's arithmetic idle.
-pub(crate) fn iri_filter_lanes<const K: usize>(elevation: &mut [Lanes<K>], dx: f64) -> Result<(&[Lanes<K>], Lanes<K>)> {
+pub(crate) fn iri_filter_lanes<const K: usize>(elevation: &mut [Lanes<K>], dx: f64) -> Result<(&[Lanes<K>], Lanes<K>, Lanes<K>)> {
     check::positive("dx", dx)?;
     check::all_finite("elevation", elevation.as_flattened())?;
     let golden = Golden::new(dx)?;
     golden.check_len(elevation.len())?;
-    let (slopes, iri, _) = golden.filter_and_sum(elevation);
-    Ok((&elevation[..slopes], iri))
+    let (slopes, iri, sum) = golden.filter_and_sum(elevation);
+    Ok((&elevation[..slopes], iri, sum))
 }
 
 /// The IRI (m/km) per lane of rates the golden car gave ([`iri_filter`]'s

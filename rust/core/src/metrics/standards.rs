@@ -331,7 +331,6 @@ impl<'a> CentredRuns<'a> {
     /// [`CentredRuns::scores`]; None unless every run is as long as the
     /// reference, finite and not constant (the comparisons then take
     /// [`filtered_correlations`] on the samples each pair shares).
-    #[allow(clippy::needless_range_loop)]
     pub(crate) fn new(runs: &[&[f64]], reference: &'a CertificationReference) -> Option<Self> {
         let n = reference.centred.len();
         if runs.is_empty() || runs.iter().any(|r| r.len() != n || !r.iter().all(|v| v.is_finite()) || r.iter().all(|&v| v == r[0])) {
@@ -346,8 +345,35 @@ impl<'a> CentredRuns<'a> {
                 lanes
             })
             .collect();
+        let alpha = Self::projections(&groups, runs.len(), reference);
+        Some(CentredRuns { reference, groups, alpha })
+    }
+
+    /// The runs of the golden car's lanes `rates` (the first `used` lanes
+    /// are the runs, the rest repeat the first; `sum` each lane's sum of
+    /// rates in sample order), as [`CentredRuns::new`] of the runs; None
+    /// where it would give None.
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn from_lanes(rates: &[Lanes<RUN_LANES>], sum: Lanes<RUN_LANES>, used: usize,
+                             reference: &'a CertificationReference) -> Option<Self> {
+        let n = reference.centred.len();
+        if rates.len() != n || used == 0 || used > RUN_LANES || (used < RUN_LANES && (used..RUN_LANES).any(|l| rates.iter().any(|v| v[l].to_bits() != v[0].to_bits()))) {
+            return None;
+        }
+        if check::all_finite("a", rates.as_flattened()).is_err() || (0..used).any(|l| rates.iter().all(|v| v[l] == rates[0][l])) {
+            return None;
+        }
+        let mut lanes = rates.to_vec();
+        centre_with(&mut lanes, sum);
+        let alpha = Self::projections(std::slice::from_ref(&lanes), used, reference);
+        Some(CentredRuns { reference, groups: vec![lanes], alpha })
+    }
+
+    /// Each of the first `runs` runs' projection on the reference.
+    #[allow(clippy::needless_range_loop)]
+    fn projections(groups: &[Vec<Lanes<RUN_LANES>>], runs: usize, reference: &CertificationReference) -> Vec<f64> {
         let (c, cc) = (&reference.centred, reference.target.totals().1[0]);
-        let mut alpha = Vec::with_capacity(runs.len());
+        let mut alpha = Vec::with_capacity(runs);
         for (g, lanes) in groups.iter().enumerate() {
             let mut dot = [0.0; RUN_LANES];
             for (v, c) in lanes.iter().zip(c) {
@@ -355,10 +381,10 @@ impl<'a> CentredRuns<'a> {
                     dot[l] += v[l] * c[0];
                 }
             }
-            let used = (runs.len() - g * RUN_LANES).min(RUN_LANES);
+            let used = (runs - g * RUN_LANES).min(RUN_LANES);
             alpha.extend(dot[..used].iter().map(|d| if cc > 0.0 { d / cc } else { 0.0 }));
         }
-        Some(CentredRuns { reference, groups, alpha })
+        alpha
     }
 
     /// Run `i`'s centred samples as (values, first index, stride), or the

@@ -60,6 +60,7 @@ use std::sync::Arc;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
+use crate::chain::filter::Lanes;
 use crate::chain::measure::{Chain, LaneBuffers, Profile};
 use crate::engine::batch::{thread_pool, Case};
 use crate::error::{invalid, Error, Result};
@@ -308,6 +309,21 @@ impl Filtered {
     fn get(&self, run: usize) -> &[f64] {
         &self.data[self.spans[run].clone()]
     }
+}
+
+/// What certification compares among `runs` runs, in the order its means
+/// sum: every run against the reference (None), then every pair.
+fn compared(runs: usize) -> Vec<(usize, Option<usize>)> {
+    (0..runs).map(|i| (i, None)).chain(pairs(runs).map(|(i, j)| (i, Some(j)))).collect()
+}
+
+/// Runs measured side by side: the golden car's rates (the lanes past the
+/// runs repeat the first), each lane's sum of rates, and what is kept of
+/// each run.
+struct SideBySide<'a, const K: usize> {
+    rates: &'a [Lanes<K>],
+    sum: Lanes<K>,
+    scored: Vec<Scored>,
 }
 
 /// The pairs `(i, j)`, `i < j < n`, in the order of the loops `for i { for
@@ -703,6 +719,11 @@ impl Certification {
     /// in run (or pair) order.
     fn score(&self, device: u64, sensors: &Sensors, k: usize, split: bool, stop: Stop<'_>,
              buffers: &mut LaneBuffers) -> Result<SpeedOutcome> {
+        if !split {
+            if let Some(outcome) = self.score_one_group(device, sensors, k, stop, buffers)? {
+                return Ok(outcome);
+            }
+        }
         let section = &self.sections[k];
         let runs = self.protocol.runs as usize;
         let mut filtered = Filtered::reserve(runs, section.reference_filtered.len())?;
@@ -726,8 +747,7 @@ impl Certification {
         // Every run against the reference, then every pair of runs, in
         // blocks: sixteen correlations at a time through the bounded search.
         let reference = &section.reference_filtered[..];
-        let compared: Vec<(usize, Option<usize>)> =
-            (0..runs).map(|i| (i, None)).chain(pairs(runs).map(|(i, j)| (i, Some(j)))).collect();
+        let compared = compared(runs);
         let mut scores = Vec::with_capacity(compared.len());
         let runs_filtered: Vec<&[f64]> = (0..runs).map(|i| filtered.get(i)).collect();
         let centred = section.reference_prepared.as_ref().and_then(|r| CentredRuns::new(&runs_filtered, r));
@@ -751,6 +771,14 @@ impl Certification {
             })?;
             scores.extend(done.into_iter().flatten());
         }
+        self.verdict(k, &scored, &scores)
+    }
+
+    /// The outcome at speed `k` of a device's runs, what `scored` kept of
+    /// each and `scores` their correlations ([`compared`]'s order).
+    fn verdict(&self, k: usize, scored: &[Scored], scores: &[f64]) -> Result<SpeedOutcome> {
+        let section = &self.sections[k];
+        let runs = scored.len();
         let (accuracies, repeat) = scores.split_at(runs);
         let repeatability = repeat.iter().sum::<f64>() / repeat.len() as f64;
         let accuracy = accuracies.iter().sum::<f64>() / accuracies.len() as f64;
@@ -840,8 +868,8 @@ impl Certification {
     /// lanes (bitwise each run's own; lanes beyond the group's runs repeat
     /// its first). None when the group is empty or more than `K` runs, or
     /// they do not share one sample grid.
-    fn score_lanes<const K: usize>(&self, (device, sensors, k, runs, stop): Group<'_>,
-                                   buffers: &mut LaneBuffers) -> Result<Option<Vec<ScoredRun>>> {
+    fn measure_side_by_side<'b, const K: usize>(&self, (device, sensors, k, runs, stop): Group<'_>,
+                                         buffers: &'b mut LaneBuffers) -> Result<Option<SideBySide<'b, K>>> {
         if runs.is_empty() || runs.len() > K {
             return Ok(None);
         }
@@ -862,22 +890,52 @@ impl Certification {
         buffers.start::<K>(first.time.len());
         buffers.set::<K>(std::array::from_fn(|l| (&reading(l).acceleration[..], &reading(l).laser[..])))?;
         // The chain's loops compiled for the widest vectors (the same bits).
-        let (rates, iri) = crate::simd::widest(#[inline(always)] || -> Result<_> {
+        let (rates, iri, sum) = crate::simd::widest(#[inline(always)] || -> Result<_> {
             let profiles = self.chain.measure_lanes::<K>(buffers, &first.time, &first.distance)?;
             iri_filter_lanes(profiles, self.chain.dx)
         })?;
-        (0..used)
-            .map(|l| {
-                let f: Vec<f64> = rates.iter().map(|v| v[l]).collect();
-                let scored = Scored {
-                    iri: iri[l],
-                    acc_saturated: counts[l].0,
-                    laser_out_of_range: counts[l].1,
-                };
-                Ok((f, scored))
-            })
-            .collect::<Result<_>>()
-            .map(Some)
+        let scored = (0..used).map(|l| Scored { iri: iri[l], acc_saturated: counts[l].0, laser_out_of_range: counts[l].1 }).collect();
+        Ok(Some(SideBySide { rates, sum, scored }))
+    }
+
+    /// What [`Certification::score_run`] gives each run of a group of `K`
+    /// (device, its sensors, speed, runs, stop), in order: the runs
+    /// measured side by side ([`Certification::measure_side_by_side`]). None when
+    /// they cannot be.
+    fn score_lanes<const K: usize>(&self, group: Group<'_>, buffers: &mut LaneBuffers) -> Result<Option<Vec<ScoredRun>>> {
+        let Some(SideBySide { rates, scored, .. }) = self.measure_side_by_side::<K>(group, buffers)? else {
+            return Ok(None);
+        };
+        Ok(Some(scored.into_iter().enumerate().map(|(l, s)| (rates.iter().map(|v| v[l]).collect(), s)).collect()))
+    }
+
+    /// Every run of `device` at speed `k` measured in one group of
+    /// [`LANES`] and compared with the reference and each other straight
+    /// from the golden car's lanes: what [`Certification::score`] gives, bit
+    /// for bit. None when the runs are more than the lanes or cannot go
+    /// this way (the caller then takes the general path).
+    fn score_one_group(&self, device: u64, sensors: &Sensors, k: usize, stop: Stop<'_>,
+                       buffers: &mut LaneBuffers) -> Result<Option<SpeedOutcome>> {
+        let runs = self.protocol.runs as usize;
+        let Some(reference) = self.sections[k].reference_prepared.as_ref() else {
+            return Ok(None);
+        };
+        if !self.fused(k) || runs == 0 || runs > LANES {
+            return Ok(None);
+        }
+        let Some(SideBySide { rates, sum, scored }) = self.measure_side_by_side::<LANES>((device, sensors, k, 0..runs, stop), buffers)? else {
+            return Ok(None);
+        };
+        let Some(centred) = CentredRuns::from_lanes(rates, sum, runs, reference) else {
+            return Ok(None);
+        };
+        let compared = compared(runs);
+        let mut scores = Vec::with_capacity(compared.len());
+        for group in compared.chunks(COMPARED_THROUGH) {
+            stop.check()?;
+            scores.extend(centred.scores(group));
+        }
+        self.verdict(k, &scored, &scores).map(Some)
     }
 
     /// Devices `start..end` on `threads` threads (0: rayon's default, the
