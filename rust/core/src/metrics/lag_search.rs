@@ -525,7 +525,7 @@ impl<'a, const K: usize, const KB: usize> Search<'a, K, KB> {
                     _ => sums!(4),
                 }
                 #[cfg(test)]
-                tests::EVALUATED.fetch_add(group.len(), std::sync::atomic::Ordering::Relaxed);
+                tests::EVALUATED.with(|e| e.set(e.get() + group.len()));
                 for (&(_, j), sums) in group.iter().zip(out) {
                     fold(&mut self.best, &score(&sums, &self.stats[j]));
                     self.raw[j] = sums;
@@ -764,11 +764,12 @@ mod tests {
     use crate::metrics::iri::iri_filter;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-    use std::sync::atomic::{AtomicUsize, Ordering};
 
-    /// Lags the bounded searches evaluated (tests that read it run alone
-    /// in their thread's searches: the counter only informs).
-    pub(super) static EVALUATED: AtomicUsize = AtomicUsize::new(0);
+    thread_local! {
+        /// Lags the bounded searches of this thread evaluated (per thread,
+        /// so that tests running at once do not count each other's).
+        pub(super) static EVALUATED: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+    }
 
     /// A rough band-limited road, m, `n` samples at 1 cm.
     fn road(n: usize, rng: &mut ChaCha8Rng) -> Vec<f64> {
@@ -827,6 +828,35 @@ mod tests {
         (n, max_lag, shifts)
     }
 
+    /// Runs of one path (no lag between them) make pairs whose bound
+    /// through the reference rules out more lags than the pairs' own: the
+    /// reason certification takes it. Counts printed with `--nocapture`.
+    #[test]
+    fn pairs_of_one_path_need_fewer_lags_through_the_reference() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (n, max_lag) = (16_101, 50);
+        let truth = road(n + 2 * max_lag + 600, &mut rng);
+        let reference = centred(&iri_filter(&truth[(truth.len() - n) / 2..][..n], 0.01).unwrap());
+        let runs: Vec<Vec<f64>> = (0..8).map(|_| measured(&truth, n, 0, &mut rng)).collect();
+        let a: Vec<Lanes<8>> = lanes(&runs);
+        let c: Vec<Lanes<1>> = lanes(std::slice::from_ref(&reference));
+        let target = Target::new(&c).with_autocorrelation(&c, max_lag);
+        let b: Vec<Lanes<8>> = lanes(&(0..8).map(|l| runs[(l + 1) % 8].clone()).collect::<Vec<_>>());
+        let project = |x: &[Lanes<8>]| -> Lanes<8> {
+            std::array::from_fn(|l| x.iter().zip(&c).map(|(v, c)| v[l] * c[0]).sum::<f64>() / target.totals.1[0])
+        };
+        let full = full_search(&a, &b, max_lag).map(f64::to_bits);
+        let before = EVALUATED.with(std::cell::Cell::get);
+        assert_eq!(bounded_search(&a, sums(&a), &b, &Target::new(&b), max_lag).map(f64::to_bits), full);
+        let plain = EVALUATED.with(std::cell::Cell::get) - before;
+        let through = Through::new(&a, &b, (sums(&a).1, sums(&b).1), &c, &target, project(&a), project(&b), max_lag).unwrap();
+        let before = EVALUATED.with(std::cell::Cell::get);
+        assert_eq!(bounded_search_through(&a, sums(&a), &b, sums(&b), &through, max_lag).map(f64::to_bits), full);
+        let fewer = EVALUATED.with(std::cell::Cell::get) - before;
+        eprintln!("eight pairs of one path: {plain} of {} lags bounded alone, {fewer} through the reference", 2 * max_lag + 1);
+        assert!(fewer < plain, "{fewer} lags through the reference, {plain} alone");
+    }
+
     /// The bounded search gives the full search's scores bit for bit: runs
     /// against a reference (with and without its autocorrelation) and
     /// pairs of runs (one second series per lane), on IRI-filtered roads
@@ -847,9 +877,9 @@ mod tests {
             let full = full_search(&a, &b, max_lag);
             let plain = Target::new(&b);
             let with_g = plain.clone().with_autocorrelation(&b, max_lag);
-            let before = EVALUATED.load(Ordering::Relaxed);
+            let before = EVALUATED.with(std::cell::Cell::get);
             let fast = bounded_search(&a, sums(&a), &b, &with_g, max_lag);
-            evaluated += EVALUATED.load(Ordering::Relaxed) - before;
+            evaluated += EVALUATED.with(std::cell::Cell::get) - before;
             lags += 2 * max_lag + 1;
             assert_eq!(fast.map(f64::to_bits), full.map(f64::to_bits), "n {n}, max lag {max_lag}, shifts {shifts:?}");
             assert_eq!(bounded_search(&a, sums(&a), &b, &plain, max_lag).map(f64::to_bits), full.map(f64::to_bits));
@@ -857,9 +887,9 @@ mod tests {
             let others: Vec<Vec<f64>> = (0..16).map(|l| runs[(l + 1) % 16].clone()).collect();
             let bl: Vec<Lanes<16>> = lanes(&others);
             let pair_full = full_search(&a, &bl, max_lag);
-            let before = EVALUATED.load(Ordering::Relaxed);
+            let before = EVALUATED.with(std::cell::Cell::get);
             assert_eq!(bounded_search(&a, sums(&a), &bl, &Target::new(&bl), max_lag).map(f64::to_bits), pair_full.map(f64::to_bits));
-            plain_pairs += EVALUATED.load(Ordering::Relaxed) - before;
+            plain_pairs += EVALUATED.with(std::cell::Cell::get) - before;
             // The same pairs through the reference, with the runs'
             // projections on it and with poor ones.
             let project = |x: &[Lanes<16>]| -> Lanes<16> {
@@ -867,9 +897,9 @@ mod tests {
             };
             let (alpha, beta) = (project(&a), project(&bl));
             let through = Through::new(&a, &bl, (sums(&a).1, sums(&bl).1), &b, &with_g, alpha, beta, max_lag).unwrap();
-            let before = EVALUATED.load(Ordering::Relaxed);
+            let before = EVALUATED.with(std::cell::Cell::get);
             let fast = bounded_search_through(&a, sums(&a), &bl, sums(&bl), &through, max_lag);
-            through_pairs += EVALUATED.load(Ordering::Relaxed) - before;
+            through_pairs += EVALUATED.with(std::cell::Cell::get) - before;
             assert_eq!(fast.map(f64::to_bits), pair_full.map(f64::to_bits), "through: n {n}, max lag {max_lag}, shifts {shifts:?}");
             let off = Through::new(&a, &bl, (sums(&a).1, sums(&bl).1), &b, &with_g, alpha.map(|v| 0.7 * v), beta.map(|v| 1.2 * v + 0.1), max_lag).unwrap();
             assert_eq!(bounded_search_through(&a, sums(&a), &bl, sums(&bl), &off, max_lag).map(f64::to_bits), pair_full.map(f64::to_bits));
