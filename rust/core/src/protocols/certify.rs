@@ -862,12 +862,11 @@ impl Certification {
         }
     }
 
-    /// What [`Certification::score_run`] gives each run of a group of `K`
-    /// (device, its sensors, speed, runs, stop), in order: each run read
-    /// as it is alone, then the chain and the golden car run once over `K`
-    /// lanes (bitwise each run's own; lanes beyond the group's runs repeat
-    /// its first). None when the group is empty or more than `K` runs, or
-    /// they do not share one sample grid.
+    /// The runs of a group of `K` (device, its sensors, speed, runs, stop)
+    /// measured side by side: each run read as it is alone, then the chain
+    /// and the golden car run once over `K` lanes (bitwise each run's own;
+    /// lanes beyond the group's runs repeat its first). None when the group
+    /// is empty or more than `K` runs, or they do not share one sample grid.
     fn measure_side_by_side<'b, const K: usize>(&self, (device, sensors, k, runs, stop): Group<'_>,
                                          buffers: &'b mut LaneBuffers) -> Result<Option<SideBySide<'b, K>>> {
         if runs.is_empty() || runs.len() > K {
@@ -923,7 +922,9 @@ impl Certification {
         if !self.fused(k) || runs == 0 || runs > LANES {
             return Ok(None);
         }
-        let Some(SideBySide { rates, sum, scored }) = self.measure_side_by_side::<LANES>((device, sensors, k, 0..runs, stop), buffers)? else {
+        // A failed check goes to the general path too, which names the
+        // error the runs give in their order.
+        let Ok(Some(SideBySide { rates, sum, scored })) = self.measure_side_by_side::<LANES>((device, sensors, k, 0..runs, stop), buffers) else {
             return Ok(None);
         };
         let Some(centred) = CentredRuns::from_lanes(rates, sum, runs, reference) else {
