@@ -313,6 +313,9 @@ pub(crate) struct LaneBuffers {
     laser: Vec<f64>,
     /// The profile on the output grid, m.
     profile: Vec<f64>,
+    /// One record's (accelerometer, laser) readings per lane, read before
+    /// they go into the lanes ([`LaneBuffers::run_slots`]).
+    runs: Vec<[Vec<f64>; 2]>,
 }
 
 impl LaneBuffers {
@@ -345,6 +348,29 @@ impl LaneBuffers {
             *v = lasers.map(|s| s[k]);
         }
         Ok(())
+    }
+
+    /// Room for lane `l`'s record of `samples` samples before it goes into
+    /// the lanes: (accelerometer, laser) slots for its readings.
+    pub(crate) fn run_slots(&mut self, l: usize, samples: usize) -> (&mut [f64], &mut [f64]) {
+        if self.runs.len() <= l {
+            self.runs.resize_with(l + 1, Default::default);
+        }
+        let [acc, laser] = &mut self.runs[l];
+        acc.resize(samples, 0.0);
+        laser.resize(samples, 0.0);
+        (&mut acc[..], &mut laser[..])
+    }
+
+    /// [`LaneBuffers::set`] from the first `used` records' slots
+    /// ([`LaneBuffers::run_slots`]), the lanes past them repeating the
+    /// first.
+    pub(crate) fn set_from_slots<const K: usize>(&mut self, used: usize) -> Result<()> {
+        let runs = std::mem::take(&mut self.runs);
+        let slot = |l: usize| &runs[if l < used { l } else { 0 }];
+        let done = self.set::<K>(std::array::from_fn(|l| (&slot(l)[0][..], &slot(l)[1][..])));
+        self.runs = runs;
+        done
     }
 
     /// The readings and the laser as `K` lanes.

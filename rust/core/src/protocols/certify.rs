@@ -72,7 +72,7 @@ use crate::protocols::variation::{LateralPath, Variation, SPEED_STEPS};
 use crate::sensors::acquire::{Acquisition, Intervals, RunConditions, SurfaceUnder};
 use crate::sensors::terms::Sensors;
 use crate::sensors::draw::SensorSpec;
-use crate::sensors::reading::{read, Readings};
+use crate::sensors::reading::{read, read_signals, reported_distance};
 use crate::sensors::terms::{N_DRAWN, TERMS};
 use crate::sensors::truth::{check_truth, SensorTruth};
 use crate::check;
@@ -626,13 +626,6 @@ impl Certification {
         !self.conditions.active() && self.sections[k].acquisition.is_none()
     }
 
-    /// The readings of repeat run `r` at speed `k` by the fused path
-    /// (see [`Certification::fused`]), from the stream [`Certification::repeat_run`]
-    /// draws, in its order.
-    fn fused_reading(&self, device: u64, sensors: &Sensors, k: usize, r: u32) -> Readings {
-        let (run, mut rng) = self.run_sensors(device, sensors, k, r);
-        read(&self.sections[k].truth, &run, &mut rng)
-    }
 
     /// The same certification with each run's speed drawn about its
     /// target: `others[k]` holds speed `k`'s section driven at the other
@@ -873,24 +866,34 @@ impl Certification {
             return Ok(None);
         }
         let used = runs.len();
-        stop.check()?;
-        let first = self.fused_reading(device, sensors, k, runs.start as u32);
-        let mut others = Vec::with_capacity(used - 1);
-        for r in runs.skip(1) {
+        let truth = &self.sections[k].truth;
+        let n = truth.specific_force.len();
+        // Each run read into its slot as `read` reads it, from the stream
+        // `repeat_run` draws, in its order; runs whose encoders report
+        // distance alike share the section's grid.
+        let mut key = None;
+        let mut counts = [(0, 0); K];
+        for (l, r) in runs.enumerate() {
             stop.check()?;
-            let other = self.fused_reading(device, sensors, k, r as u32);
-            if !shares_grid(&other, &first) {
+            let (run, mut rng) = self.run_sensors(device, sensors, k, r as u32);
+            let this = run.distance_key();
+            let first = *key.get_or_insert((this, run));
+            if this.0.to_bits() != first.0.0.to_bits() || this.1.to_bits() != first.0.1.to_bits() {
                 return Ok(None);
             }
-            others.push(other);
+            let (acc, laser) = buffers.run_slots(l, n);
+            counts[l] = read_signals(truth, &run, &mut rng, acc, laser);
         }
-        let reading = |l: usize| if l == 0 || l >= used { &first } else { &others[l - 1] };
-        let counts: [(usize, usize); K] = std::array::from_fn(|l| (reading(l).acc_saturated, reading(l).laser_out_of_range));
-        buffers.start::<K>(first.time.len());
-        buffers.set::<K>(std::array::from_fn(|l| (&reading(l).acceleration[..], &reading(l).laser[..])))?;
+        for l in used..K {
+            counts[l] = counts[0];
+        }
+        let Some((_, first)) = key else { return Ok(None) };
+        let distance = reported_distance(truth, &first);
+        buffers.start::<K>(n);
+        buffers.set_from_slots::<K>(used)?;
         // The chain's loops compiled for the widest vectors (the same bits).
         let (rates, iri, sum) = crate::simd::widest(#[inline(always)] || -> Result<_> {
-            let profiles = self.chain.measure_lanes::<K>(buffers, &first.time, &first.distance)?;
+            let profiles = self.chain.measure_lanes::<K>(buffers, &truth.time, &distance)?;
             iri_filter_lanes(profiles, self.chain.dx)
         })?;
         let scored = (0..used).map(|l| Scored { iri: iri[l], acc_saturated: counts[l].0, laser_out_of_range: counts[l].1 }).collect();
@@ -966,12 +969,6 @@ impl Certification {
 /// speed, the runs and the stop polled per run.
 type Group<'a> = (u64, &'a Sensors, usize, std::ops::Range<usize>, Stop<'a>);
 
-/// Whether readings `r` are sampled on `first`'s grid (time and reported
-/// distance), bit for bit.
-fn shares_grid(r: &Readings, first: &Readings) -> bool {
-    let same = |a: &[f64], b: &[f64]| a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
-    same(&r.time, &first.time) && same(&r.distance, &first.distance)
-}
 
 /// `profile` without its samples before `margin` m (the point where the
 /// runs aim their trigger), its distances counted from there.
