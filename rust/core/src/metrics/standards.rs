@@ -457,11 +457,14 @@ impl<'a> CentredRuns<'a> {
 pub fn certification_correlations(runs: &[&[f64]], reference: &[f64], max_lag: usize) -> Option<Vec<f64>> {
     let prepared = CertificationReference::new(reference, max_lag)?;
     let centred = CentredRuns::new(runs, &prepared)?;
-    let compared: Vec<(usize, Option<usize>)> = (0..runs.len())
-        .map(|i| (i, None))
-        .chain((0..runs.len()).flat_map(|i| (i + 1..runs.len()).map(move |j| (i, Some(j)))))
-        .collect();
-    Some(compared.chunks(RUN_LANES).flat_map(|g| centred.scores(g)).collect())
+    Some(compared(runs.len()).chunks(RUN_LANES).flat_map(|g| centred.scores(g)).collect())
+}
+
+/// What certification compares among `runs` runs, in the order its means
+/// sum: every run against the reference (None), then every pair `(i, j)`,
+/// `i < j`, in the order of the loops `for i { for j in i + 1.. }`.
+pub(crate) fn compared(runs: usize) -> Vec<(usize, Option<usize>)> {
+    (0..runs).map(|i| (i, None)).chain((0..runs).flat_map(|i| (i + 1..runs).map(move |j| (i, Some(j))))).collect()
 }
 
 /// Lanes `a` against the reference (KB = 1, bounded through its

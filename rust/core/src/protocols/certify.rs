@@ -66,7 +66,7 @@ use crate::engine::batch::{thread_pool, Case};
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::check_reference;
 use crate::metrics::iri::{iri_filter, iri_filter_lanes, iri_of_filtered};
-use crate::metrics::standards::{filtered_correlations, CentredRuns, CertificationReference};
+use crate::metrics::standards::{compared, filtered_correlations, CentredRuns, CertificationReference};
 use crate::protocols::calibration::{Calibration, CalibrationReport};
 use crate::protocols::variation::{LateralPath, Variation, SPEED_STEPS};
 use crate::sensors::acquire::{Acquisition, Intervals, RunConditions, SurfaceUnder};
@@ -311,12 +311,6 @@ impl Filtered {
     }
 }
 
-/// What certification compares among `runs` runs, in the order its means
-/// sum: every run against the reference (None), then every pair.
-fn compared(runs: usize) -> Vec<(usize, Option<usize>)> {
-    (0..runs).map(|i| (i, None)).chain(pairs(runs).map(|(i, j)| (i, Some(j)))).collect()
-}
-
 /// Runs measured side by side: the golden car's rates (the lanes past the
 /// runs repeat the first), each lane's sum of rates, and what is kept of
 /// each run.
@@ -324,12 +318,6 @@ struct SideBySide<'a, const K: usize> {
     rates: &'a [Lanes<K>],
     sum: Lanes<K>,
     scored: Vec<Scored>,
-}
-
-/// The pairs `(i, j)`, `i < j < n`, in the order of the loops `for i { for
-/// j in i + 1.. }`.
-fn pairs(n: usize) -> impl Iterator<Item = (usize, usize)> {
-    (0..n).flat_map(move |i| (i + 1..n).map(move |j| (i, j)))
 }
 
 /// A speed's section: what the sensors see, how they read it, and the
