@@ -1,7 +1,7 @@
 """A 10^6-run study of the paper's case: 10 speeds x 100,000 sensor-error
 draws, 25 m at 1 cm each, written as Parquet chunks. Prints the engine's
-time and runs/s, the peak resident memory, and the time of the sensitivity
-analysis ``rpms study --sensitivity`` adds (SALib's given-data estimators on
+time and runs/s, the peak resident memory, the time of the streamed
+summary, and the time of the sensitivity analysis ``rpms study --sensitivity`` adds (SALib's given-data estimators on
 ``--sensitivity-samples`` runs per case, STUDY_SENSITIVITY_SAMPLES by
 default) beside it.
 
@@ -26,10 +26,12 @@ if __name__ == "__main__":
     print(f"engine       {res.done} runs in {engine:.1f} s = {res.done / engine:.0f} runs/s on {threads} threads; "
           f"peak RSS {peak:.0f} MiB")
     t0 = time.perf_counter()
-    runs = res.runs
-    load = time.perf_counter() - t0
+    res.summary()
+    summary = time.perf_counter() - t0
     t0 = time.perf_counter()
-    sensitivity(runs, "rms_error_mm", max_samples=samples, progress=True)
+    sensitivity(res, "rms_error_mm", max_samples=samples, progress=True)
     sens = time.perf_counter() - t0
-    print(f"load         {load:.1f} s to read the table back")
-    print(f"sensitivity  {sens:.1f} s on {samples} runs per case = {100 * sens / engine:.0f} % of the engine time")
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"summary      {summary:.1f} s, streamed over the chunks case by case")
+    print(f"sensitivity  {sens:.1f} s on {samples} runs per case (only those read) = {100 * sens / engine:.0f} % of the "
+          f"engine time; peak RSS {peak:.0f} MiB")

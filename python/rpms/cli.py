@@ -202,7 +202,7 @@ def _study_sensitivity(study, result, args):
     samples = args.sensitivity_samples
     try:
         table, _ = result.answer("sensitivity.csv", f"delta:{metric}:{samples}:{SENSITIVITY_RESAMPLES}",
-                                 lambda: sensitivity(result.runs, metric, max_samples=samples,
+                                 lambda: sensitivity(result, metric, max_samples=samples,
                                                      progress=not args.no_progress))
     except ValueError as exc:  # e.g. every term fixed
         print(f"rpms: warning: {exc}", file=sys.stderr)
@@ -244,8 +244,7 @@ def cmd_study(args) -> int:
     study = _read_study(args.study)
     count("sensitivity_samples", args.sensitivity_samples, 50)  # before the run, not after it
     out = Path(args.out)
-    # rpms study reads the whole table back for its summary: count it.
-    check_size(study, args.memory_limit, out=out, table_in_memory=True)
+    check_size(study, args.memory_limit, out=out)
     with FOLDER.claim(out, foreign=False):  # held until the answers are written; run_study applies the rule
         result = run_study(study, out, threads=args.threads, chunk_size=args.chunk_size,
                            progress=not args.no_progress, new=args.new, memory_limit=args.memory_limit)
@@ -267,7 +266,7 @@ def cmd_study(args) -> int:
     print(summary[cols].to_string(index=False, float_format=lambda v: f"{v:.4f}"))
     for line in physics_warnings(summary):
         print(f"rpms: WARNING: {line}", file=sys.stderr)
-    print(f"{study.n_runs} of {study.n_runs} runs in {out} (manifest.json, chunk-*.parquet); wrote "
+    print(f"{study.n_runs} of {study.n_runs} runs in {out} (manifest.json, runs/chunk-*.parquet); wrote "
           + ", ".join(p.name for p in written))
     return 0
 

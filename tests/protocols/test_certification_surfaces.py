@@ -20,6 +20,7 @@ from rpms.protocols.certification import (DEFAULT_SURFACES, VARIATION_KEYS, Cert
 from rpms.protocols.reference import ReferenceProfiler
 from rpms.roads.surface import Surface
 from rpms.sensors.datasheets import preset
+from tests.golden import OTHER_HOST_ATOL, OTHER_HOST_RTOL, SAME_KERNELS_AS_WRITER
 
 DATA = Path(__file__).resolve().parents[1] / "data"
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "certify.toml"
@@ -36,7 +37,8 @@ def test_nothing_varying_on_a_smooth_road_against_the_true_one_is_the_fixed_sect
     # it was before surfaces, wander and reference profilers existed: the
     # example's paper sensors (12 devices x 3 runs at 40 and 80 km/h on 60 m
     # of class C, seed 0), and the mems_point preset on class B (road seed
-    # 3, seed 5). Every figure must come back to the last bit.
+    # 3, seed 5). Every figure must come back to the last bit on a host like
+    # the one that wrote them, and to tests.golden's tolerances elsewhere.
     data = tomllib.loads(EXAMPLE.read_text())
     data["certification"].update(devices=12, repeat_runs=3, speeds_kmh=[40.0, 80.0], section_length_m=60.0)
     base = Certification.from_dict(data)
@@ -46,7 +48,8 @@ def test_nothing_varying_on_a_smooth_road_against_the_true_one_is_the_fixed_sect
         cfg = cfg.replace(sensors=SPOT, surfaces=(Surface(road_class="B", seed=3),), seed=5)
     got = certify(cfg, progress=False, threads=2).devices[COLUMNS]
     want = pd.read_csv(DATA / f"certify_before_surfaces_{name}.csv")
-    pd.testing.assert_frame_equal(got.reset_index(drop=True), want, check_exact=True, check_dtype=False)
+    exact = {"check_exact": True} if SAME_KERNELS_AS_WRITER else {"rtol": OTHER_HOST_RTOL, "atol": OTHER_HOST_ATOL}
+    pd.testing.assert_frame_equal(got.reset_index(drop=True), want, check_dtype=False, **exact)
 
 
 # ------------------------------------------------------------ what wander does

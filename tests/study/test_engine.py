@@ -16,6 +16,7 @@ import pytest
 import rpms
 from rpms.io.lock import lock_path
 from rpms.study import RoadSpec, Study, load_study, run_study, summarize
+from rpms.study.storage import recorded
 
 # Cut-offs no longer than the record: a longer one is refused (cutoff_wavelength).
 SHORT_CUTOFF = rpms.MeasuringAlgorithm(cutoff_wavelength=10.0)
@@ -46,12 +47,13 @@ def test_engine_rows_equal_the_single_run_path():
 def test_study_folder_round_trip_and_truncated_chunk(tmp_path):
     out = tmp_path / "s"
     full = run_study(SMALL, out, chunk_size=5, progress=False)
-    assert full.complete and sorted(p.name for p in out.glob("chunk-*.parquet")) == [f"chunk-{k:06d}.parquet" for k in range(5)]
+    names = [f"chunk-{k:06d}.parquet" for k in range(5)]
+    assert full.complete and sorted(p.name for p in (out / "runs").glob("chunk-*.parquet")) == names
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["seed"] == 0 and manifest["n_runs"] == 24 and len(manifest["chunks"]) == 5
+    assert manifest["seed"] == 0 and manifest["n_runs"] == 24 and sorted(recorded(out)) == list(range(5))
     assert manifest["rpms_version"] == rpms.__version__
     # Truncate a published chunk: it is detected and computed again.
-    victim = out / "chunk-000002.parquet"
+    victim = out / "runs" / "chunk-000002.parquet"
     victim.write_bytes(victim.read_bytes()[: victim.stat().st_size // 2])
     assert load_study(out).complete is False
     again = run_study(SMALL, out, chunk_size=5, progress=False)
@@ -95,7 +97,7 @@ def test_kill_9_at_random_points_then_resume_gives_the_same_table(tmp_path):
         deadline = time.time() + 60
         while proc.poll() is None and time.time() < deadline:
             try:
-                if len(json.loads((out / "manifest.json").read_text())["chunks"]) >= target:
+                if len(recorded(out)) >= target:
                     break
             except (OSError, ValueError, KeyError):
                 pass
@@ -106,11 +108,10 @@ def test_kill_9_at_random_points_then_resume_gives_the_same_table(tmp_path):
             kills += 1
         proc.wait()
     assert kills >= 3
-    partial = json.loads((out / "manifest.json").read_text())
-    assert 0 < len(partial["chunks"]) < total  # killed part-way
+    assert 0 < len(recorded(out)) < total  # killed part-way
     done = subprocess.run([sys.executable, str(script), str(out)], check=True)
     assert done.returncode == 0
-    assert not list(out.glob(".*.tmp"))
+    assert not list(out.rglob(".*.tmp"))
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # the killed writers' locks: taken over, gone
     resumed = load_study(out)
     study = Study(draws=4000, speeds_kmh=(30.0, 60.0, 90.0, 120.0), length=10.0, algorithm=SHORT_CUTOFF)
@@ -268,7 +269,7 @@ def test_ctrl_c_stops_promptly_with_one_line_and_keeps_the_chunks(tmp_path):
     deadline = time.time() + 60
     while time.time() < deadline:  # wait until the study is under way
         try:
-            if json.loads((out / "manifest.json").read_text())["chunks"]:
+            if recorded(out):
                 break
         except (OSError, ValueError, KeyError):
             pass

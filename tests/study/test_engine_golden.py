@@ -11,7 +11,10 @@ and this test holds the kernel to that.
 
     PYTHONPATH=python python -m tests.study.test_engine_golden --write
 
-which runs :func:`outcomes` and saves one array per (case, column). Only
+which runs :func:`outcomes` and saves one array per (case, column), on a
+host with AVX-512; on a host without, the runs' inputs differ in their last
+bits (:mod:`tests.golden`) and the figures must agree to its tolerances
+instead. Only
 regenerate it for a change that is meant to alter results, and say so in the
 commit.
 """
@@ -28,6 +31,7 @@ import rpms
 import rpms.study
 from rpms.sensors.models import G, Normal, Uniform
 from rpms.study import Study
+from tests.golden import OTHER_HOST_ATOL, OTHER_HOST_RTOL, SAME_KERNELS_AS_WRITER
 
 GOLDEN = Path(__file__).parent.parent / "data" / "kernel_golden.npz"
 
@@ -116,7 +120,11 @@ def test_kernel_results_are_bitwise_the_golden_ones(golden, now, name):
             assert not new[:, old.shape[1]:].any(), key
             new = new[:, :old.shape[1]]
         assert old.dtype == new.dtype and old.shape == new.shape, key
-        differ = np.flatnonzero((_bits(old) != _bits(new)).reshape(len(old), -1).any(axis=1))
+        if SAME_KERNELS_AS_WRITER or old.dtype.kind != "f":
+            unequal = _bits(old) != _bits(new)
+        else:
+            unequal = ~np.isclose(new, old, rtol=OTHER_HOST_RTOL, atol=OTHER_HOST_ATOL, equal_nan=True)
+        differ = np.flatnonzero(unequal.reshape(len(old), -1).any(axis=1))
         assert differ.size == 0, f"{key}: {differ.size} runs differ, first run {differ[:5]}: {old[differ[:3]]} != {new[differ[:3]]}"
 
 

@@ -16,6 +16,7 @@ from rpms.cli import main
 from rpms.sensors.models import G, Accelerometer, Sensors
 from rpms.study import RANDOM_STREAMS, RoadSpec, Study, load_study, run_study
 from rpms.study import engine as study_engine
+from rpms.study.dataset import Journal
 from rpms.study.storage import staging_folder
 
 #: A cut-off no longer than the 10 m records (a longer one is refused).
@@ -24,8 +25,8 @@ SMALL = Study(draws=12, speeds_kmh=(20.0, 80.0), length=10.0, algorithm=TEN_M)
 
 
 def _snapshot(folder):
-    """Every file of a folder with its bytes."""
-    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+    """Every file of a folder, and of its sub-folders, with its bytes."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
 def _manifest(out):
@@ -183,9 +184,10 @@ def test_the_limit_is_settable_and_the_disk_is_checked(tmp_path, monkeypatch, ca
     monkeypatch.undo()
     f = tmp_path / "s.toml"
     f.write_text("[study]\ndraws = 100000\nspeeds_kmh = [40]\nlength_m = 8.0\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
-    assert main(["study", str(f), "--out", str(tmp_path / "o"), "--memory-limit", "10MB", "--no-progress"]) == 2
+    # rpms study holds one chunk in flight, not the table: a limit below that is refused.
+    assert main(["study", str(f), "--out", str(tmp_path / "o"), "--memory-limit", "1MB", "--no-progress"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("rpms: error: draws: needs about") and "10 MB" not in err[0]
+    assert len(err) == 1 and err[0].startswith("rpms: error: draws: needs about") and "1 MB" not in err[0]
     assert main(["study", str(f), "--out", str(tmp_path / "o"), "--memory-limit", "lots"]) == 2
     assert capsys.readouterr().err.startswith("rpms: error: memory_limit: expected a size")
 
@@ -391,7 +393,7 @@ def test_ctrl_c_during_the_swap_of_a_new_study_puts_the_old_one_back(tmp_path, m
 def test_a_chunk_damaged_after_the_run_is_never_a_silently_short_table(tmp_path):
     out = tmp_path / "s"
     res = run_study(SMALL, out, chunk_size=5, progress=False)  # the table is read on first use
-    victim = out / "chunk-000001.parquet"
+    victim = out / "runs" / "chunk-000001.parquet"
     victim.write_bytes(victim.read_bytes()[:100])
     with pytest.raises(ValueError, match="^out: .* holds 19 readable runs of the 24 recorded"):
         res.runs
@@ -413,21 +415,21 @@ def test_sobol_confidence_intervals_are_reproducible_for_seed_0():
 
 def test_a_stop_just_after_a_chunk_is_recorded_counts_that_chunk(tmp_path, monkeypatch):
     out = tmp_path / "s"
-    real, writes = study_engine._Store._write_manifest, []
+    real, writes = Journal.append, []
 
-    def ctrl_c_once_written(self):
-        real(self)
+    def ctrl_c_once_written(self, entry):
+        real(self, entry)
         writes.append(1)
-        if len(writes) == 3:  # the fresh manifest, chunk 0, chunk 1: stop right after chunk 1's entry
+        if len(writes) == 2:  # chunk 0, chunk 1: stop right after chunk 1's entry
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(study_engine._Store, "_write_manifest", ctrl_c_once_written)
+    monkeypatch.setattr(Journal, "append", ctrl_c_once_written)
     stopped = run_study(SMALL, out, chunk_size=5, progress=False)
     monkeypatch.undo()
     assert not stopped.complete and stopped.done == 10 == len(load_study(out).runs)
-    # A listed chunk whose file is damaged is dropped from the list before the resume computes it.
-    (out / "chunk-000001.parquet").write_bytes(b"junk")
+    # A recorded chunk whose file is damaged is not counted, and the resume computes it again.
+    (out / "runs" / "chunk-000001.parquet").write_bytes(b"junk")
     monkeypatch.setattr(study_engine._Store, "publish", lambda self, k, table: (_ for _ in ()).throw(KeyboardInterrupt))
     again = run_study(SMALL, out, chunk_size=5, progress=False)
     monkeypatch.undo()
-    assert again.done == 5 and sorted(_manifest(out)["chunks"]) == ["0"]
+    assert again.done == 5 and load_study(out).done == 5

@@ -19,6 +19,7 @@ import pytest
 from rpms.cli import main
 from rpms.io.lock import StaleLockWarning, lock_path
 from rpms.study import Study, load_study, run_study
+from rpms.study.storage import recorded
 
 #: 12 runs on an 8 m record, in chunks of 2: six chunks.
 STUDY = ("[study]\ndraws = 12\nspeeds_kmh = [40]\nlength_m = {length}\n[algorithm]\ncutoff_wavelength_m = 8.0\n")
@@ -82,12 +83,9 @@ def holds_lock(out: Path, pid: int):
 
 
 def chunks_recorded(out: Path, n: int):
-    def recorded() -> bool:
-        try:
-            return len(json.loads((out / "manifest.json").read_text())["chunks"]) >= n
-        except (OSError, ValueError, KeyError):
-            return False
-    return recorded
+    def done() -> bool:
+        return len(recorded(out)) >= n
+    return done
 
 
 def test_a_second_study_on_a_folder_being_written_is_refused_and_the_first_completes(tmp_path):
@@ -143,13 +141,13 @@ def test_a_killed_studys_lock_is_taken_over_with_a_warning_and_the_study_resumes
 
     import rpms.study.engine as engine
 
-    real, computed = engine._chunk_columns, []
+    real, computed = engine.RowLayout.table, []
 
-    def counting(study, out_):
+    def counting(self, out_):
         computed.append(len(out_["run"]))
-        return real(study, out_)
+        return real(self, out_)
 
-    monkeypatch.setattr(engine, "_chunk_columns", counting)
+    monkeypatch.setattr(engine.RowLayout, "table", counting)
     assert main(["study", str(study), "--out", str(out), "--chunk-size", "2", "--no-progress",
                  "--no-sensitivity"]) == 0
     err = capsys.readouterr().err
@@ -175,14 +173,14 @@ def test_a_lock_file_naming_a_dead_process_is_taken_over_by_run_study(tmp_path):
 def test_a_study_whose_first_chunk_fails_leaves_no_folder(tmp_path, monkeypatch):
     import rpms.study.engine as engine
 
-    real = engine._chunk_columns
+    real = engine.RowLayout.table
 
-    def fails(study, out_):
+    def fails(self, out_):
         if len(out_["run"]):  # the runs of a chunk, not the empty table that sizes a row
             raise ValueError("laser_gain: must be positive")  # as a device's check refuses in the first chunk
-        return real(study, out_)
+        return real(self, out_)
 
-    monkeypatch.setattr(engine, "_chunk_columns", fails)
+    monkeypatch.setattr(engine.RowLayout, "table", fails)
     study = Study.from_toml(study_file(tmp_path, "s.toml"))
     with pytest.raises(ValueError, match="^laser_gain"):
         run_study(study, tmp_path / "a" / "out", progress=False)
@@ -191,11 +189,11 @@ def test_a_study_whose_first_chunk_fails_leaves_no_folder(tmp_path, monkeypatch)
     monkeypatch.undo()
     out = tmp_path / "b"
     run_study(study, out, progress=False)
-    before = {p.name: p.read_bytes() for p in out.iterdir()}
-    monkeypatch.setattr(engine, "_chunk_columns", fails)
+    before = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
+    monkeypatch.setattr(engine.RowLayout, "table", fails)
     with pytest.raises(ValueError, match="^laser_gain"):
         run_study(study.replace(seed=1), out, progress=False, new=True)
-    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["b", "s.toml"]
     (tmp_path / "c").mkdir()
     with pytest.raises(ValueError, match="^laser_gain"):

@@ -6,11 +6,12 @@ with the sensors and noise of generator ``(seed, r)``, so every per-run row
 is bitwise identical for any thread count and any chunking.
 
 With an output folder, runs are computed in chunks; each chunk is written
-as a Parquet file under a temporary name, flushed to disk and renamed, and
-then recorded in ``manifest.json`` (written the same way). An interrupted
-study (Ctrl-C, kill -9, full disk) resumes from its manifest: chunks whose
-files are missing, truncated or wrong are computed again, and the final
-table equals the one an uninterrupted run gives.
+as a Parquet file of the dataset ``runs/`` under a temporary name, flushed
+to disk and renamed, and then recorded by a line appended to
+``chunks.jsonl``. An interrupted study (Ctrl-C, kill -9, full disk)
+resumes from its manifest and journal: chunks whose files are missing or
+cut short are computed again, and the final dataset equals, file by file,
+the one an uninterrupted run gives.
 
 The package is split by concern:
 
@@ -18,7 +19,9 @@ The package is split by concern:
   :class:`SpeedProfile`) and its sampling plans;
 - :mod:`.toml`: the study file, read and written;
 - :mod:`.engine`: simulating the cases and running them on the Rust engine;
-- :mod:`.storage`: the study folder (chunks and manifest);
+- :mod:`.storage`: the study folder (manifest, resume rules);
+- :mod:`.dataset`: the runs as a Parquet dataset (row layout, chunk files,
+  journal) and reading it by case and column;
 - :mod:`.answers`: percentiles, tolerance shares and sensitivity indices.
 """
 

@@ -32,31 +32,61 @@ SUMMARY_METRICS = ("rms_error_mm", "max_error_mm", "correlation_pct", "certifica
 IRI_ERROR_TOLERANCE_PCT = 1.0
 
 
-def summarize(runs: pd.DataFrame, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
+def _source(runs):
+    """Runs to be read by case: a DataFrame, a :class:`StudyResult` (its
+    folder's dataset, streamed) or a source of :mod:`rpms.study.dataset`."""
+    from rpms.study.dataset import FrameRuns
+
+    if isinstance(runs, pd.DataFrame):
+        return FrameRuns(runs)
+    if hasattr(runs, "source"):
+        return runs.source()
+    return runs
+
+
+def summarize(runs, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
     """Per vehicle, road and speed: the 5th, 50th and 95th percentiles of each
     metric (:data:`SUMMARY_METRICS` the table has), the share of runs whose
     maximum error stays within each tolerance (mm; the seed calls 2 mm
     acceptable), with the standard metrics the share whose IRI error stays
     within :data:`IRI_ERROR_TOLERANCE_PCT` (``share_iri_error_within_1pct``),
     and the shares of runs where the physics leaves the model
-    (:data:`PHYSICS_SHARES`, for the flags the table has)."""
+    (:data:`PHYSICS_SHARES`, for the flags the table has).
+
+    ``runs``: the runs table, or a :class:`~rpms.study.StudyResult`, whose
+    folder is read one case and one column at a time (memory for one
+    column of one case, not for the study). The percentiles are exact
+    either way: the same values, in any order, give the same figures."""
+    src = _source(runs)
+    flags = [f for f in PHYSICS_SHARES if f in src.columns]
+    metrics = [m for m in SUMMARY_METRICS if m in src.columns]
+    need = list(dict.fromkeys([*metrics, "max_error_mm", *flags]))
     rows = []
-    if "speed_profile" not in runs.columns:
-        runs = runs.assign(speed_profile="")
-    flags = [f for f in PHYSICS_SHARES if f in runs.columns]
-    metrics = [m for m in SUMMARY_METRICS if m in runs.columns]
-    for (veh, road, speed, profile), g in runs.groupby(["vehicle", "road", "speed_kmh", "speed_profile"], sort=False):
-        row = {"vehicle": veh, "road": road, "speed_kmh": speed, "speed_profile": profile, "runs": len(g)}
-        for m in metrics:
-            for p in (5, 50, 95):
-                row[f"{m}_p{p}"] = float(np.percentile(g[m], p))
-        for tol in tolerances_mm:
-            row[f"share_max_error_within_{tol:g}mm"] = float(np.mean(g["max_error_mm"] <= tol))
-        if "iri_error_pct" in runs.columns:
-            tol = IRI_ERROR_TOLERANCE_PCT
-            row[f"share_iri_error_within_{tol:g}pct"] = float(np.mean(np.abs(g["iri_error_pct"]) <= tol))
-        for f in flags:
-            row[PHYSICS_SHARES[f]] = float(np.mean(g[f].to_numpy() > 0))
+    for (veh, road, speed, profile), n, columns in src.case_column_stream(need):
+        # One column at a time, sorted in place: a case of 10^7 runs holds
+        # one 80 MB column, not the summary's eight.
+        got: dict[str, float] = {}
+        for name, x in columns:
+            if name == "max_error_mm":
+                for tol in tolerances_mm:
+                    got[f"share_max_error_within_{tol:g}mm"] = np.count_nonzero(x <= tol) / n
+            if name == "iri_error_pct":
+                tol = IRI_ERROR_TOLERANCE_PCT
+                got[f"share_iri_error_within_{tol:g}pct"] = np.count_nonzero(np.abs(x) <= tol) / n
+            if name in PHYSICS_SHARES:
+                got[PHYSICS_SHARES[name]] = np.count_nonzero(x > 0) / n
+            if name in metrics:
+                for p, value in zip((5, 50, 95), np.percentile(x, (5, 50, 95), overwrite_input=True)):
+                    got[f"{name}_p{p}"] = float(value)
+            del x
+        row = {"vehicle": veh, "road": road, "speed_kmh": speed, "speed_profile": profile, "runs": n}
+        row.update({f"{m}_p{p}": got[f"{m}_p{p}"] for m in metrics for p in (5, 50, 95)})
+        row.update({f"share_max_error_within_{tol:g}mm": got[f"share_max_error_within_{tol:g}mm"]
+                    for tol in tolerances_mm})
+        if "iri_error_pct" in metrics:
+            key = f"share_iri_error_within_{IRI_ERROR_TOLERANCE_PCT:g}pct"
+            row[key] = got[key]
+        row.update({PHYSICS_SHARES[f]: got[PHYSICS_SHARES[f]] for f in flags})
         rows.append(row)
     return pd.DataFrame(rows)
 
@@ -141,20 +171,22 @@ def _quiet_salib():
 def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
     """First-order and total Sobol indices (``S1``, ``ST`` with 95 %
     half-widths) of ``metric`` per case, from a study run with
-    ``plan="sobol"`` (SALib's Saltelli estimator)."""
+    ``plan="sobol"`` (SALib's Saltelli estimator); a folder's runs are read
+    one case and column at a time."""
     from SALib.analyze import sobol as sobol_analyze
 
-    study, runs = result.study, result.runs
+    study = result.study
     if study.plan != "sobol":
         raise ValueError("result: Sobol indices need a study run with plan='sobol'")
     if not result.complete:
         raise ValueError("result: the study is not complete; resume it first")
-    if metric not in runs.columns:
+    src = _source(result)
+    if metric not in src.columns:
         raise ValueError(f"metric: no column {metric!r} in the runs table")
     problem = sobol_problem(study.sensors)
     rows = []
-    for (veh, road, speed), g in runs.groupby(["vehicle", "road", "speed_kmh"], sort=False):
-        y = g.sort_values("draw")[metric].to_numpy(dtype=float)
+    for (veh, road, speed, _), c in src.case_columns([metric, "draw"]):
+        y = c[metric][np.argsort(c["draw"], kind="stable")].astype(float)
         with _quiet_salib(), _global_numpy_seeded(study.seed):
             res = sobol_analyze.analyze(problem, y, calc_second_order=False, seed=study.seed, print_to_console=False)
         for i, t in enumerate(problem["names"]):
@@ -172,39 +204,47 @@ def sobol_indices(result, metric: str = "rms_error_mm") -> pd.DataFrame:
 SENSITIVITY_RESAMPLES = 10
 
 
-def sensitivity(runs: pd.DataFrame, metric: str = "rms_error_mm", *, max_samples: int = 2000,
+def sensitivity(runs, metric: str = "rms_error_mm", *, max_samples: int = 2000,
                 seed: int = 0, progress: bool = False) -> pd.DataFrame:
     """Variance-based sensitivity of ``metric`` to each drawn sensor-error
     term, per vehicle, road and speed, from the study's own random sample
     (SALib's given-data estimators: first-order Sobol index ``S1`` and
     Borgonovo's moment-independent ``delta``, with 95 % bootstrap
     half-widths). Terms held fixed in the study are left out. At most
-    ``max_samples`` runs per case are used (about 0.25 s per case at 500 on
-    one core; most of it is the density estimates of ``delta``, one per bin,
-    term and bootstrap resample).
+    ``max_samples`` runs per case are used, drawn as
+    ``DataFrame.sample(max_samples, random_state=seed)`` draws them (about
+    0.25 s per case at 500 on one core; most of it is the density
+    estimates of ``delta``, one per bin, term and bootstrap resample).
+    ``runs``: the runs table, or a :class:`~rpms.study.StudyResult`, whose
+    folder is read for the sampled rows only.
     ``progress`` shows a bar over the cases; SALib's notes are silenced
     (its half-widths already carry the small-sample uncertainty they note)."""
-    if metric not in runs.columns:
+    src = _source(runs)
+    if metric not in src.columns:
         raise ValueError(f"metric: no column {metric!r} in the runs table")
     _validation.count("max_samples", max_samples, 50)
-    terms = [t for t in Sensors.drawn_terms() if len(runs) and np.ptp(runs[t].to_numpy()) > 0]
+
+    def picks(n: int):
+        return None if n <= max_samples else np.random.RandomState(seed).choice(n, size=max_samples, replace=False)
+
+    samples = list(src.case_rows(picks))
+    # A drawn term varies in any sample of two runs or more; a fixed one in none.
+    terms = [t for t in Sensors.drawn_terms()
+             if any(len(g) and np.ptp(g[t].to_numpy()) > 0 for _, g in samples)]
     if not terms:
         raise ValueError("runs: no sensor-error term varies between runs; nothing to attribute")
     with _one_blas_thread():
-        return _delta_per_case(runs, metric, terms, max_samples, seed, progress)
+        return _delta_per_case(samples, metric, terms, seed, progress)
 
 
-def _delta_per_case(runs, metric, terms, max_samples, seed, progress) -> pd.DataFrame:
+def _delta_per_case(samples, metric, terms, seed, progress) -> pd.DataFrame:
     from SALib.analyze import delta as salib_delta
     from tqdm.auto import tqdm
 
     rows = []
-    groups = runs.groupby(["vehicle", "road", "speed_kmh"], sort=False)
-    for (veh, road, speed), g in tqdm(groups, total=groups.ngroups, unit="case", disable=not progress,
-                                      desc="sensitivity"):
+    for (veh, road, speed, _), g in tqdm(samples, unit="case", disable=not progress, desc="sensitivity"):
         if len(g) < 50:
             raise ValueError(f"runs: case {veh}/{road}/{speed:g} km/h has {len(g)} runs; sensitivity needs 50 or more")
-        g = g.sample(n=min(len(g), max_samples), random_state=seed) if len(g) > max_samples else g
         x = g[terms].to_numpy(dtype=float)
         problem = {"num_vars": len(terms), "names": terms,
                    "bounds": [[float(c.min()), float(c.max())] for c in x.T]}

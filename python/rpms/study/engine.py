@@ -22,7 +22,8 @@ from rpms.metrics.correlation import MIN_LENGTH_M
 from rpms.study import storage
 from rpms.study.answers import summarize
 from rpms.study.description import Study
-from rpms.study.storage import MANIFEST, Publisher, _chunk_columns, _chunk_table, _empty_out, _read_json, _Store
+from rpms.study.dataset import CASE_COLUMNS, RUNS, FrameRuns, RowLayout, empty_out, intact, write_chunk
+from rpms.study.storage import MANIFEST, Publisher, _read_json, _Store
 from rpms.study.description import _study_dict
 
 #: Version of the engine's per-run random streams and per-run results. A
@@ -75,7 +76,12 @@ class SizeEstimate:
 def _row_bytes(study: Study) -> int:
     """Bytes of one engine row (the chunk columns, uncompressed): the width
     of a chunk file's row, compression aside."""
-    return int(sum(dt.itemsize for dt in _chunk_table(study, _empty_out()).dtypes))
+    import pyarrow as pa
+
+    table = RowLayout(study, np.zeros(study.n_cases, dtype=bool)).table(empty_out())
+    # The case's columns are counted in CASE_COLUMN_BYTES.
+    return int(sum(f.type.bit_width // 8 for f in table.schema
+                   if f.name not in (*CASE_COLUMNS, "lift_off") and pa.types.is_primitive(f.type)))
 
 
 def _samples_per_case(study: Study) -> float:
@@ -140,7 +146,7 @@ def check_size(study: Study, memory_limit=None, *, out=None, table_in_memory: bo
     _validation.check_memory(name, est.memory, limit)
     if out is not None:
         root = Path(out).absolute()
-        have = sum(p.stat().st_size for p in root.glob("chunk-*.parquet")) if root.is_dir() else 0
+        have = sum(p.stat().st_size for p in (root / RUNS).glob("chunk-*.parquet")) if root.is_dir() else 0
         probe = next(p for p in (root, *root.parents) if p.exists())
         free = shutil.disk_usage(probe).free
         if est.disk - have > free:
@@ -231,7 +237,10 @@ def build_batch(study: Study, *, standard_metrics: bool | None = None):
 class StudyResult:
     """A study's runs: ``runs`` has one row per finished run, in run order,
     with its case's vehicle, road, speed and ``lift_off`` flag. For a study
-    folder the table is read from the chunks on first use."""
+    folder the table is read from the dataset only when asked for;
+    :meth:`summary` and the sensitivity analyses stream over its chunks one
+    case at a time, so they need memory for one case's columns, not for
+    the study."""
 
     def __init__(self, study: Study, runs, complete: bool, out: Path | None = None, *, done: int | None = None,
                  store: _Store | None = None):
@@ -252,8 +261,22 @@ class StudyResult:
     def to_pandas(self) -> pd.DataFrame:
         return self.runs
 
+    def source(self):
+        """The runs, to be read by case: the folder's dataset (streamed, a
+        case at a time) unless the table is in memory already."""
+        if self._store is not None and callable(self._runs):
+            return self._store.runs()
+        return FrameRuns(self.runs)
+
+    def dataset(self, filters=None):
+        """The folder's recorded chunks as a ``pyarrow.dataset.Dataset``
+        (nothing read yet; see :func:`load_study`)."""
+        if self._store is None:
+            raise ValueError("result: a study run without out= has no dataset; its table is result.runs")
+        return self._store.runs().dataset(filters=filters)
+
     def summary(self, tolerances_mm=(1.0, 2.0)) -> pd.DataFrame:
-        return summarize(self.runs, tolerances_mm)
+        return summarize(self.source(), tolerances_mm)
 
     def answer(self, name: str, key: str, compute) -> tuple[pd.DataFrame, bool]:
         """A table derived from the runs by ``compute()``, kept in the study
@@ -265,27 +288,30 @@ class StudyResult:
         return self._store.cached_table(name, f"{self.study.config_hash()}:{key}", compute)
 
 
-def _with_cases(study: Study, runs: pd.DataFrame, lift_off: np.ndarray) -> pd.DataFrame:
-    cases = study.cases().assign(lift_off=lift_off)
-    merged = runs.merge(cases, on="case", how="left")
-    front = ["run", "case", "vehicle", "road", "speed_kmh", "speed_profile", "draw"]
-    return merged[front + [c for c in merged.columns if c not in front]]
+_BATCHES: dict[str, tuple[Prepared, RowLayout]] = {}
 
 
-_BATCHES: dict[str, object] = {}
-
-
-def _chunk_task(study_dict: dict, digest: str, start: int, end: int, threads: int) -> pd.DataFrame:
-    """One chunk on a Dask worker. Deterministic, so a retried task gives the
-    same table; the simulated cases are kept per worker process."""
+def _prepared_on_worker(study_dict: dict, digest: str) -> tuple[Prepared, RowLayout]:
+    """The study's prepared cases and its row layout on a Dask worker, kept
+    per worker process for the study's chunks."""
     if digest not in _BATCHES:
         study = Study.from_dict(study_dict)
         if study.config_hash() != digest:
             raise RuntimeError("study changed in transit to the worker (config hash mismatch)")
         _BATCHES.clear()
-        _BATCHES[digest] = (study, build_batch(study))
-    study, batch = _BATCHES[digest]
-    return _chunk_table(study, batch.run_range(start, end, threads))
+        prepared = prepare(study)
+        _BATCHES[digest] = (prepared, RowLayout(study, prepared.lift_off))
+    return _BATCHES[digest]
+
+
+def _chunk_task(study_dict: dict, digest: str, k: int, start: int, end: int, threads: int, folder: str | None):
+    """One chunk on a Dask worker. Deterministic, so a retried task gives the
+    same rows. With ``folder`` (a study folder the worker shares with the
+    client) the worker publishes the chunk there and returns only its
+    journal entry; without one, the table."""
+    prepared, layout = _prepared_on_worker(study_dict, digest)
+    table = layout.table(prepared.batch.run_range(start, end, threads))
+    return table if folder is None else write_chunk(Path(folder), k, table)
 
 
 def _dask_client(client):
@@ -316,7 +342,9 @@ def run_study(
 
     Without ``out`` the table stays in memory. With it, chunks of
     ``chunk_size`` runs (default 4096, or the folder's when resuming) are
-    published to ``out`` as they finish; a folder that holds this study
+    published to the Parquet dataset ``out/runs`` as they finish and
+    released (memory does not grow with the study; see
+    :mod:`rpms.study.dataset`); a folder that holds this study
     resumes it, one that holds a different study, or chunks of another
     random-stream version (:data:`RANDOM_STREAMS`), or was started with
     another chunk size, is refused unless ``new=True``, which computes the
@@ -339,8 +367,15 @@ def run_study(
 
     ``client`` (a ``dask.distributed.Client`` or a scheduler address) runs
     the chunks as tasks on a Dask cluster, ``threads`` threads each; results
-    are identical to a local run. Without it nothing leaves the process and
-    no network listener is opened.
+    are identical to a local run. With ``out``, each worker writes its
+    chunks into ``out`` itself and returns only their journal entries
+    (name, rows, bytes, SHA-256), so ``out`` must be a folder that the
+    client and every worker see at the same path (a network file system;
+    tested: a local folder shared by worker processes of one machine);
+    a chunk the client cannot find there stops the study with a
+    ``ValueError``. At most :data:`TASKS_PER_WORKER` tasks per worker are
+    in flight, so the client's memory does not grow with the study. Without
+    ``client`` nothing leaves the process and no network listener is opened.
     """
     run = dict(threads=threads, chunk_size=chunk_size, progress=progress, new=new, max_chunks=max_chunks,
                client=client, memory_limit=memory_limit)
@@ -362,10 +397,9 @@ def _run_study(study: Study, out, *, threads: int, chunk_size: int | None, progr
     folder = None if out is None else storage.open_folder(out, study, chunk_size, new, RANDOM_STREAMS)
     size = folder.chunk_size if folder else (chunk_size or storage.DEFAULT_CHUNK_SIZE)
     n = study.n_runs
-    chunks = [(k, k * size, min(n, (k + 1) * size)) for k in range(-(-n // size))]
     store = None if folder is None else folder.store
-    todo = [c for c in chunks if store is None or not store.has(c[0])]
-    done = n - sum(e - s for _, s, e in todo)
+    todo = [k for k in range(-(-n // size)) if store is None or not store.has(k)]
+    done = n - sum(min(n, (k + 1) * size) - k * size for k in todo)
     # Validate the whole study before the folder is touched.
     prepared = prepare(study) if todo and (client is None or store is None) else None
     if folder is not None and store is None:
@@ -373,30 +407,36 @@ def _run_study(study: Study, out, *, threads: int, chunk_size: int | None, progr
         store = folder.store
     elif store is not None:
         store.sweep()
-        store.forget(k for k, _, _ in todo)
     lift_off = prepared.lift_off if store is None else store.lift_off
     if max_chunks is not None:
         todo = todo[:max_chunks]
-    tables: dict[int, pd.DataFrame] = {}
+    chunks = [(k, k * size, min(n, (k + 1) * size)) for k in todo]
+    layout = RowLayout(study, lift_off)
+    tables: dict[int, object] = {}
     publisher = None if store is None else Publisher(store)
 
-    def keep(k: int, table: pd.DataFrame | dict) -> None:
+    def keep(k: int, table) -> None:
         nonlocal done
         if publisher is None:
             tables[k] = table
         else:
             publisher.put(k, table)
-        done += len(table["run"])
+        done += table.num_rows
+
+    def record(entry: dict) -> None:
+        nonlocal done
+        store.record(entry)
+        done += int(entry["rows"])
 
     bar = tqdm(total=n, initial=done, unit="run", disable=not progress, desc="rpms study")
     try:
         try:
-            if client is not None and todo:
-                _run_on_dask(study, todo, threads, client, keep, bar)
-            elif todo:
-                for k, start, end in todo:
-                    out = prepared.batch.run_range(start, end, threads)
-                    keep(k, _chunk_columns(study, out) if publisher else _chunk_table(study, out))
+            if client is not None and chunks:
+                _run_on_dask(study, chunks, threads, client, keep if store is None else record,
+                             None if store is None else store.root, bar)
+            else:
+                for k, start, end in chunks:
+                    keep(k, layout.table(prepared.batch.run_range(start, end, threads)))
                     bar.update(end - start)
         finally:
             if publisher is not None:
@@ -404,7 +444,7 @@ def _run_study(study: Study, out, *, threads: int, chunk_size: int | None, progr
     except KeyboardInterrupt:
         # What is published stays; the caller learns it from ``complete``.
         # The stop may come between a chunk's entry and its count here.
-        done = store.saved_runs() if store is not None else sum(len(t) for t in tables.values())
+        done = store.reread() if store is not None else sum(t.num_rows for t in tables.values())
     except Exception:
         if folder is not None:
             folder.discard()  # a study whose first chunk fails leaves no study behind
@@ -413,38 +453,72 @@ def _run_study(study: Study, out, *, threads: int, chunk_size: int | None, progr
         bar.close()
     complete = done == n
     if folder is None:
-        runs = pd.concat([tables[k] for k in sorted(tables)], ignore_index=True) if tables else _chunk_table(
-            study, _empty_out())
-        return StudyResult(study, _with_cases(study, runs, lift_off), complete)
+        import pyarrow as pa
+
+        parts = [tables[k] for k in sorted(tables)] or [layout.table(empty_out())]
+        return StudyResult(study, pa.concat_tables(parts).to_pandas(), complete)
     if complete:
         folder.finish()
+    return StudyResult(study, _loader(store, done), complete, store.root, done=done, store=store)
 
+
+def _loader(store: _Store, done: int, columns=None, filters=None):
+    """Reads the folder's runs when called: never a silently short table
+    (a chunk damaged since the study checked it is refused)."""
     def load() -> pd.DataFrame:
-        runs = store.load()
-        if len(runs) != done:  # a chunk damaged since it was checked: never a silently short table
-            raise ValueError(f"out: {store.root} holds {len(runs)} readable runs of the {done} recorded; "
+        readable = sum(int(e["rows"]) for e in store.chunks.values() if intact(store.root, e))
+        if readable != done:
+            raise ValueError(f"out: {store.root} holds {readable} readable runs of the {done} recorded; "
                              "run the study again to recompute the damaged chunks")
-        return _with_cases(study, runs, lift_off)
+        return store.load(columns, filters)
 
-    return StudyResult(study, load, complete, store.root, done=done, store=store)
+    return load
 
 
-def _run_on_dask(study: Study, todo, threads: int, client, keep, bar) -> None:
+#: Dask tasks in flight per worker: enough to keep each busy while the
+#: client records the last chunk, few enough that the client holds no
+#: more futures for 10^8 runs than for 10^4.
+TASKS_PER_WORKER = 2
+
+
+def _run_on_dask(study: Study, chunks, threads: int, client, receive, folder: Path | None, bar) -> None:
+    """The chunks as Dask tasks, :data:`TASKS_PER_WORKER` per worker in
+    flight; ``receive(k, table)`` takes each chunk's table, or with
+    ``folder`` (where the workers write) ``receive(entry)`` its journal
+    entry."""
     from distributed import as_completed
 
     client, owned = _dask_client(client)
     digest = study.config_hash()
     spec = _study_dict(study)
-    futures = {}
+    where = None if folder is None else str(Path(folder).absolute())
+    futures: dict = {}
+    pending = iter(chunks)
+
+    def submit():
+        chunk = next(pending, None)
+        if chunk is None:
+            return None
+        k, start, end = chunk
+        f = client.submit(_chunk_task, spec, digest, k, start, end, threads, where,
+                          key=f"rpms-{digest[:16]}-{k}", pure=False, retries=2)
+        futures[f] = chunk
+        return f
+
     try:
-        for k, start, end in todo:
-            f = client.submit(_chunk_task, spec, digest, start, end, threads, key=f"rpms-{digest[:16]}-{k}",
-                              pure=False, retries=2)
-            futures[f] = (k, start, end)
-        for f in as_completed(list(futures)):
-            k, start, end = futures[f]
-            keep(k, f.result())
+        window = TASKS_PER_WORKER * max(1, len(client.scheduler_info().get("workers", {})))
+        running = as_completed([f for f in (submit() for _ in range(window)) if f is not None])
+        for f in running:
+            k, start, end = futures.pop(f)
+            got = f.result()
+            if folder is None:
+                receive(k, got)
+            else:
+                receive(got)
             bar.update(end - start)
+            nxt = submit()
+            if nxt is not None:
+                running.add(nxt)
     except BaseException:
         client.cancel(list(futures))
         raise
@@ -453,16 +527,80 @@ def _run_on_dask(study: Study, todo, threads: int, client, keep, bar) -> None:
             client.close()
 
 
-def load_study(out) -> StudyResult:
-    """The runs recorded in a study folder (finished chunks only)."""
+def load_study(out, *, columns=None, filters=None, lazy: str | None = None):
+    """The runs recorded in a study folder (finished chunks only).
+
+    Parameters
+    ----------
+    out : path
+        The study folder.
+    columns : list of str, optional
+        The columns to read (all by default).
+    filters : list or pyarrow.compute.Expression, optional
+        The rows to keep: pyarrow's filters (a list of ``(column, op, value)``
+        tuples, or a list of such lists for an OR of ANDs, as
+        ``pandas.read_parquet`` takes them) or a ``pyarrow.compute``
+        expression. Files and row groups whose statistics rule a filter out
+        are not read (runs are in run order, so ``("case", "==", 3)`` reads
+        only that case's chunks).
+    lazy : {None, "arrow", "dask"}
+        None: a :class:`StudyResult` whose ``runs`` are read on first use
+        (``columns`` and ``filters`` applied); its summary streams over the
+        chunks whatever ``columns`` says. ``"arrow"``: a
+        ``pyarrow.dataset.Dataset`` of the recorded chunks (filtered; call
+        ``.to_table(columns=...)``, ``.to_batches()`` or
+        ``.head(n)`` on it). ``"dask"``: a ``dask.dataframe.DataFrame`` of
+        ``columns`` and ``filters`` (filters as a list only).
+
+    Any Parquet reader also takes the folder's ``runs/`` as it is
+    (``pyarrow.dataset.dataset(out / "runs")``, ``polars.scan_parquet``);
+    those see every chunk file there, while this function reads the chunks
+    the journal records.
+    """
     root = Path(out)
     manifest = _read_json(root / MANIFEST)
     study = Study.from_dict(manifest["study_toml"]) if "study_toml" in manifest else None
     if study is None:
         raise ValueError(f"out: {root} has no study description")
-    if "lift_off" not in manifest:
-        raise ValueError(f"out: {root} was written by rpms {manifest.get('rpms_version', '?')}, which did not "
-                         "record its cases' lift-off; run the study again with new=True (--new)")
+    if manifest.get("layout") != storage.LAYOUT:
+        raise ValueError(f"out: {root} was written by rpms {manifest.get('rpms_version', '?')} in an earlier folder "
+                         f"layout (layout {manifest.get('layout', 1)}, this rpms reads layout {storage.LAYOUT}); run "
+                         "the study again with new=True (--new)")
+    if lazy not in (None, "arrow", "dask"):
+        raise ValueError(f"lazy: expected None, 'arrow' or 'dask', got {lazy!r}")
     store = _Store(root, study, manifest)
-    runs = _with_cases(study, store.load(), store.lift_off)
-    return StudyResult(study, runs, len(runs) == study.n_runs, root, store=store)
+    if lazy == "arrow":
+        import pyarrow as pa
+
+        if not store.chunks:
+            raise ValueError(f"out: {root} records no chunk yet")
+        data = store.runs().dataset(filters=filters)
+        if columns is None:
+            return data
+        data = data.replace_schema(_subschema(data.schema, columns))
+        try:
+            data.scanner()  # binds the filter to the columns kept; reads nothing
+        except pa.ArrowInvalid:
+            raise ValueError("columns: a lazy dataset's filters may use only the columns it keeps; add the "
+                             "filtered columns, or filter in .to_table(columns=..., filter=...)") from None
+        return data
+    if lazy == "dask":
+        import dask.dataframe as dd
+
+        if not store.chunks:
+            raise ValueError(f"out: {root} records no chunk yet")
+        if filters is not None and not isinstance(filters, list):
+            raise TypeError("filters: a Dask DataFrame takes filters as a list of (column, op, value) tuples")
+        return dd.read_parquet([str(f) for f in store.runs().files()], columns=columns, filters=filters)
+    done = store.saved_runs()
+    return StudyResult(study, _loader(store, done, columns, filters), done == study.n_runs, root, done=done,
+                       store=store)
+
+
+def _subschema(schema, columns):
+    import pyarrow as pa
+
+    missing = [c for c in columns if c not in schema.names]
+    if missing:
+        raise ValueError(f"columns: no column {missing[0]!r} in the runs (they are {', '.join(schema.names)})")
+    return pa.schema([schema.field(c) for c in columns])

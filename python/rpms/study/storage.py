@@ -1,5 +1,7 @@
-"""The study folder: Parquet chunks of runs and the manifest that lists
-them, each published atomically (temporary name, fsync, rename).
+"""The study folder: the manifest that names the study, and its runs as a
+Parquet dataset in ``runs/`` with the journal of its chunks
+(:mod:`rpms.study.dataset`), each file published atomically (temporary
+name, fsync, rename).
 
 Rules of a folder (checked by :func:`open_folder` before anything is
 written):
@@ -39,19 +41,22 @@ import pandas as pd
 
 from rpms.io.files import Outputs, make_folders, remove_empty, replace_folder
 from rpms.io.files import publish as _publish
-from rpms.sensors.models import Sensors
+from rpms.study.dataset import JOURNAL, RUNS, FolderRuns, Journal, RowLayout, empty_out, intact, write_chunk
 from rpms.study.defaults import DEFAULT_CHUNK_SIZE
-from rpms.study.description import FORMAT, METRIC_COLUMNS, Study
+from rpms.study.description import FORMAT, Study
 
 MANIFEST = "manifest.json"
-#: The study folder's rule (rpms.io.files.Outputs): the manifest, the chunks,
-#: the answers :meth:`_Store.cached_table` and ``rpms study`` write, and the
-#: temporary files of an interrupted write (swept on resume).
-FOLDER = Outputs("rpms study", (MANIFEST, "chunk-*.parquet", "summary.csv", "bands_*.png", "sensitivity.csv",
-                                "sensitivity.png", "sobol.csv", "sobol.png", "report.md", ".*.tmp"))
-#: The per-run flags of the engine (counts of saturated / out-of-range
-#: samples); their shares go into the summary.
-FLAG_COLUMNS = ("acc_saturated", "laser_out_of_range")
+#: The layout of a study folder: 2, the runs as a dataset in ``runs/`` with
+#: the journal ``chunks.jsonl`` (:mod:`rpms.study.dataset`); folders of
+#: layout 1 (chunks listed in the manifest) are not resumed.
+LAYOUT = 2
+#: The study folder's rule (rpms.io.files.Outputs): the manifest, the
+#: dataset and its journal, the answers :meth:`_Store.cached_table` and
+#: ``rpms study`` write, the temporary files of an interrupted write (swept
+#: on resume), and the chunks of layout 1 (so that ``new=True`` replaces
+#: such a folder).
+FOLDER = Outputs("rpms study", (MANIFEST, RUNS, JOURNAL, "chunk-*.parquet", "summary.csv", "bands_*.png",
+                                "sensitivity.csv", "sensitivity.png", "sobol.csv", "sobol.png", "report.md", ".*.tmp"))
 
 
 def _read_json(path: Path) -> dict:
@@ -66,8 +71,15 @@ def staging_folder(root: Path) -> Path:
     return root.with_name(f".{root.name}.new-study")
 
 
+def recorded(root) -> dict[int, dict]:
+    """The chunks a study folder's journal records, by number (the last
+    entry of each), whether or not their files are intact."""
+    return Journal(Path(root)).entries
+
+
 class _Store:
-    """A study folder: chunk files plus the manifest that lists them. Built
+    """A study folder: its manifest (the study, written once, and the
+    answers' keys), its dataset and the journal of the chunks in it. Built
     by :func:`open_folder` (reads only) and :meth:`create` (writes)."""
 
     def __init__(self, root: Path, study: Study, manifest: dict):
@@ -75,16 +87,22 @@ class _Store:
         self.study = study
         self.manifest = manifest
         self.chunk_size = int(manifest["chunk_size"])
+        self.journal = Journal(root)
+        #: the recorded chunks whose files are in place, by number
+        self.chunks = {k: e for k, e in self.journal.entries.items() if intact(root, e)}
 
     @classmethod
     def create(cls, root: Path, study: Study, chunk_size: int, streams: int, lift_off) -> _Store:
-        """A fresh manifest in ``root`` (chunk files not listed in it are
-        ignored and overwritten); call only once the study is validated."""
+        """A fresh manifest in ``root``; chunk files and a journal already
+        there (left by a study whose manifest is gone) are removed, so that
+        the dataset holds this study's runs only. Call only once the study
+        is validated."""
         from rpms import __version__
 
         root.mkdir(parents=True, exist_ok=True)
         manifest = {
             "format": FORMAT,
+            "layout": LAYOUT,
             "config_hash": study.config_hash(),
             "config": study.config(),
             "study_toml": study.to_dict(),
@@ -94,91 +112,74 @@ class _Store:
             "n_runs": study.n_runs,
             "chunk_size": int(chunk_size),
             "lift_off": [bool(v) for v in lift_off],
-            "chunks": {},
         }
+        Journal(root).clear()
+        for stale in (root / RUNS).glob("chunk-*.parquet"):
+            stale.unlink()
         store = cls(root, study, manifest)
         store.sweep()
         store._write_manifest()
         return store
 
-    def forget(self, keys) -> None:
-        """Drops recorded chunks that are to be computed again (their files
-        failed the check), so that the manifest lists only good chunks."""
-        gone = [str(k) for k in keys if str(k) in self.manifest["chunks"]]
-        if gone:
-            for k in gone:
-                del self.manifest["chunks"][k]
-            self._write_manifest()
-
     def saved_runs(self) -> int:
-        """Runs of the chunks the manifest on disk lists: what is saved, even
-        when a stop came between a chunk's manifest entry and its caller."""
-        self.manifest = _read_json(self.root / MANIFEST)
-        return sum(int(c["rows"]) for c in self.manifest["chunks"].values())
+        """Runs of the chunks in place."""
+        return sum(int(e["rows"]) for e in self.chunks.values())
+
+    def reread(self) -> int:
+        """Reads the journal on disk again and returns the runs saved: what
+        is saved even when a stop came between a chunk's entry and its
+        caller."""
+        self.journal = Journal(self.root)
+        self.chunks = {k: e for k, e in self.journal.entries.items() if intact(self.root, e)}
+        return self.saved_runs()
 
     def sweep(self) -> None:
         """Removes temporary files a killed writer left behind."""
-        for stale in self.root.glob(".*.tmp"):
-            stale.unlink(missing_ok=True)
-
-    def _file(self, k: int) -> Path:
-        return self.root / f"chunk-{k:06d}.parquet"
-
-    def _expected(self, k: int) -> tuple[int, int]:
-        start = k * self.chunk_size
-        return start, min(self.study.n_runs, start + self.chunk_size)
-
-    def _read_chunk(self, k: int) -> pd.DataFrame | None:
-        """The chunk's table, or None when its file is missing or wrong."""
-        import pyarrow.parquet as pq
-
-        start, end = self._expected(k)
-        try:
-            table = pq.read_table(self._file(k)).to_pandas()
-        except Exception:  # missing, truncated or corrupt: recompute
-            return None
-        runs = table.get("run")
-        if runs is None or len(table) != end - start or not np.array_equal(runs.to_numpy(), np.arange(start, end)):
-            return None
-        return table
+        for folder in (self.root, self.root / RUNS):
+            for stale in folder.glob(".*.tmp"):
+                stale.unlink(missing_ok=True)
 
     def has(self, k: int) -> bool:
-        """Whether chunk ``k`` is recorded and its file reads whole, with its
-        runs."""
-        return str(k) in self.manifest["chunks"] and self._read_chunk(k) is not None
+        """Whether chunk ``k`` is recorded and its file is in place (see
+        :func:`rpms.study.dataset.intact`)."""
+        return k in self.chunks
 
     @property
     def lift_off(self) -> np.ndarray:
         """Per case: whether a tyre force went to zero or below."""
         return np.asarray(self.manifest["lift_off"], dtype=bool)
 
-    def publish(self, k: int, table: pd.DataFrame | dict) -> None:
-        """Writes chunk ``k``, a table or its columns (name: array, as
-        :func:`_chunk_columns` gives them), and records it."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
+    def publish(self, k: int, table) -> None:
+        """Writes chunk ``k`` (a ``pyarrow.Table``, :class:`RowLayout`) and
+        records it."""
+        self.record(write_chunk(self.root, k, table))
 
-        at = pa.table(table) if isinstance(table, dict) else pa.Table.from_pandas(table, preserve_index=False)
-        # No dictionary pages: the measured and drawn values are almost all
-        # distinct, so parquet would build each dictionary only to drop it
-        # (four times the writing time, and larger files).
-        _publish(self._file(k), lambda tmp: pq.write_table(at, tmp, use_dictionary=False))
-        self.manifest["chunks"][str(k)] = {"file": self._file(k).name, "rows": at.num_rows}
-        self._write_manifest()
+    def record(self, entry: dict) -> None:
+        """Records a chunk written into the folder (here, or by a cluster
+        worker: a file that is not here with its size means the worker
+        wrote into a folder the client does not see)."""
+        if not intact(self.root, entry):
+            raise ValueError(f"out: chunk {entry['chunk']} was written by a worker but is not in "
+                             f"{self.root / RUNS} with its {entry['bytes']} bytes; a study on a cluster needs an out "
+                             "that the client and every worker share (a network file system mounted at the same path)")
+        self.journal.append(entry)
+        self.chunks[int(entry["chunk"])] = entry
 
     def _write_manifest(self) -> None:
         text = json.dumps(self.manifest, indent=1, sort_keys=True)
         _publish(self.root / MANIFEST, lambda tmp: tmp.write_text(text))
 
-    def load(self) -> pd.DataFrame:
-        parts = []
-        for key in sorted(self.manifest["chunks"], key=int):
-            t = self._read_chunk(int(key))
-            if t is not None:
-                parts.append(t)
-        if not parts:
-            return _chunk_table(self.study, _empty_out())
-        return pd.concat(parts, ignore_index=True)
+    def runs(self) -> FolderRuns:
+        """The chunks in place, to be read by case, by column or whole."""
+        return FolderRuns(self.root, self.study, dict(self.chunks), self.chunk_size)
+
+    def load(self, columns=None, filters=None) -> pd.DataFrame:
+        if not self.chunks:
+            table = RowLayout(self.study, self.lift_off).table(empty_out())
+            if columns is not None:
+                table = table.select(list(columns))
+            return table.to_pandas()
+        return self.runs().table(columns=columns, filters=filters).to_pandas()
 
     # ------------------------------------------------------- answers
     def cached_table(self, name: str, key: str, compute) -> tuple[pd.DataFrame, bool]:
@@ -224,10 +225,15 @@ class Folder:
     def discard(self) -> None:
         """Undoes :func:`start` when no chunk was recorded (the first one
         failed): the manifest goes, and the folders it made."""
-        if self.store is None or self.store.manifest["chunks"]:
+        if self.store is None or self.store.chunks:
             return
         (self.work / MANIFEST).unlink(missing_ok=True)
+        self.store.journal.clear()
         self.store.sweep()
+        try:
+            (self.work / RUNS).rmdir()
+        except OSError:
+            pass
         remove_empty(self.made)
 
 
@@ -235,6 +241,10 @@ def _refusal(root: Path, m: dict, study: Study, chunk_size: int | None, streams:
     """Why the study in manifest ``m`` cannot be resumed as ``study``, or
     None when it can."""
     digest = study.config_hash()
+    if m.get("layout") != LAYOUT and m.get("config_hash") == digest:
+        return (f"out: {root} was written by rpms {m.get('rpms_version', '?')} in an earlier folder layout (chunks "
+                f"listed in the manifest, layout {m.get('layout', 1)}; this rpms writes layout {LAYOUT}, a dataset in "
+                f"{RUNS}/); pass new=True (--new) to compute it again in the new layout")
     if m.get("config_hash") != digest:
         return (f"out: {root} holds a different study (config hash {str(m.get('config_hash', '?'))[:12]}, "
                 f"this one {digest[:12]}); use a new folder or pass new=True (--new) to start over")
@@ -312,24 +322,6 @@ def start(folder: Folder, study: Study, streams: int, lift_off) -> Folder:
     return Folder(folder.root, folder.work, store, folder.chunk_size, made)
 
 
-def _chunk_table(study: Study, out: dict) -> pd.DataFrame:
-    return pd.DataFrame(_chunk_columns(study, out))
-
-
-def _chunk_columns(study: Study, out: dict) -> dict[str, np.ndarray]:
-    """A chunk's columns (name: array) from what the engine returns."""
-    cols = {"run": out["run"].astype(np.int64), "case": out["case"].astype(np.int32)}
-    cols["draw"] = (cols["run"] % study.draws_per_case).astype(np.int32)
-    for i, name in enumerate(Sensors.drawn_terms()):
-        cols[name] = out["drawn"][:, i]
-    for name in METRIC_COLUMNS:
-        if name in out:  # the standard metrics only where the batch computes them
-            cols[name] = out[name]
-    for name in FLAG_COLUMNS:
-        cols[name] = out[name].astype(np.int32)
-    return cols
-
-
 class Publisher:
     """Publishes a store's chunks from a thread of its own, one chunk in
     flight, so that the engine computes the next chunk while the last is
@@ -343,9 +335,9 @@ class Publisher:
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="rpms-publish")
         self._pending = None
 
-    def put(self, k: int, columns: dict) -> None:
+    def put(self, k: int, table) -> None:
         self.wait()
-        self._pending = self._pool.submit(self._store.publish, k, columns)
+        self._pending = self._pool.submit(self._store.publish, k, table)
 
     def wait(self) -> None:
         pending, self._pending = self._pending, None
@@ -359,9 +351,3 @@ class Publisher:
             self.wait()
         finally:
             self._pool.shutdown(wait=True)
-
-
-def _empty_out() -> dict:
-    z = np.zeros(0)
-    return {"run": z.astype(np.uint64), "case": z.astype(np.uint32), "drawn": np.zeros((0, len(Sensors.drawn_terms()))),
-            **{m: z for m in METRIC_COLUMNS}, **{f: z.astype(np.uint32) for f in FLAG_COLUMNS}}
