@@ -105,3 +105,14 @@ def test_top_terms_refuses_bad_arguments():
         plotting.top_terms(indices, "S1", 0)
     with pytest.raises(ValueError, match="^index:"):
         plotting.plot_sensitivity(indices, index="ST")
+
+
+def test_the_accuracy_bound_plot_names_every_line_and_says_when_a_bound_is_zero():
+    bound = rpms.accuracy_bound(None, [10.0, 60.0, 100.0])  # the seed's noiseless laser: known-vehicle bound 0
+    achieved = pd.DataFrame({"speed_kmh": [10.0, 60.0], "rms_error_mm_p50": [0.42, 0.15]})
+    ax = plotting.plot_accuracy_bound(bound, achieved=achieved, label="chain, median").axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["bound, vehicle known: 0 at every speed", "bound, no vehicle model",
+                      "scale factors uncorrected", "chain, median"]
+    assert ax.get_yscale() == "log" and "mm" in ax.get_ylabel() and "km/h" in ax.get_xlabel()
+    np.testing.assert_allclose(ax.lines[1].get_ydata(), bound.model_free_mm)

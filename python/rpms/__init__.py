@@ -35,6 +35,7 @@ _EXPORTS: dict[str, tuple[str, ...]] = {
     "measuring.algorithm": ("MeasuringAlgorithm", "Profile", "measure"),
     "measuring.system": ("Measurement", "TwoTrackMeasurement", "measure_draws", "simulate_measurement"),
     "measuring.logs": ("LogColumns", "SensorLog", "measure_log", "read_log"),
+    "measuring.bound": ("AccuracyBound", "accuracy_bound"),
     "protocols.calibration": ("Calibration", "block_test", "bounce_test", "calibrate"),
     "protocols.certification": ("Certification", "CertificationResult", "certify"),
     "study.paper": ("PaperStudy", "run_paper_study"),

@@ -298,6 +298,36 @@ def plot_study_bands(summary, metric: str = "rms_error_mm", ax=None, *, label: s
     return fig
 
 
+def plot_accuracy_bound(bound, ax=None, *, achieved=None, label: str = "achieved"):
+    """The accuracy limit against speed (:func:`rpms.accuracy_bound`): the
+    bound with the vehicle known, within its tolerance (when given), the
+    model-free bound and the scale factors' floor, RMS in mm on a log scale, with ``achieved`` (a table with
+    ``speed_kmh`` and ``rms_error_mm``, e.g. a study summary's medians
+    ``rms_error_mm_p50``) beside them. A bound of 0 (a noiseless laser with
+    the vehicle known) has no place on a log scale and is said so in the
+    legend."""
+    fig, ax = _axes(ax)
+    v = np.asarray(bound.speed_kmh)
+    lines = [(bound.bound_mm, "o-", "bound, vehicle known"), (bound.model_free_mm, "s-", "bound, no vehicle model"),
+             (bound.scale_floor_mm, "^--", "scale factors uncorrected")]
+    if not np.all(np.isnan(bound.tolerant_mm)):
+        lines.insert(1, (bound.tolerant_mm, "d-", "bound, vehicle within its tolerance"))
+    for values, style, name in lines:
+        shown = np.asarray(values) > 0
+        if shown.any():
+            ax.plot(v[shown], np.asarray(values)[shown], style, label=name)
+        else:
+            ax.plot([], [], style, label=f"{name}: 0 at every speed")
+    if achieved is not None:
+        col = "rms_error_mm" if "rms_error_mm" in achieved else "rms_error_mm_p50"
+        ax.plot(achieved["speed_kmh"], achieved[col], "kx", markersize=8, label=label)
+    ax.set_yscale("log")
+    ax.set_ylabel("RMS error in the waveband (mm)")
+    ax.set_title("accuracy limit of any linear estimator")
+    _mm(ax, "speed (km/h)")
+    return fig
+
+
 def top_terms(indices, index: str = "S1", top: int = 6) -> list[str]:
     """The ``top`` sensor-error terms with the largest ``index`` in any case,
     largest first."""

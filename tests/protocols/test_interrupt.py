@@ -124,6 +124,10 @@ def test_ctrl_c_raises_keyboard_interrupt_in_a_long_api_call(tmp_path, call):
         from rpms.protocols.calibration import BlockCheck, Calibration, FlipCheck, block_test, calibrate
         from rpms.protocols.certification import Certification
         from rpms.sensors.models import Sensors
+        # What the calls import lazily, imported first: a signal inside a C
+        # extension's initialisation surfaces as its ImportError, and the
+        # test is of the work, not of scipy's import.
+        import rpms.measuring.system, scipy.optimize, scipy.signal
         print("started", flush=True)
         try:
             {call}

@@ -66,6 +66,9 @@ class _LinearVehicle:
     _non_negative: ClassVar[frozenset[str]]
     #: Parameters used by rpms in Python only (not by the core model).
     _python_only: ClassVar[frozenset[str]] = frozenset({"cg_height"})
+    #: The parameters that are lengths (m), the vehicle's geometry; the rest
+    #: are its dynamics (masses, inertias, stiffnesses, damping).
+    geometry: ClassVar[frozenset[str]] = frozenset()
     #: Switches passed to the core as booleans.
     _flags: ClassVar[frozenset[str]] = frozenset()
     #: The model's name in study files and on the command line.
@@ -209,7 +212,8 @@ class _LinearVehicle:
         A, B, E = self.state_space()
         jw = 2j * np.pi * f
         eye = np.eye(A.shape[0])
-        h = np.stack([np.linalg.solve(s * eye - A, B + s * E) for s in jw])
+        s = jw[:, None, None]
+        h = np.linalg.solve(s * eye - A, B + s * E)
         if speed_kmh is None:
             return h
         v = _validation.positive("speed_kmh", speed_kmh) / KMH_PER_MPS
@@ -252,6 +256,7 @@ class HalfCar(_LinearVehicle):
     body_dof: ClassVar[str] = "x3"
     front_axle_dof: ClassVar[str] = "x1"
     _non_negative: ClassVar[frozenset[str]] = frozenset({"cf1", "cr1", "cf2", "cr2", "cg_height"})
+    geometry: ClassVar[frozenset[str]] = frozenset({"a", "b", "cg_height"})
 
     @classmethod
     def paper(cls) -> HalfCar:
@@ -366,6 +371,8 @@ class FullCar(_LinearVehicle):
          "bump_stiffness", "rebound_gap", "rebound_stiffness", "damper_quadratic"}
     )
     _flags: ClassVar[frozenset[str]] = frozenset({"lift_off"})
+    geometry: ClassVar[frozenset[str]] = frozenset(
+        {"a", "b", "track_front", "track_rear", "cg_height", "bump_gap", "rebound_gap"})
     #: The parameters that switch a nonlinear effect on when true or non-zero
     #: (a stop's gap means nothing without its stiffness).
     _switches: ClassVar[dict[str, object]] = {
