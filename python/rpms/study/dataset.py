@@ -18,9 +18,10 @@ records them, and reading a study back by case, by column or in part.
   millionth (no manifest is rewritten). A line torn by a kill is cut off
   when the journal is opened; a chunk whose file is gone or has another
   size than recorded is computed again.
-- **Reading by case.** The summary and the sensitivity sample stream over
-  the chunks of one case at a time and read only the columns they need,
-  so their memory is bounded by one case's columns, never by the study.
+- **Reading by case.** The summary streams over the chunks of one case
+  and one column at a time, the sensitivity reads only its sampled rows,
+  so their memory is bounded by one column of one case, never by the
+  study.
 """
 
 from __future__ import annotations

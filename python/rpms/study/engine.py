@@ -238,9 +238,10 @@ class StudyResult:
     """A study's runs: ``runs`` has one row per finished run, in run order,
     with its case's vehicle, road, speed and ``lift_off`` flag. For a study
     folder the table is read from the dataset only when asked for;
-    :meth:`summary` and the sensitivity analyses stream over its chunks one
-    case at a time, so they need memory for one case's columns, not for
-    the study."""
+    :meth:`summary` streams over its chunks one case and one column at a
+    time, the sensitivity analyses read a case's sample or its two columns,
+    so they need memory for one case's columns at most, not for the
+    study."""
 
     def __init__(self, study: Study, runs, complete: bool, out: Path | None = None, *, done: int | None = None,
                  store: _Store | None = None):

@@ -87,9 +87,7 @@ class _Store:
         self.study = study
         self.manifest = manifest
         self.chunk_size = int(manifest["chunk_size"])
-        self.journal = Journal(root)
-        #: the recorded chunks whose files are in place, by number
-        self.chunks = {k: e for k, e in self.journal.entries.items() if intact(root, e)}
+        self.reread()
 
     @classmethod
     def create(cls, root: Path, study: Study, chunk_size: int, streams: int, lift_off) -> _Store:
@@ -126,10 +124,11 @@ class _Store:
         return sum(int(e["rows"]) for e in self.chunks.values())
 
     def reread(self) -> int:
-        """Reads the journal on disk again and returns the runs saved: what
+        """Reads the journal on disk (again) and returns the runs saved: what
         is saved even when a stop came between a chunk's entry and its
         caller."""
         self.journal = Journal(self.root)
+        #: the recorded chunks whose files are in place, by number
         self.chunks = {k: e for k, e in self.journal.entries.items() if intact(self.root, e)}
         return self.saved_runs()
 
