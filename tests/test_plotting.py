@@ -116,3 +116,13 @@ def test_the_accuracy_bound_plot_names_every_line_and_says_when_a_bound_is_zero(
                       "scale factors uncorrected", "chain, median"]
     assert ax.get_yscale() == "log" and "mm" in ax.get_ylabel() and "km/h" in ax.get_xlabel()
     np.testing.assert_allclose(ax.lines[1].get_ydata(), bound.model_free_mm)
+
+
+def test_the_accuracy_bound_plot_takes_several_achieved_tables_by_name():
+    bound = rpms.accuracy_bound(None, [10.0, 60.0])
+    achieved = {name: pd.DataFrame({"speed_kmh": [10.0, 60.0], "rms_error_mm_p50": values})
+                for name, values in (("chain", [0.48, 0.10]), ("smoother", [0.12, 0.09]))}
+    ax = plotting.plot_accuracy_bound(bound, achieved=achieved).axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels[-2:] == ["chain", "smoother"]
+    np.testing.assert_allclose(ax.lines[-1].get_ydata(), [0.12, 0.09])

@@ -30,6 +30,8 @@ __all__ = [
     "HalfCar",
     "QuarterCar",
     "SensorSpec",
+    "Smoother",
+    "StateModel",
     "__version__",
     "_testing",
     "calibrate",
@@ -53,6 +55,7 @@ __all__ = [
     "sensor_truth_of",
     "simulate",
     "simulate_time_stepped",
+    "smoother_measure",
     "standard_metrics",
     "surface_heights",
     "surface_kinds",
@@ -236,6 +239,41 @@ def chain_measure(
     valid: npt.NDArray[np.bool_] | None = None,
 ) -> tuple[_F64, _F64, npt.NDArray[np.bool_] | None]: ...
 def chain_finish(chain: Chain, raw: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
+@final
+class StateModel:
+    """The smoother's continuous-time state model (rpms.measuring.smoother)."""
+
+    def __new__(
+        cls,
+        *,
+        f0: _F64,
+        f1: _F64,
+        q0: _F64,
+        q1: _F64,
+        h: _F64,
+        r_const: list[float],
+        r_density: list[float],
+        p0: _F64,
+        output: int,
+    ) -> StateModel: ...
+    @property
+    def states(self) -> int: ...
+
+@final
+class Smoother:
+    """The smoother's first pass and, for wheels behind the laser, its second."""
+
+    def __new__(cls, first: StateModel, second: StateModel | None = None, lags: list[float] = ...) -> Smoother: ...
+
+def smoother_measure(
+    chain: Chain,
+    smoother: Smoother,
+    acceleration: _F64,
+    laser: _F64,
+    time: _F64,
+    distance: _F64,
+    valid: npt.NDArray[np.bool_] | None = None,
+) -> tuple[_F64, _F64]: ...
 def metric_terms() -> list[dict[str, Any]]: ...
 def compare(measured: _F64, reference: _F64) -> dict[str, float]: ...
 

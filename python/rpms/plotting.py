@@ -303,9 +303,9 @@ def plot_accuracy_bound(bound, ax=None, *, achieved=None, label: str = "achieved
     bound with the vehicle known, within its tolerance (when given), the
     model-free bound and the scale factors' floor, RMS in mm on a log scale, with ``achieved`` (a table with
     ``speed_kmh`` and ``rms_error_mm``, e.g. a study summary's medians
-    ``rms_error_mm_p50``) beside them. A bound of 0 (a noiseless laser with
-    the vehicle known) has no place on a log scale and is said so in the
-    legend."""
+    ``rms_error_mm_p50``, named ``label``; or a dict of such tables by
+    label) beside them. A bound of 0 (a noiseless laser with the vehicle
+    known) has no place on a log scale and is said so in the legend."""
     fig, ax = _axes(ax)
     v = np.asarray(bound.speed_kmh)
     lines = [(bound.bound_mm, "o-", "bound, vehicle known"), (bound.model_free_mm, "s-", "bound, no vehicle model"),
@@ -318,9 +318,11 @@ def plot_accuracy_bound(bound, ax=None, *, achieved=None, label: str = "achieved
             ax.plot(v[shown], np.asarray(values)[shown], style, label=name)
         else:
             ax.plot([], [], style, label=f"{name}: 0 at every speed")
-    if achieved is not None:
-        col = "rms_error_mm" if "rms_error_mm" in achieved else "rms_error_mm_p50"
-        ax.plot(achieved["speed_kmh"], achieved[col], "kx", markersize=8, label=label)
+    tables = {} if achieved is None else achieved if isinstance(achieved, dict) else {label: achieved}
+    for (name, table), marker in zip(tables.items(), "xP*+v<>"):
+        col = "rms_error_mm" if "rms_error_mm" in table else "rms_error_mm_p50"
+        ax.plot(table["speed_kmh"], table[col], marker, color="k" if len(tables) == 1 else None, markersize=8,
+                label=name)
     ax.set_yscale("log")
     ax.set_ylabel("RMS error in the waveband (mm)")
     ax.set_title("accuracy limit of any linear estimator")

@@ -134,11 +134,16 @@ def random_sensors(rng) -> Sensors:
 def random_algorithm(rng) -> MeasuringAlgorithm:
     dx = float(rng.choice([0.01, 0.005, 0.02]))
     cut = float(rng.uniform(5, 60))
+    smoother = rng.random() < 0.4
+    road = str(rng.choice(["A", "B", "C", "D", "E"])) if rng.random() < 0.5 else float(rng.uniform(1e-6, 1e-3))
     return MeasuringAlgorithm(cutoff_wavelength=cut, order=int(rng.integers(1, 11)),
                               lowpass_wavelength=_maybe(rng, float(rng.uniform(3 * dx, 1.0))), dx=dx,
                               detrend_degree=int(rng.integers(0, 4)), padlen=_maybe(rng, int(rng.integers(0, 5000))),
                               gravity=float(rng.uniform(9.7, 9.9)), hampel_half_window=int(rng.integers(1, 20)),
-                              hampel_sigmas=float(rng.uniform(0, 6)), hampel_floor_m=float(rng.uniform(0, 0.01)))
+                              hampel_sigmas=float(rng.uniform(0, 6)), hampel_floor_m=float(rng.uniform(0, 0.01)),
+                              method="smoother" if smoother else None,
+                              smoother_road=_maybe(rng, road) if smoother else None,
+                              vehicle_tolerance=_maybe(rng, float(rng.uniform(0, 0.5))) if smoother else None)
 
 
 def random_vehicle(rng, cls=None):
@@ -220,9 +225,14 @@ def random_study(rng, files) -> Study:
     speeds = tuple(float(v) for v in rng.uniform(5, 130, rng.integers(0 if profiles else 1, 4)))
     sensors = random_sensors(rng)
     sobol = rpms.study.sobol_problem(sensors)["names"] and rng.random() < 0.5
-    return Study(roads=tuple(roads.values()), vehicles=tuple((_name(rng), random_vehicle(rng)) for _ in range(rng.integers(1, 4))),
+    algorithm = random_algorithm(rng)
+    # The smoother models the planar vehicles only.
+    models = [HalfCar, QuarterCar] if algorithm.method == "smoother" else [None]
+    vehicles = tuple((_name(rng), random_vehicle(rng, models[rng.integers(len(models))]))
+                     for _ in range(rng.integers(1, 4)))
+    return Study(roads=tuple(roads.values()), vehicles=vehicles,
                  speeds_kmh=speeds, speed_profiles=tuple(profiles.values()), sensors=sensors,
-                 algorithm=random_algorithm(rng), draws=int(rng.integers(1, 10**6)), seed=int(rng.integers(0, 2**63)),
+                 algorithm=algorithm, draws=int(rng.integers(1, 10**6)), seed=int(rng.integers(0, 2**63)),
                  length=float(rng.uniform(5, 200)), method=METHODS[rng.integers(len(METHODS))],
                  plan="sobol" if sobol else "random", calibration=_maybe(rng, random_calibration(rng)),
                  standard_metrics=bool(rng.random() < 0.5))

@@ -107,9 +107,36 @@ class MeasuringAlgorithm:
     hampel_sigmas: float = 3.0
     #: least deviation from the local median called a spike, m
     hampel_floor_m: float = 0.003
+    #: None (or "chain"): the chain of steps 1 to 6; "smoother": the
+    #: model-based estimator of :mod:`rpms.measuring.smoother` in place of
+    #: steps 1 to 4 (it needs the vehicle and the sensors, so it runs where
+    #: they are known: :func:`rpms.simulate_measurement` and studies)
+    method: str | None = None
+    #: the smoother's road spectrum: an ISO 8608 class letter or Gd(n0) in
+    #: m^3 (None: class C)
+    smoother_road: str | float | None = None
+    #: the smoother's relative uncertainty of the vehicle's parameters
+    #: (None: 0, the vehicle known exactly)
+    vehicle_tolerance: float | None = None
     _chain: object = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
+        if self.method not in (None, "chain", "smoother"):
+            raise ValueError(f"method: expected 'chain' or 'smoother', got {self.method!r}")
+        if self.method == "chain":
+            object.__setattr__(self, "method", None)  # one spelling, so one study identity
+        if self.method is None:
+            for name in ("smoother_road", "vehicle_tolerance"):
+                if getattr(self, name) is not None:
+                    raise ValueError(f"{name}: is a setting of method = 'smoother'")
+        else:
+            from rpms.roads.road import road_spectrum
+
+            road_spectrum("C" if self.smoother_road is None else self.smoother_road, "smoother_road")
+            if self.vehicle_tolerance is not None:
+                tol = _validation.non_negative("vehicle_tolerance", self.vehicle_tolerance)
+                if tol >= 1.0:
+                    raise ValueError(f"vehicle_tolerance: must be below 1 (a relative uncertainty), got {tol}")
         dx = _validation.positive("dx", self.dx)
         cut = _validation.positive("cutoff_wavelength", self.cutoff_wavelength)
         if cut <= 2 * dx:

@@ -67,7 +67,7 @@ import numpy as np
 import pandas as pd
 
 from rpms import _validation
-from rpms.roads.road import ISO_8608_GD_N0, ISO_8608_N0
+from rpms.roads.road import ISO_8608_N0, road_spectrum
 from rpms.sensors.models import Normal, Sensors, Uniform
 from rpms.units import KMH_PER_MPS
 
@@ -143,22 +143,29 @@ def road_density(road, v: float, f: np.ndarray) -> np.ndarray:
     flattened below :data:`ROAD_FLAT_BELOW` as ``Gd(n0) (sqrt(n^2 + n_l^2) /
     n0)^-w``, divided by ``v``. ``road``: a class letter, ``Gd(n0)``
     (m^3) or ``(Gd(n0), w)``."""
-    gd, w = _road(road)
+    gd, w = road_spectrum(road)
     n = f / v
     return gd * (np.hypot(n, ROAD_FLAT_BELOW) / ISO_8608_N0) ** (-w) / v
 
 
-def _road(road) -> tuple[float, float]:
-    if isinstance(road, str):
-        if road not in ISO_8608_GD_N0:
-            raise ValueError(f"road: expected an ISO 8608 class ({', '.join(ISO_8608_GD_N0)}) or Gd(n0) in m^3, "
-                             f"got {road!r}")
-        return ISO_8608_GD_N0[road], 2.0
-    if isinstance(road, tuple):
-        if len(road) != 2:
-            raise ValueError(f"road: expected (Gd(n0), waviness), got {road!r}")
-        return _validation.positive("road", road[0]), _validation.positive("road waviness", road[1])
-    return _validation.positive("road", road), 2.0
+def acc_white_terms(acc) -> tuple[float, float]:
+    """The accelerometer's white noise: the variance of each of its samples,
+    (m/s^2)^2 (per-sample noise, resolution and ADC step as ``q^2 / 12``),
+    and a one-sided density the samples see, (m/s^2)^2/Hz. Triggered with a
+    bandwidth, the density folds into each sample (``n^2 pi f_c / 2``)."""
+    step = acc.resolution
+    if acc.adc_bits is not None:
+        step = math.hypot(step, 2.0 * acc.full_scale / 2**acc.adc_bits)
+    density = _mean_square("noise_density", acc.noise_density)
+    per_sample = _mean_square("noise_sd", acc.noise_sd) + step * step / 12.0
+    if acc.sample_rate_hz is None and acc.bandwidth_hz is not None:
+        return per_sample + density * math.pi * acc.bandwidth_hz / 2.0, 0.0
+    return per_sample, density
+
+
+def laser_sample_var(laser) -> float:
+    """The laser's white noise per sample, m^2 (noise and resolution)."""
+    return _mean_square("noise_sd", laser.noise_sd) + laser.resolution**2 / 12.0
 
 
 class _Noise:
@@ -170,17 +177,7 @@ class _Noise:
         interval = dx / v  # s between encoder samples
         acc_dt = interval if acc.sample_rate_hz is None else 1.0 / acc.sample_rate_hz
         laser_dt = acc_dt if laser.sample_rate_hz is None else 1.0 / laser.sample_rate_hz
-        step = acc.resolution
-        if acc.adc_bits is not None:
-            step = math.hypot(step, 2.0 * acc.full_scale / 2**acc.adc_bits)
-        density = _mean_square("noise_density", acc.noise_density)
-        if acc.sample_rate_hz is None and acc.bandwidth_hz is not None:
-            # Triggered, the sensor's noise bandwidth folds into each sample.
-            per_sample = density * math.pi * acc.bandwidth_hz / 2.0
-            density = 0.0
-        else:
-            per_sample = 0.0
-        per_sample += _mean_square("noise_sd", acc.noise_sd) + step * step / 12.0
+        per_sample, density = acc_white_terms(acc)
         #: accelerometer white density, (m/s^2)^2/Hz
         self.acc_white = density + 2.0 * per_sample * acc_dt
         #: IEEE's flicker coefficient B, m/s^2 (the field is the Allan floor)
@@ -189,7 +186,7 @@ class _Noise:
         self.rrw = math.sqrt(_mean_square("rate_random_walk", acc.rate_random_walk))
         self.bandwidth_hz = acc.bandwidth_hz
         #: laser white density, m^2/Hz
-        self.laser_white = 2.0 * (_mean_square("noise_sd", laser.noise_sd) + laser.resolution**2 / 12.0) * laser_dt
+        self.laser_white = 2.0 * laser_sample_var(laser) * laser_dt
         self.acc_scale = _mean_square("scale_error", acc.scale_error)
         self.laser_scale = _mean_square("scale_error", laser.scale_error)
 
@@ -380,7 +377,7 @@ def accuracy_bound(vehicle=None, speed_kmh=60.0, *, road="C", sensors: Sensors |
         raise ValueError(f"method: expected 'frequency' or 'riccati', got {method!r}")
     if not hasattr(vehicle, "model_kind"):
         raise TypeError(f"vehicle: expected rpms.HalfCar or rpms.QuarterCar, got {type(vehicle).__name__}")
-    _road(road)
+    road_spectrum(road)
     vehicles = None
     if vehicle_tolerance is not None:
         tol = _validation.non_negative("vehicle_tolerance", vehicle_tolerance)
@@ -466,7 +463,7 @@ def riccati_bound(vehicle, v: float, road, noise: _Noise, algorithm, position) -
     measurement noise per sample."""
     from scipy.linalg import solve, solve_discrete_are, solve_discrete_lyapunov
 
-    gd, w = _road(road)
+    gd, w = road_spectrum(road)
     if w != 2.0:
         raise ValueError("method: 'riccati' needs a road of waviness 2 (a first-order process)")
     if noise.flicker > 0 or noise.bandwidth_hz is not None:

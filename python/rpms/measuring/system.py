@@ -325,7 +325,9 @@ def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
     raw, drawn = _core.read_sensors(truth.arrays(), sensors._spec(), seed, run, algorithm.dx)
     readings = Readings(**raw)
     name = f"measured {track or ''}".strip()
-    if readings.intervals is not None:  # datasheet sensors: the robust chain on the interval averages
+    if algorithm.method == "smoother":
+        measured = _smoothed(sim, sensors, algorithm, truth, readings, name)
+    elif readings.intervals is not None:  # datasheet sensors: the robust chain on the interval averages
         if sensors.gyro is not None:
             raise ValueError("gyro: the pitch correction works on encoder-triggered sensors (no sample_rate_hz "
                              "and no datasheet terms)")
@@ -352,6 +354,26 @@ def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
         truth=truth,
         track=track,
     )
+
+
+def _smoothed(sim, sensors, algorithm, truth, readings, name) -> Profile:
+    """The smoother's profile of a run: its model is the simulated vehicle
+    as designed at the run's mean speed; a laser's drop-outs are filled
+    from the readings around them (spikes are not detected)."""
+    if sensors.gyro is not None:
+        raise ValueError("gyro: the smoother does not use a pitch-rate gyro yet")
+    iv = readings.intervals
+    speed = (truth.distance[-1] - truth.distance[0]) / (truth.time[-1] - truth.time[0])
+    from rpms.measuring.smoother import for_algorithm
+
+    smoother = for_algorithm(algorithm, sim.vehicle, sensors, speed)
+    if iv is None:
+        d, z = _core.smoother_measure(algorithm._chain, smoother, readings.acceleration, readings.laser,
+                                      readings.time, readings.distance)
+        return Profile(d, z, name=name)
+    d, z = _core.smoother_measure(algorithm._chain, smoother, iv.acceleration, iv.laser, iv.time, iv.distance,
+                                  iv.valid)
+    return Profile(d, z, name=name, valid=iv.valid if iv.valid.size == d.size and not iv.valid.all() else None)
 
 
 def gyro_reading(sim: SimulationResult, gyro, seed: int, run: int) -> np.ndarray:

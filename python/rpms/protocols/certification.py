@@ -263,6 +263,9 @@ class Certification:
                 raise TypeError(f"{name}: expected a Sensors, got {value!r}")
         if not isinstance(self.algorithm, MeasuringAlgorithm):
             raise TypeError(f"algorithm: expected a MeasuringAlgorithm, got {self.algorithm!r}")
+        if self.algorithm.method is not None:
+            raise ValueError(f"algorithm.method: certification runs the chain; the {self.algorithm.method!r} "
+                             "runs through rpms.simulate_measurement")
         if self.calibration is not None:
             from rpms.protocols.calibration import Calibration
 

@@ -31,6 +31,22 @@ ISO_8608_GD_N0: dict[str, float] = {
 ISO_8608_N0 = 0.1
 
 
+def road_spectrum(road, name: str = "road") -> tuple[float, float]:
+    """``(Gd(n0) in m^3, waviness)`` of an ISO 8608 class letter, a
+    ``Gd(n0)`` (waviness 2) or a ``(Gd(n0), waviness)`` pair; ``name`` is
+    the parameter an error names."""
+    if isinstance(road, str):
+        if road not in ISO_8608_GD_N0:
+            raise ValueError(f"{name}: expected an ISO 8608 class ({', '.join(ISO_8608_GD_N0)}) or Gd(n0) in m^3, "
+                             f"got {road!r}")
+        return ISO_8608_GD_N0[road], 2.0
+    if isinstance(road, tuple):
+        if len(road) != 2:
+            raise ValueError(f"{name}: expected (Gd(n0), waviness), got {road!r}")
+        return _validation.positive(name, road[0]), _validation.positive(f"{name} waviness", road[1])
+    return _validation.positive(name, road), 2.0
+
+
 def iso8608_psd(n, gd_n0: float, waviness: float = 2.0) -> np.ndarray:
     """Target displacement PSD ``Gd(n) = Gd(n0) (n/n0)^-w``, m^3, at spatial
     frequencies ``n`` (cycles/m)."""

@@ -290,6 +290,8 @@ class Study:
         names = [n for n, _ in self.vehicles]
         if len(set(names)) != len(names):
             raise ValueError(f"vehicles: names must be unique, got {names}")
+        if self.algorithm.method == "smoother":
+            self._check_smoother()
         if self.sensors.gyro is not None:
             raise ValueError("sensors.gyro: the study engine does not apply pitch correction; "
                              "use rpms.simulate_measurement for gyro-corrected runs")
@@ -350,6 +352,15 @@ class Study:
                 for label in _track_labels(car, r.name)]
         return (pd.DataFrame(rows, columns=["vehicle", "road", "speed_kmh", "speed_profile"])
                 .rename_axis("case").reset_index())
+
+    def _check_smoother(self) -> None:
+        """Refuses, by name and before any run, a vehicle the smoother cannot
+        model: a full car, or a model with non-linear effects."""
+        for name, vehicle in self.vehicles:
+            if vehicle.model_kind not in ("half", "quarter") or not vehicle.is_linear:
+                raise ValueError(f"algorithm.method: the smoother models linear planar vehicles (HalfCar, "
+                                 f"QuarterCar); vehicles.{name} is a {type(vehicle).__name__}"
+                                 + ("" if vehicle.is_linear else " with non-linear effects"))
 
     def _speeds(self) -> list[tuple[float, str]]:
         """(speed_kmh, profile name) per speed case: constant speeds with

@@ -217,8 +217,22 @@ def prepare(study: Study, *, standard_metrics: bool | None = None) -> Prepared:
     batch = _core.Batch(cases, spec, study.algorithm._chain, int(study.draws_per_case), int(study.seed),
                         None if plan is None else np.ascontiguousarray(plan),
                         standard_metrics=bool(standard_metrics),
-                        calibration=None if study.calibration is None else study.calibration.to_dict())
+                        calibration=None if study.calibration is None else study.calibration.to_dict(),
+                        smoothers=_smoothers(study))
     return Prepared(batch, lift_off)
+
+
+def _smoothers(study: Study) -> list | None:
+    """Per case (in :func:`simulate_cases`' order), the smoother its runs
+    are measured with: the case's vehicle as designed, the study's sensors,
+    the case's (mean) speed; None for the chain."""
+    if study.algorithm.method != "smoother":
+        return None
+    from rpms.measuring.smoother import for_algorithm
+
+    return [for_algorithm(study.algorithm, vehicle, study.sensors, v / KMH_PER_MPS)
+            for _, vehicle in study.vehicles for _ in study.roads for v, _ in study._speeds()
+            for _ in vehicle.tracks]
 
 
 def _standard_metrics(cases: list) -> bool:

@@ -9,6 +9,9 @@ use rpms_core::chain::robust::{HAMPEL_FLOOR_M, HAMPEL_HALF_WINDOW, HAMPEL_SIGMAS
 use rpms_core::sensors::reading::draw_and_read;
 use rpms_core::{Chain, Corrections, Intervals, Readings};
 
+use rpms_core::chain::smoother::{self, SecondPass, Smoother, StateModel};
+use rpms_core::nalgebra::DMatrix;
+
 use crate::convert::{profile_tuple, rows, sos_of, vec1, ArrayPair};
 use crate::errors::{detached, to_py};
 use crate::sensors::{acquire_run, truth_of, PySensorSpec};
@@ -166,3 +169,99 @@ pub(crate) fn chain_finish<'py>(
     Ok(profile_tuple(py, p))
 }
 
+
+fn matrix_of(a: &PyReadonlyArray2<'_, f64>) -> DMatrix<f64> {
+    let v = a.as_array();
+    DMatrix::from_fn(v.nrows(), v.ncols(), |i, j| v[(i, j)])
+}
+
+/// The smoother's continuous-time state model (see
+/// `rpms.measuring.smoother`), validated.
+#[pyclass(frozen, name = "StateModel", module = "rpms._core")]
+pub(crate) struct PyStateModel(pub(crate) StateModel);
+
+#[pymethods]
+impl PyStateModel {
+    #[new]
+    #[pyo3(signature = (*, f0, f1, q0, q1, h, r_const, r_density, p0, output))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        f0: PyReadonlyArray2<'_, f64>,
+        f1: PyReadonlyArray2<'_, f64>,
+        q0: PyReadonlyArray2<'_, f64>,
+        q1: PyReadonlyArray2<'_, f64>,
+        h: PyReadonlyArray2<'_, f64>,
+        r_const: Vec<f64>,
+        r_density: Vec<f64>,
+        p0: PyReadonlyArray2<'_, f64>,
+        output: usize,
+    ) -> PyResult<Self> {
+        let model = StateModel {
+            f0: matrix_of(&f0),
+            f1: matrix_of(&f1),
+            q0: matrix_of(&q0),
+            q1: matrix_of(&q1),
+            h: matrix_of(&h),
+            r_const,
+            r_density,
+            p0: matrix_of(&p0),
+            output,
+        };
+        model.validate().map_err(to_py)?;
+        Ok(PyStateModel(model))
+    }
+
+    /// Number of states.
+    #[getter]
+    fn states(&self) -> usize {
+        self.0.states()
+    }
+}
+
+/// The smoother's passes (see `rpms.measuring.smoother`), validated.
+#[pyclass(frozen, name = "Smoother", module = "rpms._core")]
+pub(crate) struct PySmoother(pub(crate) Smoother);
+
+#[pymethods]
+impl PySmoother {
+    #[new]
+    #[pyo3(signature = (first, second = None, lags = Vec::new()))]
+    fn new(first: &Bound<'_, PyStateModel>, second: Option<&Bound<'_, PyStateModel>>, lags: Vec<f64>) -> PyResult<Self> {
+        let smoother = Smoother {
+            first: first.get().0.clone(),
+            second: second.map(|m| SecondPass { model: m.get().0.clone(), lags }),
+        };
+        smoother.validate().map_err(to_py)?;
+        Ok(PySmoother(smoother))
+    }
+}
+
+/// The smoother on logged readings: `(distance, elevation)`. With `valid`
+/// (false where the laser gave no reading), those readings are filled from
+/// the valid ones around them first.
+#[pyfunction]
+#[pyo3(signature = (chain, smoother, acceleration, laser, time, distance, valid = None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn smoother_measure<'py>(
+    py: Python<'py>,
+    chain: &Bound<'py, PyChain>,
+    smoother: &Bound<'py, PySmoother>,
+    acceleration: PyReadonlyArray1<'py, f64>,
+    laser: PyReadonlyArray1<'py, f64>,
+    time: PyReadonlyArray1<'py, f64>,
+    distance: PyReadonlyArray1<'py, f64>,
+    valid: Option<PyReadonlyArray1<'py, bool>>,
+) -> PyResult<ArrayPair<'py>> {
+    let (acc, laser, t, s) = (vec1(&acceleration), vec1(&laser), vec1(&time), vec1(&distance));
+    let valid = valid.map(|v| v.as_array().to_vec());
+    let chain = chain.get().0.clone();
+    let smoother = smoother.get().0.clone();
+    let p = detached(py, move || {
+        let laser = match valid {
+            Some(v) => smoother::fill_invalid(&laser, &v)?,
+            None => laser,
+        };
+        smoother::measure(&chain, &smoother, &acc, &laser, &t, &s)
+    })?;
+    Ok(profile_tuple(py, p))
+}

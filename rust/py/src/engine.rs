@@ -8,9 +8,9 @@ use pyo3::types::PyDict;
 
 use rpms_core::{Batch, Case, Profile, N_DRAWN};
 
-use crate::chain::PyChain;
+use crate::chain::{PyChain, PySmoother};
 use crate::convert::{arr1, inputs_rows, rows, vec1};
-use crate::errors::to_py;
+use crate::errors::{detached, to_py};
 use crate::interrupt::interruptible;
 use crate::protocols::calibration_of;
 use crate::sensors::{truth_of, PySensorSpec};
@@ -42,9 +42,12 @@ impl PyBatch {
     /// the IRI error of every run; `calibration`: the checks each run's
     /// device goes through before it is read
     /// (`rpms.calibration.Calibration.to_dict()`; None: none; the first
-    /// run's device is calibrated here, which Ctrl-C stops).
+    /// run's device is calibrated here, which Ctrl-C stops); `smoothers`:
+    /// one `Smoother` per case, measuring every run in place of the chain's
+    /// first steps (None: the chain).
     #[new]
-    #[pyo3(signature = (cases, spec, chain, draws, seed, plan = None, *, standard_metrics = false, calibration = None))]
+    #[pyo3(signature = (cases, spec, chain, draws, seed, plan = None, *, standard_metrics = false, calibration = None,
+                        smoothers = None))]
     #[allow(clippy::too_many_arguments)] // the Python constructor's arguments, one for one
     fn new(
         py: Python<'_>,
@@ -56,9 +59,17 @@ impl PyBatch {
         plan: Option<PyReadonlyArray2<'_, f64>>,
         standard_metrics: bool,
         calibration: Option<Bound<'_, PyAny>>,
+        smoothers: Option<Vec<Bound<'_, PySmoother>>>,
     ) -> PyResult<Self> {
         let calibration = calibration.filter(|c| !c.is_none()).map(|c| calibration_of(&c)).transpose()?;
-        let mut batch = Batch::new(cases_of(&cases)?, spec.get().0.clone(), chain.get().0.clone(), draws, seed).map_err(to_py)?;
+        let (cases, spec, chain) = (cases_of(&cases)?, spec.get().0.clone(), chain.get().0.clone());
+        let mut batch = match smoothers {
+            None => Batch::new(cases, spec, chain, draws, seed).map_err(to_py)?,
+            Some(s) => {
+                let smoothers = s.iter().map(|s| s.get().0.clone()).collect();
+                detached(py, move || Batch::new_smoothed(cases, smoothers, spec, chain, draws, seed))?
+            }
+        };
         if let Some(plan) = plan {
             let rows: Vec<[f64; N_DRAWN]> = inputs_rows(&plan.as_array())
                 .map_err(|_| PyValueError::new_err(format!("plan: expected shape (draws, {N_DRAWN})")))?;

@@ -20,7 +20,7 @@ mod surface;
 mod testing;
 mod vehicle;
 
-use chain::{chain_finish, chain_measure, measure_runs, PyChain};
+use chain::{chain_finish, chain_measure, measure_runs, smoother_measure, PyChain, PySmoother, PyStateModel};
 use engine::PyBatch;
 use metrics::{compare, iri, iri_filter, metric_terms, standard_metrics};
 use protocols::{calibrate, calibration_check, calibration_defaults, certify_grid, validate_calibration, PyCertification};
@@ -62,11 +62,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFullCar>()?;
     m.add_class::<PySensorSpec>()?;
     m.add_class::<PyChain>()?;
+    m.add_class::<PyStateModel>()?;
+    m.add_class::<PySmoother>()?;
     m.add_class::<PyBatch>()?;
     m.add_class::<PyCertification>()?;
     add_functions!(
         m, linear_system, second_order, max_stable_step, layout, simulate, simulate_time_stepped,
         sensor_terms, sensor_truth_of, read_sensors, measure_runs, chain_measure, chain_finish,
+        smoother_measure,
         metric_terms, compare, iri, iri_filter, standard_metrics, calibrate, calibration_defaults,
         validate_calibration, calibration_check, certify_grid,
     );

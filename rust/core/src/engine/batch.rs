@@ -11,6 +11,7 @@
 use rayon::prelude::*;
 
 use crate::chain::measure::{Chain, Profile};
+use crate::chain::smoother::{fill_invalid, measure_lanes, Record, Smoother, SmootherGains};
 use crate::engine::kernel::{run_lanes, Prepared, Scratch};
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::{check_reference, compare, MetricInfo, Metrics, METRICS};
@@ -19,6 +20,7 @@ use crate::protocols::calibration::Calibration;
 use crate::sensors::acquire::{Acquisition, Intervals};
 use crate::sensors::terms::Sensors;
 use crate::sensors::draw::SensorSpec;
+use crate::sensors::reading::read;
 use crate::sensors::terms::{check_drawn, N_DRAWN};
 use crate::sensors::truth::SensorTruth;
 use crate::stop::Stop;
@@ -74,10 +76,50 @@ pub struct Batch {
     /// per case, when the batch computes them (the fused path keeps its
     /// own in each [`Prepared`]).
     standard: Option<Vec<StandardReference>>,
+    /// The smoother's path: per case, what its runs are read from, its
+    /// reference, and the smoother with its gains.
+    smoothed: Option<Vec<Smoothed>>,
     cases: usize,
     /// The checks each run's device goes through before it is read (None:
     /// uncalibrated), without the bounce test (it sets no correction).
     calibration: Option<Calibration>,
+}
+
+/// Runs the smoother's path measures side by side (one AVX2 register pair
+/// of lanes per matrix row).
+pub const SMOOTHER_LANES: usize = 8;
+
+/// One run's readings on the smoother's path.
+struct SmoothedRead {
+    sensors: Sensors,
+    counts: (usize, usize),
+    valid_share: f64,
+    acceleration: Vec<f64>,
+    laser: Vec<f64>,
+    time: Vec<f64>,
+    distance: Vec<f64>,
+}
+
+impl SmoothedRead {
+    fn record(&self) -> Record<'_> {
+        Record { acceleration: &self.acceleration, laser: &self.laser, time: &self.time, distance: &self.distance }
+    }
+}
+
+/// One case of the smoother's path.
+#[derive(Debug, Clone)]
+struct Smoothed {
+    truth: SensorTruth,
+    /// The time-domain acquisition of datasheet sensors (None: triggered).
+    acquisition: Option<Acquisition>,
+    reference: Profile,
+    smoother: Smoother,
+    /// The gains for the case's sampling: the truth's samples, or the
+    /// first run's intervals. A run sampled otherwise (an encoder that
+    /// triggers a different number of samples) gets gains of its own; one
+    /// whose encoder only scales the distance shares these, which were made
+    /// for a speed that much different.
+    gains: SmootherGains,
 }
 
 impl Batch {
@@ -121,6 +163,7 @@ impl Batch {
                 prepared: Vec::new(),
                 general: Some(general),
                 standard: None,
+                smoothed: None,
                 cases: n_cases,
                 calibration: None,
             });
@@ -130,7 +173,62 @@ impl Batch {
             .iter()
             .map(|c| Prepared::new(&c.truth, &c.reference.elevation, &chain, spec.acc_bandwidth_hz(), key))
             .collect::<Result<_>>()?;
-        Ok(Batch { spec, chain, draws, seed, plan: None, prepared, general: None, standard: None, cases: n_cases, calibration: None })
+        Ok(Batch {
+            spec,
+            chain,
+            draws,
+            seed,
+            plan: None,
+            prepared,
+            general: None,
+            standard: None,
+            smoothed: None,
+            cases: n_cases,
+            calibration: None,
+        })
+    }
+
+    /// A batch whose runs are measured by the model-based smoother
+    /// ([`crate::chain::smoother`]), one per case, in place of the chain's
+    /// steps 1 to 4 (the chain's steps 4 to 6 and metrics follow).
+    pub fn new_smoothed(
+        cases: Vec<Case>,
+        smoothers: Vec<Smoother>,
+        spec: SensorSpec,
+        chain: Chain,
+        draws: u64,
+        seed: u64,
+    ) -> Result<Self> {
+        if smoothers.len() != cases.len() {
+            return Err(Error::Shape {
+                name: "smoothers".into(),
+                reason: format!("expected one per case ({}), got {}", cases.len(), smoothers.len()),
+            });
+        }
+        let mut batch = Batch::new(cases.clone(), spec, chain, draws, seed)?;
+        let mut intervals = Intervals::default();
+        let smoothed = cases
+            .into_iter()
+            .zip(smoothers)
+            .map(|(c, smoother)| {
+                let acquisition = match &batch.general {
+                    Some(_) => Some(Acquisition::new(&c.truth, &batch.spec, batch.chain.dx)?),
+                    None => None,
+                };
+                let gains = match &acquisition {
+                    Some(a) => {
+                        a.read(&batch.spec.draw(&mut run_rng(seed, 0)), &mut run_rng(seed, 0), &mut intervals, None)?;
+                        smoother.gains(&intervals.time, &intervals.distance)?
+                    }
+                    None => smoother.gains(&c.truth.time, &c.truth.distance)?,
+                };
+                Ok(Smoothed { truth: c.truth, acquisition, reference: c.reference, smoother, gains })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        batch.prepared = Vec::new();
+        batch.general = None;
+        batch.smoothed = Some(smoothed);
+        Ok(batch)
     }
 
     /// Calibrates every run's device with `calibration` before it is read:
@@ -171,6 +269,11 @@ impl Batch {
         let dx = self.chain.dx;
         let name = |i: usize| format!("standard_metrics: cases[{i}] reference");
         self.standard = None;
+        if let Some(smoothed) = &self.smoothed {
+            self.standard = on
+                .then(|| smoothed.iter().enumerate().map(|(i, c)| StandardReference::new(&c.reference.elevation, dx, &name(i))).collect())
+                .transpose()?;
+        }
         if let Some(general) = &self.general {
             self.standard = on
                 .then(|| general.iter().enumerate().map(|(i, (_, r))| StandardReference::new(&r.elevation, dx, &name(i))).collect())
@@ -254,6 +357,9 @@ impl Batch {
     /// `stop` is polled before each run of the general path and within
     /// each run's calibration.
     fn run_block(&self, first: u64, count: usize, scratch: &mut Scratch<LANES>, stop: Stop<'_>) -> Result<Vec<RunResult>> {
+        if let Some(smoothed) = &self.smoothed {
+            return self.run_smoothed(smoothed, first, count, stop);
+        }
         if let Some(general) = &self.general {
             let mut intervals = Intervals::default();
             return (first..first + count as u64)
@@ -313,6 +419,95 @@ impl Batch {
             metrics = one[0];
         }
         Ok(Self::result(run, case, &sensors, (intervals.acc_saturated, intervals.laser_out_of_range), metrics))
+    }
+
+    /// Run `run`'s readings on the smoother's path: its sensors drawn and
+    /// read as on the single-run path (a datasheet laser's drop-outs filled).
+    fn read_smoothed(&self, c: &Smoothed, run: u64, intervals: &mut Intervals, stop: Stop<'_>) -> Result<SmoothedRead> {
+        let mut rng = self.rng_of(run);
+        let sensors = self.sensors_of(run, &mut rng, stop)?;
+        let Some(a) = &c.acquisition else {
+            let r = read(&c.truth, &sensors, &mut rng);
+            return Ok(SmoothedRead {
+                sensors,
+                counts: (r.acc_saturated, r.laser_out_of_range),
+                valid_share: 1.0,
+                acceleration: r.acceleration,
+                laser: r.laser,
+                time: r.time,
+                distance: r.distance,
+            });
+        };
+        a.read(&sensors, &mut rng, intervals, None)?;
+        let iv = &*intervals;
+        let valid = iv.valid.iter().filter(|&&v| v).count();
+        let laser = if valid == iv.valid.len() { iv.laser.clone() } else { fill_invalid(&iv.laser, &iv.valid)? };
+        Ok(SmoothedRead {
+            sensors,
+            counts: (iv.acc_saturated, iv.laser_out_of_range),
+            valid_share: valid as f64 / iv.valid.len() as f64,
+            acceleration: iv.acceleration.clone(),
+            laser,
+            time: iv.time.clone(),
+            distance: iv.distance.clone(),
+        })
+    }
+
+    /// Runs `first..first + count` of one case through the smoother: side
+    /// by side in groups of [`SMOOTHER_LANES`] when their samples are the
+    /// case's gains', else each with gains of its own. Either way a run's
+    /// profile is bitwise the one it has alone.
+    fn run_smoothed(&self, smoothed: &[Smoothed], first: u64, count: usize, stop: Stop<'_>) -> Result<Vec<RunResult>> {
+        let case = self.case_of(first)?;
+        if self.case_of(first + count as u64 - 1)? != case {
+            return (first..first + count as u64).map(|r| Ok(self.run_smoothed(smoothed, r, 1, stop)?.remove(0))).collect();
+        }
+        let c = &smoothed[case];
+        let mut intervals = Intervals::default();
+        let reads = (first..first + count as u64)
+            .map(|run| {
+                stop.check()?;
+                self.read_smoothed(c, run, &mut intervals, stop)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let n = c.gains.first.samples();
+        let mut profiles = Vec::with_capacity(count);
+        for group in reads.chunks(SMOOTHER_LANES) {
+            if group.len() > 1 && group.iter().all(|r| r.time.len() == n) {
+                // Unused lanes repeat the group's last run; their profiles are dropped.
+                let records = std::array::from_fn(|l| group[l.min(group.len() - 1)].record());
+                let out: [Profile; SMOOTHER_LANES] = measure_lanes(&self.chain, &c.smoother, &c.gains, records)?;
+                profiles.extend(out.into_iter().take(group.len()));
+                continue;
+            }
+            for r in group {
+                let own;
+                let gains = if r.time.len() == n {
+                    &c.gains
+                } else {
+                    own = c.smoother.gains(&r.time, &r.distance)?;
+                    &own
+                };
+                let [p] = measure_lanes(&self.chain, &c.smoother, gains, [r.record()])?;
+                profiles.push(p);
+            }
+        }
+        reads
+            .iter()
+            .zip(profiles)
+            .zip(first..)
+            .map(|((r, profile), run)| {
+                let mut metrics = compare(&profile, &c.reference)?;
+                metrics.valid_share = r.valid_share;
+                if let Some(standard) = &self.standard {
+                    let mut one = [metrics];
+                    let mut elevation = profile.elevation;
+                    standard[case].add_metrics(elevation.as_chunks_mut::<1>().0, &mut one)?;
+                    metrics = one[0];
+                }
+                Ok(Self::result(run, case, &r.sensors, r.counts, metrics))
+            })
+            .collect()
     }
 
     /// Runs `start..end` on `threads` threads (0: rayon's default), results

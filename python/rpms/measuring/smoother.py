@@ -1,0 +1,237 @@
+"""The smoother's state model: the vehicle, the road under its wheels and the
+accelerometer's slow errors, as one linear system that a Kalman filter with a
+Rauch-Tung-Striebel backward pass runs over (``docs/model.md`` section 7.2;
+the passes run in the Rust core, ``rpms_core::chain::smoother``).
+
+States, continuous in time (SI units):
+
+- the vehicle's ``xi = x - E y`` (``x`` its states, ``y`` the road under its
+  wheels, ``E`` the road-rate input of ``x' = A x + B y + E y'``), so that
+  ``xi' = A xi + (A E + B) y`` needs no road rate;
+- the road under the laser, and one road per wheel that does not ride under
+  the laser (the rear wheel of a half car), each a first-order process in
+  distance, ``r' = -alpha r + w`` per metre with ``E[w w] = q`` per metre:
+  ISO 8608's ``Gd(n0) (n / n0)^-2`` flattened below
+  :data:`rpms.measuring.bound.ROAD_FLAT_BELOW` has ``alpha = 2 pi n_l``
+  and ``q = 2 pi^2 Gd(n0) n0^2``. At ``v`` m/s it moves by ``-alpha v r``
+  per second with intensity ``q v``, so a standstill freezes it. A wheel
+  behind the laser meets road the laser saw before; the model treats it as
+  a road of its own (the filter cannot look back), which loses nothing at
+  long wavelengths, where the body over the laser's axle follows that
+  axle's road alone;
+- the accelerometer's bias (a random walk of the datasheet's rate random
+  walk, plus its bias instability as a random walk of the same variance
+  after :data:`FLICKER_HORIZON_S`), its drift rate if the sensor has one,
+  and the laser's mounting offset.
+
+Measurements: the accelerometer with gravity removed, ``c (A xi + (A E + B)
+y)_rates + b``, and the laser, ``c xi_positions - r_laser + offset``, with
+``c`` the body point over the sensors.
+
+A vehicle known only within a relative ``tolerance`` of its parameters gets
+white process noise on each of its rate states: the model's acceleration
+of that state errs by about ``tolerance`` times its RMS value, spread over
+the band up to twice the vehicle's highest natural frequency. This is an
+engineering approximation, not the exact effect of wrong parameters (which
+is coloured); it makes the smoother lean on the accelerometer where the
+model is unsure.
+
+References
+----------
+.. [1] H. E. Rauch, F. Tung, C. T. Striebel, "Maximum likelihood estimates
+   of linear dynamic systems", AIAA J. 3(8), 1965.
+.. [2] D. Simon, *Optimal State Estimation*, Wiley, 2006, ch. 9.
+.. [3] C. F. Van Loan, "Computing integrals involving the matrix
+   exponential", IEEE Trans. Autom. Control 23(3), 1978.
+.. [4] ISO 8608:2016, road profile displacement spectra.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from rpms import _core, _validation
+from rpms.measuring.bound import FLICKER_FLOOR, ROAD_FLAT_BELOW, _mean_square, acc_white_terms, laser_sample_var
+from rpms.roads.road import ISO_8608_N0, road_spectrum
+
+#: Horizon (s) over which a random walk stands in for the accelerometer's
+#: flicker (bias instability) with the same variance: about a long record.
+FLICKER_HORIZON_S = 100.0
+#: Least laser noise the filter assumes, m (0.1 um): a noiseless laser (the
+#: seed paper's) would make the filter's innovation singular.
+LASER_FLOOR_M = 1e-7
+#: Prior standard deviation of the laser's offset after its mean reading is
+#: taken out, m.
+OFFSET_PRIOR_M = 0.05
+#: Standard deviation of the first pass's profile as a measurement of the
+#: road under a wheel behind the laser, m.
+PSEUDO_SD_M = 1e-4
+#: Prior standard deviation of an accelerometer bias the datasheet leaves
+#: unspecified, m/s^2.
+BIAS_PRIOR = 0.5
+
+
+def _sensor_noise(sensors):
+    """``(r_const, r_density)`` of the accelerometer (gravity removed) and
+    the laser: per-sample variances, and densities a sample averages over
+    its step (variance ``r_density / dt``)."""
+    acc, laser = sensors.accelerometer, sensors.laser
+    per_sample, density = acc_white_terms(acc)
+    if acc.sample_rate_hz is None:  # triggered: each reported sample is one reading
+        acc_r = (per_sample, density / 2.0)
+    else:  # sampled in time and averaged over each reported step
+        acc_r = (0.0, per_sample / acc.sample_rate_hz + density / 2.0)
+    laser_sample = laser_sample_var(laser)
+    if laser.sample_rate_hz is None:
+        laser_r = (max(laser_sample, LASER_FLOOR_M**2), 0.0)
+    else:
+        laser_r = (LASER_FLOOR_M**2, laser_sample / laser.sample_rate_hz)
+    return (acc_r[0], laser_r[0]), (acc_r[1], laser_r[1])
+
+
+def _body_point(vehicle, position):
+    """Row of the body's height at the sensors over the position states,
+    and the sensors' lag behind the leading wheel, m."""
+    names = vehicle.state_names
+    row = np.zeros(len(names) // 2)
+    row[names.index(vehicle.body_dof)] = 1.0
+    lever = vehicle.sensor_lever_arm(position)
+    if vehicle.pitches:
+        row[names.index("theta")] = lever
+    return row, vehicle.front_axle_position - lever
+
+
+def _wheel_roads(vehicle, lag_s: float) -> list[int]:
+    """Per wheel, its road's state: 0 for the laser's road, ``k > 0`` for a
+    road of its own."""
+    road_of = []
+    for lag in vehicle.wheel_lags:
+        road_of.append(0 if abs(lag - lag_s) < 1e-9 else 1 + sum(1 for r in road_of if r))
+    return road_of
+
+
+def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) -> tuple[dict, list]:
+    """The first pass's model as arrays, and per wheel behind the laser,
+    ``(its road's state, its lag behind the laser in m)``."""
+    from scipy.linalg import solve_continuous_lyapunov
+
+    A, B, E = vehicle.state_space()
+    n_x, n_u = B.shape
+    dof = n_x // 2
+    c, lag_s = _body_point(vehicle, position)
+    if np.any(E[:dof]) or np.any(c @ E[dof:]):
+        raise ValueError("vehicle: the body point over the sensors must not take the road's rate directly")
+    road_of = _wheel_roads(vehicle, lag_s)
+    n_r = 1 + max(road_of)
+    S = np.zeros((n_u, n_r))
+    S[np.arange(n_u), road_of] = 1.0
+    acc = sensors.accelerometer
+    bias_ms = _mean_square("bias", acc.bias) or BIAS_PRIOR**2
+    drift_ms = _mean_square("bias_drift_rate", acc.bias_drift_rate)
+    n_e = dof if tol > 0 else 0
+    n = n_x + n_r + n_e + 2 + (drift_ms > 0)
+    i_road, i_err = n_x, n_x + n_r
+    i_bias, i_offset = i_err + n_e, i_err + n_e + 1
+    alpha = 2.0 * math.pi * ROAD_FLAT_BELOW
+    q_road = 2.0 * math.pi**2 * gd * ISO_8608_N0**2
+    f0 = np.zeros((n, n))
+    f1 = np.zeros((n, n))
+    f0[:n_x, :n_x] = A
+    f0[:n_x, i_road:i_road + n_r] = (A @ E + B) @ S
+    f1[i_road:i_road + n_r, i_road:i_road + n_r] = -alpha * np.eye(n_r)
+    if drift_ms > 0:
+        f0[i_bias, n - 1] = 1.0
+    q0 = np.zeros((n, n))
+    q1 = np.zeros((n, n))
+    q1[i_road:i_road + n_r, i_road:i_road + n_r] = q_road * np.eye(n_r)
+    flicker = math.sqrt(_mean_square("bias_instability", acc.bias_instability)) / FLICKER_FLOOR
+    q0[i_bias, i_bias] = _mean_square("rate_random_walk", acc.rate_random_walk) + flicker**2 / FLICKER_HORIZON_S
+    rates = np.arange(dof, n_x)
+    errs = np.arange(i_err, i_err + n_e)
+    if n_e:
+        # Each degree of freedom's acceleration errs by a Gauss-Markov
+        # process of tol times its RMS value, as wide as the degree's own
+        # undamped frequency (its noise is set below, once that RMS is known).
+        m = vehicle.matrices()
+        beta = np.sqrt(np.diag(m.K) / np.diag(m.M))
+        f0[rates, errs] = 1.0
+        f0[errs, errs] = -beta
+    dyn = slice(0, n_x + n_r + n_e)
+    fv = f0[dyn, dyn] + v * f1[dyn, dyn]
+    p = solve_continuous_lyapunov(fv, -(q0[dyn, dyn] + v * q1[dyn, dyn]))
+    if n_e:
+        acc_var = np.einsum("ij,jk,ik->i", fv[rates], p, fv[rates])
+        q0[errs, errs] = 2.0 * beta * tol**2 * acc_var
+        p = solve_continuous_lyapunov(fv, -(q0[dyn, dyn] + v * q1[dyn, dyn]))
+    h = np.zeros((2, n))
+    h[0, :n_x + n_r + n_e] = c @ f0[dof:n_x, :n_x + n_r + n_e]
+    h[0, i_bias] = 1.0
+    h[1, :dof] = c
+    h[1, i_road] = -1.0
+    h[1, i_offset] = 1.0
+    p0 = np.zeros((n, n))
+    p0[dyn, dyn] = 0.5 * (p + p.T)
+    p0[i_bias, i_bias] = bias_ms
+    p0[i_offset, i_offset] = OFFSET_PRIOR_M**2
+    if drift_ms > 0:
+        p0[n - 1, n - 1] = drift_ms
+    r_const, r_density = _sensor_noise(sensors)
+    model = dict(f0=f0, f1=f1, q0=q0, q1=q1, h=h, r_const=list(r_const), r_density=list(r_density), p0=p0,
+                 output=i_road)
+    behind = {}
+    for lag, r in zip(vehicle.wheel_lags, road_of):
+        if r and lag > lag_s:
+            behind.setdefault(i_road + r, float(lag - lag_s))
+    return model, sorted(behind.items())
+
+
+def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float = 0.0,
+             position: float | None = None) -> _core.Smoother:
+    """The smoother (module docstring) for ``vehicle`` carrying ``sensors``
+    at a typical speed ``speed_mps`` (m/s, which sets the prior covariance
+    and the model noise, not the dynamics of each step). ``road``: the road
+    spectrum assumed, an ISO 8608 class letter or Gd(n0) in m^3 (waviness
+    2). ``tolerance``: relative uncertainty of the vehicle's parameters (0:
+    known exactly). ``position``: the sensors' lever arm ahead of the CG, m
+    (default above the front axle).
+
+    A vehicle with wheels behind the laser gets a second pass, whose model
+    is the first with each such wheel's road measured by the first pass's
+    profile at the wheel, with :data:`PSEUDO_SD_M`, wherever the laser has
+    been there.
+    """
+    if vehicle.model_kind not in ("half", "quarter"):
+        raise TypeError(f"vehicle: the smoother models the planar vehicles (HalfCar, QuarterCar), got "
+                        f"{type(vehicle).__name__}")
+    if not vehicle.is_linear:
+        raise ValueError("vehicle: the smoother needs a linear vehicle model")
+    v = _validation.positive("speed_mps", speed_mps)
+    tol = _validation.non_negative("tolerance", tolerance)
+    if tol >= 1.0:
+        raise ValueError(f"tolerance: must be below 1 (a relative uncertainty), got {tol}")
+    gd, waviness = road_spectrum(road)
+    if waviness != 2.0:
+        raise ValueError(f"road: the smoother's road model has waviness 2, got {waviness}")
+    model, behind = _state_model(vehicle, sensors, v, gd, tol, position)
+    first = _core.StateModel(**model)
+    if not behind:
+        return _core.Smoother(first)
+    n = model["f0"].shape[0]
+    rows = np.zeros((len(behind), n))
+    rows[np.arange(len(behind)), [s for s, _ in behind]] = 1.0
+    second = dict(model, h=np.vstack([model["h"], rows]),
+                  r_const=model["r_const"] + [PSEUDO_SD_M**2] * len(behind),
+                  r_density=model["r_density"] + [0.0] * len(behind))
+    return _core.Smoother(first, _core.StateModel(**second), [lag for _, lag in behind])
+
+
+def for_algorithm(algorithm, vehicle, sensors, speed_mps: float) -> _core.Smoother:
+    """The smoother of a ``MeasuringAlgorithm(method="smoother")`` (its
+    ``smoother_road`` and ``vehicle_tolerance``) for ``vehicle`` carrying
+    ``sensors`` at a typical ``speed_mps`` (m/s)."""
+    if algorithm.method != "smoother":
+        raise ValueError("method: this algorithm is the chain, not the smoother")
+    return smoother(vehicle, sensors, speed_mps, road="C" if algorithm.smoother_road is None else algorithm.smoother_road,
+                    tolerance=algorithm.vehicle_tolerance or 0.0)

@@ -1,0 +1,835 @@
+//! The model-based estimator of the profile: a Kalman filter over a linear
+//! state model of the vehicle, the road under its wheels and the sensors'
+//! slow errors, with a Rauch-Tung-Striebel backward pass (Rauch, Tung and
+//! Striebel, "Maximum likelihood estimates of linear dynamic systems", AIAA
+//! J. 3(8), 1965; Simon, *Optimal State Estimation*, Wiley 2006, ch. 9).
+//!
+//! The state model is continuous in time and its speed-dependent parts are
+//! linear in the speed `v` (the road is a process in distance, so a step of
+//! `dt` s at `v` m/s moves it by `v dt` m):
+//!
+//! ```text
+//! x' = (F0 + v F1) x + w,     E[w w^T] = (Q0 + v Q1) delta(t)
+//! y  = H x + e,               E[e e^T] = diag(r_const + r_density / dt)
+//! ```
+//!
+//! with `y = (accelerometer reading - g, laser reading, ...)`; rows after
+//! the second are pseudo-measurements a sample may lack. Each step between
+//! two samples is discretised exactly (Van Loan, "Computing integrals
+//! involving the matrix exponential", IEEE Trans. Autom. Control 23(3),
+//! 1978), so the time step follows the samples: varying speed and a
+//! standstill (`v = 0`, the road frozen, the body still measured) need no
+//! division by the speed.
+//!
+//! The covariances and gains depend only on the sampling, not on the
+//! readings ([`Gains::new`]); records sampled alike share them, and each
+//! record then costs only the two passes over its means
+//! ([`Gains::smooth_states`]). Consecutive steps with the same `dt` and `v`
+//! reuse one discretisation, and once the filter's covariance stops
+//! changing, one set of gains.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::chain::measure::{Chain, Profile};
+use crate::check;
+use crate::error::{invalid, Error, Result};
+
+/// Relative change in `dt` or `v` under which two steps share their
+/// discretisation (sampling clocks jitter in their last bits).
+const SAME_STEP: f64 = 1e-9;
+/// Relative change of the filtered covariance under which the filter is
+/// taken as converged and its gains as constant.
+const CONVERGED: f64 = 1e-12;
+
+/// The continuous-time state model (see the module docs), SI units.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateModel {
+    /// Speed-independent dynamics, 1/s (n x n).
+    pub f0: DMatrix<f64>,
+    /// Dynamics per unit speed, 1/m (n x n).
+    pub f1: DMatrix<f64>,
+    /// Speed-independent white-noise intensity (n x n, symmetric).
+    pub q0: DMatrix<f64>,
+    /// Noise intensity per unit speed (n x n, symmetric).
+    pub q1: DMatrix<f64>,
+    /// Measurement rows (p x n, p >= 2): the accelerometer (m/s^2), the
+    /// laser (m), then pseudo-measurements.
+    pub h: DMatrix<f64>,
+    /// Per-sample measurement variances, one per row.
+    pub r_const: Vec<f64>,
+    /// Measurement noise densities that a sample averages over its step
+    /// (variance `r_density / dt`), one per row.
+    pub r_density: Vec<f64>,
+    /// Covariance of the state at the first sample (n x n).
+    pub p0: DMatrix<f64>,
+    /// The state whose smoothed value is the road under the laser, m.
+    pub output: usize,
+}
+
+impl StateModel {
+    pub fn states(&self) -> usize {
+        self.f0.nrows()
+    }
+
+    pub fn rows(&self) -> usize {
+        self.h.nrows()
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let n = self.states();
+        let p = self.rows();
+        if n == 0 {
+            return Err(invalid("f0", "the model has no states"));
+        }
+        if p < 2 {
+            return Err(Error::Shape { name: "h".into(), reason: format!("needs the accelerometer's and the laser's rows, got {p}") });
+        }
+        for (name, m, rows) in [
+            ("f0", &self.f0, n),
+            ("f1", &self.f1, n),
+            ("q0", &self.q0, n),
+            ("q1", &self.q1, n),
+            ("p0", &self.p0, n),
+            ("h", &self.h, p),
+        ] {
+            if m.nrows() != rows || m.ncols() != n {
+                return Err(Error::Shape {
+                    name: name.into(),
+                    reason: format!("expected {rows} x {n}, got {} x {}", m.nrows(), m.ncols()),
+                });
+            }
+            check::all_finite(name, m.as_slice())?;
+        }
+        for (name, m) in [("q0", &self.q0), ("q1", &self.q1), ("p0", &self.p0)] {
+            if (m - m.transpose()).amax() > 1e-9 * m.amax().max(f64::MIN_POSITIVE) {
+                return Err(invalid(name, "must be symmetric"));
+            }
+        }
+        if self.p0.clone().cholesky().is_none() {
+            return Err(invalid("p0", "must be positive definite"));
+        }
+        for (name, v) in [("r_const", &self.r_const), ("r_density", &self.r_density)] {
+            if v.len() != p {
+                return Err(Error::Shape { name: name.into(), reason: format!("expected one value per row ({p}), got {}", v.len()) });
+            }
+            for &x in v {
+                check::non_negative(name, x)?;
+            }
+        }
+        if let Some(i) = (0..p).find(|&i| self.r_const[i] + self.r_density[i] <= 0.0) {
+            return Err(invalid("r_const", format!("row {i} has no noise (a floor keeps the filter regular)")));
+        }
+        if self.output >= n {
+            return Err(invalid("output", format!("state {} does not exist (the model has {n})", self.output)));
+        }
+        Ok(())
+    }
+
+    /// The exact discretisation over `dt` s at `v` m/s: the transition and
+    /// the covariance of the noise one step adds.
+    fn discretise(&self, dt: f64, v: f64) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        let n = self.states();
+        let f = &self.f0 + &self.f1 * v;
+        let q = &self.q0 + &self.q1 * v;
+        let mut m = DMatrix::zeros(2 * n, 2 * n);
+        m.view_mut((0, 0), (n, n)).copy_from(&(-&f * dt));
+        m.view_mut((0, n), (n, n)).copy_from(&(&q * dt));
+        m.view_mut((n, n), (n, n)).copy_from(&(f.transpose() * dt));
+        let e = m.exp();
+        let phi = e.view((n, n), (n, n)).transpose();
+        let qd = &phi * e.view((0, n), (n, n));
+        let qd = (&qd + qd.transpose()) * 0.5;
+        if !phi.iter().chain(qd.iter()).all(|x| x.is_finite()) {
+            return Err(Error::Numerical(format!("the state model does not discretise over {dt} s at {v} m/s")));
+        }
+        Ok((phi, qd))
+    }
+}
+
+/// The filter's and the smoother's gains for one sampling (see the module
+/// docs). Step `k` goes from sample `k` to `k + 1`.
+#[derive(Debug, Clone)]
+pub struct Gains {
+    n: usize,
+    p: usize,
+    /// `H` row-major (p x n).
+    h: Vec<f64>,
+    /// Distinct transitions (row-major), and which one each step uses.
+    steps: Vec<Vec<f64>>,
+    step_of: Vec<u32>,
+    /// Distinct (Kalman gain n x p, smoother gain n x n) pairs, row-major,
+    /// and which pair each sample uses (the last sample's smoother gain is
+    /// unused; a row a sample lacks has a zero gain).
+    gains: Vec<(Vec<f64>, Vec<f64>)>,
+    gain_of: Vec<u32>,
+    output: usize,
+    /// Posterior (smoothed) variance of the output state at each sample.
+    road_variance: Vec<f64>,
+}
+
+fn relative_change(a: f64, b: f64) -> f64 {
+    (a - b).abs() / a.abs().max(b.abs()).max(f64::MIN_POSITIVE)
+}
+
+fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    m.transpose().as_slice().to_vec()
+}
+
+/// `out = m x` for a row-major `rows x cols` matrix, on `K` vectors side by
+/// side (each lane's sums in the same order as with one).
+#[inline(always)]
+fn mat_lanes<const K: usize>(m: &[f64], x: &[[f64; K]], out: &mut [[f64; K]]) {
+    let cols = x.len();
+    if cols == 0 {
+        out.fill([0.0; K]);
+        return;
+    }
+    for (o, row) in out.iter_mut().zip(m.chunks_exact(cols)) {
+        let mut acc = [0.0; K];
+        for (a, xj) in row.iter().zip(x) {
+            for l in 0..K {
+                acc[l] += a * xj[l];
+            }
+        }
+        *o = acc;
+    }
+}
+
+impl Gains {
+    /// Runs the covariance recursions of the filter and the smoother over
+    /// samples at `time` (s, increasing) and `distance` (m, never
+    /// decreasing: equal distances are a standstill). `present` says, per
+    /// sample and pseudo-measurement row (sample-major, `p - 2` each),
+    /// whether the sample has it; empty when the model has none.
+    pub fn new(model: &StateModel, time: &[f64], distance: &[f64], present: &[bool]) -> Result<Self> {
+        model.validate()?;
+        let n_samples = time.len();
+        if n_samples < 2 {
+            return Err(Error::Shape { name: "time".into(), reason: format!("needs at least 2 samples, got {n_samples}") });
+        }
+        check::series("time", time, n_samples)?;
+        check::series("distance", distance, n_samples)?;
+        check::increasing("time", time)?;
+        if let Some(k) = distance.windows(2).position(|w| w[1] < w[0]) {
+            return Err(invalid(
+                "distance",
+                format!("must never decrease (the vehicle drives forwards); sample {} goes back from {} m to {} m",
+                        k + 1, distance[k], distance[k + 1]),
+            ));
+        }
+        let (n, p) = (model.states(), model.rows());
+        let extra = p - 2;
+        if present.len() != n_samples * extra {
+            return Err(Error::Shape {
+                name: "present".into(),
+                reason: format!("expected {} flags ({extra} per sample), got {}", n_samples * extra, present.len()),
+            });
+        }
+        let identity = DMatrix::<f64>::identity(n, n);
+        let mut steps: Vec<(DMatrix<f64>, DMatrix<f64>)> = Vec::new();
+        let mut step_of = Vec::with_capacity(n_samples - 1);
+        let mut last_step = (f64::NAN, f64::NAN);
+        let mut filter: Vec<(DMatrix<f64>, DMatrix<f64>)> = Vec::new(); // (K n x p, filtered P)
+        let mut filter_of = Vec::with_capacity(n_samples);
+        // Distinct predicted covariances, and which one each sample has.
+        let mut predicted: Vec<DMatrix<f64>> = vec![model.p0.clone()];
+        let mut predicted_of = Vec::with_capacity(n_samples);
+        let mut converged = false;
+        let rows_of = |k: usize| -> Vec<usize> {
+            (0..p).filter(|&i| i < 2 || present[k * extra + i - 2]).collect()
+        };
+        for k in 0..n_samples {
+            let dt = if k + 1 < n_samples { time[k + 1] - time[k] } else { time[k] - time[k - 1] };
+            predicted_of.push((predicted.len() - 1) as u32);
+            let rows = rows_of(k);
+            if k > 0 && rows != rows_of(k - 1) {
+                converged = false;
+            }
+            if !(converged && k > 0) {
+                let p_pred = &predicted[predicted.len() - 1];
+                let h = model.h.select_rows(&rows);
+                let r = DMatrix::from_diagonal(&DVector::from_iterator(
+                    rows.len(),
+                    rows.iter().map(|&i| model.r_const[i] + model.r_density[i] / dt),
+                ));
+                let s = &h * p_pred * h.transpose() + &r;
+                let s_inv = s
+                    .try_inverse()
+                    .ok_or_else(|| Error::Numerical("the innovation covariance is singular".into()))?;
+                let gain = p_pred * h.transpose() * s_inv;
+                let ikh = &identity - &gain * &h;
+                let p_filt = &ikh * p_pred * ikh.transpose() + &gain * &r * gain.transpose();
+                let p_filt = (&p_filt + p_filt.transpose()) * 0.5;
+                if let Some((_, last)) = filter.last() {
+                    let change = (&p_filt - last).amax() / p_filt.amax().max(f64::MIN_POSITIVE);
+                    converged = change < CONVERGED;
+                }
+                let mut full = DMatrix::zeros(n, p);
+                for (c, &i) in rows.iter().enumerate() {
+                    full.set_column(i, &gain.column(c));
+                }
+                filter.push((full, p_filt));
+            }
+            filter_of.push((filter.len() - 1) as u32);
+            if k + 1 == n_samples {
+                break;
+            }
+            let v = (distance[k + 1] - distance[k]) / dt;
+            let same = relative_change(dt, last_step.0) < SAME_STEP
+                && (relative_change(v, last_step.1) < SAME_STEP || (v == 0.0 && last_step.1 == 0.0));
+            if !same {
+                steps.push(model.discretise(dt, v)?);
+                last_step = (dt, v);
+                converged = false;
+            }
+            step_of.push((steps.len() - 1) as u32);
+            if !converged {
+                let (_, p_filt) = &filter[filter.len() - 1];
+                let (f, qd) = &steps[steps.len() - 1];
+                let p_pred = f * p_filt * f.transpose() + qd;
+                predicted.push((&p_pred + p_pred.transpose()) * 0.5);
+            }
+        }
+        // The smoother's gains J_k = P_k|k F_k^T P_k+1|k^-1, and the smoothed
+        // variance P_k|N = P_k|k + J_k (P_k+1|N - P_k+1|k) J_k^T. A sample
+        // whose filter, step and next prediction are those of the sample
+        // after it shares that sample's gains.
+        let mut gains: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        let mut gain_of = vec![0u32; n_samples];
+        let mut road_variance = vec![0.0; n_samples];
+        let last = filter_of[n_samples - 1] as usize;
+        let mut p_smooth = filter[last].1.clone();
+        road_variance[n_samples - 1] = p_smooth[(model.output, model.output)];
+        gains.push((row_major(&filter[last].0), vec![0.0; n * n]));
+        let mut key: Option<(u32, u32, u32)> = None;
+        let mut j = DMatrix::zeros(n, n);
+        for k in (0..n_samples - 1).rev() {
+            let this = (filter_of[k], step_of[k], predicted_of[k + 1]);
+            let (gain, p_filt) = &filter[this.0 as usize];
+            let p_next = &predicted[this.2 as usize];
+            if key != Some(this) {
+                let f = &steps[this.1 as usize].0;
+                // A long standstill of a model without process noise narrows
+                // some directions of the covariance to round-off; a jitter
+                // far below any physical variance keeps it invertible.
+                let jitter = 1e-13 * p_next.diagonal().max();
+                let chol = (p_next + DMatrix::identity(n, n) * jitter).cholesky().ok_or_else(|| {
+                    Error::Numerical("the predicted covariance is not positive definite".into())
+                })?;
+                // J = P F^T P_next^-1, i.e. P_next J^T = F P.
+                j = chol.solve(&(f * p_filt)).transpose();
+                gains.push((row_major(gain), row_major(&j)));
+                key = Some(this);
+            }
+            p_smooth = p_filt + &j * (&p_smooth - p_next) * j.transpose();
+            road_variance[k] = p_smooth[(model.output, model.output)];
+            gain_of[k] = (gains.len() - 1) as u32;
+        }
+        Ok(Gains {
+            n,
+            p,
+            h: row_major(&model.h),
+            steps: steps.iter().map(|(f, _)| row_major(f)).collect(),
+            step_of,
+            gains,
+            gain_of,
+            output: model.output,
+            road_variance,
+        })
+    }
+
+    pub fn samples(&self) -> usize {
+        self.gain_of.len()
+    }
+
+    /// Posterior (smoothed) standard deviation of the output state at each
+    /// sample, m: what the model expects the estimate's error to be before
+    /// any band filter.
+    pub fn road_sd(&self) -> Vec<f64> {
+        self.road_variance.iter().map(|v| v.max(0.0).sqrt()).collect()
+    }
+
+    /// The smoothed road under the laser (m) at each sample from the
+    /// accelerometer's readings with gravity removed (m/s^2) and the laser's
+    /// (m), for a model without pseudo-measurements.
+    pub fn smooth(&self, acceleration: &[f64], laser: &[f64]) -> Result<Vec<f64>> {
+        if self.p != 2 {
+            return Err(invalid("measurements", format!("the model has {} pseudo-measurement rows", self.p - 2)));
+        }
+        let y: Vec<f64> = acceleration.iter().zip(laser).flat_map(|(&a, &h)| [a, h]).collect();
+        check::series("acceleration", acceleration, self.samples())?;
+        check::series("laser", laser, self.samples())?;
+        Ok(self.smooth_states(&y, &[self.output])?.remove(0))
+    }
+
+    /// The smoothed values of `states` at each sample from the
+    /// measurements `y` (sample-major, `p` per sample: a row the sample
+    /// lacks is not read, but must be finite).
+    pub fn smooth_states(&self, y: &[f64], states: &[usize]) -> Result<Vec<Vec<f64>>> {
+        let out = self.smooth_lanes::<1>(y.as_chunks::<1>().0, states)?;
+        Ok(out.into_iter().map(|v| v.into_flattened()).collect())
+    }
+
+    /// [`Gains::smooth_states`] on `K` records sampled alike, side by side:
+    /// each lane is bitwise its record smoothed alone.
+    pub fn smooth_lanes<const K: usize>(&self, y: &[[f64; K]], states: &[usize]) -> Result<Vec<Vec<[f64; K]>>> {
+        let (n, p, n_samples) = (self.n, self.p, self.samples());
+        check::series("measurements", y.as_flattened(), n_samples * p * K)?;
+        if let Some(&s) = states.iter().find(|&&s| s >= n) {
+            return Err(invalid("states", format!("state {s} does not exist (the model has {n})")));
+        }
+        // The passes' buffers are megabytes: kept per thread, not faulted in
+        // afresh for every record.
+        PASSES.with_borrow_mut(|(filtered, predicted)| {
+            for buffer in [&mut *filtered, &mut *predicted] {
+                buffer.clear();
+                buffer.resize(n_samples * n * K, 0.0);
+            }
+            let filtered = filtered.as_chunks_mut::<K>().0;
+            let predicted = predicted.as_chunks_mut::<K>().0;
+            Ok(crate::simd::widest(#[inline(always)] || self.passes(y, states, filtered, predicted)))
+        })
+    }
+
+    /// The forward and backward passes of [`Gains::smooth_lanes`] over
+    /// zeroed buffers of `samples x n` lanes each.
+    #[inline(always)]
+    fn passes<const K: usize>(
+        &self,
+        y: &[[f64; K]],
+        states: &[usize],
+        filtered: &mut [[f64; K]],
+        predicted: &mut [[f64; K]],
+    ) -> Vec<Vec<[f64; K]>> {
+        let (n, p, n_samples) = (self.n, self.p, self.samples());
+        let mut hx = vec![[0.0; K]; p];
+        let mut nu = vec![[0.0; K]; p];
+        let mut work = vec![[0.0; K]; n];
+        for k in 0..n_samples {
+            let (done, rest) = predicted.split_at_mut((k + 1) * n);
+            let xp = &done[k * n..];
+            mat_lanes(&self.h, xp, &mut hx);
+            for i in 0..p {
+                for l in 0..K {
+                    nu[i][l] = y[k * p + i][l] - hx[i][l];
+                }
+            }
+            let gain = &self.gains[self.gain_of[k] as usize].0;
+            let xf = &mut filtered[k * n..(k + 1) * n];
+            mat_lanes(gain, &nu, xf);
+            for (a, b) in xf.iter_mut().zip(xp) {
+                for l in 0..K {
+                    a[l] += b[l];
+                }
+            }
+            if k + 1 < n_samples {
+                mat_lanes(&self.steps[self.step_of[k] as usize], xf, &mut rest[..n]);
+            }
+        }
+        let mut out: Vec<Vec<[f64; K]>> = states.iter().map(|_| vec![[0.0; K]; n_samples]).collect();
+        let mut xs = filtered[(n_samples - 1) * n..].to_vec();
+        for (o, &s) in out.iter_mut().zip(states) {
+            o[n_samples - 1] = xs[s];
+        }
+        for k in (0..n_samples - 1).rev() {
+            let j = &self.gains[self.gain_of[k] as usize].1;
+            for i in 0..n {
+                for l in 0..K {
+                    work[i][l] = xs[i][l] - predicted[(k + 1) * n + i][l];
+                }
+            }
+            mat_lanes(j, &work, &mut xs);
+            for i in 0..n {
+                for l in 0..K {
+                    xs[i][l] += filtered[k * n + i][l];
+                }
+            }
+            for (o, &s) in out.iter_mut().zip(states) {
+                o[k] = xs[s];
+            }
+        }
+        out
+    }
+}
+
+thread_local! {
+    /// Each thread's filtered and predicted means, reused record after record.
+    static PASSES: std::cell::RefCell<(Vec<f64>, Vec<f64>)> = const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+}
+
+/// The second pass of a vehicle whose wheels behind the laser meet road the
+/// laser has seen: its model is the first one with a pseudo-measurement of
+/// each such wheel's road, the first pass's profile where the wheel is, on
+/// every sample at which the laser has been there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SecondPass {
+    pub model: StateModel,
+    /// Per pseudo-measurement row, the distance its wheel runs behind the
+    /// laser, m.
+    pub lags: Vec<f64>,
+}
+
+/// The smoother: a first pass in which every wheel's road is a state of its
+/// own, and, for a vehicle with wheels behind the laser, a second pass that
+/// ties their roads to the first pass's profile.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Smoother {
+    pub first: StateModel,
+    pub second: Option<SecondPass>,
+}
+
+impl Smoother {
+    pub fn validate(&self) -> Result<()> {
+        self.first.validate()?;
+        if self.first.rows() != 2 {
+            return Err(invalid("first", "the first pass has the accelerometer's and the laser's rows only"));
+        }
+        if let Some(s) = &self.second {
+            s.model.validate()?;
+            let m = s.model.rows() - 2;
+            if s.lags.len() != m || m == 0 {
+                return Err(Error::Shape {
+                    name: "lags".into(),
+                    reason: format!("expected one lag per pseudo-measurement row ({m}, at least 1), got {}", s.lags.len()),
+                });
+            }
+            for &lag in &s.lags {
+                check::positive("lags", lag)?;
+            }
+            if s.model.states() != self.first.states() {
+                return Err(invalid("second", "the second pass's model must have the first one's states"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The gains of both passes for one sampling.
+    pub fn gains(&self, time: &[f64], distance: &[f64]) -> Result<SmootherGains> {
+        self.validate()?;
+        if distance.first() == distance.last() {
+            return Err(invalid("distance", "the record stands still throughout: it covers no road"));
+        }
+        let first = Gains::new(&self.first, time, distance, &[])?;
+        let second = match &self.second {
+            None => None,
+            Some(s) => Some(Gains::new(&s.model, time, distance, &present(distance, &s.lags))?),
+        };
+        Ok(SmootherGains { first, second })
+    }
+
+    /// The smoothed road under the laser (m) at each sample; accelerometer
+    /// readings with gravity removed (m/s^2), laser readings less their mean
+    /// (m), at `distance` (m).
+    pub fn road(&self, gains: &SmootherGains, acceleration: &[f64], laser: &[f64], distance: &[f64]) -> Result<Vec<f64>> {
+        let y: Vec<[f64; 1]> = acceleration.iter().zip(laser).flat_map(|(&a, &h)| [[a], [h]]).collect();
+        check::series("acceleration", acceleration, distance.len())?;
+        check::series("laser", laser, distance.len())?;
+        Ok(self.road_lanes(gains, &y, [distance])?.into_flattened())
+    }
+
+    /// [`Smoother::road`] on `K` records sampled alike, their readings side
+    /// by side in `y` (per sample the accelerometer's, then the laser's),
+    /// each at its own reported `distance`.
+    pub fn road_lanes<const K: usize>(&self, gains: &SmootherGains, y: &[[f64; K]], distance: [&[f64]; K]) -> Result<Vec<[f64; K]>> {
+        let n_samples = gains.first.samples();
+        for d in distance {
+            check::series("distance", d, n_samples)?;
+        }
+        let first = gains.first.smooth_lanes(y, &[self.first.output])?.remove(0);
+        let (Some(second), Some(g2)) = (&self.second, &gains.second) else {
+            return match (&self.second, &gains.second) {
+                (None, None) => Ok(first),
+                _ => Err(invalid("gains", "were made for another smoother")),
+            };
+        };
+        let p = 2 + second.lags.len();
+        let mut y2 = vec![[0.0; K]; n_samples * p];
+        for k in 0..n_samples {
+            y2[k * p] = y[2 * k];
+            y2[k * p + 1] = y[2 * k + 1];
+        }
+        for (l, d) in distance.iter().enumerate() {
+            let road: Vec<f64> = first.iter().map(|v| v[l]).collect();
+            let (place_road, _, place) = merge_standstills(&road, d, d);
+            if place.len() < 2 {
+                return Err(invalid("distance", "the record stands still throughout: it covers no road"));
+            }
+            for (i, &lag) in second.lags.iter().enumerate() {
+                let mut at = 0;
+                for k in 0..n_samples {
+                    // Where the gains expect no pseudo-measurement its value
+                    // is not read; where a run's encoder and the gains'
+                    // sampling disagree on it, the road's first point stands in.
+                    let x = (d[k] - lag).max(place[0]);
+                    while at + 2 < place.len() && place[at + 1] <= x {
+                        at += 1;
+                    }
+                    let (x0, x1) = (place[at], place[at + 1]);
+                    let w = ((x - x0) / (x1 - x0)).clamp(0.0, 1.0);
+                    y2[k * p + 2 + i][l] = place_road[at] + w * (place_road[at + 1] - place_road[at]);
+                }
+            }
+        }
+        Ok(g2.smooth_lanes(&y2, &[second.model.output])?.remove(0))
+    }
+}
+
+/// Per sample and lag (sample-major), whether the wheel `lag` m behind the
+/// laser is on road the laser has seen.
+fn present(distance: &[f64], lags: &[f64]) -> Vec<bool> {
+    distance.iter().flat_map(|&s| lags.iter().map(move |&lag| s - lag >= distance[0])).collect()
+}
+
+/// The gains of a [`Smoother`]'s passes for one sampling.
+#[derive(Debug, Clone)]
+pub struct SmootherGains {
+    pub first: Gains,
+    pub second: Option<Gains>,
+}
+
+/// The profile from logged readings (accelerometer output m/s^2, gravity
+/// included; laser m) sampled at `time` (s) and `distance` (m, a standstill
+/// repeating it): smoothed with `gains`, one point per place, then detrended,
+/// resampled and band-filtered as [`Chain::finish`] does, so the chain's
+/// reference judges it. The laser's mean reading is taken out first (the
+/// model's offset state is the laser's mounting height less that mean).
+pub fn measure_with(
+    chain: &Chain,
+    smoother: &Smoother,
+    gains: &SmootherGains,
+    acceleration: &[f64],
+    laser: &[f64],
+    time: &[f64],
+    distance: &[f64],
+) -> Result<Profile> {
+    let [p] = measure_lanes(chain, smoother, gains, [Record { acceleration, laser, time, distance }])?;
+    Ok(p)
+}
+
+/// One record's readings: accelerometer (m/s^2, gravity included) and laser
+/// (m) at `time` (s) and reported `distance` (m).
+#[derive(Debug, Clone, Copy)]
+pub struct Record<'a> {
+    pub acceleration: &'a [f64],
+    pub laser: &'a [f64],
+    pub time: &'a [f64],
+    pub distance: &'a [f64],
+}
+
+/// [`measure_with`] on `K` records sampled alike (the gains'), side by
+/// side: each profile is bitwise its record's alone.
+pub fn measure_lanes<const K: usize>(
+    chain: &Chain,
+    smoother: &Smoother,
+    gains: &SmootherGains,
+    records: [Record<'_>; K],
+) -> Result<[Profile; K]> {
+    let n = gains.first.samples();
+    let mut y = vec![[0.0; K]; 2 * n];
+    for (l, r) in records.iter().enumerate() {
+        check::series("acceleration", r.acceleration, n)?;
+        check::series("laser", r.laser, n)?;
+        check::series("distance", r.distance, n)?;
+        check::series("time", r.time, n)?;
+        // The mean reading is the mounting height, far larger than the
+        // road's relief; the model's offset state takes what remains.
+        let mean = r.laser.iter().sum::<f64>() / n as f64;
+        for k in 0..n {
+            y[2 * k][l] = r.acceleration[k] - chain.gravity;
+            y[2 * k + 1][l] = r.laser[k] - mean;
+        }
+    }
+    let road = smoother.road_lanes(gains, &y, records.map(|r| r.distance))?;
+    let mut out: [Profile; K] = std::array::from_fn(|_| Profile::default());
+    for (l, r) in records.iter().enumerate() {
+        let lane: Vec<f64> = road.iter().map(|v| v[l]).collect();
+        let (lane, time, distance) = merge_standstills(&lane, r.time, r.distance);
+        out[l] = chain.finish(&lane, &time, &distance)?;
+    }
+    Ok(out)
+}
+
+/// [`measure_with`] with the gains of this record's sampling.
+pub fn measure(
+    chain: &Chain,
+    smoother: &Smoother,
+    acceleration: &[f64],
+    laser: &[f64],
+    time: &[f64],
+    distance: &[f64],
+) -> Result<Profile> {
+    let gains = smoother.gains(time, distance)?;
+    measure_with(chain, smoother, &gains, acceleration, laser, time, distance)
+}
+
+/// The laser's readings with each one marked not `valid` (a drop-out) taken
+/// from the straight line between the valid readings around it (the first
+/// or last valid one at the ends): the smoother's model has no way to skip
+/// a reading without gains of its own for that record.
+pub fn fill_invalid(laser: &[f64], valid: &[bool]) -> Result<Vec<f64>> {
+    check::series("valid", &vec![0.0; valid.len()], laser.len())?;
+    let good: Vec<usize> = (0..laser.len()).filter(|&k| valid[k]).collect();
+    let (Some(&first), Some(&last)) = (good.first(), good.last()) else {
+        return Err(invalid("laser", "has no valid reading"));
+    };
+    let mut out = laser.to_vec();
+    out[..first].fill(laser[first]);
+    out[last + 1..].fill(laser[last]);
+    for pair in good.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        for (i, o) in out[a + 1..b].iter_mut().enumerate() {
+            let w = (i + 1) as f64 / (b - a) as f64;
+            *o = laser[a] + w * (laser[b] - laser[a]);
+        }
+    }
+    Ok(out)
+}
+
+/// Samples of a record that share their distance (a standstill) merged into
+/// one, at their mean time and with their mean value: a profile reported by
+/// distance gets one point per place. Returns `(value, time, distance)`.
+pub fn merge_standstills(value: &[f64], time: &[f64], distance: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let mut out = (Vec::with_capacity(value.len()), Vec::with_capacity(value.len()), Vec::with_capacity(value.len()));
+    let mut k = 0;
+    while k < value.len() {
+        let mut end = k + 1;
+        while end < value.len() && distance[end] == distance[k] {
+            end += 1;
+        }
+        let m = (end - k) as f64;
+        out.0.push(value[k..end].iter().sum::<f64>() / m);
+        out.1.push(time[k..end].iter().sum::<f64>() / m);
+        out.2.push(distance[k]);
+        k = end;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A random walk seen through white noise: the steady-state Kalman gain
+    /// has the closed form of the scalar Riccati equation.
+    fn scalar_model(q: f64, r: f64) -> StateModel {
+        // One state observed twice (the 'accelerometer' row carries no
+        // information: its noise is huge).
+        StateModel {
+            f0: DMatrix::zeros(1, 1),
+            f1: DMatrix::zeros(1, 1),
+            q0: DMatrix::from_element(1, 1, q),
+            q1: DMatrix::zeros(1, 1),
+            h: DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
+            r_const: vec![1.0, r],
+            r_density: vec![0.0, 0.0],
+            p0: DMatrix::from_element(1, 1, 1.0),
+            output: 0,
+        }
+    }
+
+    #[test]
+    fn steady_gain_matches_the_scalar_riccati_solution() {
+        let (q, r, dt) = (0.3, 0.5, 0.1);
+        let model = scalar_model(q, r);
+        let time: Vec<f64> = (0..400).map(|k| k as f64 * dt).collect();
+        let gains = Gains::new(&model, &time, &time, &[]).unwrap();
+        // P- = P+ + q dt, P+ = P- r / (P- + r): P-^2 - q dt P- - q dt r = 0.
+        let qd = q * dt;
+        let p_pred = 0.5 * (qd + (qd * qd + 4.0 * qd * r).sqrt());
+        let k_ss = p_pred / (p_pred + r);
+        let (gain, _) = &gains.gains[gains.gain_of[200] as usize];
+        assert!((gain[1] - k_ss).abs() < 1e-12, "{} vs {k_ss}", gain[1]);
+        assert!(gains.gains.len() < 100, "converged gains are shared: {} sets", gains.gains.len());
+    }
+
+    #[test]
+    fn smoother_equals_the_batch_least_squares_estimate() {
+        // For a linear Gaussian model the RTS smoother is the posterior mean:
+        // solve the normal equations of the whole record directly.
+        let (q, r, dt) = (0.2, 0.4, 0.05);
+        let model = scalar_model(q, r);
+        let n = 60;
+        let time: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let laser: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin() + 0.1 * (k as f64 * 1.9).cos()).collect();
+        let acc = vec![0.0; n];
+        let smoothed = Gains::new(&model, &time, &time, &[]).unwrap().smooth(&acc, &laser).unwrap();
+        // Information matrix of x_0..x_{n-1}: prior 1/p0 on x_0, random-walk
+        // increments with variance q dt, and measurements with r (the
+        // accelerometer row, with H = 0, adds nothing).
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DVector::<f64>::zeros(n);
+        a[(0, 0)] += 1.0;
+        for k in 0..n {
+            a[(k, k)] += 1.0 / r;
+            b[k] += laser[k] / r;
+            if k + 1 < n {
+                let w = 1.0 / (q * dt);
+                a[(k, k)] += w;
+                a[(k + 1, k + 1)] += w;
+                a[(k, k + 1)] -= w;
+                a[(k + 1, k)] -= w;
+            }
+        }
+        let exact = a.lu().solve(&b).unwrap();
+        for k in 0..n {
+            assert!((smoothed[k] - exact[k]).abs() < 1e-10, "sample {k}: {} vs {}", smoothed[k], exact[k]);
+        }
+    }
+
+    #[test]
+    fn a_standstill_freezes_a_road_in_distance() {
+        // A road state driven per metre: at v = 0 it must not move, so ten
+        // laser readings of the same place are averaged, not smoothed as a
+        // path.
+        let mut model = scalar_model(0.0, 0.01);
+        model.q1 = DMatrix::from_element(1, 1, 0.5);
+        let time: Vec<f64> = (0..30).map(|k| k as f64 * 0.1).collect();
+        let mut distance: Vec<f64> = (0..30).map(|k| k as f64 * 0.1).collect();
+        for d in distance.iter_mut().skip(10).take(10) {
+            *d = 1.0;
+        }
+        for (k, d) in distance.iter_mut().enumerate().skip(20) {
+            *d = 1.0 + (k - 19) as f64 * 0.1;
+        }
+        let laser: Vec<f64> = (0..30).map(|k| if (10..20).contains(&k) { 0.2 + 0.01 * (k as f64 - 14.5) } else { 0.0 }).collect();
+        let road = Gains::new(&model, &time, &distance, &[]).unwrap().smooth(&vec![0.0; 30], &laser).unwrap();
+        let still = &road[10..20];
+        for w in still.windows(2) {
+            assert!((w[1] - w[0]).abs() < 1e-12, "the road moved while standing: {still:?}");
+        }
+        let (v, _, d) = merge_standstills(&road, &time, &distance);
+        assert_eq!(v.len(), 21);
+        assert_eq!(d[10], 1.0);
+    }
+
+    #[test]
+    fn drop_outs_are_filled_from_the_readings_around_them() {
+        let laser = [1.0, f64::NAN, 3.0, 4.0, f64::NAN, f64::NAN];
+        let valid = [true, false, true, true, false, false];
+        assert_eq!(fill_invalid(&laser, &valid).unwrap(), vec![1.0, 2.0, 3.0, 4.0, 4.0, 4.0]);
+        let leading = fill_invalid(&[f64::NAN, 2.0, 6.0], &[false, true, true]).unwrap();
+        assert_eq!(leading, vec![2.0, 2.0, 6.0]);
+        assert!(fill_invalid(&[1.0, 2.0], &[false, false]).is_err());
+        assert!(fill_invalid(&[1.0, 2.0], &[true]).is_err());
+    }
+
+    #[test]
+    fn bad_models_and_samplings_are_refused() {
+        let model = scalar_model(0.1, 0.1);
+        let t = [0.0, 0.1, 0.2];
+        assert!(matches!(Gains::new(&model, &t, &[0.0, 0.1, 0.05], &[]), Err(Error::InvalidParameter { name, .. }) if name == "distance"));
+        assert!(matches!(Gains::new(&model, &[0.0, 0.1, 0.1], &t, &[]), Err(Error::InvalidParameter { name, .. }) if name == "time"));
+        let mut bad = model.clone();
+        bad.p0 = DMatrix::from_element(1, 1, -1.0);
+        assert!(matches!(Gains::new(&bad, &t, &t, &[]), Err(Error::InvalidParameter { name, .. }) if name == "p0"));
+        let mut bad = model.clone();
+        bad.h = DMatrix::zeros(2, 2);
+        assert!(matches!(Gains::new(&bad, &t, &t, &[]), Err(Error::Shape { name, .. }) if name == "h"));
+        let mut bad = model;
+        bad.r_const = vec![0.0, 0.0];
+        bad.r_density = vec![0.0, 0.0];
+        assert!(Gains::new(&bad, &t, &t, &[]).is_err());
+        let gains = Gains::new(&scalar_model(0.1, 0.1), &t, &t, &[]).unwrap();
+        assert!(matches!(gains.smooth(&[0.0; 2], &[0.0; 3]), Err(Error::Shape { .. })));
+    }
+}

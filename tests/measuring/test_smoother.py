@@ -1,0 +1,165 @@
+"""The smoother (rpms.measuring.smoother): a Kalman filter with a
+Rauch-Tung-Striebel pass over the vehicle, its roads and the sensors' slow
+errors, held to the Wiener bound computed independently in the frequency
+domain (rpms.accuracy_bound), to the chain on the seed paper's system, and
+to refusals of what it cannot do."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import rpms
+from rpms.measuring.bound import dynamics_draws
+from rpms.measuring.smoother import for_algorithm, smoother
+from rpms.study.description import RoadSpec, Study
+
+SMOOTHER = rpms.MeasuringAlgorithm(method="smoother")
+
+
+def _noisy_laser_sensors():
+    """The paper's accelerometer noise, a laser with 0.2 mm of white noise,
+    and no scale errors or bias, so the bound is a noise bound alone."""
+    s = rpms.Sensors.paper()
+    return dataclasses.replace(
+        s,
+        accelerometer=dataclasses.replace(s.accelerometer, scale_error=0.0, bias=0.0),
+        laser=dataclasses.replace(s.laser, scale_error=0.0, noise_sd=2e-4),
+    )
+
+
+def _median_rms(vehicle, kmh, sensors, algorithm, length, runs, truth=None):
+    road = RoadSpec().build(length + 20)
+    errors = []
+    for run in range(runs):
+        m = rpms.simulate_measurement(truth or vehicle, road, kmh, sensors=sensors, algorithm=algorithm,
+                                      distance=length, run=run)
+        errors.append(m.compare().rms_error_mm)
+    return float(np.median(errors))
+
+
+@pytest.mark.parametrize("vehicle", [rpms.QuarterCar(), rpms.HalfCar()], ids=["quarter", "half"])
+@pytest.mark.parametrize("kmh", [10, 30, 130])
+def test_the_smoother_reaches_the_wiener_bound(vehicle, kmh):
+    # Two independent computations of one figure: the smoother in the time
+    # domain on simulated runs, the bound as a frequency-domain integral.
+    sensors = _noisy_laser_sensors()
+    achieved = _median_rms(vehicle, kmh, sensors, SMOOTHER, length=100.0, runs=6)
+    bound = rpms.accuracy_bound(vehicle, kmh, sensors=sensors).bound_mm[0]
+    assert achieved == pytest.approx(bound, rel=0.10)
+    chain = _median_rms(vehicle, kmh, sensors, rpms.MeasuringAlgorithm(), length=100.0, runs=6)
+    assert achieved < chain
+
+
+def test_paper_system_at_10_kmh_meets_a_quarter_millimetre():
+    paper = rpms.Sensors.paper()
+    achieved = _median_rms(rpms.HalfCar(), 10, paper, SMOOTHER, length=25.0, runs=10)
+    chain = _median_rms(rpms.HalfCar(), 10, paper, rpms.MeasuringAlgorithm(), length=25.0, runs=10)
+    assert achieved <= 0.25
+    assert achieved < 0.5 * chain
+
+
+@pytest.mark.parametrize("kmh", [30, 60, 100, 130])
+def test_paper_system_is_never_worse_than_the_chain(kmh):
+    # Above 30 km/h both are at the floor the laser's and accelerometer's
+    # scale errors set; a hundredth of a millimetre is the runs' noise.
+    paper = rpms.Sensors.paper()
+    achieved = _median_rms(rpms.HalfCar(), kmh, paper, SMOOTHER, length=25.0, runs=10)
+    chain = _median_rms(rpms.HalfCar(), kmh, paper, rpms.MeasuringAlgorithm(), length=25.0, runs=10)
+    assert achieved <= chain + 0.005
+
+
+def _robust_medians(vehicle, kmh, tolerance, draws=8):
+    paper = rpms.Sensors.paper()
+    road = RoadSpec().build(45.0)
+    alg = rpms.MeasuringAlgorithm(method="smoother", vehicle_tolerance=tolerance)
+    chain, smooth = [], []
+    for run, truth in enumerate(dynamics_draws(vehicle, 0.2, draws, seed=1)):
+        # The smoother assumes ``vehicle``; the run drives ``truth``.
+        m = rpms.simulate_measurement(truth, road, kmh, sensors=paper, distance=25.0, run=run)
+        r = m.readings
+        sm = for_algorithm(alg, vehicle, paper, kmh / 3.6)
+        d, z = rpms._core.smoother_measure(alg._chain, sm, r.acceleration, r.laser, r.time, r.distance)
+        n = min(z.size, m.reference.elevation.size)
+        smooth.append(np.sqrt(np.mean((z[:n] - m.reference.elevation[:n]) ** 2)) * 1e3)
+        chain.append(m.compare().rms_error_mm)
+    return float(np.median(smooth)), float(np.median(chain))
+
+
+@pytest.mark.parametrize("kmh", [10, 60, 130])
+def test_a_tolerant_smoother_survives_a_vehicle_off_by_20_percent(kmh):
+    smooth, chain = _robust_medians(rpms.HalfCar(), kmh, tolerance=0.2)
+    assert smooth <= 1.02 * chain
+
+
+def test_a_smoother_sure_of_a_wrong_vehicle_is_worse_than_the_chain():
+    # The reason for the tolerance: the exact-vehicle smoother trusts a
+    # noiseless laser through the model, and a wrong model shows.
+    smooth, chain = _robust_medians(rpms.HalfCar(), 30, tolerance=0.0)
+    assert smooth > 2.0 * chain
+
+
+def test_settings_are_checked_and_the_chain_has_one_spelling():
+    assert rpms.MeasuringAlgorithm(method="chain") == rpms.MeasuringAlgorithm()
+    with pytest.raises(ValueError, match="method"):
+        rpms.MeasuringAlgorithm(method="kalman")
+    with pytest.raises(ValueError, match="vehicle_tolerance"):
+        rpms.MeasuringAlgorithm(vehicle_tolerance=0.1)
+    with pytest.raises(ValueError, match="vehicle_tolerance"):
+        rpms.MeasuringAlgorithm(method="smoother", vehicle_tolerance=1.5)
+    with pytest.raises(ValueError, match="road"):
+        rpms.MeasuringAlgorithm(method="smoother", smoother_road="Z")
+    with pytest.raises(TypeError, match="vehicle"):
+        smoother(rpms.FullCar(), rpms.Sensors.paper(), 10.0)
+    with pytest.raises(ValueError, match="speed_mps"):
+        smoother(rpms.HalfCar(), rpms.Sensors.paper(), 0.0)
+
+
+def test_where_the_smoother_does_not_run_yet_it_is_refused_by_name():
+    with pytest.raises(ValueError, match="vehicles.full"):
+        Study(algorithm=SMOOTHER, vehicles=(("full", rpms.FullCar()),))
+    with pytest.raises(ValueError, match="algorithm.method"):
+        rpms.protocols.certification.Certification(algorithm=SMOOTHER)
+
+
+def test_bad_readings_are_refused_not_panicked():
+    sm = smoother(rpms.HalfCar(), rpms.Sensors.paper(), 10.0)
+    t = np.arange(3000) * 1e-3
+    s = t * 10.0
+    acc = np.full(t.size, 9.81)
+    h = np.full(t.size, 0.3)
+    chain = SMOOTHER._chain
+    with pytest.raises(ValueError, match="distance"):
+        rpms._core.smoother_measure(chain, sm, acc, h, t, s[::-1].copy())
+    with pytest.raises(ValueError, match="time"):
+        rpms._core.smoother_measure(chain, sm, acc, h, np.zeros(t.size), s)
+    with pytest.raises(ValueError, match="acceleration"):
+        rpms._core.smoother_measure(chain, sm, acc[:-1], h, t, s)
+    with pytest.raises(ValueError, match="distance"):
+        rpms._core.smoother_measure(chain, sm, acc, h, t, np.zeros(t.size))
+
+
+def test_a_study_measures_with_the_smoother_as_a_single_run_does():
+    from rpms.study.engine import build_batch
+
+    study = Study(algorithm=SMOOTHER, speeds_kmh=(10.0, 60.0), draws=3)
+    batch = build_batch(study)
+    out = batch.run_range(0, batch.n_runs, 2)
+    car = study.vehicles[0][1]
+    road = study.roads[0].build(study.length + float(car.wheel_lags.max()) + 0.05, study.length)
+    for run in range(batch.n_runs):
+        kmh = study.speeds_kmh[run // study.draws]
+        m = rpms.simulate_measurement(car, road, kmh, algorithm=SMOOTHER, distance=study.length, run=run,
+                                      seed=study.seed)
+        c = m.compare()
+        assert out["rms_error_mm"][run] == pytest.approx(c.rms_error_mm, rel=1e-9)
+        assert out["certification_pct"][run] == pytest.approx(c.certification_pct, rel=1e-9)
+
+
+def test_a_study_of_datasheet_sensors_runs_the_smoother_on_their_intervals():
+    from rpms.sensors.datasheets import PRESETS
+    from rpms.study.engine import build_batch
+
+    batch = build_batch(Study(algorithm=SMOOTHER, sensors=PRESETS["mems_point"](), speeds_kmh=(30.0,), draws=4))
+    out = batch.run_range(0, batch.n_runs, 1)
+    assert np.all(np.isfinite(out["rms_error_mm"])) and np.all(out["rms_error_mm"] < 0.5)
