@@ -55,7 +55,6 @@ __all__ = [
     "sensor_truth_of",
     "simulate",
     "simulate_time_stepped",
-    "smoother_measure",
     "standard_metrics",
     "surface_heights",
     "surface_kinds",
@@ -237,6 +236,7 @@ def chain_measure(
     time: _F64,
     distance: _F64,
     valid: npt.NDArray[np.bool_] | None = None,
+    smoother: Smoother | None = None,
 ) -> tuple[_F64, _F64, npt.NDArray[np.bool_] | None]: ...
 def chain_finish(chain: Chain, raw: _F64, time: _F64, distance: _F64) -> tuple[_F64, _F64]: ...
 @final
@@ -265,15 +265,6 @@ class Smoother:
 
     def __new__(cls, first: StateModel, second: StateModel | None = None, lags: list[float] = ...) -> Smoother: ...
 
-def smoother_measure(
-    chain: Chain,
-    smoother: Smoother,
-    acceleration: _F64,
-    laser: _F64,
-    time: _F64,
-    distance: _F64,
-    valid: npt.NDArray[np.bool_] | None = None,
-) -> tuple[_F64, _F64]: ...
 def metric_terms() -> list[dict[str, Any]]: ...
 def compare(measured: _F64, reference: _F64) -> dict[str, float]: ...
 
@@ -298,6 +289,7 @@ class Batch:
         *,
         standard_metrics: bool = False,
         calibration: dict[str, Any] | None = None,
+        smoothers: list[Smoother] | None = None,
     ) -> Batch: ...
     @property
     def n_runs(self) -> int: ...

@@ -79,7 +79,7 @@ def _robust_medians(vehicle, kmh, tolerance, draws=8):
         m = rpms.simulate_measurement(truth, road, kmh, sensors=paper, distance=25.0, run=run)
         r = m.readings
         sm = for_algorithm(alg, vehicle, paper, kmh / 3.6)
-        d, z = rpms._core.smoother_measure(alg._chain, sm, r.acceleration, r.laser, r.time, r.distance)
+        d, z, _ = rpms._core.chain_measure(alg._chain, r.acceleration, r.laser, r.time, r.distance, smoother=sm)
         n = min(z.size, m.reference.elevation.size)
         smooth.append(np.sqrt(np.mean((z[:n] - m.reference.elevation[:n]) ** 2)) * 1e3)
         chain.append(m.compare().rms_error_mm)
@@ -130,13 +130,13 @@ def test_bad_readings_are_refused_not_panicked():
     h = np.full(t.size, 0.3)
     chain = SMOOTHER._chain
     with pytest.raises(ValueError, match="distance"):
-        rpms._core.smoother_measure(chain, sm, acc, h, t, s[::-1].copy())
+        rpms._core.chain_measure(chain, acc, h, t, s[::-1].copy(), smoother=sm)
     with pytest.raises(ValueError, match="time"):
-        rpms._core.smoother_measure(chain, sm, acc, h, np.zeros(t.size), s)
+        rpms._core.chain_measure(chain, acc, h, np.zeros(t.size), s, smoother=sm)
     with pytest.raises(ValueError, match="acceleration"):
-        rpms._core.smoother_measure(chain, sm, acc[:-1], h, t, s)
+        rpms._core.chain_measure(chain, acc[:-1], h, t, s, smoother=sm)
     with pytest.raises(ValueError, match="distance"):
-        rpms._core.smoother_measure(chain, sm, acc, h, t, np.zeros(t.size))
+        rpms._core.chain_measure(chain, acc, h, t, np.zeros(t.size), smoother=sm)
 
 
 def test_a_study_measures_with_the_smoother_as_a_single_run_does():
@@ -163,3 +163,23 @@ def test_a_study_of_datasheet_sensors_runs_the_smoother_on_their_intervals():
     batch = build_batch(Study(algorithm=SMOOTHER, sensors=PRESETS["mems_point"](), speeds_kmh=(30.0,), draws=4))
     out = batch.run_range(0, batch.n_runs, 1)
     assert np.all(np.isfinite(out["rms_error_mm"])) and np.all(out["rms_error_mm"] < 0.5)
+
+
+def test_logged_readings_are_smoothed_given_the_vehicle_and_sensors():
+    road = RoadSpec().build(45.0)
+    m = rpms.simulate_measurement(rpms.HalfCar(), road, 10, distance=25.0)
+    r = m.readings
+    args = dict(distance=r.distance, time=r.time)
+    smoothed = rpms.measure(r.acceleration, r.laser, algorithm=SMOOTHER, vehicle=rpms.HalfCar(),
+                            sensors=rpms.Sensors.paper(), **args)
+    chain = rpms.measure(r.acceleration, r.laser, **args)
+    ref = m.reference.elevation
+    n = min(ref.size, smoothed.elevation.size, chain.elevation.size)
+    rms = [np.sqrt(np.mean((p.elevation[:n] - ref[:n]) ** 2)) for p in (smoothed, chain)]
+    assert rms[0] < 0.5 * rms[1]
+    with pytest.raises(ValueError, match="vehicle"):
+        rpms.measure(r.acceleration, r.laser, algorithm=SMOOTHER, **args)
+    with pytest.raises(ValueError, match="vehicle"):
+        rpms.measure(r.acceleration, r.laser, vehicle=rpms.HalfCar(), **args)
+    with pytest.raises(ValueError, match="algorithm.method"):
+        rpms.measuring.algorithm.measure_valid(r.acceleration, r.laser, algorithm=SMOOTHER, **args)

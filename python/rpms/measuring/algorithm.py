@@ -213,6 +213,8 @@ def measure(
     algorithm: MeasuringAlgorithm | None = None,
     name: str = "measured",
     pitch_rate=None,
+    vehicle=None,
+    sensors=None,
 ) -> Profile:
     """The measured profile on a uniform grid (``algorithm.dx``, 1 cm) from
     logged readings.
@@ -225,12 +227,32 @@ def measure(
     ``pitch_rate`` (rad/s per sample, from a pitch-rate gyro; optional)
     turns on pitch correction, for runs at varying speed: see
     :func:`pitch_corrected`.
+
+    With ``algorithm.method == "smoother"``, ``vehicle`` (the instrumented
+    car's model) and ``sensors`` (its sensors' datasheet,
+    :class:`rpms.Sensors`) are needed: the smoother's model is made for them
+    at the record's mean speed.
     """
     alg = algorithm or MeasuringAlgorithm()
     h = _arr("laser_height", laser_height)
     acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, pitch_rate)
-    d, z, _ = _core.chain_measure(alg._chain, acc, h, t, s)
+    d, z, _ = _core.chain_measure(alg._chain, acc, h, t, s, smoother=_smoother(alg, vehicle, sensors, t, s))
     return Profile(d, z, name=name)
+
+
+def _smoother(alg: MeasuringAlgorithm, vehicle, sensors, t: np.ndarray, s: np.ndarray):
+    """The core's smoother for a record at ``t`` (s) and ``s`` (m), or None
+    for the chain."""
+    if alg.method != "smoother":
+        if vehicle is not None or sensors is not None:
+            raise ValueError("vehicle: only the smoother (method = 'smoother') uses the vehicle and the sensors")
+        return None
+    if vehicle is None or sensors is None:
+        raise ValueError("vehicle: the smoother (method = 'smoother') needs the vehicle and the sensors "
+                         "(vehicle=..., sensors=...)")
+    from rpms.measuring.smoother import for_algorithm
+
+    return for_algorithm(alg, vehicle, sensors, (s[-1] - s[0]) / (t[-1] - t[0]))
 
 
 def measure_valid(
@@ -252,6 +274,9 @@ def measure_valid(
     whether its laser reading was used (False where dropped or a spike,
     and filled). A record without any valid reading is refused."""
     alg = algorithm or MeasuringAlgorithm()
+    if alg.method is not None:
+        raise ValueError("algorithm.method: the robust chain is the chain's; the smoother runs through "
+                         "rpms.measure (vehicle=..., sensors=...)")
     h = _laser(laser_height)
     valid = np.isfinite(h)
     if laser_valid is not None:

@@ -67,17 +67,11 @@ import numpy as np
 import pandas as pd
 
 from rpms import _validation
-from rpms.roads.road import ISO_8608_N0, road_spectrum
-from rpms.sensors.models import Normal, Sensors, Uniform
+from rpms.roads.road import ISO_8608_N0, ROAD_FLAT_BELOW, road_spectrum
+from rpms.sensors.models import Sensors
+from rpms.sensors.noise import FLICKER_FLOOR, acc_white_terms, laser_sample_var, mean_square as _mean_square
 from rpms.units import KMH_PER_MPS
 
-#: Spatial frequency (cycles/m) below which the road's spectrum is taken as
-#: flat: ISO 8608's lowest (0.011 cycles/m) rounded; it keeps the road
-#: stationary, and lies a decade below the default 20 m cut-off.
-ROAD_FLAT_BELOW = 0.01
-#: Allan-deviation floor of flicker noise per unit of IEEE's coefficient B,
-#: sqrt(2 ln 2 / pi) (IEEE Std 1293-2018).
-FLICKER_FLOOR = math.sqrt(2 * math.log(2) / math.pi)
 #: Points of the log-spaced frequency grid of the integrals.
 GRID_POINTS = 4000
 
@@ -120,23 +114,6 @@ class AccuracyBound:
         return frame.dropna(axis="columns", how="all")
 
 
-def _mean_square(name: str, term) -> float:
-    """E[x^2] of a sensor term: a number, or a distribution drawn per run."""
-    if isinstance(term, Uniform):
-        a, b = term.low, term.high
-        return (a * a + a * b + b * b) / 3.0
-    if isinstance(term, Normal):
-        if math.isinf(term.low) and math.isinf(term.high):
-            return term.mean**2 + term.sd**2
-        from scipy.stats import truncnorm
-
-        if term.sd == 0:
-            return term.mean**2
-        a, b = (term.low - term.mean) / term.sd, (term.high - term.mean) / term.sd
-        return float(truncnorm(a, b, loc=term.mean, scale=term.sd).moment(2))
-    return _validation.finite(name, term) ** 2
-
-
 def road_density(road, v: float, f: np.ndarray) -> np.ndarray:
     """One-sided temporal density (m^2/Hz) at ``f`` (Hz) of the road seen at
     ``v`` (m/s): ISO 8608's ``Gd(n0) (n / n0)^-w`` with ``n = f / v``,
@@ -146,26 +123,6 @@ def road_density(road, v: float, f: np.ndarray) -> np.ndarray:
     gd, w = road_spectrum(road)
     n = f / v
     return gd * (np.hypot(n, ROAD_FLAT_BELOW) / ISO_8608_N0) ** (-w) / v
-
-
-def acc_white_terms(acc) -> tuple[float, float]:
-    """The accelerometer's white noise: the variance of each of its samples,
-    (m/s^2)^2 (per-sample noise, resolution and ADC step as ``q^2 / 12``),
-    and a one-sided density the samples see, (m/s^2)^2/Hz. Triggered with a
-    bandwidth, the density folds into each sample (``n^2 pi f_c / 2``)."""
-    step = acc.resolution
-    if acc.adc_bits is not None:
-        step = math.hypot(step, 2.0 * acc.full_scale / 2**acc.adc_bits)
-    density = _mean_square("noise_density", acc.noise_density)
-    per_sample = _mean_square("noise_sd", acc.noise_sd) + step * step / 12.0
-    if acc.sample_rate_hz is None and acc.bandwidth_hz is not None:
-        return per_sample + density * math.pi * acc.bandwidth_hz / 2.0, 0.0
-    return per_sample, density
-
-
-def laser_sample_var(laser) -> float:
-    """The laser's white noise per sample, m^2 (noise and resolution)."""
-    return _mean_square("noise_sd", laser.noise_sd) + laser.resolution**2 / 12.0
 
 
 class _Noise:

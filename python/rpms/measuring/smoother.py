@@ -12,7 +12,7 @@ States, continuous in time (SI units):
   the laser (the rear wheel of a half car), each a first-order process in
   distance, ``r' = -alpha r + w`` per metre with ``E[w w] = q`` per metre:
   ISO 8608's ``Gd(n0) (n / n0)^-2`` flattened below
-  :data:`rpms.measuring.bound.ROAD_FLAT_BELOW` has ``alpha = 2 pi n_l``
+  :data:`rpms.roads.road.ROAD_FLAT_BELOW` has ``alpha = 2 pi n_l``
   and ``q = 2 pi^2 Gd(n0) n0^2``. At ``v`` m/s it moves by ``-alpha v r``
   per second with intensity ``q v``, so a standstill freezes it. A wheel
   behind the laser meets road the laser saw before; the model treats it as
@@ -53,8 +53,8 @@ import math
 import numpy as np
 
 from rpms import _core, _validation
-from rpms.measuring.bound import FLICKER_FLOOR, ROAD_FLAT_BELOW, _mean_square, acc_white_terms, laser_sample_var
-from rpms.roads.road import ISO_8608_N0, road_spectrum
+from rpms.roads.road import ISO_8608_N0, ROAD_FLAT_BELOW, road_spectrum
+from rpms.sensors.noise import FLICKER_FLOOR, acc_white_terms, laser_sample_var, mean_square as _mean_square
 
 #: Horizon (s) over which a random walk stands in for the accelerometer's
 #: flicker (bias instability) with the same variance: about a long record.

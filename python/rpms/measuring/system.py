@@ -368,11 +368,11 @@ def _smoothed(sim, sensors, algorithm, truth, readings, name) -> Profile:
 
     smoother = for_algorithm(algorithm, sim.vehicle, sensors, speed)
     if iv is None:
-        d, z = _core.smoother_measure(algorithm._chain, smoother, readings.acceleration, readings.laser,
-                                      readings.time, readings.distance)
+        d, z, _ = _core.chain_measure(algorithm._chain, readings.acceleration, readings.laser, readings.time,
+                                      readings.distance, smoother=smoother)
         return Profile(d, z, name=name)
-    d, z = _core.smoother_measure(algorithm._chain, smoother, iv.acceleration, iv.laser, iv.time, iv.distance,
-                                  iv.valid)
+    d, z, _ = _core.chain_measure(algorithm._chain, iv.acceleration, iv.laser, iv.time, iv.distance, iv.valid,
+                                  smoother=smoother)
     return Profile(d, z, name=name, valid=iv.valid if iv.valid.size == d.size and not iv.valid.all() else None)
 
 
@@ -442,6 +442,9 @@ def measure_draws(
 ) -> DrawSet:
     """Measured profiles of ``runs`` (indices) over the simulated run ``sim``
     (for a full car, of the sensor pair over ``track``)."""
+    if algorithm.method is not None:
+        raise ValueError("algorithm.method: measure_draws runs the chain; the smoother runs through "
+                         "rpms.simulate_measurement and studies")
     runs = list(runs)
     check_seed(seed, 0)
     for r in runs:

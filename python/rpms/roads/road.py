@@ -29,6 +29,10 @@ ISO_8608_GD_N0: dict[str, float] = {
 }
 #: ISO 8608 reference spatial frequency, cycles/m.
 ISO_8608_N0 = 0.1
+#: Spatial frequency (cycles/m) below which the road's spectrum is taken as
+#: flat: ISO 8608's lowest (0.011 cycles/m) rounded; it keeps the road
+#: stationary, and lies a decade below the default 20 m cut-off.
+ROAD_FLAT_BELOW = 0.01
 
 
 def road_spectrum(road, name: str = "road") -> tuple[float, float]:

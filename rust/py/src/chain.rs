@@ -124,9 +124,12 @@ type MeasuredProfile<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>
 /// None)`. With `valid` (false where the laser gave no reading; those laser
 /// values are not used), the robust step fills the gaps and removes spikes,
 /// and the third item is the validity of each input sample after the
-/// spike detector (false where filled).
+/// spike detector (false where filled). With `smoother`, the smoother takes
+/// the chain's first steps (invalid laser readings filled from the valid
+/// ones around them, no spike detector), and the third item is None.
 #[pyfunction]
-#[pyo3(signature = (chain, acceleration, laser, time, distance, valid = None))]
+#[pyo3(signature = (chain, acceleration, laser, time, distance, valid = None, smoother = None))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn chain_measure<'py>(
     py: Python<'py>,
     chain: &Bound<'py, PyChain>,
@@ -135,9 +138,23 @@ pub(crate) fn chain_measure<'py>(
     time: PyReadonlyArray1<'py, f64>,
     distance: PyReadonlyArray1<'py, f64>,
     valid: Option<PyReadonlyArray1<'py, bool>>,
+    smoother: Option<&Bound<'py, PySmoother>>,
 ) -> PyResult<MeasuredProfile<'py>> {
     let (acceleration, laser, time, distance) = (vec1(&acceleration), vec1(&laser), vec1(&time), vec1(&distance));
     let chain = chain.get().0.clone();
+    if let Some(smoother) = smoother {
+        let smoother = smoother.get().0.clone();
+        let valid = valid.map(|v| v.as_array().to_vec());
+        let p = detached(py, move || {
+            let laser = match valid {
+                Some(v) => smoother::fill_invalid(&laser, &v)?,
+                None => laser,
+            };
+            smoother::measure(&chain, &smoother, &acceleration, &laser, &time, &distance)
+        })?;
+        let (d, z) = profile_tuple(py, p);
+        return Ok((d, z, None));
+    }
     match valid {
         None => {
             let r = Readings { acceleration, laser, time, distance, ..Readings::default() };
@@ -234,34 +251,4 @@ impl PySmoother {
         smoother.validate().map_err(to_py)?;
         Ok(PySmoother(smoother))
     }
-}
-
-/// The smoother on logged readings: `(distance, elevation)`. With `valid`
-/// (false where the laser gave no reading), those readings are filled from
-/// the valid ones around them first.
-#[pyfunction]
-#[pyo3(signature = (chain, smoother, acceleration, laser, time, distance, valid = None))]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn smoother_measure<'py>(
-    py: Python<'py>,
-    chain: &Bound<'py, PyChain>,
-    smoother: &Bound<'py, PySmoother>,
-    acceleration: PyReadonlyArray1<'py, f64>,
-    laser: PyReadonlyArray1<'py, f64>,
-    time: PyReadonlyArray1<'py, f64>,
-    distance: PyReadonlyArray1<'py, f64>,
-    valid: Option<PyReadonlyArray1<'py, bool>>,
-) -> PyResult<ArrayPair<'py>> {
-    let (acc, laser, t, s) = (vec1(&acceleration), vec1(&laser), vec1(&time), vec1(&distance));
-    let valid = valid.map(|v| v.as_array().to_vec());
-    let chain = chain.get().0.clone();
-    let smoother = smoother.get().0.clone();
-    let p = detached(py, move || {
-        let laser = match valid {
-            Some(v) => smoother::fill_invalid(&laser, &v)?,
-            None => laser,
-        };
-        smoother::measure(&chain, &smoother, &acc, &laser, &t, &s)
-    })?;
-    Ok(profile_tuple(py, p))
 }

@@ -20,7 +20,7 @@ mod surface;
 mod testing;
 mod vehicle;
 
-use chain::{chain_finish, chain_measure, measure_runs, smoother_measure, PyChain, PySmoother, PyStateModel};
+use chain::{chain_finish, chain_measure, measure_runs, PyChain, PySmoother, PyStateModel};
 use engine::PyBatch;
 use metrics::{compare, iri, iri_filter, metric_terms, standard_metrics};
 use protocols::{calibrate, calibration_check, calibration_defaults, certify_grid, validate_calibration, PyCertification};
@@ -69,7 +69,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     add_functions!(
         m, linear_system, second_order, max_stable_step, layout, simulate, simulate_time_stepped,
         sensor_terms, sensor_truth_of, read_sensors, measure_runs, chain_measure, chain_finish,
-        smoother_measure,
         metric_terms, compare, iri, iri_filter, standard_metrics, calibrate, calibration_defaults,
         validate_calibration, calibration_check, certify_grid,
     );
