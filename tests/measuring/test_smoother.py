@@ -86,10 +86,34 @@ def _robust_medians(vehicle, kmh, tolerance, draws=8):
     return float(np.median(smooth)), float(np.median(chain))
 
 
-@pytest.mark.parametrize("kmh", [10, 60, 130])
-def test_a_tolerant_smoother_survives_a_vehicle_off_by_20_percent(kmh):
-    smooth, chain = _robust_medians(rpms.HalfCar(), kmh, tolerance=0.2)
+#: Two cars besides the seed's, to vary the dynamics (illustrative parameter
+#: sets, not particular vehicles): a van-like heavy one (2.6 t body, bounce
+#: and pitch at 1.1 and 1.7 Hz) and a small light one (750 kg, 0.9 and 1.1 Hz).
+HEAVY = rpms.HalfCar(m1=110.0, m2=130.0, m3=2600.0, i_pitch=5200.0, kf1=300e3, cf1=1000.0, kr1=600e3, cr1=2000.0,
+                     kf2=70e3, cf2=6000.0, kr2=110e3, cr2=8000.0, a=1.6, b=1.9)
+LIGHT = rpms.HalfCar(m1=32.0, m2=30.0, m3=750.0, i_pitch=1000.0, kf1=160e3, cf1=300.0, kr1=160e3, cr1=300.0,
+                     kf2=17e3, cf2=1400.0, kr2=15e3, cr2=1200.0, a=0.9, b=1.45)
+CARS = {"paper": rpms.HalfCar(), "heavy": HEAVY, "light": LIGHT}
+
+
+@pytest.mark.parametrize("car", list(CARS))
+@pytest.mark.parametrize("kmh", [10, 60])
+def test_a_tolerant_smoother_survives_a_vehicle_off_by_20_percent(car, kmh):
+    smooth, chain = _robust_medians(CARS[car], kmh, tolerance=0.2)
     assert smooth <= 1.02 * chain
+
+
+def test_a_tolerant_smoother_survives_a_wrong_vehicle_at_130_kmh():
+    smooth, chain = _robust_medians(rpms.HalfCar(), 130, tolerance=0.2)
+    assert smooth <= 1.02 * chain
+
+
+@pytest.mark.parametrize("car", ["heavy", "light"])
+def test_other_cars_known_to_the_smoother_gain_as_the_paper_car_does(car):
+    paper = rpms.Sensors.paper()
+    achieved = _median_rms(CARS[car], 10, paper, SMOOTHER, length=25.0, runs=8)
+    chain = _median_rms(CARS[car], 10, paper, rpms.MeasuringAlgorithm(), length=25.0, runs=8)
+    assert achieved < 0.5 * chain
 
 
 def test_a_smoother_sure_of_a_wrong_vehicle_is_worse_than_the_chain():

@@ -53,8 +53,10 @@ def _plain(value):
 
 def algorithm_from(table: dict) -> MeasuringAlgorithm:
     """``[algorithm]``: cutoff_wavelength_m (default 20), order, lowpass_wavelength_m, dx_m,
-    detrend_degree, padlen (samples), gravity_m_s2, and the spike detector's hampel_half_window
-    (samples), hampel_sigmas (robust standard deviations) and hampel_floor_m."""
+    detrend_degree, padlen (samples), gravity_m_s2, the spike detector's hampel_half_window
+    (samples), hampel_sigmas (robust standard deviations) and hampel_floor_m, and the
+    estimator: method ("chain" or "smoother"), smoother_road (ISO 8608 class or Gd(n0), m^3)
+    and vehicle_tolerance (relative)."""
     kw = fields_from("algorithm.", table, MeasuringAlgorithm, ALGORITHM_KEYS)
     # A refusal names the key as the file spells it, not the field.
     keys = {f.name: ALGORITHM_KEYS.get(f.name, f.name) for f in dataclasses.fields(MeasuringAlgorithm)}
