@@ -14,27 +14,31 @@ States, continuous in time (SI units):
   ISO 8608's ``Gd(n0) (n / n0)^-2`` flattened below
   :data:`rpms.roads.road.ROAD_FLAT_BELOW` has ``alpha = 2 pi n_l``
   and ``q = 2 pi^2 Gd(n0) n0^2``. At ``v`` m/s it moves by ``-alpha v r``
-  per second with intensity ``q v``, so a standstill freezes it. A wheel
-  behind the laser meets road the laser saw before; the model treats it as
-  a road of its own (the filter cannot look back), which loses nothing at
-  long wavelengths, where the body over the laser's axle follows that
-  axle's road alone;
+  per second with intensity ``q v``, so a standstill freezes it;
 - the accelerometer's bias (a random walk of the datasheet's rate random
   walk, plus its bias instability as a random walk of the same variance
   after :data:`FLICKER_HORIZON_S`), its drift rate if the sensor has one,
-  and the laser's mounting offset.
+  and the laser's mounting offset;
+- with a ``tolerance``, one acceleration error per degree of freedom (below).
 
 Measurements: the accelerometer with gravity removed, ``c (A xi + (A E + B)
 y)_rates + b``, and the laser, ``c xi_positions - r_laser + offset``, with
-``c`` the body point over the sensors.
+``c`` the body point over the sensors. A wheel behind the laser meets road
+the laser saw before, which a filter cannot look back at: its road gets a
+pseudo-measurement, the measuring chain's raw profile (the accelerometer
+integrated twice less the laser, detrended) at the wheel, wherever the
+laser has been there. That profile's errors are long waves, to which the
+body over the laser's axle is blind (at long wavelengths it follows that
+axle's road alone); without it, the rear road unknown adds a term of the
+same order as the laser's view of the body's lag, and the model gains little.
 
-A vehicle known only within a relative ``tolerance`` of its parameters gets
-white process noise on each of its rate states: the model's acceleration
-of that state errs by about ``tolerance`` times its RMS value, spread over
-the band up to twice the vehicle's highest natural frequency. This is an
-engineering approximation, not the exact effect of wrong parameters (which
-is coloured); it makes the smoother lean on the accelerometer where the
-model is unsure.
+A vehicle known only within a relative ``tolerance`` of its parameters gets,
+per degree of freedom, an acceleration error: a first-order Gauss-Markov
+process with the degree's own undamped frequency as bandwidth and
+``tolerance`` times the degree's RMS acceleration on the road as RMS value.
+This is an engineering approximation, not the exact (coloured,
+multiplicative) effect of wrong parameters; it makes the smoother lean on
+the accelerometer where the model is unsure.
 
 References
 ----------
@@ -65,8 +69,9 @@ LASER_FLOOR_M = 1e-7
 #: Prior standard deviation of the laser's offset after its mean reading is
 #: taken out, m.
 OFFSET_PRIOR_M = 0.05
-#: Standard deviation of the first pass's profile as a measurement of the
-#: road under a wheel behind the laser, m.
+#: Standard deviation of the chain's raw profile as a measurement of the
+#: road under a wheel behind the laser, m (the results do not change from
+#: 0.01 to 1 mm).
 PSEUDO_SD_M = 1e-4
 #: Prior standard deviation of an accelerometer bias the datasheet leaves
 #: unspecified, m/s^2.
@@ -113,8 +118,8 @@ def _wheel_roads(vehicle, lag_s: float) -> list[int]:
 
 
 def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) -> tuple[dict, list]:
-    """The first pass's model as arrays, and per wheel behind the laser,
-    ``(its road's state, its lag behind the laser in m)``."""
+    """The model as arrays (without pseudo-measurement rows), and per wheel
+    behind the laser, ``(its road's state, its lag behind the laser in m)``."""
     from scipy.linalg import solve_continuous_lyapunov
 
     A, B, E = vehicle.state_space()
@@ -197,10 +202,9 @@ def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float =
     known exactly). ``position``: the sensors' lever arm ahead of the CG, m
     (default above the front axle).
 
-    A vehicle with wheels behind the laser gets a second pass, whose model
-    is the first with each such wheel's road measured by the first pass's
-    profile at the wheel, with :data:`PSEUDO_SD_M`, wherever the laser has
-    been there.
+    Each wheel behind the laser has its road measured by the measuring
+    chain's raw profile at the wheel (module docstring), with
+    :data:`PSEUDO_SD_M`, wherever the laser has been there.
     """
     if vehicle.model_kind not in ("half", "quarter"):
         raise TypeError(f"vehicle: the smoother models the planar vehicles (HalfCar, QuarterCar), got "
@@ -215,16 +219,13 @@ def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float =
     if waviness != 2.0:
         raise ValueError(f"road: the smoother's road model has waviness 2, got {waviness}")
     model, behind = _state_model(vehicle, sensors, v, gd, tol, position)
-    first = _core.StateModel(**model)
-    if not behind:
-        return _core.Smoother(first)
     n = model["f0"].shape[0]
     rows = np.zeros((len(behind), n))
     rows[np.arange(len(behind)), [s for s, _ in behind]] = 1.0
-    second = dict(model, h=np.vstack([model["h"], rows]),
-                  r_const=model["r_const"] + [PSEUDO_SD_M**2] * len(behind),
-                  r_density=model["r_density"] + [0.0] * len(behind))
-    return _core.Smoother(first, _core.StateModel(**second), [lag for _, lag in behind])
+    model = dict(model, h=np.vstack([model["h"], rows]),
+                 r_const=model["r_const"] + [PSEUDO_SD_M**2] * len(behind),
+                 r_density=model["r_density"] + [0.0] * len(behind))
+    return _core.Smoother(_core.StateModel(**model), [lag for _, lag in behind])
 
 
 def for_algorithm(algorithm, vehicle, sensors, speed_mps: float) -> _core.Smoother:

@@ -9,7 +9,7 @@ use rpms_core::chain::robust::{HAMPEL_FLOOR_M, HAMPEL_HALF_WINDOW, HAMPEL_SIGMAS
 use rpms_core::sensors::reading::draw_and_read;
 use rpms_core::{Chain, Corrections, Intervals, Readings};
 
-use rpms_core::chain::smoother::{self, SecondPass, Smoother, StateModel};
+use rpms_core::chain::smoother::{self, Smoother, StateModel};
 use rpms_core::nalgebra::DMatrix;
 
 use crate::convert::{profile_tuple, rows, sos_of, vec1, ArrayPair};
@@ -235,19 +235,17 @@ impl PyStateModel {
     }
 }
 
-/// The smoother's passes (see `rpms.measuring.smoother`), validated.
+/// The smoother: its state model and the lags of the wheels behind the
+/// laser (see `rpms.measuring.smoother`), validated.
 #[pyclass(frozen, name = "Smoother", module = "rpms._core")]
 pub(crate) struct PySmoother(pub(crate) Smoother);
 
 #[pymethods]
 impl PySmoother {
     #[new]
-    #[pyo3(signature = (first, second = None, lags = Vec::new()))]
-    fn new(first: &Bound<'_, PyStateModel>, second: Option<&Bound<'_, PyStateModel>>, lags: Vec<f64>) -> PyResult<Self> {
-        let smoother = Smoother {
-            first: first.get().0.clone(),
-            second: second.map(|m| SecondPass { model: m.get().0.clone(), lags }),
-        };
+    #[pyo3(signature = (model, lags = Vec::new()))]
+    fn new(model: &Bound<'_, PyStateModel>, lags: Vec<f64>) -> PyResult<Self> {
+        let smoother = Smoother { model: model.get().0.clone(), lags };
         smoother.validate().map_err(to_py)?;
         Ok(PySmoother(smoother))
     }

@@ -23,13 +23,14 @@
 //!
 //! The covariances and gains depend only on the sampling, not on the
 //! readings ([`Gains::new`]); records sampled alike share them, and each
-//! record then costs only the two passes over its means
+//! record then costs only the forward and backward passes over its means
 //! ([`Gains::smooth_states`]). Consecutive steps with the same `dt` and `v`
 //! reuse one discretisation, and once the filter's covariance stops
 //! changing, one set of gains.
 
 use nalgebra::{DMatrix, DVector};
 
+use crate::chain::filter::{detrend_in_place, double_integrate_in_place, Lanes};
 use crate::chain::measure::{Chain, Profile};
 use crate::check;
 use crate::error::{invalid, Error, Result};
@@ -457,104 +458,89 @@ thread_local! {
     static PASSES: std::cell::RefCell<(Vec<f64>, Vec<f64>)> = const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
 }
 
-/// The second pass of a vehicle whose wheels behind the laser meet road the
-/// laser has seen: its model is the first one with a pseudo-measurement of
-/// each such wheel's road, the first pass's profile where the wheel is, on
-/// every sample at which the laser has been there.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SecondPass {
-    pub model: StateModel,
-    /// Per pseudo-measurement row, the distance its wheel runs behind the
-    /// laser, m.
-    pub lags: Vec<f64>,
-}
-
-/// The smoother: a first pass in which every wheel's road is a state of its
-/// own, and, for a vehicle with wheels behind the laser, a second pass that
-/// ties their roads to the first pass's profile.
+/// The smoother: a state model and, for a vehicle with wheels behind the
+/// laser, the distance each runs behind it (m), one per pseudo-measurement
+/// row of the model. A filter cannot look back at the road the laser saw, so
+/// each such wheel's road is measured by the measuring chain's raw profile
+/// (steps 1 to 4: the accelerometer integrated twice less the laser,
+/// detrended) at the wheel, wherever the laser has been there: its errors
+/// are long waves, to which the body over the laser's axle is blind.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Smoother {
-    pub first: StateModel,
-    pub second: Option<SecondPass>,
+    pub model: StateModel,
+    pub lags: Vec<f64>,
 }
 
 impl Smoother {
     pub fn validate(&self) -> Result<()> {
-        self.first.validate()?;
-        if self.first.rows() != 2 {
-            return Err(invalid("first", "the first pass has the accelerometer's and the laser's rows only"));
+        self.model.validate()?;
+        let m = self.model.rows() - 2;
+        if self.lags.len() != m {
+            return Err(Error::Shape {
+                name: "lags".into(),
+                reason: format!("expected one lag per pseudo-measurement row ({m}), got {}", self.lags.len()),
+            });
         }
-        if let Some(s) = &self.second {
-            s.model.validate()?;
-            let m = s.model.rows() - 2;
-            if s.lags.len() != m || m == 0 {
-                return Err(Error::Shape {
-                    name: "lags".into(),
-                    reason: format!("expected one lag per pseudo-measurement row ({m}, at least 1), got {}", s.lags.len()),
-                });
-            }
-            for &lag in &s.lags {
-                check::positive("lags", lag)?;
-            }
-            if s.model.states() != self.first.states() {
-                return Err(invalid("second", "the second pass's model must have the first one's states"));
-            }
+        for &lag in &self.lags {
+            check::positive("lags", lag)?;
         }
         Ok(())
     }
 
-    /// The gains of both passes for one sampling.
-    pub fn gains(&self, time: &[f64], distance: &[f64]) -> Result<SmootherGains> {
+    /// The gains for one sampling.
+    pub fn gains(&self, time: &[f64], distance: &[f64]) -> Result<Gains> {
         self.validate()?;
         if distance.first() == distance.last() {
             return Err(invalid("distance", "the record stands still throughout: it covers no road"));
         }
-        let first = Gains::new(&self.first, time, distance, &[])?;
-        let second = match &self.second {
-            None => None,
-            Some(s) => Some(Gains::new(&s.model, time, distance, &present(distance, &s.lags))?),
-        };
-        Ok(SmootherGains { first, second })
+        Gains::new(&self.model, time, distance, &present(distance, &self.lags))
     }
 
-    /// The smoothed road under the laser (m) at each sample; accelerometer
-    /// readings with gravity removed (m/s^2), laser readings less their mean
-    /// (m), at `distance` (m).
-    pub fn road(&self, gains: &SmootherGains, acceleration: &[f64], laser: &[f64], distance: &[f64]) -> Result<Vec<f64>> {
-        let y: Vec<[f64; 1]> = acceleration.iter().zip(laser).flat_map(|(&a, &h)| [[a], [h]]).collect();
-        check::series("acceleration", acceleration, distance.len())?;
-        check::series("laser", laser, distance.len())?;
-        Ok(self.road_lanes(gains, &y, [distance])?.into_flattened())
-    }
-
-    /// [`Smoother::road`] on `K` records sampled alike, their readings side
-    /// by side in `y` (per sample the accelerometer's, then the laser's),
-    /// each at its own reported `distance`.
-    pub fn road_lanes<const K: usize>(&self, gains: &SmootherGains, y: &[[f64; K]], distance: [&[f64]; K]) -> Result<Vec<[f64; K]>> {
-        let n_samples = gains.first.samples();
-        for d in distance {
+    /// The smoothed road under the laser (m) at each sample of `K` records
+    /// sampled alike, side by side: `y` holds per sample the accelerometer's
+    /// readings with gravity removed (m/s^2), then the laser's less their
+    /// mean (m); each record has its own `time` (s) and reported `distance`
+    /// (m). `detrend_degree` is the chain's, for the raw profile.
+    pub fn road_lanes<const K: usize>(
+        &self,
+        gains: &Gains,
+        y: &[[f64; K]],
+        time: [&[f64]; K],
+        distance: [&[f64]; K],
+        detrend_degree: usize,
+    ) -> Result<Vec<[f64; K]>> {
+        let n_samples = gains.samples();
+        for (t, d) in time.iter().zip(&distance) {
+            check::series("time", t, n_samples)?;
             check::series("distance", d, n_samples)?;
         }
-        let first = gains.first.smooth_lanes(y, &[self.first.output])?.remove(0);
-        let (Some(second), Some(g2)) = (&self.second, &gains.second) else {
-            return match (&self.second, &gains.second) {
-                (None, None) => Ok(first),
-                _ => Err(invalid("gains", "were made for another smoother")),
-            };
-        };
-        let p = 2 + second.lags.len();
+        if self.lags.is_empty() {
+            return Ok(gains.smooth_lanes(y, &[self.model.output])?.remove(0));
+        }
+        let p = 2 + self.lags.len();
         let mut y2 = vec![[0.0; K]; n_samples * p];
         for k in 0..n_samples {
             y2[k * p] = y[2 * k];
             y2[k * p + 1] = y[2 * k + 1];
         }
-        for (l, d) in distance.iter().enumerate() {
-            let road: Vec<f64> = first.iter().map(|v| v[l]).collect();
-            let (place_road, _, place) = merge_standstills(&road, d, d);
+        for (l, (t, d)) in time.iter().zip(&distance).enumerate() {
+            let mut raw: Vec<Lanes<1>> = (0..n_samples).map(|k| [y[2 * k][l]]).collect();
+            double_integrate_in_place(&mut raw, t);
+            for (r, k) in raw.iter_mut().zip(0..) {
+                r[0] -= y[2 * k + 1][l];
+            }
+            detrend_in_place(&mut raw, t, detrend_degree)?;
+            let merged;
+            let (place_road, place) = if moves_throughout(d) {
+                (raw.as_flattened(), *d)
+            } else {
+                merged = merge_standstills(raw.as_flattened(), d, d);
+                (&merged.0[..], &merged.2[..])
+            };
             if place.len() < 2 {
                 return Err(invalid("distance", "the record stands still throughout: it covers no road"));
             }
-            for (i, &lag) in second.lags.iter().enumerate() {
+            for (i, &lag) in self.lags.iter().enumerate() {
                 let mut at = 0;
                 for k in 0..n_samples {
                     // Where the gains expect no pseudo-measurement its value
@@ -570,7 +556,7 @@ impl Smoother {
                 }
             }
         }
-        Ok(g2.smooth_lanes(&y2, &[second.model.output])?.remove(0))
+        Ok(gains.smooth_lanes(&y2, &[self.model.output])?.remove(0))
     }
 }
 
@@ -578,13 +564,6 @@ impl Smoother {
 /// laser is on road the laser has seen.
 fn present(distance: &[f64], lags: &[f64]) -> Vec<bool> {
     distance.iter().flat_map(|&s| lags.iter().map(move |&lag| s - lag >= distance[0])).collect()
-}
-
-/// The gains of a [`Smoother`]'s passes for one sampling.
-#[derive(Debug, Clone)]
-pub struct SmootherGains {
-    pub first: Gains,
-    pub second: Option<Gains>,
 }
 
 /// The profile from logged readings (accelerometer output m/s^2, gravity
@@ -596,7 +575,7 @@ pub struct SmootherGains {
 pub fn measure_with(
     chain: &Chain,
     smoother: &Smoother,
-    gains: &SmootherGains,
+    gains: &Gains,
     acceleration: &[f64],
     laser: &[f64],
     time: &[f64],
@@ -621,10 +600,10 @@ pub struct Record<'a> {
 pub fn measure_lanes<const K: usize>(
     chain: &Chain,
     smoother: &Smoother,
-    gains: &SmootherGains,
+    gains: &Gains,
     records: [Record<'_>; K],
 ) -> Result<[Profile; K]> {
-    let n = gains.first.samples();
+    let n = gains.samples();
     let mut y = vec![[0.0; K]; 2 * n];
     for (l, r) in records.iter().enumerate() {
         check::series("acceleration", r.acceleration, n)?;
@@ -639,12 +618,16 @@ pub fn measure_lanes<const K: usize>(
             y[2 * k + 1][l] = r.laser[k] - mean;
         }
     }
-    let road = smoother.road_lanes(gains, &y, records.map(|r| r.distance))?;
+    let road = smoother.road_lanes(gains, &y, records.map(|r| r.time), records.map(|r| r.distance), chain.detrend_degree)?;
     let mut out: [Profile; K] = std::array::from_fn(|_| Profile::default());
     for (l, r) in records.iter().enumerate() {
         let lane: Vec<f64> = road.iter().map(|v| v[l]).collect();
-        let (lane, time, distance) = merge_standstills(&lane, r.time, r.distance);
-        out[l] = chain.finish(&lane, &time, &distance)?;
+        out[l] = if moves_throughout(r.distance) {
+            chain.finish(&lane, r.time, r.distance)?
+        } else {
+            let (lane, time, distance) = merge_standstills(&lane, r.time, r.distance);
+            chain.finish(&lane, &time, &distance)?
+        };
     }
     Ok(out)
 }
@@ -683,6 +666,11 @@ pub fn fill_invalid(laser: &[f64], valid: &[bool]) -> Result<Vec<f64>> {
         }
     }
     Ok(out)
+}
+
+/// Whether every sample is further along than the one before (no standstill).
+fn moves_throughout(distance: &[f64]) -> bool {
+    distance.windows(2).all(|w| w[1] > w[0])
 }
 
 /// Samples of a record that share their distance (a standstill) merged into

@@ -11,7 +11,7 @@
 use rayon::prelude::*;
 
 use crate::chain::measure::{Chain, Profile};
-use crate::chain::smoother::{fill_invalid, measure_lanes, Record, Smoother, SmootherGains};
+use crate::chain::smoother::{fill_invalid, measure_lanes, Gains, Record, Smoother};
 use crate::engine::kernel::{run_lanes, Prepared, Scratch};
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::{check_reference, compare, MetricInfo, Metrics, METRICS};
@@ -119,7 +119,7 @@ struct Smoothed {
     /// triggers a different number of samples) gets gains of its own; one
     /// whose encoder only scales the distance shares these, which were made
     /// for a speed that much different.
-    gains: SmootherGains,
+    gains: Gains,
 }
 
 impl Batch {
@@ -470,7 +470,7 @@ impl Batch {
                 self.read_smoothed(c, run, &mut intervals, stop)
             })
             .collect::<Result<Vec<_>>>()?;
-        let n = c.gains.first.samples();
+        let n = c.gains.samples();
         let mut profiles = Vec::with_capacity(count);
         for group in reads.chunks(SMOOTHER_LANES) {
             if group.len() > 1 && group.iter().all(|r| r.time.len() == n) {
