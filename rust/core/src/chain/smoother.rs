@@ -164,8 +164,6 @@ pub struct Gains {
     gains: Vec<(Vec<f64>, Vec<f64>)>,
     gain_of: Vec<u32>,
     output: usize,
-    /// Posterior (smoothed) variance of the output state at each sample.
-    road_variance: Vec<f64>,
 }
 
 fn relative_change(a: f64, b: f64) -> f64 {
@@ -291,19 +289,14 @@ impl Gains {
                 predicted.push((&p_pred + p_pred.transpose()) * 0.5);
             }
         }
-        // The smoother's gains J_k = P_k|k F_k^T P_k+1|k^-1, and the smoothed
-        // variance P_k|N = P_k|k + J_k (P_k+1|N - P_k+1|k) J_k^T. A sample
-        // whose filter, step and next prediction are those of the sample
-        // after it shares that sample's gains.
+        // The smoother's gains J_k = P_k|k F_k^T P_k+1|k^-1. A sample whose
+        // filter, step and next prediction are those of the sample after it
+        // shares that sample's gains.
         let mut gains: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
         let mut gain_of = vec![0u32; n_samples];
-        let mut road_variance = vec![0.0; n_samples];
         let last = filter_of[n_samples - 1] as usize;
-        let mut p_smooth = filter[last].1.clone();
-        road_variance[n_samples - 1] = p_smooth[(model.output, model.output)];
         gains.push((row_major(&filter[last].0), vec![0.0; n * n]));
         let mut key: Option<(u32, u32, u32)> = None;
-        let mut j = DMatrix::zeros(n, n);
         for k in (0..n_samples - 1).rev() {
             let this = (filter_of[k], step_of[k], predicted_of[k + 1]);
             let (gain, p_filt) = &filter[this.0 as usize];
@@ -318,12 +311,10 @@ impl Gains {
                     Error::Numerical("the predicted covariance is not positive definite".into())
                 })?;
                 // J = P F^T P_next^-1, i.e. P_next J^T = F P.
-                j = chol.solve(&(f * p_filt)).transpose();
+                let j = chol.solve(&(f * p_filt)).transpose();
                 gains.push((row_major(gain), row_major(&j)));
                 key = Some(this);
             }
-            p_smooth = p_filt + &j * (&p_smooth - p_next) * j.transpose();
-            road_variance[k] = p_smooth[(model.output, model.output)];
             gain_of[k] = (gains.len() - 1) as u32;
         }
         Ok(Gains {
@@ -335,19 +326,11 @@ impl Gains {
             gains,
             gain_of,
             output: model.output,
-            road_variance,
         })
     }
 
     pub fn samples(&self) -> usize {
         self.gain_of.len()
-    }
-
-    /// Posterior (smoothed) standard deviation of the output state at each
-    /// sample, m: what the model expects the estimate's error to be before
-    /// any band filter.
-    pub fn road_sd(&self) -> Vec<f64> {
-        self.road_variance.iter().map(|v| v.max(0.0).sqrt()).collect()
     }
 
     /// The smoothed road under the laser (m) at each sample from the
