@@ -158,19 +158,11 @@ class _Noise:
         return 1.0 / (1.0 + 1j * f / self.bandwidth_hz)
 
 
-def _body_rows(vehicle, position) -> tuple[np.ndarray, float]:
-    """The body's vertical position at the sensors as a row over the states,
-    and the sensors' lag behind the leading wheel, m."""
-    if vehicle.model_kind not in ("half", "quarter"):
-        raise TypeError(f"vehicle: the bound is for the planar models (HalfCar, QuarterCar), got "
-                        f"{type(vehicle).__name__}")
-    names = vehicle.state_names
-    row = np.zeros(len(names))
-    row[names.index(vehicle.body_dof)] = 1.0
-    lever = vehicle.sensor_lever_arm(position)
-    if vehicle.pitches:
-        row[names.index("theta")] = lever
-    return row, vehicle.front_axle_position - lever
+def _body_point(vehicle, position) -> tuple[np.ndarray, float]:
+    """The body's height at the sensors as a row over all the states
+    (positions, then rates), and the sensors' lag behind the leading wheel, m."""
+    row, lag = vehicle.sensor_point(position)
+    return np.concatenate([row, np.zeros_like(row)]), lag
 
 
 def _band_filter(algorithm, f_over_v: np.ndarray) -> np.ndarray:
@@ -189,7 +181,7 @@ def _band_filter(algorithm, f_over_v: np.ndarray) -> np.ndarray:
 def _gains(vehicle, v: float, f: np.ndarray, noise: _Noise, position) -> tuple[np.ndarray, np.ndarray]:
     """The body's motion at the sensors and the laser's gain per unit road
     under the leading wheel, at ``f``."""
-    row, lag = _body_rows(vehicle, position)
+    row, lag = _body_point(vehicle, position)
     z = vehicle.frequency_response(f, v * KMH_PER_MPS) @ row
     return z, z - np.exp(-2j * np.pi * f * lag / v)
 
@@ -430,7 +422,7 @@ def riccati_bound(vehicle, v: float, road, noise: _Noise, algorithm, position) -
         raise ValueError("method: 'riccati' needs some white noise on a sensor")
     dx = algorithm.dx
     dt = dx / v
-    row, lag = _body_rows(vehicle, position)
+    row, lag = _body_point(vehicle, position)
     lags = np.append(vehicle.wheel_lags, lag)
     lags = lags - min(0.0, lags.min())
     steps = np.rint(lags / dx).astype(int)

@@ -96,18 +96,6 @@ def _sensor_noise(sensors):
     return (acc_r[0], laser_r[0]), (acc_r[1], laser_r[1])
 
 
-def _body_point(vehicle, position):
-    """Row of the body's height at the sensors over the position states,
-    and the sensors' lag behind the leading wheel, m."""
-    names = vehicle.state_names
-    row = np.zeros(len(names) // 2)
-    row[names.index(vehicle.body_dof)] = 1.0
-    lever = vehicle.sensor_lever_arm(position)
-    if vehicle.pitches:
-        row[names.index("theta")] = lever
-    return row, vehicle.front_axle_position - lever
-
-
 def _wheel_roads(vehicle, lag_s: float) -> list[int]:
     """Per wheel, its road's state: 0 for the laser's road, ``k > 0`` for a
     road of its own."""
@@ -125,7 +113,7 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
     A, B, E = vehicle.state_space()
     n_x, n_u = B.shape
     dof = n_x // 2
-    c, lag_s = _body_point(vehicle, position)
+    c, lag_s = vehicle.sensor_point(position)
     if np.any(E[:dof]) or np.any(c @ E[dof:]):
         raise ValueError("vehicle: the body point over the sensors must not take the road's rate directly")
     road_of = _wheel_roads(vehicle, lag_s)

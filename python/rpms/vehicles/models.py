@@ -149,6 +149,21 @@ class _LinearVehicle:
             return 0.0
         return self.front_axle_position if position is None else float(position)
 
+    def sensor_point(self, position: float | None = None) -> tuple[np.ndarray, float]:
+        """The body's height at the sensors as a row over the position states
+        (m per state unit), and the sensors' lag behind the leading wheel, m,
+        for the planar models (a full car also rolls)."""
+        if self.model_kind not in ("half", "quarter"):
+            raise TypeError(f"vehicle: the sensor point is defined for the planar models (HalfCar, QuarterCar), "
+                            f"got {type(self).__name__}")
+        names = self.state_names
+        row = np.zeros(len(names) // 2)
+        row[names.index(self.body_dof)] = 1.0
+        lever = self.sensor_lever_arm(position)
+        if self.pitches:
+            row[names.index("theta")] = lever
+        return row, self.front_axle_position - lever
+
     @property
     def track_laterals(self) -> tuple[float, ...]:
         """Default lateral position of each track's measuring point, m, left

@@ -24,7 +24,7 @@
 //! The covariances and gains depend only on the sampling, not on the
 //! readings ([`Gains::new`]); records sampled alike share them, and each
 //! record then costs only the forward and backward passes over its means
-//! ([`Gains::smooth_states`]). Consecutive steps with the same `dt` and `v`
+//! ([`Gains::smooth_lanes`]). Consecutive steps with the same `dt` and `v`
 //! reuse one discretisation, and once the filter's covariance stops
 //! changing, one set of gains.
 
@@ -343,18 +343,12 @@ impl Gains {
         let y: Vec<f64> = acceleration.iter().zip(laser).flat_map(|(&a, &h)| [a, h]).collect();
         check::series("acceleration", acceleration, self.samples())?;
         check::series("laser", laser, self.samples())?;
-        Ok(self.smooth_states(&y, &[self.output])?.remove(0))
+        Ok(self.smooth_lanes::<1>(y.as_chunks::<1>().0, &[self.output])?.remove(0).into_flattened())
     }
 
-    /// The smoothed values of `states` at each sample from the
-    /// measurements `y` (sample-major, `p` per sample: a row the sample
-    /// lacks is not read, but must be finite).
-    pub fn smooth_states(&self, y: &[f64], states: &[usize]) -> Result<Vec<Vec<f64>>> {
-        let out = self.smooth_lanes::<1>(y.as_chunks::<1>().0, states)?;
-        Ok(out.into_iter().map(|v| v.into_flattened()).collect())
-    }
-
-    /// [`Gains::smooth_states`] on `K` records sampled alike, side by side:
+    /// The smoothed values of `states` at each sample of `K` records sampled
+    /// alike, side by side, from their measurements `y` (sample-major, `p`
+    /// per sample: a row the sample lacks is not read, but must be finite);
     /// each lane is bitwise its record smoothed alone.
     pub fn smooth_lanes<const K: usize>(&self, y: &[[f64; K]], states: &[usize]) -> Result<Vec<Vec<[f64; K]>>> {
         let (n, p, n_samples) = (self.n, self.p, self.samples());
@@ -549,25 +543,6 @@ fn present(distance: &[f64], lags: &[f64]) -> Vec<bool> {
     distance.iter().flat_map(|&s| lags.iter().map(move |&lag| s - lag >= distance[0])).collect()
 }
 
-/// The profile from logged readings (accelerometer output m/s^2, gravity
-/// included; laser m) sampled at `time` (s) and `distance` (m, a standstill
-/// repeating it): smoothed with `gains`, one point per place, then detrended,
-/// resampled and band-filtered as [`Chain::finish`] does, so the chain's
-/// reference judges it. The laser's mean reading is taken out first (the
-/// model's offset state is the laser's mounting height less that mean).
-pub fn measure_with(
-    chain: &Chain,
-    smoother: &Smoother,
-    gains: &Gains,
-    acceleration: &[f64],
-    laser: &[f64],
-    time: &[f64],
-    distance: &[f64],
-) -> Result<Profile> {
-    let [p] = measure_lanes(chain, smoother, gains, [Record { acceleration, laser, time, distance }])?;
-    Ok(p)
-}
-
 /// One record's readings: accelerometer (m/s^2, gravity included) and laser
 /// (m) at `time` (s) and reported `distance` (m).
 #[derive(Debug, Clone, Copy)]
@@ -578,8 +553,8 @@ pub struct Record<'a> {
     pub distance: &'a [f64],
 }
 
-/// [`measure_with`] on `K` records sampled alike (the gains'), side by
-/// side: each profile is bitwise its record's alone.
+/// [`measure`] on `K` records sampled alike (the gains'), side by side:
+/// each profile is bitwise its record's alone.
 pub fn measure_lanes<const K: usize>(
     chain: &Chain,
     smoother: &Smoother,
@@ -615,7 +590,13 @@ pub fn measure_lanes<const K: usize>(
     Ok(out)
 }
 
-/// [`measure_with`] with the gains of this record's sampling.
+/// The profile from logged readings (accelerometer output m/s^2, gravity
+/// included; laser m) sampled at `time` (s) and `distance` (m, a standstill
+/// repeating it): smoothed with the gains of this record's sampling, one
+/// point per place, then detrended, resampled and band-filtered as
+/// [`Chain::finish`] does, so the chain's reference judges it. The laser's
+/// mean reading is taken out first (the model's offset state is the laser's
+/// mounting height less that mean).
 pub fn measure(
     chain: &Chain,
     smoother: &Smoother,
@@ -625,7 +606,8 @@ pub fn measure(
     distance: &[f64],
 ) -> Result<Profile> {
     let gains = smoother.gains(time, distance)?;
-    measure_with(chain, smoother, &gains, acceleration, laser, time, distance)
+    let [p] = measure_lanes(chain, smoother, &gains, [Record { acceleration, laser, time, distance }])?;
+    Ok(p)
 }
 
 /// The laser's readings with each one marked not `valid` (a drop-out) taken
