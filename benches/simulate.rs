@@ -213,5 +213,69 @@ fn bench_datasheet(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_runs, bench_measurement, bench_batch, bench_iri, bench_datasheet);
+
+/// The smoother's forward and backward passes alone ([`Gains::smooth_lanes`])
+/// over 2501 samples of 8 records side by side: a 12-state model shaped like
+/// the half car's (four coupled oscillators, two first-order roads, and a
+/// bias, a drift and an offset without process noise, so its gains never
+/// settle and each sample has its own pair, as on the study's path), three
+/// measurement rows. Criterion reports samples per second per record.
+fn bench_smoother(c: &mut Criterion) {
+    use rpms_core::chain::smoother::{Gains, StateModel};
+    use rpms_core::nalgebra::DMatrix;
+    let n = 12;
+    let mut f0 = DMatrix::<f64>::zeros(n, n);
+    for i in 0..4 {
+        let (w, z) = (6.0 + 9.0 * i as f64, 0.3);
+        f0[(2 * i, 2 * i + 1)] = 1.0;
+        f0[(2 * i + 1, 2 * i)] = -w * w;
+        f0[(2 * i + 1, 2 * i + 1)] = -2.0 * z * w;
+        if i > 0 {
+            f0[(2 * i + 1, 2 * i - 2)] = 0.2 * w * w;
+            f0[(2 * i - 1, 2 * i)] = 0.1 * w * w;
+        }
+        f0[(2 * i + 1, 8 + i % 2)] = 0.5 * w * w;
+    }
+    let mut f1 = DMatrix::<f64>::zeros(n, n);
+    f1[(8, 8)] = -0.3;
+    f1[(9, 9)] = -0.3;
+    f1[(10, 11)] = 1.0;
+    let mut q1 = DMatrix::<f64>::zeros(n, n);
+    q1[(8, 8)] = 1e-6;
+    q1[(9, 9)] = 1e-6;
+    let mut h = DMatrix::<f64>::zeros(3, n);
+    for j in 0..8 {
+        h[(0, j)] = [0.0, -40.0, 0.0, 3.0, 0.0, -2.0, 0.0, 1.0][j];
+    }
+    h[(0, 10)] = 1.0;
+    h[(1, 0)] = 1.0;
+    h[(1, 8)] = -1.0;
+    h[(1, 12 - 1)] = 1.0;
+    h[(2, 9)] = 1.0;
+    let model = StateModel {
+        f0,
+        f1,
+        q0: DMatrix::zeros(n, n),
+        q1,
+        h,
+        r_const: vec![1e-4, 1e-10, 1e-8],
+        r_density: vec![1e-7, 0.0, 0.0],
+        p0: DMatrix::identity(n, n) * 1e-4,
+        output: 8,
+        longitudinal: None,
+    };
+    for samples in [201, 2501] {
+    let dt = 0.01 / (60.0 / 3.6);
+    let time: Vec<f64> = (0..samples).map(|k| k as f64 * dt).collect();
+    let distance: Vec<f64> = (0..samples).map(|k| k as f64 * 0.01).collect();
+    let gains = Gains::new(&model, &time, &distance, &vec![true; samples]).unwrap();
+    let y: Vec<[f64; 8]> = (0..3 * samples).map(|i| std::array::from_fn(|l| ((i * 7 + l * 13) % 17) as f64 * 1e-4)).collect();
+    let mut group = c.benchmark_group("smoother_passes_2501_samples");
+    group.throughput(Throughput::Elements(8 * samples as u64));
+    group.bench_function(format!("8_lanes_{samples}"), |b| b.iter(|| gains.smooth_lanes::<8>(black_box(&y), &[8]).unwrap()));
+    group.finish();
+    }
+}
+
+criterion_group!(benches, bench_runs, bench_measurement, bench_batch, bench_iri, bench_datasheet, bench_smoother);
 criterion_main!(benches);

@@ -247,7 +247,9 @@ fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
 }
 
 /// `out = m x` for a row-major `rows x cols` matrix, on `K` vectors side by
-/// side (each lane's sums in the same order as with one).
+/// side (each lane's sums in the same order as with one). Rows go four at a
+/// time: one row's sum is a chain of dependent multiply-adds, and four
+/// independent chains keep the multiply-add units busy while each waits.
 #[inline(always)]
 fn mat_lanes<const K: usize>(m: &[f64], x: &[[f64; K]], out: &mut [[f64; K]]) {
     let cols = x.len();
@@ -255,15 +257,34 @@ fn mat_lanes<const K: usize>(m: &[f64], x: &[[f64; K]], out: &mut [[f64; K]]) {
         out.fill([0.0; K]);
         return;
     }
-    for (o, row) in out.iter_mut().zip(m.chunks_exact(cols)) {
-        let mut acc = [0.0; K];
-        for (a, xj) in row.iter().zip(x) {
+    let mut blocks = out.chunks_exact_mut(4);
+    let mut rows = m.chunks_exact(4 * cols);
+    for (o, block) in (&mut blocks).zip(&mut rows) {
+        rows_lanes::<4, K>(block, x, o);
+    }
+    let (o, block) = (blocks.into_remainder(), rows.remainder());
+    match o.len() {
+        0 => {}
+        1 => rows_lanes::<1, K>(block, x, o),
+        2 => rows_lanes::<2, K>(block, x, o),
+        _ => rows_lanes::<3, K>(block, x, o),
+    }
+}
+
+/// [`mat_lanes`] for `R` rows, their sums interleaved.
+#[inline(always)]
+fn rows_lanes<const R: usize, const K: usize>(m: &[f64], x: &[[f64; K]], out: &mut [[f64; K]]) {
+    let cols = x.len();
+    let mut acc = [[0.0; K]; R];
+    for (j, xj) in x.iter().enumerate() {
+        for (r, a) in acc.iter_mut().enumerate() {
+            let w = m[r * cols + j];
             for l in 0..K {
-                acc[l] += a * xj[l];
+                a[l] += w * xj[l];
             }
         }
-        *o = acc;
     }
+    out.copy_from_slice(&acc);
 }
 
 impl Gains {
@@ -502,18 +523,22 @@ impl Gains {
         // The passes' buffers are megabytes: kept per thread, not faulted in
         // afresh for every record.
         PASSES.with_borrow_mut(|(filtered, predicted)| {
+            // Every mean is written before it is read but the first
+            // prediction, the zero state: zeroing megabytes per record costs
+            // more than the record's filter.
+            let len = n_samples * n * K;
             for buffer in [&mut *filtered, &mut *predicted] {
-                buffer.clear();
-                buffer.resize(n_samples * n * K, 0.0);
+                buffer.resize(buffer.len().max(len), 0.0);
             }
-            let filtered = filtered.as_chunks_mut::<K>().0;
-            let predicted = predicted.as_chunks_mut::<K>().0;
+            predicted[..n * K].fill(0.0);
+            let filtered = filtered[..len].as_chunks_mut::<K>().0;
+            let predicted = predicted[..len].as_chunks_mut::<K>().0;
             Ok(crate::simd::widest(#[inline(always)] || self.passes(y, states, filtered, predicted)))
         })
     }
 
     /// The forward and backward passes of [`Gains::smooth_lanes`] over
-    /// zeroed buffers of `samples x n` lanes each.
+    /// buffers of `samples x n` lanes each, the first prediction zeroed.
     #[inline(always)]
     fn passes<const K: usize>(
         &self,
@@ -535,18 +560,14 @@ impl Gains {
                     hx[0][l] -= a * xp[self.pitch][l];
                 }
             }
-            for i in 0..p {
-                for l in 0..K {
-                    nu[i][l] = y[k * p + i][l] - hx[i][l];
-                }
+            for ((v, yi), h) in nu.iter_mut().zip(&y[k * p..(k + 1) * p]).zip(&hx) {
+                *v = std::array::from_fn(|l| yi[l] - h[l]);
             }
             let gain = &self.gains[self.gain_of[k] as usize].0;
             let xf = &mut filtered[k * n..(k + 1) * n];
             mat_lanes(gain, &nu, xf);
             for (a, b) in xf.iter_mut().zip(xp) {
-                for l in 0..K {
-                    a[l] += b[l];
-                }
+                *a = std::array::from_fn(|l| a[l] + b[l]);
             }
             if k + 1 < n_samples {
                 mat_lanes(&self.steps[self.step_of[k] as usize], xf, &mut rest[..n]);
@@ -559,16 +580,14 @@ impl Gains {
         }
         for k in (0..n_samples - 1).rev() {
             let j = &self.gains[self.gain_of[k] as usize].1;
-            for i in 0..n {
-                for l in 0..K {
-                    work[i][l] = xs[i][l] - predicted[(k + 1) * n + i][l];
-                }
+            // Zipped slices, not indices: the loops vectorise only without
+            // their bounds checks.
+            for ((w, x), xp) in work.iter_mut().zip(&xs).zip(&predicted[(k + 1) * n..(k + 2) * n]) {
+                *w = std::array::from_fn(|l| x[l] - xp[l]);
             }
             mat_lanes(j, &work, &mut xs);
-            for i in 0..n {
-                for l in 0..K {
-                    xs[i][l] += filtered[k * n + i][l];
-                }
+            for (x, xf) in xs.iter_mut().zip(&filtered[k * n..(k + 1) * n]) {
+                *x = std::array::from_fn(|l| x[l] + xf[l]);
             }
             for (o, &s) in out.iter_mut().zip(states) {
                 o[k] = xs[s];
