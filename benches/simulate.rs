@@ -218,8 +218,9 @@ fn bench_datasheet(c: &mut Criterion) {
 /// over 2501 samples of 8 records side by side: a 12-state model shaped like
 /// the half car's (four coupled oscillators, two first-order roads, and a
 /// bias, a drift and an offset without process noise, so its gains never
-/// settle and each sample has its own pair, as on the study's path), three
-/// measurement rows. Criterion reports samples per second per record.
+/// settle and each sample has its own pair, as on the study's path), and
+/// three rows measured at every sample (an accelerometer, a laser, a gyro).
+/// Criterion reports samples per second per record.
 fn bench_smoother(c: &mut Criterion) {
     use rpms_core::chain::smoother::{Gains, StateModel};
     use rpms_core::nalgebra::DMatrix;
@@ -261,6 +262,7 @@ fn bench_smoother(c: &mut Criterion) {
         r_const: vec![1e-4, 1e-10, 1e-8],
         r_density: vec![1e-7, 0.0, 0.0],
         p0: DMatrix::identity(n, n) * 1e-4,
+        measured: 3,
         output: 8,
         longitudinal: None,
     };
@@ -268,7 +270,7 @@ fn bench_smoother(c: &mut Criterion) {
     let dt = 0.01 / (60.0 / 3.6);
     let time: Vec<f64> = (0..samples).map(|k| k as f64 * dt).collect();
     let distance: Vec<f64> = (0..samples).map(|k| k as f64 * 0.01).collect();
-    let gains = Gains::new(&model, &time, &distance, &vec![true; samples]).unwrap();
+    let gains = Gains::new(&model, &time, &distance, &[]).unwrap();
     let y: Vec<[f64; 8]> = (0..3 * samples).map(|i| std::array::from_fn(|l| ((i * 7 + l * 13) % 17) as f64 * 1e-4)).collect();
     let mut group = c.benchmark_group("smoother_passes_2501_samples");
     group.throughput(Throughput::Elements(8 * samples as u64));

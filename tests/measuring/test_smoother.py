@@ -139,6 +139,61 @@ def test_settings_are_checked_and_the_chain_has_one_spelling():
         smoother(rpms.HalfCar(), rpms.Sensors.paper(), 0.0)
 
 
+@pytest.mark.parametrize("kmh, gain", [(10, 0.8), (30, 1.0)])
+def test_a_pitch_gyro_fused_by_the_smoother_pins_down_the_rear_road(kmh, gain):
+    # The rear road acts on the body through its pitch: a gyro of 1e-3 rad/s
+    # per sample measures it, where without one the smoother leans on the
+    # chain's raw profile at the rear wheel (measured 0.074 against 0.118 mm
+    # at 10 km/h, 0.078 against 0.084 mm at 30 km/h). The chain gains
+    # nothing from a gyro at constant speed.
+    paper = rpms.Sensors.paper()
+    gyro = dataclasses.replace(paper, gyro=rpms.Gyro(noise_sd=1e-3))
+    fused = _median_rms(rpms.HalfCar(), kmh, gyro, SMOOTHER, length=25.0, runs=6)
+    alone = _median_rms(rpms.HalfCar(), kmh, paper, SMOOTHER, length=25.0, runs=6)
+    chain = _median_rms(rpms.HalfCar(), kmh, gyro, rpms.MeasuringAlgorithm(), length=25.0, runs=6)
+    assert fused < gain * alone
+    assert fused < chain
+
+
+def test_with_a_gyro_a_noisy_accelerometer_no_longer_sets_the_error():
+    # Twenty times the seed's accelerometer noise: the smoother alone is
+    # millimetres off at 10 km/h; with the gyro the body's pitch and the
+    # laser pin the road down to the scale errors' floor.
+    paper = rpms.Sensors.paper()
+    noisy = dataclasses.replace(paper, accelerometer=dataclasses.replace(
+        paper.accelerometer, noise_sd=20 * paper.accelerometer.noise_sd))
+    alone = _median_rms(rpms.HalfCar(), 10, noisy, SMOOTHER, length=25.0, runs=4)
+    fused = _median_rms(rpms.HalfCar(), 10, dataclasses.replace(noisy, gyro=rpms.Gyro(noise_sd=1e-3)), SMOOTHER,
+                        length=25.0, runs=4)
+    assert alone > 0.5
+    assert fused < 0.25 * alone
+
+
+def test_a_gyro_is_refused_where_the_smoother_cannot_read_it():
+    road = RoadSpec().build(45.0)
+    gyro = rpms.Sensors.paper().replace(gyro=rpms.Gyro())
+    with pytest.raises(ValueError, match="^gyro: a QuarterCar does not pitch"):
+        rpms.simulate_measurement(rpms.QuarterCar(), road, 30, sensors=gyro,
+                                  algorithm=SMOOTHER, distance=25.0)
+    from rpms.sensors.datasheets import preset
+    with pytest.raises(ValueError, match="^gyro: a gyro is read on encoder-triggered sensors"):
+        rpms.simulate_measurement(rpms.HalfCar(), road, 30, sensors=preset("mems_point").replace(gyro=rpms.Gyro()),
+                                  algorithm=SMOOTHER, distance=25.0)
+    fused = smoother(rpms.HalfCar(), gyro, 10.0)
+    plain = smoother(rpms.HalfCar(), rpms.Sensors.paper(), 10.0)
+    t = np.arange(3000) * 1e-3
+    s, acc, h = t * 10.0, np.full(t.size, 9.81), np.full(t.size, 0.3)
+    chain = SMOOTHER._chain
+    with pytest.raises(ValueError, match="^pitch_rate: the smoother's model measures a gyro"):
+        rpms._core.chain_measure(chain, acc, h, t, s, smoother=fused)
+    with pytest.raises(ValueError, match="^pitch_rate: the smoother's model has no gyro row"):
+        rpms._core.chain_measure(chain, acc, h, t, s, smoother=plain, pitch_rate=np.zeros(t.size))
+    with pytest.raises(ValueError, match="^pitch_rate"):
+        rpms._core.chain_measure(chain, acc, h, t, s, smoother=fused, pitch_rate=np.zeros(t.size - 1))
+    with pytest.raises(ValueError, match="^pitch_rate: only the smoother"):
+        rpms._core.chain_measure(chain, acc, h, t, s, pitch_rate=np.zeros(t.size))
+
+
 def test_where_the_smoother_does_not_run_yet_it_is_refused_by_name():
     with pytest.raises(ValueError, match="vehicles.full"):
         Study(algorithm=SMOOTHER, vehicles=(("full", rpms.FullCar()),))
@@ -211,3 +266,28 @@ def test_logged_readings_are_smoothed_given_the_vehicle_and_sensors():
                                                          vehicle=rpms.HalfCar(), sensors=rpms.Sensors.paper(), **args)
     assert used.all()
     np.testing.assert_array_equal(valid.elevation, smoothed.elevation)
+
+
+def test_logged_gyro_readings_are_fused_as_a_simulated_run_fuses_them():
+    # rpms.measure on a run's own readings and gyro gives that run's
+    # profile bit for bit; the gyro's noise comes from the sensors given.
+    from rpms.measuring.system import gyro_reading
+
+    sensors = rpms.Sensors.paper().replace(gyro=rpms.Gyro(noise_sd=1e-3))
+    road = RoadSpec().build(45.0)
+    m = rpms.simulate_measurement(rpms.HalfCar(), road, 10, sensors=sensors, algorithm=SMOOTHER, distance=25.0,
+                                  run=3)
+    r = m.readings
+    rate = gyro_reading(m.simulation, sensors.gyro, 0, 3)
+    args = dict(distance=r.distance, time=r.time, algorithm=SMOOTHER, vehicle=rpms.HalfCar())
+    logged = rpms.measure(r.acceleration, r.laser, pitch_rate=rate, sensors=sensors, **args)
+    np.testing.assert_array_equal(logged.elevation, m.measured.elevation)
+    valid, used = rpms.measuring.algorithm.measure_valid(r.acceleration, r.laser, pitch_rate=rate, sensors=sensors,
+                                                         **args)
+    np.testing.assert_array_equal(valid.elevation, m.measured.elevation)
+    with pytest.raises(ValueError, match="^sensors.gyro: the smoother fuses pitch_rate"):
+        rpms.measure(r.acceleration, r.laser, pitch_rate=rate, sensors=rpms.Sensors.paper(), **args)
+    with pytest.raises(ValueError, match="^pitch_rate: sensors has a gyro"):
+        rpms.measure(r.acceleration, r.laser, sensors=sensors, **args)
+    with pytest.raises(ValueError, match="^pitch_rate: needs one value per sample"):
+        rpms.measure(r.acceleration, r.laser, pitch_rate=rate[:-1], sensors=sensors, **args)

@@ -231,13 +231,36 @@ def measure(
     With ``algorithm.method == "smoother"``, ``vehicle`` (the instrumented
     car's model) and ``sensors`` (its sensors' datasheet,
     :class:`rpms.Sensors`) are needed: the smoother's model is made for them
-    at the record's mean speed.
+    at the record's mean speed. It fuses ``pitch_rate`` as a measurement of
+    the body's pitch, with the noise of ``sensors.gyro`` (which it then
+    needs), instead of correcting the accelerometer with it.
     """
     alg = algorithm or MeasuringAlgorithm()
     h = _arr("laser_height", laser_height)
-    acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, pitch_rate)
-    d, z, _ = _core.chain_measure(alg._chain, acc, h, t, s, smoother=_smoother(alg, vehicle, sensors, t, s))
+    fused = _fused_rate(alg, sensors, pitch_rate, h.size)
+    acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, None if fused is not None else pitch_rate)
+    d, z, _ = _core.chain_measure(alg._chain, acc, h, t, s, smoother=_smoother(alg, vehicle, sensors, t, s),
+                                  pitch_rate=fused)
     return Profile(d, z, name=name)
+
+
+def _fused_rate(alg: MeasuringAlgorithm, sensors, pitch_rate, n: int):
+    """The gyro's readings (rad/s per sample) the smoother fuses, or None
+    where the chain corrects the accelerometer with them (or there are
+    none). The smoother's model takes the gyro's noise from ``sensors``."""
+    if alg.method != "smoother" or sensors is None:
+        return None
+    if pitch_rate is None:
+        if sensors.gyro is not None:
+            raise ValueError("pitch_rate: sensors has a gyro; the smoother needs its readings (pitch_rate=...)")
+        return None
+    if sensors.gyro is None:
+        raise ValueError("sensors.gyro: the smoother fuses pitch_rate with the gyro's noise; give sensors with a "
+                         "gyro (rpms.Gyro)")
+    rate = _arr("pitch_rate", pitch_rate)
+    if rate.size != n:
+        raise ValueError(f"pitch_rate: needs one value per sample ({n}), got {rate.size}")
+    return rate
 
 
 def _smoother(alg: MeasuringAlgorithm, vehicle, sensors, t: np.ndarray, s: np.ndarray):
@@ -282,7 +305,7 @@ def measure_valid(
     for :func:`measure`), the chain's robust step still decides which
     readings are used (its spike detector needs no model), and the smoother
     measures the record with the others filled from the used readings
-    around them."""
+    around them (and fuses ``pitch_rate`` as :func:`measure` does)."""
     alg = algorithm or MeasuringAlgorithm()
     h = _laser(laser_height)
     valid = np.isfinite(h)
@@ -291,11 +314,15 @@ def measure_valid(
         if given.dtype != bool or given.shape != h.shape:
             raise ValueError(f"laser_valid: expected {h.size} booleans, got {given.dtype} of shape {given.shape}")
         valid &= given
+    fused = _fused_rate(alg, sensors, pitch_rate, h.size)
     acc, t, s = _sampling(acceleration, h.size, distance, time, speed_mps, pitch_rate)
     smoother = _smoother(alg, vehicle, sensors, t, s)
     d, z, used = _core.chain_measure(alg._chain, acc, h, t, s, valid)
     if smoother is not None:
-        d, z, _ = _core.chain_measure(alg._chain, acc, np.where(used, h, 0.0), t, s, used, smoother=smoother)
+        if fused is not None:
+            acc = _sampling(acceleration, h.size, distance, time, speed_mps, None)[0]
+        d, z, _ = _core.chain_measure(alg._chain, acc, np.where(used, h, 0.0), t, s, used, smoother=smoother,
+                                      pitch_rate=fused)
     return Profile(d, z, name=name), used
 
 

@@ -19,11 +19,13 @@ States, continuous in time (SI units):
   walk, plus its bias instability as a random walk of the same variance
   after :data:`FLICKER_HORIZON_S`), its drift rate if the sensor has one,
   and the laser's mounting offset;
+- with a pitch-rate gyro (:class:`rpms.Gyro`), its bias, a constant;
 - with a ``tolerance``, one acceleration error per degree of freedom (below).
 
 Measurements: the accelerometer with gravity removed, ``c (A xi + (A E + B)
 y)_rates + b``, and the laser, ``c xi_positions - r_laser + offset``, with
-``c`` the body point over the sensors. A wheel behind the laser meets road
+``c`` the body point over the sensors, and a gyro's, the body's pitch rate
+plus its bias. A wheel behind the laser meets road
 the laser saw before, which a filter cannot look back at: its road gets a
 pseudo-measurement, the measuring chain's raw profile (the accelerometer
 integrated twice less the laser, detrended) at the wheel, wherever the
@@ -76,6 +78,13 @@ PSEUDO_SD_M = 1e-4
 #: Prior standard deviation of an accelerometer bias the datasheet leaves
 #: unspecified, m/s^2.
 BIAS_PRIOR = 0.5
+#: Prior standard deviation of a gyro's bias beyond the one it is given,
+#: rad/s (0.01 rad/s, 0.6 deg/s: an assumed order for an uncalibrated MEMS
+#: rate gyro, not a datasheet figure).
+GYRO_BIAS_PRIOR = 0.01
+#: Least gyro noise the filter assumes, rad/s per sample: an ideal gyro
+#: would make the innovation singular.
+GYRO_FLOOR = 1e-6
 
 
 def _sensor_noise(sensors):
@@ -145,9 +154,11 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
     bias_ms = _mean_square("bias", acc.bias) or BIAS_PRIOR**2
     drift_ms = _mean_square("bias_drift_rate", acc.bias_drift_rate)
     n_e = dof if tol > 0 else 0
-    n = n_x + n_r + n_e + 2 + (drift_ms > 0)
+    gyro = sensors.gyro
+    n_base = n_x + n_r + n_e + 2 + (drift_ms > 0)
+    n = n_base + (gyro is not None)
     i_road, i_err = n_x, n_x + n_r
-    i_bias, i_offset = i_err + n_e, i_err + n_e + 1
+    i_bias, i_offset, i_drift = i_err + n_e, i_err + n_e + 1, n_base - 1
     alpha = 2.0 * math.pi * ROAD_FLAT_BELOW
     q_road = 2.0 * math.pi**2 * gd * ISO_8608_N0**2
     f0 = np.zeros((n, n))
@@ -156,7 +167,7 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
     f0[:n_x, i_road:i_road + n_r] = (A @ E + B) @ S
     f1[i_road:i_road + n_r, i_road:i_road + n_r] = -alpha * np.eye(n_r)
     if drift_ms > 0:
-        f0[i_bias, n - 1] = 1.0
+        f0[i_bias, i_drift] = 1.0
     q0 = np.zeros((n, n))
     q1 = np.zeros((n, n))
     q1[i_road:i_road + n_r, i_road:i_road + n_r] = q_road * np.eye(n_r)
@@ -179,21 +190,32 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
         acc_var = np.einsum("ij,jk,ik->i", fv[rates], p, fv[rates])
         q0[errs, errs] = 2.0 * beta * tol**2 * acc_var
         p = solve_continuous_lyapunov(fv, -(q0[dyn, dyn] + v * q1[dyn, dyn]))
-    h = np.zeros((2, n))
+    h = np.zeros((2 if gyro is None else 3, n))
     h[0, :n_x + n_r + n_e] = c @ f0[dof:n_x, :n_x + n_r + n_e]
     h[0, i_bias] = 1.0
     h[1, :dof] = c
     h[1, i_road] = -1.0
     h[1, i_offset] = 1.0
+    if gyro is not None:
+        # The pitch rate of x = xi + E y, and the gyro's bias.
+        if not vehicle.pitches:
+            raise ValueError(f"gyro: a {type(vehicle).__name__} does not pitch")
+        i_rate = dof + vehicle.dof_names.index("theta")
+        h[2, i_rate] = 1.0
+        h[2, i_road:i_road + n_r] = E[i_rate] @ S
+        h[2, n - 1] = 1.0
     p0 = np.zeros((n, n))
     p0[dyn, dyn] = 0.5 * (p + p.T)
     p0[i_bias, i_bias] = bias_ms
     p0[i_offset, i_offset] = OFFSET_PRIOR_M**2
     if drift_ms > 0:
-        p0[n - 1, n - 1] = drift_ms
+        p0[i_drift, i_drift] = drift_ms
     r_const, r_density = _sensor_noise(sensors)
+    if gyro is not None:
+        p0[n - 1, n - 1] = gyro.bias**2 + GYRO_BIAS_PRIOR**2
+        r_const, r_density = r_const + (max(gyro.noise_sd, GYRO_FLOOR)**2,), r_density + (0.0,)
     model = dict(f0=f0, f1=f1, q0=q0, q1=q1, h=h, r_const=list(r_const), r_density=list(r_density), p0=p0,
-                 output=i_road, **_longitudinal(vehicle, sensors, c, n))
+                 output=i_road, measured=h.shape[0], **_longitudinal(vehicle, sensors, c, n))
     behind = {}
     for lag, r in zip(vehicle.wheel_lags, road_of):
         if r and lag > lag_s:
@@ -213,7 +235,9 @@ def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float =
 
     Each wheel behind the laser has its road measured by the measuring
     chain's raw profile at the wheel (module docstring), with
-    :data:`PSEUDO_SD_M`, wherever the laser has been there.
+    :data:`PSEUDO_SD_M`, wherever the laser has been there; with a pitch-rate
+    gyro (``sensors.gyro``) the gyro measures the body's pitch instead, and
+    the rear road is a state the pitch alone reveals.
     """
     if vehicle.model_kind not in ("half", "quarter"):
         raise TypeError(f"vehicle: the smoother models the planar vehicles (HalfCar, QuarterCar), got "
@@ -228,6 +252,12 @@ def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float =
     if waviness != 2.0:
         raise ValueError(f"road: the smoother's road model has waviness 2, got {waviness}")
     model, behind = _state_model(vehicle, sensors, v, gd, tol, position)
+    if sensors.gyro is not None:
+        # The gyro reads the pitch through which the rear road acts on the
+        # body, at a precision that sees the raw profile's long-wave errors
+        # (of some mm, a pitch rate of 1e-4 rad/s at 10 km/h): measured by
+        # both, the road takes the profile's errors (docs/model.md 7.2).
+        behind = []
     n = model["f0"].shape[0]
     rows = np.zeros((len(behind), n))
     rows[np.arange(len(behind)), [s for s, _ in behind]] = 1.0

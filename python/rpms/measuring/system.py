@@ -342,7 +342,7 @@ def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
     readings = Readings(**raw)
     name = f"measured {track or ''}".strip()
     if algorithm.method == "smoother":
-        measured = _smoothed(sim, sensors, algorithm, truth, readings, name)
+        measured = _smoothed(sim, sensors, algorithm, truth, readings, name, seed, run)
     elif readings.intervals is not None:  # datasheet sensors: the robust chain on the interval averages
         if sensors.gyro is not None:
             raise ValueError("gyro: the pitch correction works on encoder-triggered sensors (no sample_rate_hz "
@@ -372,20 +372,23 @@ def _measure(sim, sensors, algorithm, seed, run, track) -> Measurement:
     )
 
 
-def _smoothed(sim, sensors, algorithm, truth, readings, name) -> Profile:
+def _smoothed(sim, sensors, algorithm, truth, readings, name, seed, run) -> Profile:
     """The smoother's profile of a run: its model is the simulated vehicle
     as designed at the run's mean speed; a laser's drop-outs are filled
-    from the readings around them (spikes are not detected)."""
-    if sensors.gyro is not None:
-        raise ValueError("gyro: the smoother does not use a pitch-rate gyro yet")
+    from the readings around them (spikes are not detected). A gyro's
+    readings are fused as a measurement of their own."""
     iv = readings.intervals
+    if sensors.gyro is not None and iv is not None:
+        raise ValueError("gyro: a gyro is read on encoder-triggered sensors (no sample_rate_hz and no datasheet "
+                         "terms)")
     speed = (truth.distance[-1] - truth.distance[0]) / (truth.time[-1] - truth.time[0])
     from rpms.measuring.smoother import for_algorithm
 
     smoother = for_algorithm(algorithm, sim.vehicle, sensors, speed)
     if iv is None:
+        rate = None if sensors.gyro is None else gyro_reading(sim, sensors.gyro, seed, run)
         d, z, _ = _core.chain_measure(algorithm._chain, readings.acceleration, readings.laser, readings.time,
-                                      readings.distance, smoother=smoother)
+                                      readings.distance, smoother=smoother, pitch_rate=rate)
         return Profile(d, z, name=name)
     d, z, _ = _core.chain_measure(algorithm._chain, iv.acceleration, iv.laser, iv.time, iv.distance, iv.valid,
                                   smoother=smoother)

@@ -191,9 +191,10 @@ class DistanceEncoder:
 @dataclass(frozen=True)
 class Gyro:
     """A pitch-rate gyro on the body (optional): reading = pitch rate +
-    ``bias`` (rad/s) + white noise of ``noise_sd`` (rad/s per sample). Used
-    to correct the accelerometer for pitch at varying speed
-    (:func:`rpms.measuring.algorithm.pitch_corrected`)."""
+    ``bias`` (rad/s) + white noise of ``noise_sd`` (rad/s per sample). The
+    chain corrects the accelerometer for pitch with it at varying speed
+    (:func:`rpms.measuring.algorithm.pitch_corrected`); the smoother fuses
+    it as a measurement of the body's pitch (``docs/model.md`` 7.2)."""
 
     bias: float = 0.0
     noise_sd: float = 0.0

@@ -126,9 +126,11 @@ type MeasuredProfile<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>
 /// and the third item is the validity of each input sample after the
 /// spike detector (false where filled). With `smoother`, the smoother takes
 /// the chain's first steps (invalid laser readings filled from the valid
-/// ones around them, no spike detector), and the third item is None.
+/// ones around them, no spike detector), and the third item is None;
+/// `pitch_rate` (rad/s per sample) is a gyro's, for a smoother whose model
+/// measures one.
 #[pyfunction]
-#[pyo3(signature = (chain, acceleration, laser, time, distance, valid = None, smoother = None))]
+#[pyo3(signature = (chain, acceleration, laser, time, distance, valid = None, smoother = None, pitch_rate = None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn chain_measure<'py>(
     py: Python<'py>,
@@ -139,9 +141,16 @@ pub(crate) fn chain_measure<'py>(
     distance: PyReadonlyArray1<'py, f64>,
     valid: Option<PyReadonlyArray1<'py, bool>>,
     smoother: Option<&Bound<'py, PySmoother>>,
+    pitch_rate: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<MeasuredProfile<'py>> {
     let (acceleration, laser, time, distance) = (vec1(&acceleration), vec1(&laser), vec1(&time), vec1(&distance));
     let chain = chain.get().0.clone();
+    let pitch_rate = pitch_rate.map(|g| vec1(&g));
+    if smoother.is_none() && pitch_rate.is_some() {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "pitch_rate: only the smoother fuses a gyro here (the chain's pitch correction is rpms.measuring.algorithm.pitch_corrected)",
+        ));
+    }
     if let Some(smoother) = smoother {
         let smoother = smoother.get().0.clone();
         let valid = valid.map(|v| v.as_array().to_vec());
@@ -150,7 +159,14 @@ pub(crate) fn chain_measure<'py>(
                 Some(v) => smoother::fill_invalid(&laser, &v)?,
                 None => laser,
             };
-            smoother::measure(&chain, &smoother, &acceleration, &laser, &time, &distance)
+            let record = smoother::Record {
+                acceleration: &acceleration,
+                laser: &laser,
+                pitch_rate: pitch_rate.as_deref(),
+                time: &time,
+                distance: &distance,
+            };
+            smoother::measure(&chain, &smoother, record)
         })?;
         let (d, z) = profile_tuple(py, p);
         return Ok((d, z, None));
@@ -221,7 +237,7 @@ pub(crate) struct PyStateModel(pub(crate) StateModel);
 impl PyStateModel {
     #[new]
     #[pyo3(signature = (*, f0, f1, q0, q1, h, r_const, r_density, p0, output, longitudinal = None,
-                        longitudinal_acc = 0.0, pitch = None))]
+                        longitudinal_acc = 0.0, pitch = None, measured = 2))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         f0: PyReadonlyArray2<'_, f64>,
@@ -236,6 +252,7 @@ impl PyStateModel {
         longitudinal: Option<Vec<f64>>,
         longitudinal_acc: f64,
         pitch: Option<usize>,
+        measured: usize,
     ) -> PyResult<Self> {
         let model = StateModel {
             f0: matrix_of(&f0),
@@ -246,6 +263,7 @@ impl PyStateModel {
             r_const,
             r_density,
             p0: matrix_of(&p0),
+            measured,
             output,
             longitudinal: longitudinal.map(|g| smoother::Longitudinal {
                 g: DVector::from_vec(g),

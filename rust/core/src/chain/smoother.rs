@@ -55,8 +55,13 @@ pub struct StateModel {
     /// Noise intensity per unit speed (n x n, symmetric).
     pub q1: DMatrix<f64>,
     /// Measurement rows (p x n, p >= 2): the accelerometer (m/s^2), the
-    /// laser (m), then pseudo-measurements.
+    /// laser (m), a pitch-rate gyro (rad/s) if `measured` is 3, then
+    /// pseudo-measurements.
     pub h: DMatrix<f64>,
+    /// The rows every sample reads from its sensors: 2 (the accelerometer
+    /// and the laser) or 3 (and the gyro). The rows after them are
+    /// pseudo-measurements, each present where its wheel's road is known.
+    pub measured: usize,
     /// Per-sample measurement variances, one per row.
     pub r_const: Vec<f64>,
     /// Measurement noise densities that a sample averages over its step
@@ -105,6 +110,9 @@ impl StateModel {
         }
         if p < 2 {
             return Err(Error::Shape { name: "h".into(), reason: format!("needs the accelerometer's and the laser's rows, got {p}") });
+        }
+        if !(2..=3).contains(&self.measured) || self.measured > p {
+            return Err(invalid("measured", format!("must be 2 (accelerometer, laser) or 3 (and a gyro) and at most the rows ({p}), got {}", self.measured)));
         }
         for (name, m, rows) in [
             ("f0", &self.f0, n),
@@ -199,6 +207,8 @@ impl StateModel {
 pub struct Gains {
     n: usize,
     p: usize,
+    /// Rows read from the sensors ([`StateModel::measured`]).
+    measured: usize,
     /// `H` row-major (p x n).
     h: Vec<f64>,
     /// Distinct transitions (row-major), and which one each step uses.
@@ -291,7 +301,7 @@ impl Gains {
     /// Runs the covariance recursions of the filter and the smoother over
     /// samples at `time` (s, increasing) and `distance` (m, never
     /// decreasing: equal distances are a standstill). `present` says, per
-    /// sample and pseudo-measurement row (sample-major, `p - 2` each),
+    /// sample and pseudo-measurement row (sample-major, `p - measured` each),
     /// whether the sample has it; empty when the model has none.
     pub fn new(model: &StateModel, time: &[f64], distance: &[f64], present: &[bool]) -> Result<Self> {
         model.validate()?;
@@ -304,7 +314,8 @@ impl Gains {
         check::increasing("time", time)?;
         check::non_decreasing("distance", distance)?;
         let (n, p) = (model.states(), model.rows());
-        let extra = p - 2;
+        let measured = model.measured;
+        let extra = p - measured;
         if present.len() != n_samples * extra {
             return Err(Error::Shape {
                 name: "present".into(),
@@ -336,7 +347,7 @@ impl Gains {
         let mut predicted_of = Vec::with_capacity(n_samples);
         let mut converged = false;
         let rows_of = |k: usize| -> Vec<usize> {
-            (0..p).filter(|&i| i < 2 || present[k * extra + i - 2]).collect()
+            (0..p).filter(|&i| i < measured || present[k * extra + i - measured]).collect()
         };
         for k in 0..n_samples {
             let dt = if k + 1 < n_samples { time[k + 1] - time[k] } else { time[k] - time[k - 1] };
@@ -433,6 +444,7 @@ impl Gains {
         Ok(Gains {
             n,
             p,
+            measured,
             h: row_major(&model.h),
             steps: steps.iter().map(|(f, _)| row_major(f)).collect(),
             inputs,
@@ -471,20 +483,24 @@ impl Gains {
     }
 
     /// Takes out of lane `l` of the readings `y` (sample-major, the
-    /// accelerometer's and the laser's rows, gravity and the laser's mean
-    /// removed) what the longitudinal acceleration `a` (m/s^2 per sample,
-    /// held over each step) makes them read, through the state it drives
-    /// from rest at the first sample.
+    /// sensors' rows: the accelerometer's and the laser's, gravity and the
+    /// laser's mean removed, and the gyro's if measured) what the
+    /// longitudinal acceleration `a` (m/s^2 per sample, held over each step)
+    /// makes them read, through the state it drives from rest at the first
+    /// sample.
     pub fn take_out_known<const K: usize>(&self, lon: &Longitudinal, a: &[f64], y: &mut [[f64; K]], l: usize) {
-        let n = self.n;
+        let (n, m) = (self.n, self.measured);
         let (h_acc, h_laser) = (&self.h[..n], &self.h[n..2 * n]);
         let dot = |h: &[f64], x: &[f64]| h.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
         let mut x = vec![0.0_f64; n];
         let mut next = vec![0.0_f64; n];
         for (k, &ak) in a.iter().enumerate() {
             let tilt = lon.pitch.map_or(0.0, |i| ak * x[i].sin() + lon.gravity * (1.0 - x[i].cos()));
-            y[2 * k][l] -= dot(h_acc, &x) + lon.acc_gain * ak - tilt;
-            y[2 * k + 1][l] -= dot(h_laser, &x);
+            y[m * k][l] -= dot(h_acc, &x) + lon.acc_gain * ak - tilt;
+            y[m * k + 1][l] -= dot(h_laser, &x);
+            for r in 2..m {
+                y[m * k + r][l] -= dot(&self.h[r * n..(r + 1) * n], &x);
+            }
             if k + 1 == a.len() {
                 break;
             }
@@ -502,7 +518,7 @@ impl Gains {
     /// (m), for a model without pseudo-measurements.
     pub fn smooth(&self, acceleration: &[f64], laser: &[f64]) -> Result<Vec<f64>> {
         if self.p != 2 {
-            return Err(invalid("measurements", format!("the model has {} pseudo-measurement rows", self.p - 2)));
+            return Err(invalid("measurements", format!("the model has {} rows beyond the accelerometer's and the laser's", self.p - 2)));
         }
         let y: Vec<f64> = acceleration.iter().zip(laser).flat_map(|(&a, &h)| [a, h]).collect();
         check::series("acceleration", acceleration, self.samples())?;
@@ -618,7 +634,7 @@ pub struct Smoother {
 impl Smoother {
     pub fn validate(&self) -> Result<()> {
         self.model.validate()?;
-        let m = self.model.rows() - 2;
+        let m = self.model.rows() - self.model.measured;
         if self.lags.len() != m {
             return Err(Error::Shape {
                 name: "lags".into(),
@@ -642,9 +658,10 @@ impl Smoother {
 
     /// The smoothed road under the laser (m) at each sample of `K` records
     /// sampled alike, side by side: `y` holds per sample the accelerometer's
-    /// readings with gravity removed (m/s^2), then the laser's less their
-    /// mean (m); each record has its own `time` (s) and reported `distance`
-    /// (m). `detrend_degree` is the chain's, for the raw profile.
+    /// readings with gravity removed (m/s^2), the laser's less their mean
+    /// (m), then the gyro's (rad/s) if the model measures it; each record
+    /// has its own `time` (s) and reported `distance` (m). `detrend_degree`
+    /// is the chain's, for the raw profile.
     pub fn road_lanes<const K: usize>(
         &self,
         gains: &Gains,
@@ -661,17 +678,17 @@ impl Smoother {
         if self.lags.is_empty() {
             return Ok(gains.smooth_lanes(y, &[self.model.output])?.remove(0));
         }
-        let p = 2 + self.lags.len();
+        let m = self.model.measured;
+        let p = m + self.lags.len();
         let mut y2 = vec![[0.0; K]; n_samples * p];
         for k in 0..n_samples {
-            y2[k * p] = y[2 * k];
-            y2[k * p + 1] = y[2 * k + 1];
+            y2[k * p..k * p + m].copy_from_slice(&y[m * k..m * (k + 1)]);
         }
         for (l, (t, d)) in time.iter().zip(&distance).enumerate() {
-            let mut raw: Vec<Lanes<1>> = (0..n_samples).map(|k| [y[2 * k][l]]).collect();
+            let mut raw: Vec<Lanes<1>> = (0..n_samples).map(|k| [y[m * k][l]]).collect();
             double_integrate_in_place(&mut raw, t);
             for (r, k) in raw.iter_mut().zip(0..) {
-                r[0] -= y[2 * k + 1][l];
+                r[0] -= y[m * k + 1][l];
             }
             let settled;
             let (place_road, place_time, place) = if moves_throughout(d) {
@@ -698,7 +715,7 @@ impl Smoother {
                     }
                     let (x0, x1) = (place[at], place[at + 1]);
                     let w = ((x - x0) / (x1 - x0)).clamp(0.0, 1.0);
-                    y2[k * p + 2 + i][l] = place_road[at] + w * (place_road[at + 1] - place_road[at]);
+                    y2[k * p + m + i][l] = place_road[at] + w * (place_road[at + 1] - place_road[at]);
                 }
             }
         }
@@ -759,12 +776,14 @@ fn present(distance: &[f64], lags: &[f64]) -> Vec<bool> {
     distance.iter().flat_map(|&s| lags.iter().map(move |&lag| s - lag >= distance[0])).collect()
 }
 
-/// One record's readings: accelerometer (m/s^2, gravity included) and laser
-/// (m) at `time` (s) and reported `distance` (m).
+/// One record's readings: accelerometer (m/s^2, gravity included), laser
+/// (m) and, for a model that measures it, a pitch-rate gyro (rad/s) at
+/// `time` (s) and reported `distance` (m).
 #[derive(Debug, Clone, Copy)]
 pub struct Record<'a> {
     pub acceleration: &'a [f64],
     pub laser: &'a [f64],
+    pub pitch_rate: Option<&'a [f64]>,
     pub time: &'a [f64],
     pub distance: &'a [f64],
 }
@@ -778,18 +797,31 @@ pub fn measure_lanes<const K: usize>(
     records: [Record<'_>; K],
 ) -> Result<[Profile; K]> {
     let n = gains.samples();
-    let mut y = vec![[0.0; K]; 2 * n];
+    let m = smoother.model.measured;
+    let mut y = vec![[0.0; K]; m * n];
     for (l, r) in records.iter().enumerate() {
         check::series("acceleration", r.acceleration, n)?;
         check::series("laser", r.laser, n)?;
         check::series("distance", r.distance, n)?;
         check::series("time", r.time, n)?;
+        let gyro = match (r.pitch_rate, m) {
+            (Some(g), 3) => {
+                check::series("pitch_rate", g, n)?;
+                Some(g)
+            }
+            (None, 2) => None,
+            (Some(_), _) => return Err(invalid("pitch_rate", "the smoother's model has no gyro row")),
+            (None, _) => return Err(invalid("pitch_rate", "the smoother's model measures a gyro: give its readings")),
+        };
         // The mean reading is the mounting height, far larger than the
         // road's relief; the model's offset state takes what remains.
         let mean = r.laser.iter().sum::<f64>() / n as f64;
         for k in 0..n {
-            y[2 * k][l] = r.acceleration[k] - chain.gravity;
-            y[2 * k + 1][l] = r.laser[k] - mean;
+            y[m * k][l] = r.acceleration[k] - chain.gravity;
+            y[m * k + 1][l] = r.laser[k] - mean;
+            if let Some(g) = gyro {
+                y[m * k + 2][l] = g[k];
+            }
         }
         if let Some(lon) = &smoother.model.longitudinal {
             let a = encoder_acceleration(r.time, r.distance);
@@ -814,16 +846,9 @@ pub fn measure_lanes<const K: usize>(
 /// [`Chain::finish`] does, so the chain's reference judges it. The laser's
 /// mean reading is taken out first (the model's offset state is the laser's
 /// mounting height less that mean).
-pub fn measure(
-    chain: &Chain,
-    smoother: &Smoother,
-    acceleration: &[f64],
-    laser: &[f64],
-    time: &[f64],
-    distance: &[f64],
-) -> Result<Profile> {
-    let gains = smoother.gains(time, distance)?;
-    let [p] = measure_lanes(chain, smoother, &gains, [Record { acceleration, laser, time, distance }])?;
+pub fn measure(chain: &Chain, smoother: &Smoother, record: Record<'_>) -> Result<Profile> {
+    let gains = smoother.gains(record.time, record.distance)?;
+    let [p] = measure_lanes(chain, smoother, &gains, [record])?;
     Ok(p)
 }
 
@@ -868,6 +893,7 @@ mod tests {
             r_const: vec![1.0, r],
             r_density: vec![0.0, 0.0],
             p0: DMatrix::from_element(1, 1, 1.0),
+            measured: 2,
             output: 0,
             longitudinal: None,
         }
@@ -919,6 +945,55 @@ mod tests {
         let exact = a.lu().solve(&b).unwrap();
         for k in 0..n {
             assert!((smoothed[k] - exact[k]).abs() < 1e-10, "sample {k}: {} vs {}", smoothed[k], exact[k]);
+        }
+    }
+
+    #[test]
+    fn a_third_measured_row_is_fused_as_the_normal_equations_say() {
+        // A gyro's row: measured at every sample, before any pseudo-row. A
+        // second reading of the random walk with variance r2 adds 1/r2 to
+        // the information of each sample.
+        let (q, r, r2, dt) = (0.2, 0.4, 0.1, 0.05);
+        let mut model = scalar_model(q, r);
+        model.h = DMatrix::from_row_slice(3, 1, &[0.0, 1.0, 1.0]);
+        model.r_const = vec![1.0, r, r2];
+        model.r_density = vec![0.0; 3];
+        model.measured = 3;
+        let n = 50;
+        let time: Vec<f64> = (0..n).map(|k| k as f64 * dt).collect();
+        let laser: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin()).collect();
+        let gyro: Vec<f64> = (0..n).map(|k| 0.8 * (k as f64 * 0.41).cos()).collect();
+        let y: Vec<[f64; 1]> = (0..n).flat_map(|k| [[0.0], [laser[k]], [gyro[k]]]).collect();
+        let smoothed = Gains::new(&model, &time, &time, &[]).unwrap().smooth_lanes::<1>(&y, &[0]).unwrap().remove(0);
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DVector::<f64>::zeros(n);
+        a[(0, 0)] += 1.0;
+        for k in 0..n {
+            a[(k, k)] += 1.0 / r + 1.0 / r2;
+            b[k] += laser[k] / r + gyro[k] / r2;
+            if k + 1 < n {
+                let w = 1.0 / (q * dt);
+                a[(k, k)] += w;
+                a[(k + 1, k + 1)] += w;
+                a[(k, k + 1)] -= w;
+                a[(k + 1, k)] -= w;
+            }
+        }
+        let exact = a.lu().solve(&b).unwrap();
+        for k in 0..n {
+            assert!((smoothed[k][0] - exact[k]).abs() < 1e-10, "sample {k}: {} vs {}", smoothed[k][0], exact[k]);
+        }
+        // Pseudo-rows come after the measured ones, and so do their flags.
+        let mut with_pseudo = model.clone();
+        with_pseudo.h = DMatrix::from_row_slice(4, 1, &[0.0, 1.0, 1.0, 1.0]);
+        with_pseudo.r_const = vec![1.0, r, r2, r];
+        with_pseudo.r_density = vec![0.0; 4];
+        assert!(Gains::new(&with_pseudo, &time, &time, &vec![true; n]).is_ok());
+        assert!(Gains::new(&with_pseudo, &time, &time, &vec![true; 2 * n]).is_err());
+        // Only 2 or 3 measured rows, and never more than the model has.
+        for measured in [1, 4] {
+            let bad = StateModel { measured, ..model.clone() };
+            assert!(matches!(bad.validate(), Err(Error::InvalidParameter { .. })), "measured = {measured}");
         }
     }
 

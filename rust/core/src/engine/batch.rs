@@ -102,7 +102,7 @@ struct SmoothedRead {
 
 impl SmoothedRead {
     fn record(&self) -> Record<'_> {
-        Record { acceleration: &self.acceleration, laser: &self.laser, time: &self.time, distance: &self.distance }
+        Record { acceleration: &self.acceleration, laser: &self.laser, pitch_rate: None, time: &self.time, distance: &self.distance }
     }
 }
 

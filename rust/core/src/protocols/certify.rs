@@ -450,7 +450,7 @@ fn measure(chain: &Chain, truth: &SensorTruth, acquisition: Option<&Acquisition>
                         filled = fill_invalid(&iv.laser, &iv.valid)?;
                         &filled
                     };
-                    let record = Record { acceleration: &iv.acceleration, laser, time: &iv.time, distance: &iv.distance };
+                    let record = Record { acceleration: &iv.acceleration, laser, pitch_rate: None, time: &iv.time, distance: &iv.distance };
                     smoothed_profile(chain, smoother, gains, record)?
                 }
             };
@@ -461,7 +461,7 @@ fn measure(chain: &Chain, truth: &SensorTruth, acquisition: Option<&Acquisition>
             let profile = match smoothed {
                 None => chain.measure(&r)?,
                 Some((smoother, gains)) => {
-                    let record = Record { acceleration: &r.acceleration, laser: &r.laser, time: &r.time, distance: &r.distance };
+                    let record = Record { acceleration: &r.acceleration, laser: &r.laser, pitch_rate: None, time: &r.time, distance: &r.distance };
                     smoothed_profile(chain, smoother, gains, record)?
                 }
             };
