@@ -291,3 +291,13 @@ def test_logged_gyro_readings_are_fused_as_a_simulated_run_fuses_them():
         rpms.measure(r.acceleration, r.laser, sensors=sensors, **args)
     with pytest.raises(ValueError, match="^pitch_rate: needs one value per sample"):
         rpms.measure(r.acceleration, r.laser, pitch_rate=rate[:-1], sensors=sensors, **args)
+
+
+def test_a_noiseless_accelerometer_is_smoothed_with_a_warning_not_refused():
+    # Sensors.perfect() leaves the filter only its floors: it still runs,
+    # and says that its covariances are then ill-conditioned.
+    road = RoadSpec().build(45.0)
+    with pytest.warns(rpms.PlausibilityWarning, match="^accelerometer: has no noise"):
+        m = rpms.simulate_measurement(rpms.HalfCar(), road, 30, sensors=rpms.Sensors.perfect(), algorithm=SMOOTHER,
+                                      distance=25.0)
+    assert m.compare().rms_error_mm < 0.05

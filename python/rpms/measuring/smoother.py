@@ -55,6 +55,7 @@ References
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -68,6 +69,11 @@ FLICKER_HORIZON_S = 100.0
 #: Least laser noise the filter assumes, m (0.1 um): a noiseless laser (the
 #: seed paper's) would make the filter's innovation singular.
 LASER_FLOOR_M = 1e-7
+#: Least accelerometer noise the filter assumes for an accelerometer
+#: without any, m/s^2 per sample (1e-6 m/s^2, 0.1 ug), so that its
+#: innovation is regular; with both sensors at their floors the covariance
+#: recursions lose their precision (a warning says so).
+ACC_FLOOR = 1e-6
 #: Prior standard deviation of the laser's offset after its mean reading is
 #: taken out, m.
 OFFSET_PRIOR_M = 0.05
@@ -97,6 +103,11 @@ def _sensor_noise(sensors):
         acc_r = (per_sample, density / 2.0)
     else:  # sampled in time and averaged over each reported step
         acc_r = (0.0, per_sample / acc.sample_rate_hz + density / 2.0)
+    if acc_r == (0.0, 0.0):
+        warnings.warn("accelerometer: has no noise; the smoother assumes 1e-6 m/s^2 (ACC_FLOOR), where its "
+                      "filter is ill-conditioned (errors of millimetres under braking): give the accelerometer's "
+                      "noise", _validation.PlausibilityWarning, stacklevel=4)
+        acc_r = (ACC_FLOOR**2, 0.0)
     laser_sample = laser_sample_var(laser)
     if laser.sample_rate_hz is None:
         laser_r = (max(laser_sample, LASER_FLOOR_M**2), 0.0)
