@@ -39,7 +39,7 @@ def median_rms(car, speed, sensors, algorithm, distance=None):
 CASES = [
     ("seed car, CG at road height", rpms.HalfCar(cg_height=0.0), "seed", PAPER, (None, "smoother")),
     ("seed car", rpms.HalfCar(), "seed", PAPER, (None, "smoother")),
-    ("seed car", rpms.HalfCar(), "seed + ideal pitch gyro", WITH_GYRO, (None,)),
+    ("seed car", rpms.HalfCar(), "seed + ideal pitch gyro", WITH_GYRO, (None, "smoother")),
 ]
 print("| car | sensors | estimator | km/h | 5 s standstill | no standstill | constant speed |")
 print("|---|---|---|---|---|---|---|")

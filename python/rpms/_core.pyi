@@ -282,6 +282,8 @@ class StateModel:
         longitudinal: list[float] | None = None,
         longitudinal_acc: float = 0.0,
         pitch: int | None = None,
+        laser_scale: int | None = None,
+        acc_scale: int | None = None,
         measured: int = 2,
     ) -> StateModel: ...
     @property

@@ -156,6 +156,35 @@ def test_the_smoother_takes_the_braking_pitch_from_the_encoder():
     assert smoothed < 0.5 * chain
 
 
+@pytest.mark.parametrize("kmh, standstill_s", [(10, 5.0), (10, 0.0), (30, 0.0)])
+def test_the_smoother_reads_the_scale_errors_through_the_braking(kmh, standstill_s):
+    # Braking dives the seed car's body by centimetres: a laser scale error
+    # of some percent reads that as a millimetre of road, and an
+    # accelerometer's as an error acceleration. On a record whose speed
+    # varies, the smoother gives each a state read through what the
+    # braking drives: the same readings measured with and without them
+    # (medians of 4 runs, with and without: 1.12 and 2.33 mm at 10 km/h with
+    # the stop, 0.48 and 2.31 without it, 0.51 and 2.05 at 30 km/h; with a
+    # stop at 30 km/h, 0.38 and 0.49).
+    from rpms.measuring.smoother import smoother
+
+    car, sensors = rpms.HalfCar(), rpms.Sensors.paper()
+    errors = {True: [], False: []}
+    for run in range(4):
+        m = rpms.simulate_measurement(car, RoadSpec(seed=run).build(120.0), _stop_and_go(kmh, standstill_s), sensors=sensors,
+                                      algorithm=SMOOTHER, run=run)
+        r = m.readings
+        speed = (r.distance[-1] - r.distance[0]) / (r.time[-1] - r.time[0])
+        for varying in errors:
+            d, z, _ = rpms._core.chain_measure(SMOOTHER._chain, r.acceleration, r.laser, r.time, r.distance,
+                                               smoother=smoother(car, sensors, speed, varying_speed=varying))
+            n = min(z.size, m.reference.elevation.size)
+            errors[varying].append(1e3 * np.sqrt(np.mean((z[:n] - m.reference.elevation[:n]) ** 2)))
+    with_states, without = np.median(errors[True]), np.median(errors[False])
+    assert with_states < 0.6 * without
+    assert with_states < 1.3
+
+
 def test_the_braking_input_is_the_vehicles():
     # The pitch moment per m/s^2 of a CG h above the road, m h / I (rad/s^2),
     # on the pitch rate; nothing on a quarter car.

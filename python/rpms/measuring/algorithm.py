@@ -277,7 +277,8 @@ def _smoother(alg: MeasuringAlgorithm, vehicle, sensors, t: np.ndarray, s: np.nd
 
     if getattr(vehicle, "cg_height", 0.0) > 0.0:
         check_times(t, s, "the smoother")
-    return for_algorithm(alg, vehicle, sensors, (s[-1] - s[0]) / (t[-1] - t[0]))
+    varying = bool(np.any(_core.encoder_acceleration(t, s)))
+    return for_algorithm(alg, vehicle, sensors, (s[-1] - s[0]) / (t[-1] - t[0]), varying)
 
 
 def measure_valid(

@@ -20,6 +20,11 @@ States, continuous in time (SI units):
   after :data:`FLICKER_HORIZON_S`), its drift rate if the sensor has one,
   and the laser's mounting offset;
 - with a pitch-rate gyro (:class:`rpms.Gyro`), its bias, a constant;
+- on a record whose speed varies, for a vehicle the braking pitches, the
+  laser's and the accelerometer's scale errors, constants read through
+  what the braking drives (the body's dive, and its acceleration), which
+  the encoder's acceleration gives, so their coefficients depend on the
+  sampling alone;
 - with a ``tolerance``, one acceleration error per degree of freedom (below).
 
 Measurements: the accelerometer with gravity removed, ``c (A xi + (A E + B)
@@ -88,9 +93,11 @@ BIAS_PRIOR = 0.5
 #: rad/s (0.01 rad/s, 0.6 deg/s: an assumed order for an uncalibrated MEMS
 #: rate gyro, not a datasheet figure).
 GYRO_BIAS_PRIOR = 0.01
-#: Least gyro noise the filter assumes, rad/s per sample: an ideal gyro
-#: would make the innovation singular.
-GYRO_FLOOR = 1e-6
+#: Least gyro noise the filter assumes, rad/s per sample (about the best
+#: real per-sample noise at 1 cm): an ideal gyro makes the innovation
+#: singular, and one far below this the covariance recursions imprecise
+#: under braking (1e-6 rad/s gave 4 mm where 1e-4 gives 0.8 mm).
+GYRO_FLOOR = 1e-4
 
 
 def _sensor_noise(sensors):
@@ -146,7 +153,8 @@ def _longitudinal(vehicle, sensors, c: np.ndarray, n: int) -> dict:
                 pitch=vehicle.dof_names.index("theta"))
 
 
-def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) -> tuple[dict, list]:
+def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position,
+                 varying_speed: bool = False) -> tuple[dict, list]:
     """The model as arrays (without pseudo-measurement rows), and per wheel
     behind the laser, ``(its road's state, its lag behind the laser in m)``."""
     from scipy.linalg import solve_continuous_lyapunov
@@ -167,7 +175,15 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
     n_e = dof if tol > 0 else 0
     gyro = sensors.gyro
     n_base = n_x + n_r + n_e + 2 + (drift_ms > 0)
-    n = n_base + (gyro is not None)
+    longitudinal = _longitudinal(vehicle, sensors, c, n_base)
+    scales = {}
+    if varying_speed and longitudinal:
+        for key, sensor in (("acc_scale", acc), ("laser_scale", sensors.laser)):
+            ms = _mean_square("scale_error", sensor.scale_error)
+            if ms > 0:
+                scales[key] = ms
+    i_scale = n_base + (gyro is not None)
+    n = i_scale + len(scales)
     i_road, i_err = n_x, n_x + n_r
     i_bias, i_offset, i_drift = i_err + n_e, i_err + n_e + 1, n_base - 1
     alpha = 2.0 * math.pi * ROAD_FLAT_BELOW
@@ -214,7 +230,7 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
         i_rate = dof + vehicle.dof_names.index("theta")
         h[2, i_rate] = 1.0
         h[2, i_road:i_road + n_r] = E[i_rate] @ S
-        h[2, n - 1] = 1.0
+        h[2, n_base] = 1.0
     p0 = np.zeros((n, n))
     p0[dyn, dyn] = 0.5 * (p + p.T)
     p0[i_bias, i_bias] = bias_ms
@@ -223,10 +239,15 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
         p0[i_drift, i_drift] = drift_ms
     r_const, r_density = _sensor_noise(sensors)
     if gyro is not None:
-        p0[n - 1, n - 1] = gyro.bias**2 + GYRO_BIAS_PRIOR**2
+        p0[n_base, n_base] = gyro.bias**2 + GYRO_BIAS_PRIOR**2
         r_const, r_density = r_const + (max(gyro.noise_sd, GYRO_FLOOR)**2,), r_density + (0.0,)
+    if longitudinal:
+        longitudinal["longitudinal"] = longitudinal["longitudinal"] + [0.0] * (n - n_base)
+    for i, (key, ms) in enumerate(scales.items(), start=i_scale):
+        p0[i, i] = ms
+        longitudinal[key] = i
     model = dict(f0=f0, f1=f1, q0=q0, q1=q1, h=h, r_const=list(r_const), r_density=list(r_density), p0=p0,
-                 output=i_road, measured=h.shape[0], **_longitudinal(vehicle, sensors, c, n))
+                 output=i_road, measured=h.shape[0], **longitudinal)
     behind = {}
     for lag, r in zip(vehicle.wheel_lags, road_of):
         if r and lag > lag_s:
@@ -235,14 +256,16 @@ def _state_model(vehicle, sensors, v: float, gd: float, tol: float, position) ->
 
 
 def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float = 0.0,
-             position: float | None = None) -> _core.Smoother:
+             position: float | None = None, varying_speed: bool = False) -> _core.Smoother:
     """The smoother (module docstring) for ``vehicle`` carrying ``sensors``
     at a typical speed ``speed_mps`` (m/s, which sets the prior covariance
     and the model noise, not the dynamics of each step). ``road``: the road
     spectrum assumed, an ISO 8608 class letter or Gd(n0) in m^3 (waviness
     2). ``tolerance``: relative uncertainty of the vehicle's parameters (0:
     known exactly). ``position``: the sensors' lever arm ahead of the CG, m
-    (default above the front axle).
+    (default above the front axle). ``varying_speed``: whether the records
+    it measures change speed (their encoder gives an acceleration), which
+    gives the laser's scale error a state (module docstring).
 
     Each wheel behind the laser has its road measured by the measuring
     chain's raw profile at the wheel (module docstring), with
@@ -262,7 +285,7 @@ def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float =
     gd, waviness = road_spectrum(road)
     if waviness != 2.0:
         raise ValueError(f"road: the smoother's road model has waviness 2, got {waviness}")
-    model, behind = _state_model(vehicle, sensors, v, gd, tol, position)
+    model, behind = _state_model(vehicle, sensors, v, gd, tol, position, varying_speed)
     if sensors.gyro is not None:
         # The gyro reads the pitch through which the rear road acts on the
         # body, at a precision that sees the raw profile's long-wave errors
@@ -278,11 +301,12 @@ def smoother(vehicle, sensors, speed_mps: float, *, road="C", tolerance: float =
     return _core.Smoother(_core.StateModel(**model), [lag for _, lag in behind])
 
 
-def for_algorithm(algorithm, vehicle, sensors, speed_mps: float) -> _core.Smoother:
+def for_algorithm(algorithm, vehicle, sensors, speed_mps: float, varying_speed: bool = False) -> _core.Smoother:
     """The smoother of a ``MeasuringAlgorithm(method="smoother")`` (its
     ``smoother_road`` and ``vehicle_tolerance``) for ``vehicle`` carrying
-    ``sensors`` at a typical ``speed_mps`` (m/s)."""
+    ``sensors`` at a typical ``speed_mps`` (m/s), for records that change
+    speed if ``varying_speed``."""
     if algorithm.method != "smoother":
         raise ValueError("method: this algorithm is the chain, not the smoother")
     return smoother(vehicle, sensors, speed_mps, road="C" if algorithm.smoother_road is None else algorithm.smoother_road,
-                    tolerance=algorithm.vehicle_tolerance or 0.0)
+                    tolerance=algorithm.vehicle_tolerance or 0.0, varying_speed=varying_speed)

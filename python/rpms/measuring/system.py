@@ -384,7 +384,8 @@ def _smoothed(sim, sensors, algorithm, truth, readings, name, seed, run) -> Prof
     speed = (truth.distance[-1] - truth.distance[0]) / (truth.time[-1] - truth.time[0])
     from rpms.measuring.smoother import for_algorithm
 
-    smoother = for_algorithm(algorithm, sim.vehicle, sensors, speed)
+    varying = bool(np.any(_core.encoder_acceleration(truth.time, truth.distance)))
+    smoother = for_algorithm(algorithm, sim.vehicle, sensors, speed, varying)
     if iv is None:
         rate = None if sensors.gyro is None else gyro_reading(sim, sensors.gyro, seed, run)
         d, z, _ = _core.chain_measure(algorithm._chain, readings.acceleration, readings.laser, readings.time,

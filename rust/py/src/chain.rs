@@ -237,7 +237,8 @@ pub(crate) struct PyStateModel(pub(crate) StateModel);
 impl PyStateModel {
     #[new]
     #[pyo3(signature = (*, f0, f1, q0, q1, h, r_const, r_density, p0, output, longitudinal = None,
-                        longitudinal_acc = 0.0, pitch = None, measured = 2))]
+                        longitudinal_acc = 0.0, pitch = None, laser_scale = None, acc_scale = None,
+                        measured = 2))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         f0: PyReadonlyArray2<'_, f64>,
@@ -252,8 +253,15 @@ impl PyStateModel {
         longitudinal: Option<Vec<f64>>,
         longitudinal_acc: f64,
         pitch: Option<usize>,
+        laser_scale: Option<usize>,
+        acc_scale: Option<usize>,
         measured: usize,
     ) -> PyResult<Self> {
+        if longitudinal.is_none() && (pitch.is_some() || laser_scale.is_some() || acc_scale.is_some()) {
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "longitudinal: pitch, laser_scale and acc_scale act through the longitudinal input; give it",
+            ));
+        }
         let model = StateModel {
             f0: matrix_of(&f0),
             f1: matrix_of(&f1),
@@ -269,6 +277,8 @@ impl PyStateModel {
                 g: DVector::from_vec(g),
                 acc_gain: longitudinal_acc,
                 pitch,
+                laser_scale,
+                acc_scale,
                 gravity: rpms_core::GRAVITY,
             }),
         };

@@ -88,6 +88,15 @@ pub struct Longitudinal {
     pub g: DVector<f64>,
     pub acc_gain: f64,
     pub pitch: Option<usize>,
+    /// A state for the laser's scale error, if the model has one: the
+    /// laser's row reads it times the laser's reading of the state the input
+    /// drives (the body's dive under braking, tens of mm, which a scale
+    /// error of some percent reads as a millimetre of road).
+    pub laser_scale: Option<usize>,
+    /// A state for the accelerometer's scale error, if the model has one:
+    /// its row reads it times the accelerometer's reading of what the input
+    /// drives (the body's and the braking's own acceleration).
+    pub acc_scale: Option<usize>,
     /// Gravity, m/s^2: a pitched accelerometer reads `g cos(theta)`, which
     /// the braking pitch (some 10 mrad) lowers by `g theta^2 / 2`.
     pub gravity: f64,
@@ -161,6 +170,11 @@ impl StateModel {
             if lon.pitch.is_some_and(|i| i >= n) {
                 return Err(invalid("pitch", format!("state {} does not exist (the model has {n})", lon.pitch.unwrap_or(0))));
             }
+            for (name, state) in [("laser_scale", lon.laser_scale), ("acc_scale", lon.acc_scale)] {
+                if let Some(i) = state.filter(|&i| i >= n) {
+                    return Err(invalid(name, format!("state {i} does not exist (the model has {n})")));
+                }
+            }
         }
         Ok(())
     }
@@ -221,6 +235,11 @@ pub struct Gains {
     /// none).
     pitch: usize,
     tilt: Vec<f64>,
+    /// The scale-error states (the accelerometer's, the laser's), and per
+    /// sample what their rows read per unit of each: the sensor's reading of
+    /// what the input drives, m/s^2 and m (empty: none).
+    scale_states: [usize; 2],
+    scale: Vec<[f64; 2]>,
     step_of: Vec<u32>,
     /// Distinct (Kalman gain n x p, smoother gain n x n) pairs, row-major,
     /// and which pair each sample uses (the last sample's smoother gain is
@@ -325,14 +344,16 @@ impl Gains {
         // The body's pitch tilts the accelerometer into a varying speed's
         // longitudinal acceleration: its row reads `-a_k` on the pitch.
         let pitch = model.longitudinal.as_ref().and_then(|lon| lon.pitch);
-        let a = match pitch {
-            Some(_) => encoder_acceleration(time, distance),
-            None => Vec::new(),
-        };
+        let scale_states = model.longitudinal.as_ref().map_or([None, None], |lon| [lon.acc_scale, lon.laser_scale]);
+        let scaled = scale_states.iter().any(Option::is_some);
+        let acc_gain = model.longitudinal.as_ref().map_or(0.0, |lon| lon.acc_gain);
+        let driving = pitch.is_some() || scaled;
+        let a = if driving { encoder_acceleration(time, distance) } else { Vec::new() };
         let gravity = model.longitudinal.as_ref().map_or(0.0, |lon| lon.gravity);
         // Per sample, the accelerometer row's change on the pitch: `-(a +
         // g theta_a)`, theta_a the pitch the input drives from rest.
         let mut tilt = Vec::with_capacity(a.len());
+        let mut scale = Vec::with_capacity(a.len());
         let mut driven = DVector::<f64>::zeros(n);
         let tilted = |tilt: &[f64], k: usize| tilt.get(k).copied().unwrap_or(0.0);
         let identity = DMatrix::<f64>::identity(n, n);
@@ -356,7 +377,14 @@ impl Gains {
             if let Some(i) = pitch {
                 tilt.push(a[k] + gravity * driven[i]);
             }
-            if k > 0 && (rows != rows_of(k - 1) || tilted(&tilt, k) != tilted(&tilt, k - 1)) {
+            if scaled {
+                let read = |row: usize| model.h.row(row).iter().zip(driven.iter()).map(|(h, x)| h * x).sum::<f64>();
+                // A sensor without a scale state reads nothing through one.
+                let [acc, laser] = scale_states.map(|s| s.is_some());
+                scale.push([if acc { read(0) + acc_gain * a[k] } else { 0.0 }, if laser { read(1) } else { 0.0 }]);
+            }
+            let coefficients = |k: usize| scale.get(k).copied().unwrap_or([0.0; 2]);
+            if k > 0 && (rows != rows_of(k - 1) || tilted(&tilt, k) != tilted(&tilt, k - 1) || coefficients(k) != coefficients(k - 1)) {
                 converged = false;
             }
             if !(converged && k > 0) {
@@ -364,6 +392,11 @@ impl Gains {
                 let mut h = model.h.select_rows(&rows);
                 if let Some(i) = pitch {
                     h[(0, i)] -= tilted(&tilt, k);
+                }
+                for (row, state) in scale_states.iter().enumerate() {
+                    if let Some(j) = *state {
+                        h[(row, j)] += coefficients(k)[row];
+                    }
                 }
                 let r = DMatrix::from_diagonal(&DVector::from_iterator(
                     rows.len(),
@@ -401,7 +434,7 @@ impl Gains {
                 converged = false;
             }
             step_of.push((steps.len() - 1) as u32);
-            if pitch.is_some() {
+            if driving {
                 let input = &inputs[inputs.len() - 1];
                 driven = &steps[steps.len() - 1].0 * &driven + DVector::from_column_slice(input) * a[k];
             }
@@ -450,6 +483,8 @@ impl Gains {
             inputs,
             pitch: pitch.unwrap_or(0),
             tilt,
+            scale_states: scale_states.map(|s| s.unwrap_or(0)),
+            scale,
             step_of,
             gains: std::sync::Arc::new(gains),
             gain_of,
@@ -468,17 +503,19 @@ impl Gains {
     /// (a test holds them bitwise equal): gains made once for a record a
     /// little longer serve every run whose encoder triggers fewer samples.
     /// None for more samples than these gains have, fewer than 2, or when
-    /// the pitch tilts the accelerometer's row (its last sample's tilt
-    /// comes from an end difference of the longer record).
+    /// the input changes the rows per sample (the pitch tilting the
+    /// accelerometer's, the laser's scale error: their last sample's
+    /// coefficient comes from an end difference of the longer record).
     pub fn truncated(&self, samples: usize) -> Option<Gains> {
         let n = self.samples();
-        if samples > n || samples < 2 || self.tilt.iter().any(|&t| t != 0.0) {
+        if samples > n || samples < 2 || self.tilt.iter().chain(self.scale.as_flattened()).any(|&t| t != 0.0) {
             return None;
         }
         let mut out = self.clone();
         out.gain_of.truncate(samples);
         out.step_of.truncate(samples - 1);
         out.tilt.truncate(samples);
+        out.scale.truncate(samples);
         Some(out)
     }
 
@@ -574,6 +611,13 @@ impl Gains {
             if let Some(&a) = self.tilt.get(k) {
                 for l in 0..K {
                     hx[0][l] -= a * xp[self.pitch][l];
+                }
+            }
+            if let Some(c) = self.scale.get(k) {
+                for (row, (&c, &j)) in c.iter().zip(&self.scale_states).enumerate() {
+                    for l in 0..K {
+                        hx[row][l] += c * xp[j][l];
+                    }
                 }
             }
             for ((v, yi), h) in nu.iter_mut().zip(&y[k * p..(k + 1) * p]).zip(&hx) {
@@ -1072,7 +1116,7 @@ mod tests {
         // input makes it read, from rest, is x_k = sum of a over the past
         // steps (the state integrates it); taken out, nothing is left.
         let mut model = scalar_model(1e-6, 0.01);
-        model.longitudinal = Some(Longitudinal { g: DVector::from_element(1, 1.0), acc_gain: 0.0, pitch: None, gravity: 9.8 });
+        model.longitudinal = Some(Longitudinal { g: DVector::from_element(1, 1.0), acc_gain: 0.0, pitch: None, laser_scale: None, acc_scale: None, gravity: 9.8 });
         let time: Vec<f64> = (0..50).map(|k| 0.1 * k as f64).collect();
         let distance: Vec<f64> = time.iter().map(|&t| 3.0 * t - 0.25 * t * t).collect();
         let gains = Gains::new(&model, &time, &distance, &[]).unwrap();
