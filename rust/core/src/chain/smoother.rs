@@ -958,6 +958,30 @@ mod tests {
         assert!(gains.gains.len() < 100, "converged gains are shared: {} sets", gains.gains.len());
     }
 
+    /// The posterior mean of a random walk `x_0..x_{n-1}` (prior variance 1
+    /// on `x_0`, increments of variance `q dt`) read by each series with
+    /// its variance, from the normal equations of the whole record.
+    fn random_walk_posterior(q: f64, dt: f64, readings: &[(&[f64], f64)]) -> DVector<f64> {
+        let n = readings[0].0.len();
+        let mut a = DMatrix::<f64>::zeros(n, n);
+        let mut b = DVector::<f64>::zeros(n);
+        a[(0, 0)] += 1.0;
+        for k in 0..n {
+            for &(y, r) in readings {
+                a[(k, k)] += 1.0 / r;
+                b[k] += y[k] / r;
+            }
+            if k + 1 < n {
+                let w = 1.0 / (q * dt);
+                a[(k, k)] += w;
+                a[(k + 1, k + 1)] += w;
+                a[(k, k + 1)] -= w;
+                a[(k + 1, k)] -= w;
+            }
+        }
+        a.lu().solve(&b).unwrap()
+    }
+
     #[test]
     fn smoother_equals_the_batch_least_squares_estimate() {
         // For a linear Gaussian model the RTS smoother is the posterior mean:
@@ -969,24 +993,8 @@ mod tests {
         let laser: Vec<f64> = (0..n).map(|k| (k as f64 * 0.37).sin() + 0.1 * (k as f64 * 1.9).cos()).collect();
         let acc = vec![0.0; n];
         let smoothed = Gains::new(&model, &time, &time, &[]).unwrap().smooth(&acc, &laser).unwrap();
-        // Information matrix of x_0..x_{n-1}: prior 1/p0 on x_0, random-walk
-        // increments with variance q dt, and measurements with r (the
-        // accelerometer row, with H = 0, adds nothing).
-        let mut a = DMatrix::<f64>::zeros(n, n);
-        let mut b = DVector::<f64>::zeros(n);
-        a[(0, 0)] += 1.0;
-        for k in 0..n {
-            a[(k, k)] += 1.0 / r;
-            b[k] += laser[k] / r;
-            if k + 1 < n {
-                let w = 1.0 / (q * dt);
-                a[(k, k)] += w;
-                a[(k + 1, k + 1)] += w;
-                a[(k, k + 1)] -= w;
-                a[(k + 1, k)] -= w;
-            }
-        }
-        let exact = a.lu().solve(&b).unwrap();
+        // The accelerometer row, with H = 0, adds nothing.
+        let exact = random_walk_posterior(q, dt, &[(&laser, r)]);
         for k in 0..n {
             assert!((smoothed[k] - exact[k]).abs() < 1e-10, "sample {k}: {} vs {}", smoothed[k], exact[k]);
         }
@@ -1009,21 +1017,7 @@ mod tests {
         let gyro: Vec<f64> = (0..n).map(|k| 0.8 * (k as f64 * 0.41).cos()).collect();
         let y: Vec<[f64; 1]> = (0..n).flat_map(|k| [[0.0], [laser[k]], [gyro[k]]]).collect();
         let smoothed = Gains::new(&model, &time, &time, &[]).unwrap().smooth_lanes::<1>(&y, &[0]).unwrap().remove(0);
-        let mut a = DMatrix::<f64>::zeros(n, n);
-        let mut b = DVector::<f64>::zeros(n);
-        a[(0, 0)] += 1.0;
-        for k in 0..n {
-            a[(k, k)] += 1.0 / r + 1.0 / r2;
-            b[k] += laser[k] / r + gyro[k] / r2;
-            if k + 1 < n {
-                let w = 1.0 / (q * dt);
-                a[(k, k)] += w;
-                a[(k + 1, k + 1)] += w;
-                a[(k, k + 1)] -= w;
-                a[(k + 1, k)] -= w;
-            }
-        }
-        let exact = a.lu().solve(&b).unwrap();
+        let exact = random_walk_posterior(q, dt, &[(&laser, r), (&gyro, r2)]);
         for k in 0..n {
             assert!((smoothed[k][0] - exact[k]).abs() < 1e-10, "sample {k}: {} vs {}", smoothed[k][0], exact[k]);
         }
