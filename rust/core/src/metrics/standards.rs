@@ -37,6 +37,8 @@
 //! The pass thresholds (commonly quoted for R 56: 92 % repeatability, 90 %
 //! accuracy) belong to the certification protocol, not to this module.
 
+use std::mem::MaybeUninit;
+
 use crate::chain::filter::Lanes;
 use crate::check;
 use crate::error::{invalid, Error, Result};
@@ -431,15 +433,7 @@ impl<'a> CentredRuns<'a> {
                     let jb: [Option<usize>; RUN_LANES] = std::array::from_fn(|l| pick(l).1.map(|j| j % RUN_LANES));
                     // The reference as a ninth column of each row.
                     let jb: [usize; RUN_LANES] = jb.map(|j| j.unwrap_or(RUN_LANES));
-                    let rows = self.groups[group].iter().zip(&self.reference.centred);
-                    crate::simd::widest(#[inline(always)] || {
-                        for (row, c) in rows {
-                            let mut wide = [c[0]; RUN_LANES + 1];
-                            wide[..RUN_LANES].copy_from_slice(row);
-                            a.push(std::array::from_fn(|l| wide[ia[l] & 7]));
-                            b.push(std::array::from_fn(|l| wide[jb[l].min(RUN_LANES)]));
-                        }
-                    });
+                    rearranged(&self.groups[group], &self.reference.centred, ia, jb, a, b);
                 } else {
                     let lanes = |side: [(&[f64], usize, usize); RUN_LANES], out: &mut Vec<Lanes<RUN_LANES>>| {
                         out.extend((0..n).map(|k| side.map(|(v, first, stride)| v[first + k * stride])));
@@ -453,6 +447,92 @@ impl<'a> CentredRuns<'a> {
             })
         };
         out[..compared.len()].to_vec()
+    }
+}
+
+/// `rows` rearranged over `a` (lane `l` of each row is lane `ia[l]`) and
+/// `b` (lane `jb[l]`, or `reference` where that is [`RUN_LANES`]), one
+/// output row per row both have.
+fn rearranged(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usize; RUN_LANES], jb: [usize; RUN_LANES],
+              a: &mut Vec<Lanes<RUN_LANES>>, b: &mut Vec<Lanes<RUN_LANES>>) {
+    let n = rows.len().min(reference.len());
+    let (rows, reference) = (&rows[..n], &reference[..n]);
+    a.clear();
+    b.clear();
+    a.reserve(n);
+    b.reserve(n);
+    let (to_a, to_b) = (&mut a.spare_capacity_mut()[..n], &mut b.spare_capacity_mut()[..n]);
+    'written: {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2, checked just above.
+            unsafe { rearranged_avx2(rows, reference, ia, jb, to_a, to_b) };
+            break 'written;
+        }
+        rearranged_lanes(rows, reference, ia, jb, to_a, to_b);
+    }
+    // SAFETY: both wrote each of the first n rows, one per row of `rows`.
+    unsafe {
+        a.set_len(n);
+        b.set_len(n);
+    }
+}
+
+/// [`rearranged`] a lane at a time, into rows as long as `rows`.
+fn rearranged_lanes(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usize; RUN_LANES], jb: [usize; RUN_LANES],
+                    to_a: &mut [MaybeUninit<Lanes<RUN_LANES>>], to_b: &mut [MaybeUninit<Lanes<RUN_LANES>>]) {
+    for ((row, c), (a, b)) in rows.iter().zip(reference).zip(to_a.iter_mut().zip(to_b)) {
+        let mut wide = [c[0]; RUN_LANES + 1];
+        wide[..RUN_LANES].copy_from_slice(row);
+        a.write(std::array::from_fn(|l| wide[ia[l] & 7]));
+        b.write(std::array::from_fn(|l| wide[jb[l].min(RUN_LANES)]));
+    }
+}
+
+/// [`rearranged_lanes`] four lanes to an instruction: each half of an output
+/// row permutes both halves of the input row the same way, then takes each
+/// lane from the half (or the reference) it names. Moves only, so the
+/// same bits; lane by lane the compiler spilled the row and moved one lane
+/// at a time.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn rearranged_avx2(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usize; RUN_LANES], jb: [usize; RUN_LANES],
+                   to_a: &mut [MaybeUninit<Lanes<RUN_LANES>>], to_b: &mut [MaybeUninit<Lanes<RUN_LANES>>]) {
+    use std::arch::x86_64::*;
+    // Per half of the output: the 32-bit words of lane k % 4 of a half,
+    // and (all ones) the lanes that take the high half or the reference.
+    let words = |k: [usize; RUN_LANES], h: usize| {
+        let w = |e: usize| (2 * (k[4 * h + e / 2] % 4) + e % 2) as i32;
+        _mm256_setr_epi32(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7))
+    };
+    let mask = |take: &dyn Fn(usize) -> bool, h: usize| {
+        let m = |e: usize| if take(4 * h + e) { -1 } else { 0 };
+        _mm256_castsi256_pd(_mm256_setr_epi64x(m(0), m(1), m(2), m(3)))
+    };
+    let ia = ia.map(|i| i & 7);
+    let jb = jb.map(|j| j.min(RUN_LANES));
+    let a_words = [words(ia, 0), words(ia, 1)];
+    let a_high = [mask(&|l| ia[l] >= 4, 0), mask(&|l| ia[l] >= 4, 1)];
+    let b_words = [words(jb, 0), words(jb, 1)];
+    let b_high = [mask(&|l| jb[l] >= 4, 0), mask(&|l| jb[l] >= 4, 1)];
+    let b_reference = [mask(&|l| jb[l] == RUN_LANES, 0), mask(&|l| jb[l] == RUN_LANES, 1)];
+    for ((row, c), (a, b)) in rows.iter().zip(reference).zip(to_a.iter_mut().zip(to_b)) {
+        // SAFETY: a row is eight f64s, two loads of four.
+        let (lo, hi) = unsafe { (_mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr())), _mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr().add(4)))) };
+        let pick = |words: __m256i, high: __m256d| {
+            _mm256_blendv_pd(_mm256_castps_pd(_mm256_permutevar8x32_ps(lo, words)),
+                             _mm256_castps_pd(_mm256_permutevar8x32_ps(hi, words)), high)
+        };
+        let c = _mm256_set1_pd(c[0]);
+        let (a, b) = (a.as_mut_ptr().cast::<f64>(), b.as_mut_ptr().cast::<f64>());
+        for h in 0..2 {
+            let b_half = _mm256_blendv_pd(pick(b_words[h], b_high[h]), c, b_reference[h]);
+            // SAFETY: an output row is eight f64s, half h its lanes 4h..4h + 4.
+            unsafe {
+                _mm256_storeu_pd(a.add(4 * h), pick(a_words[h], a_high[h]));
+                _mm256_storeu_pd(b.add(4 * h), b_half);
+            }
+        }
     }
 }
 
@@ -628,5 +708,53 @@ impl StandardReference {
             x.iri_error = (iri - reference.iri) / reference.iri;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Arbitrary bits (xorshift): as f64s, NaNs and infinities too, which
+    /// the rearrangement must move unchanged like any other bits.
+    fn random_bits(state: &mut u64) -> u64 {
+        *state ^= *state << 13;
+        *state ^= *state >> 7;
+        *state ^= *state << 17;
+        *state
+    }
+
+    fn bits(rows: &[Lanes<RUN_LANES>]) -> Vec<[u64; RUN_LANES]> {
+        rows.iter().map(|r| r.map(f64::to_bits)).collect()
+    }
+
+    #[test]
+    fn rearranged_rows_match_the_lane_by_lane_bits() {
+        let mut state = 0x9e37_79b9_7f4a_7c15;
+        for trial in 0..200 {
+            let n = 1 + (random_bits(&mut state) % 300) as usize;
+            let rows: Vec<Lanes<RUN_LANES>> = (0..n).map(|_| std::array::from_fn(|_| f64::from_bits(random_bits(&mut state)))).collect();
+            let reference: Vec<Lanes<1>> = (0..n + trial % 3).map(|_| [f64::from_bits(random_bits(&mut state))]).collect();
+            let ia: [usize; RUN_LANES] = std::array::from_fn(|_| (random_bits(&mut state) % RUN_LANES as u64) as usize);
+            // Every fourth trial compares every lane with the reference.
+            let jb: [usize; RUN_LANES] = std::array::from_fn(|_| {
+                if trial % 4 == 0 { RUN_LANES } else { (random_bits(&mut state) % (RUN_LANES as u64 + 1)) as usize }
+            });
+            let uninit = || vec![MaybeUninit::uninit(); n];
+            let (mut want_a, mut want_b) = (uninit(), uninit());
+            rearranged_lanes(&rows, &reference, ia, jb, &mut want_a, &mut want_b);
+            // SAFETY: rearranged_lanes writes every row of both, as many as `rows`.
+            let (want_a, want_b): (Vec<Lanes<RUN_LANES>>, Vec<Lanes<RUN_LANES>>) =
+                unsafe { (want_a.iter().map(|v| v.assume_init()).collect(), want_b.iter().map(|v| v.assume_init()).collect()) };
+            for (l, (&i, &j)) in ia.iter().zip(&jb).enumerate() {
+                assert!(want_a.iter().zip(&rows).all(|(a, r)| a[l].to_bits() == r[i].to_bits()));
+                assert!(want_b.iter().zip(&rows).zip(&reference)
+                    .all(|((b, r), c)| b[l].to_bits() == if j == RUN_LANES { c[0] } else { r[j] }.to_bits()));
+            }
+            // Left over from an earlier call, longer than this one's.
+            let (mut a, mut b) = (vec![[1.0; RUN_LANES]; n + 5], vec![[2.0; RUN_LANES]; 2 * n]);
+            rearranged(&rows, &reference, ia, jb, &mut a, &mut b);
+            assert_eq!((bits(&a), bits(&b)), (bits(&want_a), bits(&want_b)), "ia {ia:?} jb {jb:?}");
+        }
     }
 }
