@@ -200,40 +200,53 @@ impl Chain {
         self.finish(&raw, &r.time, &r.distance)
     }
 
+    /// The sample grid of records measured side by side
+    /// ([`Chain::measure_lanes`]): their `time` (s) and reported `distance`
+    /// (m) checked, and the weights that resample them onto this chain's
+    /// grid, made once for every group of records that shares them.
+    pub(crate) fn lane_grid(&self, time: &[f64], distance: Vec<f64>) -> Result<LaneGrid> {
+        let n = time.len();
+        check::series("time", time, n)?;
+        check::series("distance", &distance, n)?;
+        check::increasing("time", time)?;
+        check::increasing("distance", &distance)?;
+        let weights = resample_weights(&distance, self.dx);
+        Ok(LaneGrid { dx: self.dx, distance, weights })
+    }
+
     /// [`Chain::measure`] on `K` records side by side, whose readings
     /// are in `buffers` ([`LaneBuffers::set`]) and which share their sample
-    /// `time` (s) and reported `distance` (m): the profiles (m, on the
-    /// grid `distance[0] + j dx`) one lane per record, in `buffers`. Each
-    /// lane is bitwise the profile [`Chain::measure`] gives its record
-    /// alone, the checks are its checks on every lane, and the steps work
-    /// in place, as [`Chain::raw_lanes`] and [`Chain::finish_lanes`] do
-    /// them with new series.
+    /// `time` (s) and reported distance, as `grid` ([`Chain::lane_grid`] of
+    /// that time) holds them: the profiles (m, on the grid
+    /// `distance[0] + j dx`) one lane per record, in `buffers`. Each lane
+    /// is bitwise the profile [`Chain::measure`] gives its record alone,
+    /// the checks are its checks on every lane (the readings' as they went
+    /// into `buffers`, the time's and distance's as the grid was made), and
+    /// the steps work in place, as [`Chain::raw_lanes`] and
+    /// [`Chain::finish_lanes`] do them with new series.
 #[inline(always)]
     pub(crate) fn measure_lanes<'a, const K: usize>(
         &self,
         buffers: &'a mut LaneBuffers,
         time: &[f64],
-        distance: &[f64],
+        grid: &LaneGrid,
     ) -> Result<&'a mut [Lanes<K>]> {
         let n = buffers.samples;
+        if time.len() != n || grid.distance.len() != n || grid.dx.to_bits() != self.dx.to_bits() {
+            return Err(Error::Shape { name: "time".into(), reason: format!("the grid's {} samples are not the records' {n} on this chain", grid.distance.len()) });
+        }
         let (x, laser) = buffers.readings::<K>();
-        check::series("acceleration", x.as_flattened(), n * K)?;
-        check::series("laser", laser.as_flattened(), n * K)?;
-        check::series("time", time, n)?;
         raw_in_place(self.gravity, x, laser, time);
         if n < self.detrend_degree + 2 {
             return Err(Error::Shape { name: "profile".into(), reason: format!("needs at least {} samples, got {n}", self.detrend_degree + 2) });
         }
         check::series("profile", x.as_flattened(), n * K)?;
-        check::series("distance", distance, n)?;
-        check::increasing("time", time)?;
-        check::increasing("distance", distance)?;
         detrend_in_place(x, time, self.detrend_degree)?;
-        let plan = resample_weights(distance, self.dx);
+        let plan = &grid.weights;
         buffers.profile.resize(plan.len() * K, 0.0);
         let x = buffers.readings[..n * K].as_chunks::<K>().0;
         let out = buffers.profile[..plan.len() * K].as_chunks_mut::<K>().0;
-        resample_into(&plan, x, out);
+        resample_into(plan, x, out);
         if out.len() < 2 {
             return Err(invalid("distance", format!("covers less than one grid step of {} m", self.dx)));
         }
@@ -312,6 +325,17 @@ impl Chain {
     }
 }
 
+/// What [`Chain::lane_grid`] makes of a record's time and distance.
+#[derive(Debug)]
+pub(crate) struct LaneGrid {
+    /// The chain's grid step it was made for, m.
+    dx: f64,
+    /// The reported distance, m.
+    distance: Vec<f64>,
+    /// [`resample_weights`] of `distance`.
+    weights: Vec<(usize, f64)>,
+}
+
 /// The series of [`Chain::measure_lanes`], kept from one call to the next:
 /// a certification measures thousands of groups of runs, and series of
 /// several lanes (several hundred kB apiece) allocated anew for each group
@@ -344,7 +368,9 @@ impl LaneBuffers {
 
     /// Lane `l` of `K` holds `records[l]`, (the accelerometer's readings,
     /// m/s^2; the laser's, m), one per sample ([`LaneBuffers::start`]'s
-    /// count), every lane filled in one pass.
+    /// count), every lane filled in one pass. Every reading must be finite
+    /// (tested on the way in, so [`Chain::measure_lanes`] need not read
+    /// them again); the error names the first record's series that is not.
     pub(crate) fn set<const K: usize>(&mut self, records: [(&[f64], &[f64]); K]) -> Result<()> {
         let n = self.samples;
         for (acceleration, laser) in records {
@@ -355,13 +381,12 @@ impl LaneBuffers {
             }
         }
         let (acc, las) = self.readings::<K>();
-        let accs = records.map(|r| &r.0[..n]);
-        let lasers = records.map(|r| &r.1[..n]);
-        for (k, v) in acc.iter_mut().enumerate() {
-            *v = accs.map(|s| s[k]);
-        }
-        for (k, v) in las.iter_mut().enumerate() {
-            *v = lasers.map(|s| s[k]);
+        let finite = interleave(records.map(|r| &r.0[..n]), acc) & interleave(records.map(|r| &r.1[..n]), las);
+        if !finite {
+            for (acceleration, laser) in records {
+                check::all_finite("acceleration", acceleration)?;
+                check::all_finite("laser", laser)?;
+            }
         }
         Ok(())
     }
@@ -396,6 +421,66 @@ impl LaneBuffers {
     }
 }
 
+/// `out[k][l] = series[l][k]` (every series as long as `out`); whether
+/// every value is finite (exponent bits not all set).
+fn interleave<const K: usize>(series: [&[f64]; K], out: &mut [Lanes<K>]) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if K.is_multiple_of(4) && std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { interleave_avx2(series, out) };
+    }
+    interleave_rows(series, out, 0)
+}
+
+/// [`interleave`] from row `first` on, a row at a time.
+fn interleave_rows<const K: usize>(series: [&[f64]; K], out: &mut [Lanes<K>], first: usize) -> bool {
+    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+    let mut bad = 0u64;
+    for (k, v) in out.iter_mut().enumerate().skip(first) {
+        *v = series.map(|s| s[k]);
+        bad |= v.iter().fold(0, |b, x| b | u64::from(x.to_bits() & EXPONENT == EXPONENT));
+    }
+    bad == 0
+}
+
+/// [`interleave`] four rows by four lanes to a step: four loads of a
+/// lane's next four samples become four rows by unpacks and lane swaps
+/// (moves only, so the same bits), where a row at a time loads and stores
+/// each value alone.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn interleave_avx2<const K: usize>(series: [&[f64]; K], out: &mut [Lanes<K>]) -> bool {
+    use std::arch::x86_64::*;
+    let n = out.len();
+    assert!(series.iter().all(|s| s.len() == n) && K.is_multiple_of(4), "series as long as the rows, lanes by fours");
+    let exponent = _mm256_set1_epi64x(0x7ff0_0000_0000_0000);
+    let mut bad = _mm256_setzero_si256();
+    let rows = n - n % 4;
+    let base = out.as_mut_ptr().cast::<f64>();
+    for k in (0..rows).step_by(4) {
+        for h in (0..K).step_by(4) {
+            // SAFETY: k + 4 <= n samples of each series; rows k..k + 4 of
+            // `out` hold lanes h..h + 4 at offsets (k + j) K + h.
+            unsafe {
+                let r: [__m256d; 4] = std::array::from_fn(|i| _mm256_loadu_pd(series[h + i].as_ptr().add(k)));
+                for v in r {
+                    let e = _mm256_and_si256(_mm256_castpd_si256(v), exponent);
+                    bad = _mm256_or_si256(bad, _mm256_cmpeq_epi64(e, exponent));
+                }
+                let (t0, t1) = (_mm256_unpacklo_pd(r[0], r[1]), _mm256_unpackhi_pd(r[0], r[1]));
+                let (t2, t3) = (_mm256_unpacklo_pd(r[2], r[3]), _mm256_unpackhi_pd(r[2], r[3]));
+                let at = |j: usize| base.add((k + j) * K + h);
+                _mm256_storeu_pd(at(0), _mm256_permute2f128_pd(t0, t2, 0x20));
+                _mm256_storeu_pd(at(1), _mm256_permute2f128_pd(t1, t3, 0x20));
+                _mm256_storeu_pd(at(2), _mm256_permute2f128_pd(t0, t2, 0x31));
+                _mm256_storeu_pd(at(3), _mm256_permute2f128_pd(t1, t3, 0x31));
+            }
+        }
+    }
+    let tail = interleave_rows(series, out, rows);
+    _mm256_testz_si256(bad, bad) == 1 && tail
+}
+
 /// Steps 1 to 3 with gravity `gravity` (m/s^2): `z - h` from accelerometer
 /// (m/s^2) and laser (m) readings at `time` (s). The calibration's bounce
 /// test runs these steps without a [`Chain`]'s filters.
@@ -421,4 +506,46 @@ fn raw_in_place<const K: usize>(gravity: f64, x: &mut [Lanes<K>], laser: &[Lanes
     x.iter_mut().for_each(|v| *v = std::array::from_fn(|l| v[l] - gravity));
     double_integrate_in_place(x, time);
     x.iter_mut().zip(laser).for_each(|(z, h)| *z = std::array::from_fn(|l| z[l] - h[l]));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Eight records of `n` samples, each value its own (record, sample).
+    fn records(n: usize) -> Vec<[Vec<f64>; 2]> {
+        (0..8).map(|r| [(0..n).map(|k| (r * 100_000 + k) as f64 * 0.25).collect(), (0..n).map(|k| -((r * 100_000 + k) as f64)).collect()]).collect()
+    }
+
+    fn set(buffers: &mut LaneBuffers, recs: &[[Vec<f64>; 2]], n: usize) -> Result<()> {
+        buffers.start::<8>(n);
+        buffers.set::<8>(std::array::from_fn(|l| (&recs[l][0][..], &recs[l][1][..])))
+    }
+
+    #[test]
+    fn records_go_into_their_lanes_and_a_non_finite_reading_is_named() {
+        let mut buffers = LaneBuffers::default();
+        // Lengths around the four-row steps, and none.
+        for n in [0, 1, 3, 4, 5, 8, 1001] {
+            let recs = records(n);
+            set(&mut buffers, &recs, n).unwrap();
+            let (acc, laser) = buffers.readings::<8>();
+            for k in 0..n {
+                for l in 0..8 {
+                    assert_eq!(acc[k][l].to_bits(), recs[l][0][k].to_bits(), "n {n}, sample {k}, lane {l}");
+                    assert_eq!(laser[k][l].to_bits(), recs[l][1][k].to_bits(), "n {n}, sample {k}, lane {l}");
+                }
+            }
+        }
+        // A bad value inside the four-row steps and in the rows after them,
+        // in either series of any record.
+        for (series, name) in [(0, "acceleration"), (1, "laser")] {
+            for (record, sample, bad) in [(5, 2, f64::NAN), (0, 1000, f64::INFINITY), (7, 997, f64::NEG_INFINITY)] {
+                let mut recs = records(1001);
+                recs[record][series][sample] = bad;
+                let err = set(&mut buffers, &recs, 1001).unwrap_err().to_string();
+                assert!(err.contains(name) && err.contains(&format!("sample {sample}")), "{err}");
+            }
+        }
+    }
 }

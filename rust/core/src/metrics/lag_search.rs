@@ -190,23 +190,33 @@ impl<'a, const K: usize> Through<'a, K> {
         if b.len() != n || c.len() != n || n < 3 || n <= 2 * max_lag {
             return None;
         }
+        let (a, b, c) = (&a[..n], &b[..n], &c[..n]);
         let rb = |i: usize| -> Lanes<K> { std::array::from_fn(|l| b[i][l] - beta[l] * c[i][0]) };
-        let (mut ra2, mut d2) = ([0.0; K], [0.0; K]);
-        for (x, y) in a.iter().zip(c) {
-            for l in 0..K {
-                let r = x[l] - alpha[l] * y[0];
-                ra2[l] += r * r;
-            }
-        }
+        let ra = |i: usize| -> Lanes<K> { std::array::from_fn(|l| a[i][l] - alpha[l] * c[i][0]) };
+        let add_square = |acc: &mut Lanes<K>, r: &Lanes<K>| (0..K).for_each(|l| acc[l] += r[l] * r[l]);
+        // Both norms in one pass, even and odd samples summed apart: these
+        // are bounds, raised below far beyond any order's rounding, so two
+        // chains of adds per norm may hide the adder's latency.
+        let (mut ra2, mut d2) = ([[0.0; K]; 2], [[0.0; K]; 2]);
+        add_square(&mut ra2[0], &ra(0));
+        add_square(&mut ra2[1], &ra(1));
         let (mut before, mut here) = (rb(0), rb(1));
-        for i in 2..n {
-            let next = rb(i);
-            for l in 0..K {
-                let d = before[l] - 2.0 * here[l] + next[l];
-                d2[l] += d * d;
-            }
-            (before, here) = (here, next);
+        let mut i = 2;
+        while i + 1 < n {
+            let (next, after) = (rb(i), rb(i + 1));
+            add_square(&mut d2[0], &std::array::from_fn(|l| before[l] - 2.0 * here[l] + next[l]));
+            add_square(&mut d2[1], &std::array::from_fn(|l| here[l] - 2.0 * next[l] + after[l]));
+            add_square(&mut ra2[0], &ra(i));
+            add_square(&mut ra2[1], &ra(i + 1));
+            (before, here) = (next, after);
+            i += 2;
         }
+        if i < n {
+            add_square(&mut d2[0], &std::array::from_fn(|l| before[l] - 2.0 * here[l] + rb(i)[l]));
+            add_square(&mut ra2[0], &ra(i));
+        }
+        let ra2: Lanes<K> = std::array::from_fn(|l| ra2[0][l] + ra2[1][l]);
+        let d2: Lanes<K> = std::array::from_fn(|l| d2[0][l] + d2[1][l]);
         let sc = target.totals.1[0];
         // Absolute slack per lane on the residuals' samples and norms: a few
         // roundings of the magnitudes they are made from.

@@ -44,7 +44,7 @@ use crate::check;
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::Metrics;
 use crate::metrics::iri::{iri_filter, iri_of_filtered, Golden};
-use crate::metrics::lag_search::{add_sample, bounded_search, bounded_search_through, full_search, sums, Target, Through};
+use crate::metrics::lag_search::{add_sample, bounded_search, bounded_search_through, full_search, Target, Through};
 
 /// Default lag search of the certification correlation, m. Our choice (not
 /// verified against ProVAL's default): the synchronisation error of a
@@ -322,6 +322,9 @@ impl CertificationReference {
 pub(crate) struct CentredRuns<'a> {
     reference: &'a CertificationReference,
     groups: Vec<Vec<Lanes<RUN_LANES>>>,
+    /// Each group's per-lane sums and sums of squares, as [`sums`](crate::metrics::lag_search::sums) adds
+    /// them from its centred lanes (centring adds them on the way).
+    totals: Vec<(Lanes<RUN_LANES>, Lanes<RUN_LANES>)>,
     alpha: Vec<f64>,
 }
 
@@ -345,17 +348,17 @@ impl<'a> CentredRuns<'a> {
         if runs.is_empty() || runs.iter().any(|r| r.len() != n || !r.iter().all(|v| v.is_finite()) || r.iter().all(|&v| v == r[0])) {
             return None;
         }
-        let groups: Vec<Vec<Lanes<RUN_LANES>>> = runs
+        let (groups, totals): (Vec<Vec<Lanes<RUN_LANES>>>, Vec<_>) = runs
             .chunks(RUN_LANES)
             .map(|group| {
                 let series: [&[f64]; RUN_LANES] = std::array::from_fn(|l| &group[if l < group.len() { l } else { 0 }][..n]);
                 let mut lanes: Vec<Lanes<RUN_LANES>> = (0..n).map(|k| series.map(|s| s[k])).collect();
-                centre(&mut lanes);
-                lanes
+                let totals = centre(&mut lanes);
+                (lanes, totals)
             })
-            .collect();
+            .unzip();
         let alpha = Self::projections(&groups, runs.len(), reference);
-        Some(CentredRuns { reference, groups, alpha })
+        Some(CentredRuns { reference, groups, totals, alpha })
     }
 
     /// The runs of the golden car's lanes `rates` (the first `used` lanes
@@ -373,9 +376,9 @@ impl<'a> CentredRuns<'a> {
             return None;
         }
         let mut lanes = rates.to_vec();
-        centre_with(&mut lanes, sum);
+        let totals = centre_with(&mut lanes, sum);
         let alpha = Self::projections(std::slice::from_ref(&lanes), used, reference);
-        Some(CentredRuns { reference, groups: vec![lanes], alpha })
+        Some(CentredRuns { reference, groups: vec![lanes], totals: vec![totals], alpha })
     }
 
     /// Each of the first `runs` runs' projection on the reference.
@@ -405,6 +408,27 @@ impl<'a> CentredRuns<'a> {
         }
     }
 
+    /// Run `i`'s (or for None the reference's) sum and sum of squares, the
+    /// bits [`sums`](crate::metrics::lag_search::sums) gives of its centred samples.
+    fn totals_of(&self, i: Option<usize>) -> (f64, f64) {
+        match i {
+            Some(i) => {
+                let (s, s2) = &self.totals[i / RUN_LANES];
+                (s[i % RUN_LANES], s2[i % RUN_LANES])
+            }
+            None => {
+                let (s, s2) = self.reference.target.totals();
+                (s[0], s2[0])
+            }
+        }
+    }
+
+    /// [`CentredRuns::totals_of`] of each lane's series, as lanes.
+    fn lane_totals(&self, series: [Option<usize>; RUN_LANES]) -> (Lanes<RUN_LANES>, Lanes<RUN_LANES>) {
+        let each = series.map(|i| self.totals_of(i));
+        (each.map(|t| t.0), each.map(|t| t.1))
+    }
+
     /// The certification correlation of each of at most [`RUN_LANES`]
     /// comparisons `(i, j)`: run `i` against run `j`, or against the
     /// reference for None. The bits of [`filtered_correlation`] of the two
@@ -418,7 +442,7 @@ impl<'a> CentredRuns<'a> {
         let group = first / RUN_LANES;
         let in_lanes = first.is_multiple_of(RUN_LANES) && (0..RUN_LANES).all(|l| pick(l).0 == first + l.min(compared.len() - 1));
         let out = if compared.iter().all(|c| c.1.is_none()) && in_lanes && compared.len() == RUN_LANES {
-            against_reference(&self.groups[group], self.reference)
+            against_reference(&self.groups[group], self.totals[group], self.reference)
         } else {
             // Each thread's two series of lanes, kept from call to call: a
             // fresh pair of the record's length is megabytes zeroed and
@@ -443,7 +467,11 @@ impl<'a> CentredRuns<'a> {
                 }
                 let alpha: Lanes<RUN_LANES> = std::array::from_fn(|l| self.alpha[pick(l).0]);
                 let beta: Lanes<RUN_LANES> = std::array::from_fn(|l| pick(l).1.map_or(1.0, |j| self.alpha[j]));
-                search_through(a, b, self.reference, alpha, beta)
+                // The rearranged lanes' sums are their series' own: the
+                // same samples added in the same order.
+                let ta = self.lane_totals(std::array::from_fn(|l| Some(pick(l).0)));
+                let tb = self.lane_totals(std::array::from_fn(|l| pick(l).1));
+                search_through(a, ta, b, tb, self.reference, alpha, beta)
             })
         };
         out[..compared.len()].to_vec()
@@ -559,68 +587,71 @@ pub(crate) fn compared(runs: usize) -> Vec<(usize, Option<usize>)> {
 
 /// Lanes `a` against the reference (KB = 1, bounded through its
 /// autocorrelation), compiled for the widest vectors the processor has.
-fn against_reference(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
+fn against_reference(a: &[Lanes<RUN_LANES>], ta: Totals, r: &CertificationReference) -> Lanes<RUN_LANES> {
     #[inline(always)]
-    fn search(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
-        bounded_search(a, sums(a), &r.centred, &r.target, r.max_lag)
+    fn search(a: &[Lanes<RUN_LANES>], ta: Totals, r: &CertificationReference) -> Lanes<RUN_LANES> {
+        bounded_search(a, ta, &r.centred, &r.target, r.max_lag)
     }
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx512f")]
-        fn avx512(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
-            search(a, r)
+        fn avx512(a: &[Lanes<RUN_LANES>], ta: Totals, r: &CertificationReference) -> Lanes<RUN_LANES> {
+            search(a, ta, r)
         }
         #[target_feature(enable = "avx2")]
-        fn avx2(a: &[Lanes<RUN_LANES>], r: &CertificationReference) -> Lanes<RUN_LANES> {
-            search(a, r)
+        fn avx2(a: &[Lanes<RUN_LANES>], ta: Totals, r: &CertificationReference) -> Lanes<RUN_LANES> {
+            search(a, ta, r)
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the processor has AVX-512F, checked just above.
-            return unsafe { avx512(a, r) };
+            return unsafe { avx512(a, ta, r) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { avx2(a, r) };
+            return unsafe { avx2(a, ta, r) };
         }
     }
-    search(a, r)
+    search(a, ta, r)
 }
 
-/// The bounded search of lanes `a` against `b` through `reference`, compiled
-/// for the widest vectors the processor has (as [`one_lane`] is).
-fn search_through(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], reference: &CertificationReference, alpha: Lanes<RUN_LANES>,
-                  beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
+/// Per lane, a series' sum and sum of squares as [`sums`](crate::metrics::lag_search::sums) adds them.
+type Totals = (Lanes<RUN_LANES>, Lanes<RUN_LANES>);
+
+/// The bounded search of lanes `a` against `b` through `reference` (`ta`
+/// and `tb` their [`sums`](crate::metrics::lag_search::sums)), compiled for the widest vectors the processor
+/// has (as [`one_lane`] is).
+fn search_through(a: &[Lanes<RUN_LANES>], ta: Totals, b: &[Lanes<RUN_LANES>], tb: Totals, reference: &CertificationReference,
+                  alpha: Lanes<RUN_LANES>, beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
     #[inline(always)]
-    fn search(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], r: &CertificationReference, alpha: Lanes<RUN_LANES>,
-              beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
-        let (ta, tb) = (sums(a), sums(b));
+    fn search(a: &[Lanes<RUN_LANES>], ta: Totals, b: &[Lanes<RUN_LANES>], tb: Totals, r: &CertificationReference,
+              alpha: Lanes<RUN_LANES>, beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
         match Through::new(a, b, (ta.1, tb.1), &r.centred, &r.target, alpha, beta, r.max_lag) {
             Some(through) => bounded_search_through(a, ta, b, tb, &through, r.max_lag),
-            None => bounded_search(a, sums(a), b, &Target::new(b), r.max_lag),
+            None => bounded_search(a, ta, b, &Target::new(b), r.max_lag),
         }
     }
     #[cfg(target_arch = "x86_64")]
     {
         #[target_feature(enable = "avx512f")]
-        fn avx512(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], r: &CertificationReference, alpha: Lanes<RUN_LANES>,
-                  beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
-            search(a, b, r, alpha, beta)
+        fn avx512(a: &[Lanes<RUN_LANES>], ta: Totals, b: &[Lanes<RUN_LANES>], tb: Totals, r: &CertificationReference,
+                  alpha: Lanes<RUN_LANES>, beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
+            search(a, ta, b, tb, r, alpha, beta)
         }
         #[target_feature(enable = "avx2")]
-        fn avx2(a: &[Lanes<RUN_LANES>], b: &[Lanes<RUN_LANES>], r: &CertificationReference, alpha: Lanes<RUN_LANES>,
-                beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
-            search(a, b, r, alpha, beta)
+        fn avx2(a: &[Lanes<RUN_LANES>], ta: Totals, b: &[Lanes<RUN_LANES>], tb: Totals, r: &CertificationReference,
+                alpha: Lanes<RUN_LANES>, beta: Lanes<RUN_LANES>) -> Lanes<RUN_LANES> {
+            search(a, ta, b, tb, r, alpha, beta)
         }
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the processor has AVX-512F, checked just above.
-            return unsafe { avx512(a, b, reference, alpha, beta) };
+            return unsafe { avx512(a, ta, b, tb, reference, alpha, beta) };
         }
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the processor has AVX2, checked just above.
-            return unsafe { avx2(a, b, reference, alpha, beta) };
+            return unsafe { avx2(a, ta, b, tb, reference, alpha, beta) };
         }
     }
-    search(a, b, reference, alpha, beta)
+    search(a, ta, b, tb, reference, alpha, beta)
 }
 
 /// A series centred, as one lane.

@@ -61,7 +61,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 
 use crate::chain::filter::Lanes;
-use crate::chain::measure::{Chain, LaneBuffers, Profile};
+use crate::chain::measure::{Chain, LaneBuffers, LaneGrid, Profile};
 use crate::chain::smoother::{fill_invalid, measure_lanes, Gains, Record, Smoother};
 use crate::engine::batch::{thread_pool, Case};
 use crate::error::{invalid, Error, Result};
@@ -340,6 +340,39 @@ struct Section {
     /// cannot be: they then go pair by pair and name what is wrong).
     reference_prepared: Option<CertificationReference>,
     reference_iri: f64,
+    /// The grid of the last runs measured side by side on `truth`.
+    grid: GridCache,
+}
+
+/// A section's [`LaneGrid`] for the last distance key its runs were
+/// measured side by side with ([`Sensors::distance_key`]'s bits): the
+/// runs of every device share it unless the encoder's terms are drawn, and
+/// making it (checks and resampling weights) costs a few per cent of a
+/// certification. The threads share it behind a lock taken once per
+/// group of runs; a clone starts empty.
+#[derive(Debug, Default)]
+struct GridCache(std::sync::Mutex<Option<([u64; 2], Arc<LaneGrid>)>>);
+
+impl Clone for GridCache {
+    fn clone(&self) -> Self {
+        GridCache::default()
+    }
+}
+
+impl GridCache {
+    /// The grid of `key`, made by `make` unless it is the last one made.
+    fn get(&self, key: (f64, f64), make: impl FnOnce() -> Result<LaneGrid>) -> Result<Arc<LaneGrid>> {
+        let key = [key.0.to_bits(), key.1.to_bits()];
+        // A poisoned lock held only a finished grid or none.
+        if let Some((k, grid)) = &*self.0.lock().unwrap_or_else(|e| e.into_inner()) {
+            if *k == key {
+                return Ok(Arc::clone(grid));
+            }
+        }
+        let grid = Arc::new(make()?);
+        *self.0.lock().unwrap_or_else(|e| e.into_inner()) = Some((key, Arc::clone(&grid)));
+        Ok(grid)
+    }
 }
 
 /// A certification: sections per speed, one sensor specification, the
@@ -991,13 +1024,13 @@ impl Certification {
         for l in used..K {
             counts[l] = counts[0];
         }
-        let Some((_, first)) = key else { return Ok(None) };
-        let distance = reported_distance(truth, &first);
+        let Some((first_key, first)) = key else { return Ok(None) };
+        let grid = self.sections[k].grid.get(first_key, || self.chain.lane_grid(&truth.time, reported_distance(truth, &first)))?;
         buffers.start::<K>(n);
         buffers.set_from_slots::<K>(used)?;
         // The chain's loops compiled for the widest vectors (the same bits).
         let (rates, iri, sum) = crate::simd::widest(#[inline(always)] || -> Result<_> {
-            let profiles = self.chain.measure_lanes::<K>(buffers, &truth.time, &distance)?;
+            let profiles = self.chain.measure_lanes::<K>(buffers, &truth.time, &grid)?;
             iri_filter_lanes(profiles, self.chain.dx)
         })?;
         let scored = (0..used).map(|l| Scored { iri: iri[l], acc_saturated: counts[l].0, laser_out_of_range: counts[l].1 }).collect();
@@ -1097,6 +1130,7 @@ impl Section {
             reference_filtered: Vec::new(),
             reference_prepared: None,
             reference_iri: 0.0,
+            grid: GridCache::default(),
         };
         s.judge_by(reference, dx, max_lag)?;
         Ok(s)

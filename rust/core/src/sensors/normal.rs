@@ -78,14 +78,73 @@ pub(crate) fn for_each_standard_normal<R: Rng>(rng: &mut R, n: usize, mut put: i
 /// AVX-512 the generator's words are made sixteen at a time: word `k` of a
 /// PCG is the output of its state times `M^(k+1)` (`M` its multiplier, mod
 /// 2^128, exact), so sixteen states `M^1 .. M^16` ahead, each stepped by
-/// `M^16`, give the words in order.
+/// `M^16`, give the words in order; without it, four such chains of
+/// 128-bit multiplies ([`pcg_words`]).
 pub(crate) fn fill_standard_normals(rng: &mut Pcg64Mcg, scale: f64, out: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") && std::arch::is_x86_feature_detected!("avx512dq") {
         // SAFETY: the processor has AVX-512F and DQ, checked just above.
         return unsafe { wide::fill_standard_normals(rng, scale, out) };
     }
-    for_each_standard_normal(rng, out.len(), |k, w| out[k] = scale * w);
+    let t = tables();
+    let mut words = [0u64; BLOCK];
+    for chunk in out.chunks_mut(BLOCK) {
+        let m = chunk.len();
+        pcg_words(rng, &mut words[..m]);
+        for (o, &bits) in chunk.iter_mut().zip(&words[..m]) {
+            let (i, u, x) = layer_point(t, bits);
+            *o = scale * if x.abs() < t.x[i + 1] { x } else { slow(rng, t, i, u, x) };
+        }
+    }
+}
+
+/// The PCG's multiplier: its state after one step from 1.
+fn pcg_multiplier() -> u128 {
+    let mut g = Pcg64Mcg::new(1);
+    g.next_u64();
+    g.state()
+}
+
+/// Multiply chains [`pcg_words`] runs side by side.
+const CHAINS: usize = 4;
+
+/// `words` filled with `rng`'s next words, `rng` left after them: what
+/// `next_u64` gives word by word. Word `k` is the output of the state
+/// times `M^(k+1)`, so [`CHAINS`] states `M^1 ..` ahead, each stepped by
+/// `M^CHAINS`, give the words in order from independent multiplies where
+/// one generator waits on each multiply before the next.
+fn pcg_words(rng: &mut Pcg64Mcg, words: &mut [u64]) {
+    let m = pcg_multiplier();
+    let mut powers = [m; CHAINS];
+    for l in 1..CHAINS {
+        powers[l] = powers[l - 1].wrapping_mul(m);
+    }
+    let jump = powers[CHAINS - 1];
+    let s0 = rng.state();
+    let mut s = powers.map(|p| s0.wrapping_mul(p));
+    let mut last = s0;
+    let mut rows = words.chunks_exact_mut(CHAINS);
+    for row in &mut rows {
+        for l in 0..CHAINS {
+            row[l] = xsl_rr(s[l]);
+        }
+        last = s[CHAINS - 1];
+        s = std::array::from_fn(|l| s[l].wrapping_mul(jump));
+    }
+    let rest = rows.into_remainder();
+    for (w, &state) in rest.iter_mut().zip(&s) {
+        *w = xsl_rr(state);
+        last = state;
+    }
+    // An MCG's state is always odd, so `new` (which sets bit 0) restores it.
+    *rng = Pcg64Mcg::new(last);
+}
+
+/// The PCG's output of a state (`xsl rr`): (hi ^ lo) rotated right by the
+/// top 6 bits.
+#[inline(always)]
+fn xsl_rr(state: u128) -> u64 {
+    (((state >> 64) as u64) ^ (state as u64)).rotate_right((state >> 122) as u32)
 }
 
 /// `out[k][l] = scale[l] * w`, `w` deviate `k` of generator `l`: what
@@ -137,10 +196,9 @@ pub(crate) fn standard_normal_lanes<const K: usize>(rngs: &mut [Pcg64Mcg; K], sc
 mod wide {
     use std::arch::x86_64::*;
 
-    use rand::Rng;
     use rand_pcg::Pcg64Mcg;
 
-    use super::{for_each_standard_normal, layer_point, slow, tables, BLOCK};
+    use super::{for_each_standard_normal, layer_point, pcg_multiplier, slow, tables, BLOCK};
 
     /// Eight 128-bit states, low and high words.
     struct States {
@@ -155,13 +213,6 @@ mod wide {
         /// Low and high 32 bits of `lo`.
         lo0: __m512i,
         lo1: __m512i,
-    }
-
-    /// The PCG's multiplier: its state after one step from 1.
-    fn pcg_multiplier() -> u128 {
-        let mut g = Pcg64Mcg::new(1);
-        g.next_u64();
-        g.state()
     }
 
     impl Multiplier {
