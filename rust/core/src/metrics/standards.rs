@@ -363,26 +363,52 @@ impl<'a> CentredRuns<'a> {
 
     /// The runs of the golden car's lanes `rates` (the first `used` lanes
     /// are the runs, the rest repeat the first; `sum` each lane's sum of
-    /// rates in sample order), as [`CentredRuns::new`] of the runs; None
-    /// where it would give None.
+    /// rates in sample order), centred in place, as [`CentredRuns::new`]
+    /// of the runs; `rates` back where that would give None.
+    pub(crate) fn from_lanes(rates: Vec<Lanes<RUN_LANES>>, sum: Lanes<RUN_LANES>, used: usize,
+                             reference: &'a CertificationReference) -> std::result::Result<Self, Vec<Lanes<RUN_LANES>>> {
+        // Its passes over the lanes compiled for the widest vectors (the same bits).
+        crate::simd::widest(#[inline(always)] || Self::lanes_centred(rates, sum, used, reference))
+    }
+
+    /// [`CentredRuns::from_lanes`], inlined into each instruction set's copy.
+    #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    pub(crate) fn from_lanes(rates: &[Lanes<RUN_LANES>], sum: Lanes<RUN_LANES>, used: usize,
-                             reference: &'a CertificationReference) -> Option<Self> {
+    fn lanes_centred(mut rates: Vec<Lanes<RUN_LANES>>, sum: Lanes<RUN_LANES>, used: usize,
+                     reference: &'a CertificationReference) -> std::result::Result<Self, Vec<Lanes<RUN_LANES>>> {
         let n = reference.centred.len();
-        if rates.len() != n || used == 0 || used > RUN_LANES || (used < RUN_LANES && (used..RUN_LANES).any(|l| rates.iter().any(|v| v[l].to_bits() != v[0].to_bits()))) {
-            return None;
+        if rates.len() != n || used == 0 || used > RUN_LANES {
+            return Err(rates);
         }
-        if check::all_finite("a", rates.as_flattened()).is_err() || (0..used).any(|l| rates.iter().all(|v| v[l] == rates[0][l])) {
-            return None;
+        // One pass for what a lane may not be: not finite (exponent bits
+        // all set), or past the runs and not the first run's bits.
+        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+        let repeat: [u64; RUN_LANES] = std::array::from_fn(|l| if l >= used { u64::MAX } else { 0 });
+        let (mut bad, mut moved) = ([0u64; RUN_LANES], [0u64; RUN_LANES]);
+        for v in &rates {
+            let bits = v.map(f64::to_bits);
+            for l in 0..RUN_LANES {
+                bad[l] |= u64::from(bits[l] & EXPONENT == EXPONENT);
+                moved[l] |= (bits[l] ^ bits[0]) & repeat[l];
+            }
         }
-        let mut lanes = rates.to_vec();
-        let totals = centre_with(&mut lanes, sum);
-        let alpha = Self::projections(std::slice::from_ref(&lanes), used, reference);
-        Some(CentredRuns { reference, groups: vec![lanes], totals: vec![totals], alpha })
+        if bad.iter().chain(&moved).any(|&b| b != 0) || (0..used).any(|l| rates.iter().all(|v| v[l] == rates[0][l])) {
+            return Err(rates);
+        }
+        let totals = centre_with(&mut rates, sum);
+        let alpha = Self::projections(std::slice::from_ref(&rates), used, reference);
+        Ok(CentredRuns { reference, groups: vec![rates], totals: vec![totals], alpha })
+    }
+
+    /// The centred lanes of [`CentredRuns::from_lanes`] (their buffer, to
+    /// be filled again).
+    pub(crate) fn into_lanes(mut self) -> Vec<Lanes<RUN_LANES>> {
+        self.groups.swap_remove(0)
     }
 
     /// Each of the first `runs` runs' projection on the reference.
     #[allow(clippy::needless_range_loop)]
+    #[inline(always)]
     fn projections(groups: &[Vec<Lanes<RUN_LANES>>], runs: usize, reference: &CertificationReference) -> Vec<f64> {
         let (c, cc) = (&reference.centred, reference.target.totals().1[0]);
         let mut alpha = Vec::with_capacity(runs);
@@ -527,16 +553,7 @@ fn rearranged_lanes(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usiz
 fn rearranged_avx2(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usize; RUN_LANES], jb: [usize; RUN_LANES],
                    to_a: &mut [MaybeUninit<Lanes<RUN_LANES>>], to_b: &mut [MaybeUninit<Lanes<RUN_LANES>>]) {
     use std::arch::x86_64::*;
-    // Per half of the output: the 32-bit words of lane k % 4 of a half,
-    // and (all ones) the lanes that take the high half or the reference.
-    let words = |k: [usize; RUN_LANES], h: usize| {
-        let w = |e: usize| (2 * (k[4 * h + e / 2] % 4) + e % 2) as i32;
-        _mm256_setr_epi32(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7))
-    };
-    let mask = |take: &dyn Fn(usize) -> bool, h: usize| {
-        let m = |e: usize| if take(4 * h + e) { -1 } else { 0 };
-        _mm256_castsi256_pd(_mm256_setr_epi64x(m(0), m(1), m(2), m(3)))
-    };
+    let (words, mask) = (lane_words, lane_mask);
     let ia = ia.map(|i| i & 7);
     let jb = jb.map(|j| j.min(RUN_LANES));
     let a_words = [words(ia, 0), words(ia, 1)];
@@ -547,10 +564,7 @@ fn rearranged_avx2(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usize
     for ((row, c), (a, b)) in rows.iter().zip(reference).zip(to_a.iter_mut().zip(to_b)) {
         // SAFETY: a row is eight f64s, two loads of four.
         let (lo, hi) = unsafe { (_mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr())), _mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr().add(4)))) };
-        let pick = |words: __m256i, high: __m256d| {
-            _mm256_blendv_pd(_mm256_castps_pd(_mm256_permutevar8x32_ps(lo, words)),
-                             _mm256_castps_pd(_mm256_permutevar8x32_ps(hi, words)), high)
-        };
+        let pick = |words: __m256i, high: __m256d| pick_half(lo, hi, words, high);
         let c = _mm256_set1_pd(c[0]);
         let (a, b) = (a.as_mut_ptr().cast::<f64>(), b.as_mut_ptr().cast::<f64>());
         for h in 0..2 {
@@ -561,6 +575,88 @@ fn rearranged_avx2(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usize
                 _mm256_storeu_pd(b.add(4 * h), b_half);
             }
         }
+    }
+}
+
+/// Per half of an output row, the 32-bit words of lane `k[l] % 4` of a
+/// half of the input row, for each lane `l` of that half.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn lane_words(k: [usize; RUN_LANES], h: usize) -> std::arch::x86_64::__m256i {
+    let w = |e: usize| (2 * (k[4 * h + e / 2] % 4) + e % 2) as i32;
+    std::arch::x86_64::_mm256_setr_epi32(w(0), w(1), w(2), w(3), w(4), w(5), w(6), w(7))
+}
+
+/// Per half of an output row, all ones in the lanes `l` where `take(l)`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn lane_mask(take: &dyn Fn(usize) -> bool, h: usize) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    let m = |e: usize| if take(4 * h + e) { -1 } else { 0 };
+    _mm256_castsi256_pd(_mm256_setr_epi64x(m(0), m(1), m(2), m(3)))
+}
+
+/// Half an output row from an input row's halves `lo` and `hi`: each lane
+/// permuted as `words` says from both, and taken from `hi` where `high`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn pick_half(lo: std::arch::x86_64::__m256, hi: std::arch::x86_64::__m256, words: std::arch::x86_64::__m256i,
+             high: std::arch::x86_64::__m256d) -> std::arch::x86_64::__m256d {
+    use std::arch::x86_64::*;
+    _mm256_blendv_pd(_mm256_castps_pd(_mm256_permutevar8x32_ps(lo, words)), _mm256_castps_pd(_mm256_permutevar8x32_ps(hi, words)), high)
+}
+
+/// Lane `q` of each row of `out` becomes lane `pick[q]` of the same row
+/// of `rows` where `take[q]`; the other lanes are kept. With `out` empty,
+/// it is filled with a row per row of `rows`, every lane picked. Moves
+/// only: the same bits.
+pub(crate) fn pick_lanes(rows: &[Lanes<RUN_LANES>], pick: [usize; RUN_LANES], take: [bool; RUN_LANES], out: &mut Vec<Lanes<RUN_LANES>>) {
+    let pick = pick.map(|p| p % RUN_LANES);
+    let fresh = out.is_empty();
+    assert!(fresh || out.len() == rows.len(), "a row of out per row of rows");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has AVX2, checked just above.
+        return unsafe { pick_lanes_avx2(rows, pick, take, out, fresh) };
+    }
+    if fresh {
+        out.extend(rows.iter().map(|v| pick.map(|p| v[p])));
+    } else {
+        out.iter_mut().zip(rows).for_each(|(row, v)| *row = std::array::from_fn(|q| if take[q] { v[pick[q]] } else { row[q] }));
+    }
+}
+
+/// [`pick_lanes`] four lanes to an instruction, as [`rearranged_avx2`] does.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn pick_lanes_avx2(rows: &[Lanes<RUN_LANES>], pick: [usize; RUN_LANES], take: [bool; RUN_LANES], out: &mut Vec<Lanes<RUN_LANES>>,
+                   fresh: bool) {
+    use std::arch::x86_64::*;
+    let words = [lane_words(pick, 0), lane_words(pick, 1)];
+    let high = [lane_mask(&|l| pick[l] >= 4, 0), lane_mask(&|l| pick[l] >= 4, 1)];
+    let taken = [lane_mask(&|l| fresh || take[l], 0), lane_mask(&|l| fresh || take[l], 1)];
+    if fresh {
+        out.reserve(rows.len());
+    }
+    let n = rows.len();
+    let base = if fresh { out.spare_capacity_mut().as_mut_ptr().cast::<f64>() } else { out.as_mut_ptr().cast::<f64>() };
+    for (i, row) in rows.iter().enumerate() {
+        // SAFETY: a row is eight f64s, two loads of four; out has room for
+        // n rows (reserved, or n rows long), row i at offset 8 i.
+        unsafe {
+            let (lo, hi) = (_mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr())), _mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr().add(4))));
+            for h in 0..2 {
+                let at = base.add(RUN_LANES * i + 4 * h);
+                let picked = pick_half(lo, hi, words[h], high[h]);
+                let kept = if fresh { picked } else { _mm256_blendv_pd(_mm256_loadu_pd(at), picked, taken[h]) };
+                _mm256_storeu_pd(at, kept);
+            }
+        }
+    }
+    if fresh {
+        // SAFETY: the first n rows of the spare capacity were written above.
+        unsafe { out.set_len(n) };
     }
 }
 
@@ -757,6 +853,28 @@ mod tests {
 
     fn bits(rows: &[Lanes<RUN_LANES>]) -> Vec<[u64; RUN_LANES]> {
         rows.iter().map(|r| r.map(f64::to_bits)).collect()
+    }
+
+    #[test]
+    fn picked_lanes_are_the_lanes_they_name() {
+        let mut state = 3;
+        let rows: Vec<Lanes<RUN_LANES>> = (0..37).map(|_| std::array::from_fn(|_| f64::from_bits(random_bits(&mut state)))).collect();
+        for _ in 0..50 {
+            let pick: [usize; RUN_LANES] = std::array::from_fn(|_| (random_bits(&mut state) % 8) as usize);
+            let take: [bool; RUN_LANES] = std::array::from_fn(|_| random_bits(&mut state).is_multiple_of(2));
+            let mut fresh = Vec::new();
+            pick_lanes(&rows, pick, take, &mut fresh);
+            let mut patched = rows.iter().map(|r| r.map(|v| -v)).collect::<Vec<_>>();
+            let before = patched.clone();
+            pick_lanes(&rows, pick, take, &mut patched);
+            for (i, row) in rows.iter().enumerate() {
+                for q in 0..RUN_LANES {
+                    assert_eq!(fresh[i][q].to_bits(), row[pick[q]].to_bits(), "fresh row {i} lane {q}");
+                    let want = if take[q] { row[pick[q]] } else { before[i][q] };
+                    assert_eq!(patched[i][q].to_bits(), want.to_bits(), "patched row {i} lane {q}");
+                }
+            }
+        }
     }
 
     #[test]

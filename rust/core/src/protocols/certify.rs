@@ -33,7 +33,13 @@
 //!
 //! # Work and memory
 //!
-//! Devices run in parallel; when a call has too few devices to keep every
+//! Devices run in parallel, [`PACKED`] to a batch: at a speed where every
+//! run of the batch shares one sample grid (no per-run or per-device
+//! encoder term drawn), their runs are measured [`LANES`] side by side
+//! across devices, each lane bitwise its run's alone, and each device's
+//! runs are then gathered into lanes of their own for its comparisons; a
+//! batch that fails anywhere is done again device by device, which names
+//! the error. When a call has too few devices to keep every
 //! thread busy (fewer than [`SPLIT_BELOW`] per thread), so do the repeat
 //! runs of each device (in blocks of [`RUN_BLOCK`]) and its pair
 //! correlations (in blocks of [`PAIR_BLOCK`]), so that one device of many
@@ -43,7 +49,9 @@
 //! holds, per speed in turn, only its runs' IRI-filtered profiles (one
 //! buffer, reserved fallibly: a device too large for memory is refused,
 //! naming `repeat_runs`), plus a block of runs being measured; each worker
-//! keeps the lane buffers of one group of runs from device to device. A
+//! keeps the lane buffers of one group of runs, and a batch's devices'
+//! lanes (about 1 MB per device of 8 lanes on a 161 m section), from
+//! batch to batch. A
 //! [`Stop`] is polled per device, per run and per block of pairs.
 //!
 //! # Random streams
@@ -67,7 +75,7 @@ use crate::engine::batch::{thread_pool, Case};
 use crate::error::{invalid, Error, Result};
 use crate::metrics::compare::check_reference;
 use crate::metrics::iri::{iri_filter, iri_filter_lanes, iri_of_filtered};
-use crate::metrics::standards::{compared, filtered_correlations, CentredRuns, CertificationReference};
+use crate::metrics::standards::{compared, filtered_correlations, pick_lanes, CentredRuns, CertificationReference};
 use crate::protocols::calibration::{Calibration, CalibrationReport};
 use crate::protocols::variation::{LateralPath, Variation, SPEED_STEPS};
 use crate::sensors::acquire::{Acquisition, Intervals, RunConditions, SurfaceUnder};
@@ -993,39 +1001,52 @@ impl Certification {
     }
 
     /// The runs of a group of `K` (device, its sensors, speed, runs, stop)
-    /// measured side by side: each run read as it is alone, then the chain
-    /// and the golden car run once over `K` lanes (bitwise each run's own;
-    /// lanes beyond the group's runs repeat its first). None when the group
-    /// is empty or more than `K` runs, or they do not share one sample grid.
+    /// measured side by side ([`Certification::measure_runs`]). None when
+    /// the group is empty or more than `K` runs, or they do not share one
+    /// sample grid.
     fn measure_side_by_side<'b, const K: usize>(&self, (device, sensors, k, runs, stop): Group<'_>,
                                          buffers: &'b mut LaneBuffers) -> Result<Option<SideBySide<'b, K>>> {
         if runs.is_empty() || runs.len() > K {
             return Ok(None);
         }
+        let Some(mut drawn) = self.shared_grid(runs.map(|r| (device, sensors, r)), k) else {
+            return Ok(None);
+        };
+        self.measure_runs::<K>(k, &mut drawn, stop, buffers).map(Some)
+    }
+
+    /// Each run `(device, its sensors, run)` at speed `k` with its per-run
+    /// terms drawn and its stream where [`Certification::repeat_run`] reads
+    /// from it, in order; None when the runs' encoders do not report
+    /// distance alike (they then do not share a sample grid).
+    fn shared_grid<'s>(&self, runs: impl Iterator<Item = (u64, &'s Sensors, usize)>, k: usize) -> Option<Vec<(Sensors, ChaCha8Rng)>> {
+        let drawn: Vec<(Sensors, ChaCha8Rng)> = runs.map(|(device, sensors, r)| self.run_sensors(device, sensors, k, r as u32)).collect();
+        let key = drawn.first()?.0.distance_key();
+        let alike = |(a, b): (f64, f64)| a.to_bits() == key.0.to_bits() && b.to_bits() == key.1.to_bits();
+        drawn.iter().all(|(run, _)| alike(run.distance_key())).then_some(drawn)
+    }
+
+    /// `runs` (1 to `K` of them, as [`Certification::shared_grid`] gives
+    /// them) read each as it is alone, in order, polling `stop` per run,
+    /// then the chain and the golden car run once over `K` lanes (bitwise
+    /// each run's own; lanes beyond the runs repeat the first).
+    fn measure_runs<'b, const K: usize>(&self, k: usize, runs: &mut [(Sensors, ChaCha8Rng)], stop: Stop<'_>,
+                                        buffers: &'b mut LaneBuffers) -> Result<SideBySide<'b, K>> {
         let used = runs.len();
+        assert!((1..=K).contains(&used), "1 to {K} runs side by side");
         let truth = &self.sections[k].truth;
         let n = truth.specific_force.len();
-        // Each run read into its slot as `read` reads it, from the stream
-        // `repeat_run` draws, in its order; runs whose encoders report
-        // distance alike share the section's grid.
-        let mut key = None;
         let mut counts = [(0, 0); K];
-        for (l, r) in runs.enumerate() {
+        for (l, (run, rng)) in runs.iter_mut().enumerate() {
             stop.check()?;
-            let (run, mut rng) = self.run_sensors(device, sensors, k, r as u32);
-            let this = run.distance_key();
-            let first = *key.get_or_insert((this, run));
-            if this.0.to_bits() != first.0.0.to_bits() || this.1.to_bits() != first.0.1.to_bits() {
-                return Ok(None);
-            }
             let (acc, laser) = buffers.run_slots(l, n);
-            counts[l] = read_signals(truth, &run, &mut rng, acc, laser);
+            counts[l] = read_signals(truth, run, rng, acc, laser);
         }
         for l in used..K {
             counts[l] = counts[0];
         }
-        let Some((first_key, first)) = key else { return Ok(None) };
-        let grid = self.sections[k].grid.get(first_key, || self.chain.lane_grid(&truth.time, reported_distance(truth, &first)))?;
+        let first = &runs[0].0;
+        let grid = self.sections[k].grid.get(first.distance_key(), || self.chain.lane_grid(&truth.time, reported_distance(truth, first)))?;
         buffers.start::<K>(n);
         buffers.set_from_slots::<K>(used)?;
         // The chain's loops compiled for the widest vectors (the same bits).
@@ -1034,7 +1055,7 @@ impl Certification {
             iri_filter_lanes(profiles, self.chain.dx)
         })?;
         let scored = (0..used).map(|l| Scored { iri: iri[l], acc_saturated: counts[l].0, laser_out_of_range: counts[l].1 }).collect();
-        Ok(Some(SideBySide { rates, sum, scored }))
+        Ok(SideBySide { rates, sum, scored })
     }
 
     /// What [`Certification::score_run`] gives each run of a group of `K`
@@ -1067,7 +1088,7 @@ impl Certification {
         let Ok(Some(SideBySide { rates, sum, scored })) = self.measure_side_by_side::<LANES>((device, sensors, k, 0..runs, stop), buffers) else {
             return Ok(None);
         };
-        let Some(centred) = CentredRuns::from_lanes(rates, sum, runs, reference) else {
+        let Ok(centred) = CentredRuns::from_lanes(rates.to_vec(), sum, runs, reference) else {
             return Ok(None);
         };
         let compared = compared(runs);
@@ -1077,6 +1098,125 @@ impl Certification {
             scores.extend(centred.scores(group));
         }
         self.verdict(k, &scored, &scores).map(Some)
+    }
+
+    /// Devices `devices` (at most [`PACKED`]), each with all its speeds:
+    /// what [`Certification::device`] gives each, bit for bit. At a speed
+    /// whose runs all share one sample grid, the devices' runs go
+    /// [`LANES`] to a group across devices (device by device, run by run),
+    /// so no lane only repeats a run; elsewhere, and for any device whose
+    /// runs cannot be compared straight from their lanes, device by device.
+    /// When anything fails, every device is done again alone, so the error
+    /// is the one they give in their order.
+    fn devices_packed(&self, devices: std::ops::Range<u64>, stop: Stop<'_>, scratch: &mut Scratch) -> Result<Vec<DeviceOutcome>> {
+        match self.try_packed(devices.clone(), stop, scratch) {
+            Err(Error::Cancelled) => Err(Error::Cancelled),
+            Err(_) => devices.map(|d| self.device(d, false, stop, &mut scratch.lanes)).collect(),
+            Ok(done) => Ok(done),
+        }
+    }
+
+    /// [`Certification::devices_packed`] without the second try.
+    fn try_packed(&self, devices: std::ops::Range<u64>, stop: Stop<'_>, scratch: &mut Scratch) -> Result<Vec<DeviceOutcome>> {
+        let first = devices.start;
+        let mut drawn = Vec::with_capacity(devices.clone().count());
+        for d in devices {
+            stop.check()?;
+            drawn.push(self.device_sensors(d, stop)?);
+        }
+        let sensors: Vec<&Sensors> = drawn.iter().map(|d| &d.1).collect();
+        let mut speeds: Vec<Vec<SpeedOutcome>> = (0..drawn.len()).map(|_| Vec::with_capacity(self.sections.len())).collect();
+        for k in 0..self.sections.len() {
+            let packed = self.score_packed(first, &sensors, k, stop, scratch)?;
+            for (i, (done, outcome)) in speeds.iter_mut().zip(packed).enumerate() {
+                done.push(match outcome {
+                    Some(o) => o,
+                    None => self.score(first + i as u64, sensors[i], k, false, stop, &mut scratch.lanes)?,
+                });
+            }
+        }
+        Ok(drawn
+            .into_iter()
+            .zip(speeds)
+            .enumerate()
+            .map(|(i, ((drawn, _, calibration), speeds))| DeviceOutcome { device: first + i as u64, drawn: drawn.drawn(), calibration, speeds })
+            .collect())
+    }
+
+    /// Each device's outcome at speed `k` from the runs of `sensors` (the
+    /// devices from `first` on) measured [`LANES`] to a group across
+    /// devices, or None for a device (every device, when the speed's runs
+    /// do not all share one grid) that [`Certification::score`] must do.
+    fn score_packed(&self, first: u64, sensors: &[&Sensors], k: usize, stop: Stop<'_>,
+                    scratch: &mut Scratch) -> Result<Vec<Option<SpeedOutcome>>> {
+        let runs = self.protocol.runs as usize;
+        let none = || (0..sensors.len()).map(|_| None).collect();
+        let Some(reference) = self.sections[k].reference_prepared.as_ref() else {
+            return Ok(none());
+        };
+        if !self.fused(k) || runs == 0 || runs > LANES {
+            return Ok(none());
+        }
+        let all = sensors.iter().enumerate().flat_map(|(i, s)| (0..runs).map(move |r| (first + i as u64, *s, r)));
+        let Some(mut drawn) = self.shared_grid(all, k) else {
+            return Ok(none());
+        };
+        let Scratch { lanes, columns } = scratch;
+        columns.resize_with(sensors.len(), Vec::new);
+        let mut sums = vec![[0.0; LANES]; sensors.len()];
+        let mut scored: Vec<Vec<Scored>> = (0..sensors.len()).map(|_| Vec::with_capacity(runs)).collect();
+        let mut rows = None;
+        for (g, group) in drawn.chunks_mut(LANES).enumerate() {
+            let SideBySide { rates, sum, scored: read } = self.measure_runs::<LANES>(k, group, stop, lanes)?;
+            if *rows.get_or_insert(rates.len()) != rates.len() {
+                return Ok(none());
+            }
+            for (l, s) in read.into_iter().enumerate() {
+                let (i, r) = ((g * LANES + l) / runs, (g * LANES + l) % runs);
+                scored[i].push(s);
+                sums[i][r] = sum[l];
+                if r == 0 {
+                    // The lanes past a device's runs repeat its first.
+                    sums[i][runs..].fill(sum[l]);
+                }
+            }
+            // Each device's share of the group, its runs r.. in lanes l..:
+            // a device's first share starts its lanes (every lane its first
+            // run), later shares overwrite theirs.
+            let mut l = 0;
+            while l < group.len() {
+                let (i, r) = ((g * LANES + l) / runs, (g * LANES + l) % runs);
+                let width = (runs - r).min(group.len() - l);
+                let column = &mut columns[i];
+                // Lane q of the device's row takes lane pick[q] of the group's.
+                let pick: [usize; LANES] = std::array::from_fn(|q| if (r..r + width).contains(&q) { l + q - r } else { l });
+                if r == 0 {
+                    column.clear();
+                }
+                pick_lanes(rates, pick, std::array::from_fn(|q| (r..r + width).contains(&q)), column);
+                l += width;
+            }
+        }
+        let compared = compared(runs);
+        let mut out = Vec::with_capacity(sensors.len());
+        for (i, (scored, sum)) in scored.iter().zip(sums).enumerate() {
+            let centred = match CentredRuns::from_lanes(std::mem::take(&mut columns[i]), sum, runs, reference) {
+                Ok(centred) => centred,
+                Err(lanes) => {
+                    columns[i] = lanes;
+                    out.push(None);
+                    continue;
+                }
+            };
+            let mut scores = Vec::with_capacity(compared.len());
+            for group in compared.chunks(COMPARED_THROUGH) {
+                stop.check()?;
+                scores.extend(centred.scores(group));
+            }
+            columns[i] = centred.into_lanes();
+            out.push(Some(self.verdict(k, scored, &scores)?));
+        }
+        Ok(out)
     }
 
     /// Devices `start..end` on `threads` threads (0: rayon's default, the
@@ -1093,13 +1233,37 @@ impl Certification {
         let pool = thread_pool(threads)?;
         let split = end - start < SPLIT_BELOW * pool.current_num_threads() as u64;
         // An indexed parallel map collects in index order, whatever the split.
-        pool.install(|| {
-            (start..end)
+        if split {
+            return pool.install(|| {
+                (start..end)
+                    .into_par_iter()
+                    .map_init(LaneBuffers::default, |buffers, d| self.device(d, split, stop, buffers))
+                    .collect()
+            });
+        }
+        let batches: Vec<std::ops::Range<u64>> = (start..end).step_by(PACKED).map(|d| d..end.min(d + PACKED as u64)).collect();
+        let done: Vec<Vec<DeviceOutcome>> = pool.install(|| {
+            batches
                 .into_par_iter()
-                .map_init(LaneBuffers::default, |buffers, d| self.device(d, split, stop, buffers))
-                .collect()
-        })
+                .map_init(Scratch::default, |scratch, devices| self.devices_packed(devices, stop, scratch))
+                .collect::<Result<_>>()
+        })?;
+        Ok(done.into_iter().flatten().collect())
     }
+}
+
+/// Devices measured together ([`Certification::devices_packed`]): 8 of 5
+/// runs fill 5 groups of [`LANES`] where one device's runs alone leave 3
+/// lanes of 8 repeating a run.
+const PACKED: usize = 8;
+
+/// A thread's buffers: the lanes of a group of runs, and each packed
+/// device's runs' rates as lanes ([`Certification::score_packed`]), kept
+/// from group to group.
+#[derive(Default)]
+struct Scratch {
+    lanes: LaneBuffers,
+    columns: Vec<Vec<Lanes<LANES>>>,
 }
 
 /// A group of runs measured side by side: the device, its sensors, the

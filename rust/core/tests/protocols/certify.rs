@@ -14,13 +14,23 @@ use crate::common;
 /// sensors with an encoder scale error drawn per device (so the profiles
 /// are resampled), lags searched within 2 cm.
 fn certification(devices: u64, runs: u32) -> Certification {
+    certification_with(devices, runs, true)
+}
+
+/// [`certification`], the encoder's scale error drawn per device when
+/// `drawn_encoder`, else none (every device's runs then share one grid).
+fn certification_with(devices: u64, runs: u32, drawn_encoder: bool) -> Certification {
     let z = |s: f64| 0.01 * (s * 1.3).sin() + 0.003 * (s * 7.7).sin() + 0.0005 * (s * 41.0).sin();
     let road = |shift: f64| -> Vec<[f64; 2]> {
         (0..=2500).map(|k| [z(k as f64 * 0.01 + shift + 2.36), z(k as f64 * 0.01 + shift)]).collect()
     };
     let (first, chain) = common::paper_case(&road(0.0), 20.0);
     let (second, _) = common::paper_case(&road(3.1), 20.0);
-    let spec = common::paper_spec().with("encoder_scale_error", Draw::Uniform { low: -0.01, high: 0.01 }).unwrap();
+    let spec = if drawn_encoder {
+        common::paper_spec().with("encoder_scale_error", Draw::Uniform { low: -0.01, high: 0.01 }).unwrap()
+    } else {
+        common::paper_spec()
+    };
     let protocol = Protocol { devices, runs, seed: 11, max_lag_m: 0.02, thresholds: Thresholds::default() };
     Certification::new(vec![first, second], spec, chain, None, protocol).unwrap()
 }
@@ -66,5 +76,25 @@ fn runs_measured_side_by_side_give_each_run_s_own_figures() {
         assert_eq!(cert.run_devices(0, 3, 2, Stop::never()).unwrap(), all, "{runs} runs");
         assert_eq!(cert.run_devices(1, 2, 2, Stop::never()).unwrap()[0], all[1], "{runs} runs");
         assert_eq!(cert.run_devices(2, 3, 1, Stop::never()).unwrap()[0], all[2], "{runs} runs");
+    }
+}
+
+#[test]
+fn devices_packed_into_lanes_give_each_device_s_own_figures() {
+    // Devices whose runs share one grid go eight to a batch, their runs
+    // eight to a group across devices: 11 devices make a full batch and a
+    // short one, and with 3, 5 or 7 runs a device's runs straddle groups.
+    // One device alone takes the device-by-device path.
+    for runs in [2, 3, 5, 7, 8] {
+        let cert = certification_with(11, runs, false);
+        let all = cert.run_devices(0, 11, 1, Stop::never()).unwrap();
+        for d in 0..11 {
+            assert_eq!(cert.run_devices(d, d + 1, 1, Stop::never()).unwrap()[0], all[d as usize], "{runs} runs, device {d}");
+        }
+        for outcome in [&all[0], &all[7], &all[10]] {
+            assert_each_run_alone(&cert, outcome);
+        }
+        assert_eq!(cert.run_devices(0, 11, 2, Stop::never()).unwrap(), all, "{runs} runs on two threads");
+        assert_eq!(cert.run_devices(5, 11, 1, Stop::never()).unwrap(), all[5..], "{runs} runs from device 5");
     }
 }
