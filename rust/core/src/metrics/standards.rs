@@ -364,39 +364,52 @@ impl<'a> CentredRuns<'a> {
     /// The runs of the golden car's lanes `rates` (the first `used` lanes
     /// are the runs, the rest repeat the first; `sum` each lane's sum of
     /// rates in sample order), centred in place, as [`CentredRuns::new`]
-    /// of the runs; `rates` back where that would give None.
+    /// of the runs; the buffer back (its values unspecified) where that
+    /// would give None.
     pub(crate) fn from_lanes(rates: Vec<Lanes<RUN_LANES>>, sum: Lanes<RUN_LANES>, used: usize,
                              reference: &'a CertificationReference) -> std::result::Result<Self, Vec<Lanes<RUN_LANES>>> {
-        // Its passes over the lanes compiled for the widest vectors (the same bits).
+        // Its pass over the lanes compiled for the widest vectors (the same bits).
         crate::simd::widest(#[inline(always)] || Self::lanes_centred(rates, sum, used, reference))
     }
 
-    /// [`CentredRuns::from_lanes`], inlined into each instruction set's copy.
+    /// [`CentredRuns::from_lanes`], inlined into each instruction set's copy:
+    /// one pass centres the lanes (as [`centre_with`]), adds their sums (as
+    /// [`add_sample`]) and projections (as [`CentredRuns::projections`]), in
+    /// sample order, and tests what a lane may not be: not finite (exponent
+    /// bits all set; a value that is not makes the mean and so every
+    /// centred value not finite), or past the runs and not the first run's
+    /// bits (equal lanes, equal sums: equal centred bits).
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
     fn lanes_centred(mut rates: Vec<Lanes<RUN_LANES>>, sum: Lanes<RUN_LANES>, used: usize,
                      reference: &'a CertificationReference) -> std::result::Result<Self, Vec<Lanes<RUN_LANES>>> {
         let n = reference.centred.len();
-        if rates.len() != n || used == 0 || used > RUN_LANES {
+        if rates.len() != n || used == 0 || used > RUN_LANES || (0..used).any(|l| rates.iter().all(|v| v[l] == rates[0][l])) {
             return Err(rates);
         }
-        // One pass for what a lane may not be: not finite (exponent bits
-        // all set), or past the runs and not the first run's bits.
         const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
         let repeat: [u64; RUN_LANES] = std::array::from_fn(|l| if l >= used { u64::MAX } else { 0 });
         let (mut bad, mut moved) = ([0u64; RUN_LANES], [0u64; RUN_LANES]);
-        for v in &rates {
+        let mean: Lanes<RUN_LANES> = std::array::from_fn(|l| sum[l] / n as f64);
+        let mut totals = ([0.0; RUN_LANES], [0.0; RUN_LANES]);
+        let mut dot = [0.0; RUN_LANES];
+        for (v, c) in rates.iter_mut().zip(&reference.centred) {
+            for l in 0..RUN_LANES {
+                v[l] -= mean[l];
+            }
+            add_sample(&mut totals, v);
             let bits = v.map(f64::to_bits);
             for l in 0..RUN_LANES {
+                dot[l] += v[l] * c[0];
                 bad[l] |= u64::from(bits[l] & EXPONENT == EXPONENT);
                 moved[l] |= (bits[l] ^ bits[0]) & repeat[l];
             }
         }
-        if bad.iter().chain(&moved).any(|&b| b != 0) || (0..used).any(|l| rates.iter().all(|v| v[l] == rates[0][l])) {
+        if bad.iter().chain(&moved).any(|&b| b != 0) {
             return Err(rates);
         }
-        let totals = centre_with(&mut rates, sum);
-        let alpha = Self::projections(std::slice::from_ref(&rates), used, reference);
+        let cc = reference.target.totals().1[0];
+        let alpha = dot[..used].iter().map(|d| if cc > 0.0 { d / cc } else { 0.0 }).collect();
         Ok(CentredRuns { reference, groups: vec![rates], totals: vec![totals], alpha })
     }
 
@@ -408,7 +421,6 @@ impl<'a> CentredRuns<'a> {
 
     /// Each of the first `runs` runs' projection on the reference.
     #[allow(clippy::needless_range_loop)]
-    #[inline(always)]
     fn projections(groups: &[Vec<Lanes<RUN_LANES>>], runs: usize, reference: &CertificationReference) -> Vec<f64> {
         let (c, cc) = (&reference.centred, reference.target.totals().1[0]);
         let mut alpha = Vec::with_capacity(runs);
@@ -853,6 +865,42 @@ mod tests {
 
     fn bits(rows: &[Lanes<RUN_LANES>]) -> Vec<[u64; RUN_LANES]> {
         rows.iter().map(|r| r.map(f64::to_bits)).collect()
+    }
+
+    #[test]
+    fn runs_from_the_golden_cars_lanes_are_the_runs_centred_alone() {
+        // Five runs of a band-limited road, measured with their own noise,
+        // in eight lanes (the last three repeating the first).
+        let n = 3_000;
+        let wave = |k: usize, phase: f64| 1e-3 * ((k as f64 * 0.013 + phase).sin() + 0.3 * (k as f64 * 0.051).cos());
+        let reference: Vec<f64> = (0..n).map(|k| wave(k, 0.0)).collect();
+        let runs: Vec<Vec<f64>> = (0..5).map(|r| (0..n).map(|k| wave(k, 0.01 * r as f64) + 1e-5 * ((k * (r + 3)) % 7) as f64).collect()).collect();
+        let lanes: Vec<Lanes<RUN_LANES>> = (0..n).map(|k| std::array::from_fn(|l| runs[if l < 5 { l } else { 0 }][k])).collect();
+        let sum: Lanes<RUN_LANES> = std::array::from_fn(|l| lanes.iter().map(|v| v[l]).sum());
+        let prepared = CertificationReference::new(&reference, 20).unwrap();
+        let views: Vec<&[f64]> = runs.iter().map(|r| &r[..]).collect();
+        let alone = CentredRuns::new(&views, &prepared).unwrap();
+        let from = CentredRuns::from_lanes(lanes.clone(), sum, 5, &prepared).ok().unwrap();
+        let bits = |v: &[Lanes<RUN_LANES>]| v.iter().map(|r| r.map(f64::to_bits)).collect::<Vec<_>>();
+        assert_eq!(bits(&from.groups[0]), bits(&alone.groups[0]));
+        assert_eq!(from.totals[0].0.map(f64::to_bits), alone.totals[0].0.map(f64::to_bits));
+        assert_eq!(from.totals[0].1.map(f64::to_bits), alone.totals[0].1.map(f64::to_bits));
+        assert_eq!(from.alpha.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), alone.alpha.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        for compared in compared(5).chunks(RUN_LANES) {
+            assert_eq!(from.scores(compared).iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+                       alone.scores(compared).iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        }
+        // What is refused: a value not finite, a lane past the runs that is
+        // not the first run, a run that is constant.
+        let mut bad = lanes.clone();
+        bad[1234][3] = f64::NAN;
+        assert!(CentredRuns::from_lanes(bad, sum, 5, &prepared).is_err());
+        let mut moved = lanes.clone();
+        moved[77][6] += 1e-9;
+        assert!(CentredRuns::from_lanes(moved, sum, 5, &prepared).is_err());
+        let mut flat = lanes.clone();
+        flat.iter_mut().for_each(|v| v[2] = 0.5);
+        assert!(CentredRuns::from_lanes(flat, sum, 5, &prepared).is_err());
     }
 
     #[test]
