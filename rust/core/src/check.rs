@@ -50,6 +50,10 @@ pub fn all_finite(name: &str, v: &[f64]) -> Result<()> {
     }
 }
 
+/// The exponent bits of an `f64`: all set in a value that is not finite
+/// (an infinity or a NaN), the one test of finiteness on bits.
+pub(crate) const EXPONENT_BITS: u64 = 0x7ff0_0000_0000_0000;
+
 /// Samples [`first_bad_block`] tests at a time.
 const BLOCK: usize = 64;
 
@@ -58,8 +62,7 @@ const BLOCK: usize = 64;
 /// exit go through vector instructions.
 #[inline(always)]
 fn first_bad_block(v: &[f64]) -> Option<usize> {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
-    v.chunks(BLOCK).position(|block| block.iter().fold(0u64, |bad, x| bad | u64::from(x.to_bits() & EXPONENT == EXPONENT)) != 0)
+    v.chunks(BLOCK).position(|block| block.iter().fold(0u64, |bad, x| bad | u64::from(x.to_bits() & EXPONENT_BITS == EXPONENT_BITS)) != 0)
 }
 
 /// `v` must hold `n` samples, every one finite.

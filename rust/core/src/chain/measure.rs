@@ -434,11 +434,10 @@ fn interleave<const K: usize>(series: [&[f64]; K], out: &mut [Lanes<K>]) -> bool
 
 /// [`interleave`] from row `first` on, a row at a time.
 fn interleave_rows<const K: usize>(series: [&[f64]; K], out: &mut [Lanes<K>], first: usize) -> bool {
-    const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
     let mut bad = 0u64;
     for (k, v) in out.iter_mut().enumerate().skip(first) {
         *v = series.map(|s| s[k]);
-        bad |= v.iter().fold(0, |b, x| b | u64::from(x.to_bits() & EXPONENT == EXPONENT));
+        bad |= v.iter().fold(0, |b, x| b | u64::from(x.to_bits() & check::EXPONENT_BITS == check::EXPONENT_BITS));
     }
     bad == 0
 }
@@ -453,7 +452,7 @@ fn interleave_avx2<const K: usize>(series: [&[f64]; K], out: &mut [Lanes<K>]) ->
     use std::arch::x86_64::*;
     let n = out.len();
     assert!(series.iter().all(|s| s.len() == n) && K.is_multiple_of(4), "series as long as the rows, lanes by fours");
-    let exponent = _mm256_set1_epi64x(0x7ff0_0000_0000_0000);
+    let exponent = _mm256_set1_epi64x(check::EXPONENT_BITS as i64);
     let mut bad = _mm256_setzero_si256();
     let rows = n - n % 4;
     let base = out.as_mut_ptr().cast::<f64>();

@@ -387,7 +387,7 @@ impl<'a> CentredRuns<'a> {
         if rates.len() != n || used == 0 || used > RUN_LANES || (0..used).any(|l| rates.iter().all(|v| v[l] == rates[0][l])) {
             return Err(rates);
         }
-        const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+        const EXPONENT: u64 = check::EXPONENT_BITS;
         let repeat: [u64; RUN_LANES] = std::array::from_fn(|l| if l >= used { u64::MAX } else { 0 });
         let (mut bad, mut moved) = ([0u64; RUN_LANES], [0u64; RUN_LANES]);
         let mean: Lanes<RUN_LANES> = std::array::from_fn(|l| sum[l] / n as f64);
@@ -565,14 +565,13 @@ fn rearranged_lanes(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usiz
 fn rearranged_avx2(rows: &[Lanes<RUN_LANES>], reference: &[Lanes<1>], ia: [usize; RUN_LANES], jb: [usize; RUN_LANES],
                    to_a: &mut [MaybeUninit<Lanes<RUN_LANES>>], to_b: &mut [MaybeUninit<Lanes<RUN_LANES>>]) {
     use std::arch::x86_64::*;
-    let (words, mask) = (lane_words, lane_mask);
     let ia = ia.map(|i| i & 7);
     let jb = jb.map(|j| j.min(RUN_LANES));
-    let a_words = [words(ia, 0), words(ia, 1)];
-    let a_high = [mask(&|l| ia[l] >= 4, 0), mask(&|l| ia[l] >= 4, 1)];
-    let b_words = [words(jb, 0), words(jb, 1)];
-    let b_high = [mask(&|l| jb[l] >= 4, 0), mask(&|l| jb[l] >= 4, 1)];
-    let b_reference = [mask(&|l| jb[l] == RUN_LANES, 0), mask(&|l| jb[l] == RUN_LANES, 1)];
+    let a_words = [lane_words(ia, 0), lane_words(ia, 1)];
+    let a_high = [lane_mask(&|l| ia[l] >= 4, 0), lane_mask(&|l| ia[l] >= 4, 1)];
+    let b_words = [lane_words(jb, 0), lane_words(jb, 1)];
+    let b_high = [lane_mask(&|l| jb[l] >= 4, 0), lane_mask(&|l| jb[l] >= 4, 1)];
+    let b_reference = [lane_mask(&|l| jb[l] == RUN_LANES, 0), lane_mask(&|l| jb[l] == RUN_LANES, 1)];
     for ((row, c), (a, b)) in rows.iter().zip(reference).zip(to_a.iter_mut().zip(to_b)) {
         // SAFETY: a row is eight f64s, two loads of four.
         let (lo, hi) = unsafe { (_mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr())), _mm256_castpd_ps(_mm256_loadu_pd(row.as_ptr().add(4)))) };

@@ -58,13 +58,20 @@ fn tables() -> &'static Tables {
 
 /// Calls `put(k, w)` for `k = 0..n` with `w` a standard normal deviate.
 #[inline]
-pub(crate) fn for_each_standard_normal<R: Rng>(rng: &mut R, n: usize, mut put: impl FnMut(usize, f64)) {
+pub(crate) fn for_each_standard_normal<R: Rng>(rng: &mut R, n: usize, put: impl FnMut(usize, f64)) {
+    deviates(rng, n, |rng, words| rng.fill(words), put);
+}
+
+/// [`for_each_standard_normal`] with each block's words from `fill` (the
+/// generator's next words, the generator left after them).
+#[inline(always)]
+fn deviates<R: Rng>(rng: &mut R, n: usize, mut fill: impl FnMut(&mut R, &mut [u64]), mut put: impl FnMut(usize, f64)) {
     let t = tables();
     let mut words = [0u64; BLOCK];
     let mut k = 0;
     while k < n {
         let m = BLOCK.min(n - k);
-        rng.fill(&mut words[..m]);
+        fill(rng, &mut words[..m]);
         for &bits in &words[..m] {
             let (i, u, x) = layer_point(t, bits);
             put(k, if x.abs() < t.x[i + 1] { x } else { slow(rng, t, i, u, x) });
@@ -86,16 +93,8 @@ pub(crate) fn fill_standard_normals(rng: &mut Pcg64Mcg, scale: f64, out: &mut [f
         // SAFETY: the processor has AVX-512F and DQ, checked just above.
         return unsafe { wide::fill_standard_normals(rng, scale, out) };
     }
-    let t = tables();
-    let mut words = [0u64; BLOCK];
-    for chunk in out.chunks_mut(BLOCK) {
-        let m = chunk.len();
-        pcg_words(rng, &mut words[..m]);
-        for (o, &bits) in chunk.iter_mut().zip(&words[..m]) {
-            let (i, u, x) = layer_point(t, bits);
-            *o = scale * if x.abs() < t.x[i + 1] { x } else { slow(rng, t, i, u, x) };
-        }
-    }
+    let powers = pcg_powers();
+    deviates(rng, out.len(), |rng, words| pcg_words(rng, &powers, words), |k, w| out[k] = scale * w);
 }
 
 /// The PCG's multiplier: its state after one step from 1.
@@ -108,17 +107,22 @@ fn pcg_multiplier() -> u128 {
 /// Multiply chains [`pcg_words`] runs side by side.
 const CHAINS: usize = 4;
 
-/// `words` filled with `rng`'s next words, `rng` left after them: what
-/// `next_u64` gives word by word. Word `k` is the output of the state
-/// times `M^(k+1)`, so [`CHAINS`] states `M^1 ..` ahead, each stepped by
-/// `M^CHAINS`, give the words in order from independent multiplies where
-/// one generator waits on each multiply before the next.
-fn pcg_words(rng: &mut Pcg64Mcg, words: &mut [u64]) {
+/// `M^1 ..= M^CHAINS`, `M` the PCG's multiplier.
+fn pcg_powers() -> [u128; CHAINS] {
     let m = pcg_multiplier();
     let mut powers = [m; CHAINS];
     for l in 1..CHAINS {
         powers[l] = powers[l - 1].wrapping_mul(m);
     }
+    powers
+}
+
+/// `words` filled with `rng`'s next words (`powers` from [`pcg_powers`]), `rng` left after them: what
+/// `next_u64` gives word by word. Word `k` is the output of the state
+/// times `M^(k+1)`, so [`CHAINS`] states `M^1 ..` ahead, each stepped by
+/// `M^CHAINS`, give the words in order from independent multiplies where
+/// one generator waits on each multiply before the next.
+fn pcg_words(rng: &mut Pcg64Mcg, powers: &[u128; CHAINS], words: &mut [u64]) {
     let jump = powers[CHAINS - 1];
     let s0 = rng.state();
     let mut s = powers.map(|p| s0.wrapping_mul(p));
